@@ -1,0 +1,136 @@
+//! `cotopp` command line: plan a task and write its trajectory.
+
+use clap::{Parser, Subcommand};
+use cotopp::plan::{Plan, PlanOptions, plan};
+use cotopp::task::{Task, reference};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "cotopp", version, about = "Time-optimal motion of cooperating robot arms carrying one object")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a task (default: the reference task of PROBLEM.md) and print T,
+    /// the switching points and the saturated joints.
+    Plan(PlanArgs),
+}
+
+#[derive(clap::Args)]
+struct PlanArgs {
+    /// The six-joint variant of the reference task (rigid grasps, force and moment per arm).
+    #[arg(long)]
+    six_joint: bool,
+    /// Turn joint friction (viscous and Coulomb) on.
+    #[arg(long)]
+    friction: bool,
+    /// Number of grid intervals in s.
+    #[arg(long, default_value_t = 1000)]
+    grid: usize,
+    /// Scale every torque limit by this factor.
+    #[arg(long, default_value_t = 1.0)]
+    torque_scale: f64,
+    /// Write samples every --dt seconds (and at T) to this CSV file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Sample interval of --csv and --json [s].
+    #[arg(long, default_value_t = 0.001)]
+    dt: f64,
+    /// Write the plan (T, switching points, saturations, samples) as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    match cli.command {
+        Command::Plan(args) => {
+            let mut task: Task = if args.six_joint { reference::paper1989_6dof() } else { reference::paper1989() };
+            task.friction = args.friction;
+            if !(args.dt > 0.0 && args.dt.is_finite()) {
+                return Err(format!("--dt must be > 0, got {}", args.dt).into());
+            }
+            let opt = PlanOptions { grid: args.grid, torque_scale: args.torque_scale, ..Default::default() };
+            let p = plan(&task, &opt)?;
+            report(&p, &opt);
+            if let Some(path) = &args.csv {
+                write_csv(&p, path, args.dt)?;
+                eprintln!("wrote {}", path.display());
+            }
+            if let Some(path) = &args.json {
+                write_json(&p, path, args.dt)?;
+                eprintln!("wrote {}", path.display());
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Prints the summary; a closed pipe (`cotopp plan | head`) is not an error.
+fn report(p: &Plan, opt: &PlanOptions) {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(out, "task: {} ({} arms, grid N = {})", p.task.name, p.task.arms.len(), opt.grid);
+    let _ = writeln!(out, "T = {:.9} s", p.duration());
+    let _ = writeln!(out, "switching points:");
+    for sw in p.switches() {
+        let _ = writeln!(out, "  s = {:.6}  ṡ = {:.6} 1/s  ({})", sw.s, sw.sd, sw.kind);
+    }
+    let _ = writeln!(out, "saturated joints:");
+    for sat in p.saturations() {
+        let _ = writeln!(out, "  arm {} joint {}: s ∈ [{:.6}, {:.6}]", sat.arm, sat.joint, sat.s_from, sat.s_to);
+    }
+    use std::io::Write as _;
+    let _ = std::io::stdout().write_all(out.as_bytes());
+}
+
+fn write_csv(p: &Plan, path: &PathBuf, dt: f64) -> Result<(), Box<dyn std::error::Error>> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    w.write_record(p.column_names())?;
+    for t in p.sample_times(dt) {
+        let row = p.row(&p.sample(t));
+        w.write_record(row.iter().map(|v| format!("{v:.17e}")))?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+#[derive(serde::Serialize)]
+struct JsonPlan<'a> {
+    task: &'a str,
+    duration: f64,
+    grid: usize,
+    switches: &'a [cotopp::topp::SwitchPoint],
+    saturations: Vec<cotopp::plan::Saturation>,
+    columns: Vec<String>,
+    samples: Vec<cotopp::plan::PlanSample>,
+}
+
+fn write_json(p: &Plan, path: &PathBuf, dt: f64) -> Result<(), Box<dyn std::error::Error>> {
+    let doc = JsonPlan {
+        task: &p.task.name,
+        duration: p.duration(),
+        grid: p.dynamics.s.len() - 1,
+        switches: p.switches(),
+        saturations: p.saturations(),
+        columns: p.column_names(),
+        samples: p.sample_times(dt).into_iter().map(|t| p.sample(t)).collect(),
+    };
+    let f = std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    serde_json::to_writer(std::io::BufWriter::new(f), &doc)?;
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! Shared math types. Every vector is in the world frame unless its doc says otherwise.
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+pub type Vec3 = Vector3<f64>;
+pub type Mat3 = Matrix3<f64>;
+
+/// Most joints a chain may have (locked ones included).
+pub const MAX_JOINTS: usize = 7;
+/// A vector over the joints of one chain; entries past the chain's length are zero.
+pub type JVec = SVector<f64, MAX_JOINTS>;
+/// World-frame Jacobian of a tool point: rows 0..3 linear, 3..6 angular; one column per chain joint.
+pub type Jacobian = SMatrix<f64, 6, MAX_JOINTS>;
+/// A task-space vector (linear part first, then angular).
+pub type Vec6 = SVector<f64, 6>;
+pub type Mat6 = SMatrix<f64, 6, 6>;
+
+/// Cross-product matrix: `skew(r) * f == r.cross(&f)`.
+pub fn skew(r: &Vec3) -> Mat3 {
+    Mat3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
+}
+
+/// Rotation about z by `angle` (rad).
+pub fn rot_z(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// Rotation about x by `angle` (rad).
+pub fn rot_x(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// Rotation about y by `angle` (rad).
+pub fn rot_y(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// Rotation vector (axis × angle, angle in [0, π]) of a rotation matrix.
+/// Uses atan2 of the skew part and the trace, so it stays finite when rounding puts
+/// the trace just above 3 (where an `acos` form returns NaN), and it is exact near π.
+pub fn rotation_vector(r: &Mat3) -> Vec3 {
+    let v = 0.5 * Vec3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let sin = v.norm();
+    let cos = 0.5 * (r.trace() - 1.0);
+    let angle = sin.atan2(cos);
+    if angle < 1e-8 {
+        return v; // sin θ ≈ θ
+    }
+    if std::f64::consts::PI - angle > 1e-6 {
+        return v * (angle / sin);
+    }
+    // Near π the skew part vanishes: the axis is the dominant column of R + I.
+    let m = r + Mat3::identity();
+    let col = (0..3).max_by(|&a, &b| m.column(a).norm().partial_cmp(&m.column(b).norm()).unwrap()).unwrap();
+    let mut axis = m.column(col).normalize();
+    if axis.dot(&v) < 0.0 {
+        axis = -axis;
+    }
+    axis * angle
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_vector_round_trips_from_zero_to_pi() {
+        let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
+        for angle in [0.0, 1e-12, 1e-6, 0.3, 2.0, 3.14159, std::f64::consts::PI - 1e-9] {
+            let r = *nalgebra::Rotation3::from_scaled_axis(axis * angle).matrix();
+            let v = rotation_vector(&r);
+            assert!((v - axis * angle).norm() < 1e-7, "angle {angle}: {v:?}");
+        }
+        // Trace rounded above 3 must not give NaN.
+        let mut r = Mat3::identity();
+        r[(0, 0)] += 1e-16;
+        r[(1, 1)] += 1e-16;
+        assert!(rotation_vector(&r).iter().all(|x| x.is_finite()));
+    }
+}

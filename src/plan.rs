@@ -1,0 +1,272 @@
+//! A solved task: the time-optimal trajectory, sampled at any t with every arm's
+//! q, q̇, q̈, τ and the object's position.
+
+use crate::math::{JVec, Vec3, Vec6};
+use crate::task::{ConstraintLabel, PathDynamics, Task, TaskError};
+use crate::topp::{self, Point, Profile, Sample, SwitchPoint, ToppError, Trajectory};
+
+/// Planning settings.
+#[derive(Clone, Debug)]
+pub struct PlanOptions {
+    /// Number of grid intervals N in s. Default 1000 (T within 1e-4 of its limit).
+    pub grid: usize,
+    /// Scales every torque limit (1 = as the robot states). Default 1.
+    pub torque_scale: f64,
+    pub solver: topp::Options,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        Self { grid: 1000, torque_scale: 1.0, solver: topp::Options::default() }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    #[error("{0}")]
+    Topp(String, #[source] ToppError),
+    #[error("invalid option: {0}")]
+    Option(String),
+}
+
+/// Relative closeness to a torque limit that counts as "at the limit".
+pub const ACTIVE_TOLERANCE: f64 = 1e-6;
+
+/// One arm at one instant; vectors over the arm's moving joints.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ArmSample {
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    pub tau: Vec<f64>,
+    /// Wrench the arm applies to the object at its grasp (force [N], moment [N m]).
+    pub wrench: [f64; 6],
+}
+
+/// The plan at one instant.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PlanSample {
+    pub t: f64,
+    pub s: f64,
+    pub sd: f64,
+    pub sdd: f64,
+    pub arms: Vec<ArmSample>,
+    pub object: [f64; 3],
+    /// Constraint rows (see [`Plan::labels`]) at their torque limit.
+    pub active: Vec<usize>,
+}
+
+/// A stretch of s where one joint sits at its torque limit.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Saturation {
+    pub arm: usize,
+    pub joint: usize,
+    pub s_from: f64,
+    pub s_to: f64,
+}
+
+pub struct Plan {
+    pub task: Task,
+    pub dynamics: PathDynamics,
+    pub profile: Profile,
+    pub trajectory: Trajectory,
+}
+
+/// Plans `task`: samples its path dynamics, solves the phase plane, times the profile.
+pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
+    if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
+        return Err(PlanError::Option(format!("torque scale must be > 0, got {}", opt.torque_scale)));
+    }
+    let mut dynamics = task.sample(opt.grid)?;
+    for v in dynamics.constraints.lo.iter_mut().chain(dynamics.constraints.hi.iter_mut()) {
+        *v *= opt.torque_scale;
+    }
+    for (l, hi) in dynamics.labels.iter_mut().zip(&dynamics.constraints.hi) {
+        l.limit = *hi;
+    }
+    let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
+    let named = |e: ToppError| PlanError::Topp(explain(&e, &dynamics.labels), e);
+    let profile = topp::solve(&dynamics.constraints, x0, x1, &opt.solver).map_err(named)?;
+    let trajectory = Trajectory::from_profile(&profile).map_err(named)?;
+    Ok(Plan { task: task.clone(), dynamics, profile, trajectory })
+}
+
+/// A solver error in the task's own words (arm and joint instead of row numbers).
+fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
+    match e {
+        ToppError::InfeasibleAtRest { s, constraint } => format!(
+            "{} cannot hold the motion even at rest at s = {s:.6}: the static torque (gravity) exceeds its limit of {} N m",
+            labels[*constraint], labels[*constraint].limit
+        ),
+        other => other.to_string(),
+    }
+}
+
+/// Quintic Hermite through value, slope and curvature at both ends of [0, h]:
+/// returns value, first and second derivative at τ.
+fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau: f64) -> (f64, f64, f64) {
+    let delta = y1 - y0 - d0 * h - 0.5 * dd0 * h * h;
+    let dv = d1 - d0 - dd0 * h;
+    let da = dd1 - dd0;
+    let c3 = (10.0 * delta - 4.0 * dv * h + 0.5 * da * h * h) / h.powi(3);
+    let c4 = (-15.0 * delta + 7.0 * dv * h - da * h * h) / h.powi(4);
+    let c5 = (6.0 * delta - 3.0 * dv * h + 0.5 * da * h * h) / h.powi(5);
+    let t = tau;
+    let y = y0 + t * (d0 + t * (0.5 * dd0 + t * (c3 + t * (c4 + t * c5))));
+    let d = d0 + t * (dd0 + t * (3.0 * c3 + t * (4.0 * c4 + t * 5.0 * c5)));
+    let dd = dd0 + t * (6.0 * c3 + t * (12.0 * c4 + t * 20.0 * c5));
+    (y, d, dd)
+}
+
+impl Plan {
+    pub fn duration(&self) -> f64 {
+        self.trajectory.duration
+    }
+
+    pub fn switches(&self) -> &[SwitchPoint] {
+        &self.profile.switches
+    }
+
+    pub fn labels(&self) -> &[ConstraintLabel] {
+        &self.dynamics.labels
+    }
+
+    /// Joint path of every arm at s: (q, dq/ds, d²q/ds²), quintic Hermite between nodes.
+    pub fn joint_path(&self, s: f64) -> Vec<(JVec, JVec, JVec)> {
+        let c = &self.dynamics.constraints;
+        let i = c.interval(s);
+        let h = c.s[i + 1] - c.s[i];
+        let tau = s - c.s[i];
+        self.dynamics
+            .joints
+            .iter()
+            .map(|jp| {
+                let mut out = (JVec::zeros(), JVec::zeros(), JVec::zeros());
+                for j in 0..crate::math::MAX_JOINTS {
+                    let (y, d, dd) = hermite5(h, jp.q[i][j], jp.dq[i][j], jp.ddq[i][j], jp.q[i + 1][j], jp.dq[i + 1][j], jp.ddq[i + 1][j], tau);
+                    out.0[j] = y;
+                    out.1[j] = d;
+                    out.2[j] = dd;
+                }
+                out
+            })
+            .collect()
+    }
+
+    /// Torques of every constraint row at (s, ṡ, s̈) from the interpolated coefficients.
+    pub fn torques(&self, s: f64, sd: f64, sdd: f64, scratch: &mut Point) -> Vec<f64> {
+        let c = &self.dynamics.constraints;
+        c.interpolate(s, scratch);
+        (0..c.k).map(|k| scratch.a[k] * sdd + scratch.b[k] * sd * sd + scratch.c[k] + scratch.d[k] * sd).collect()
+    }
+
+    /// The plan at time t (clamped: the start pose before 0, the final pose after T).
+    pub fn sample(&self, t: f64) -> PlanSample {
+        let Sample { t, s, sd, sdd } = self.trajectory.sample(t);
+        let s = s.clamp(self.task.s_start, self.task.s_end);
+        let mut scratch = Point::default();
+        let tau = self.torques(s, sd, sdd, &mut scratch);
+        let paths = self.joint_path(s);
+        let c = &self.dynamics.constraints;
+        let i = c.interval(s);
+        let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
+        let mut row = 0;
+        let mut arms = Vec::with_capacity(paths.len());
+        for (a, (q, dq, ddq)) in paths.iter().enumerate() {
+            let act = self.task.arms[a].robot.active_joints();
+            let n = act.len();
+            let gw = &self.dynamics.grasp_wrench[a];
+            let w = |node: usize| -> Vec6 { gw[node][0] * sdd + gw[node][1] * sd * sd + gw[node][2] };
+            let wr = w(i) * (1.0 - th) + w(i + 1) * th;
+            arms.push(ArmSample {
+                q: act.iter().map(|&j| q[j]).collect(),
+                qd: act.iter().map(|&j| dq[j] * sd).collect(),
+                qdd: act.iter().map(|&j| dq[j] * sdd + ddq[j] * sd * sd).collect(),
+                tau: tau[row..row + n].to_vec(),
+                wrench: [wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]],
+            });
+            row += n;
+        }
+        let active = (0..c.k).filter(|&k| tau[k].abs() >= c.hi[k] * (1.0 - ACTIVE_TOLERANCE)).collect();
+        let o: Vec3 = self.task.path.eval(s).pos;
+        PlanSample { t, s, sd, sdd, arms, object: [o.x, o.y, o.z], active }
+    }
+
+    /// Times 0, dt, 2dt, … and always T itself.
+    pub fn sample_times(&self, dt: f64) -> Vec<f64> {
+        let t_end = self.duration();
+        let n = (t_end / dt).floor() as usize;
+        let mut v: Vec<f64> = (0..=n).map(|i| i as f64 * dt).filter(|&t| t < t_end - 1e-12).collect();
+        v.push(t_end);
+        v
+    }
+
+    /// Where each joint is at its torque limit, from the profile's knots.
+    pub fn saturations(&self) -> Vec<Saturation> {
+        let c = &self.dynamics.constraints;
+        let mut scratch = Point::default();
+        let mut open: Vec<Option<f64>> = vec![None; c.k];
+        let mut out = Vec::new();
+        let knots = &self.profile.knots;
+        for (n, kn) in knots.iter().enumerate() {
+            // A knot is saturated for row k if either side's torque is at the limit.
+            let sd = kn.x.sqrt();
+            let left = self.torques(kn.s, sd, kn.u_left, &mut scratch);
+            let right = self.torques(kn.s, sd, kn.u_right, &mut scratch);
+            for k in 0..c.k {
+                let at = |t: f64| t.abs() >= c.hi[k] * (1.0 - ACTIVE_TOLERANCE);
+                let on = at(left[k]) || at(right[k]);
+                match (open[k], on) {
+                    (None, true) => open[k] = Some(kn.s),
+                    (Some(s0), false) => {
+                        out.push(self.saturation(k, s0, knots[n - 1].s));
+                        open[k] = None;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        for k in 0..c.k {
+            if let Some(s0) = open[k] {
+                out.push(self.saturation(k, s0, knots.last().unwrap().s));
+            }
+        }
+        out.retain(|s| s.s_to > s.s_from);
+        out.sort_by(|a, b| a.s_from.partial_cmp(&b.s_from).unwrap());
+        out
+    }
+
+    fn saturation(&self, k: usize, s_from: f64, s_to: f64) -> Saturation {
+        let l = &self.dynamics.labels[k];
+        Saturation { arm: l.arm, joint: l.joint, s_from, s_to }
+    }
+
+    /// CSV/FMU variable names, in column order.
+    pub fn column_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = ["time", "s", "sd", "sdd"].iter().map(|s| s.to_string()).collect();
+        for (a, arm) in self.task.arms.iter().enumerate() {
+            let joints: Vec<usize> = arm.robot.active_joints().iter().map(|j| j + 1).collect();
+            for q in ["q", "qd", "qdd", "tau"] {
+                for j in &joints {
+                    v.push(format!("arm{}.{q}[{j}]", a + 1));
+                }
+            }
+        }
+        v.extend(["object.x", "object.y", "object.z"].iter().map(|s| s.to_string()));
+        v
+    }
+
+    /// One CSV row of [`Plan::column_names`].
+    pub fn row(&self, p: &PlanSample) -> Vec<f64> {
+        let mut v = vec![p.t, p.s, p.sd, p.sdd];
+        for a in &p.arms {
+            for x in [&a.q, &a.qd, &a.qdd, &a.tau] {
+                v.extend_from_slice(x);
+            }
+        }
+        v.extend_from_slice(&p.object);
+        v
+    }
+}

@@ -1,0 +1,183 @@
+//! Inverse kinematics by Newton iteration (damped where ill-conditioned), and the
+//! square task-Jacobian solve that the path derivatives share with it.
+
+use super::kinematics::{Frames, forward, jacobian};
+use super::model::Robot;
+use crate::math::{JVec, Jacobian, Mat3, Mat6, Vec3, Vec6, rotation_vector};
+
+/// What the tool must reach: a point (3 task coordinates) or a full pose (6).
+#[derive(Clone, Copy, Debug)]
+pub enum Target {
+    Point(Vec3),
+    Pose(Vec3, Mat3),
+}
+
+impl Target {
+    pub fn dim(&self) -> usize {
+        match self {
+            Target::Point(_) => 3,
+            Target::Pose(..) => 6,
+        }
+    }
+
+    /// Task error (target − tool): position, then the rotation vector of R_target·R_toolᵀ.
+    pub fn error(&self, f: &Frames) -> Vec6 {
+        let mut e = Vec6::zeros();
+        match self {
+            Target::Point(p) => e.fixed_rows_mut::<3>(0).copy_from(&(p - f.tool_pos)),
+            Target::Pose(p, r) => {
+                e.fixed_rows_mut::<3>(0).copy_from(&(p - f.tool_pos));
+                e.fixed_rows_mut::<3>(3).copy_from(&rotation_vector(&(r * f.tool_rot.transpose())));
+            }
+        }
+        e
+    }
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum IkError {
+    #[error("no inverse-kinematics solution: residual {residual:.3e} after {iterations} iterations (target out of reach?)")]
+    NoConvergence { residual: f64, iterations: usize },
+    #[error("the Jacobian is singular (conditioning {conditioning:.2e})")]
+    Singular { conditioning: f64 },
+    #[error("joint {joint} at {value_deg:.3}° is outside its limits [{min_deg:.1}°, {max_deg:.1}°]")]
+    JointLimit { joint: usize, value_deg: f64, min_deg: f64, max_deg: f64 },
+    #[error("the arm has {active} moving joints but the grasp constrains {task} task coordinates; they must be equal")]
+    Dimension { active: usize, task: usize },
+}
+
+/// LU of the square task Jacobian (task rows × moving joints), padded to 6×6.
+pub struct TaskSolve {
+    lu: nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>,
+    active: [usize; 6],
+    m: usize,
+}
+
+/// Below this Hadamard ratio |det J| / Π‖columns‖ the Jacobian counts as singular.
+pub const SINGULAR_RATIO: f64 = 1e-9;
+
+impl TaskSolve {
+    pub fn new(robot: &Robot, jac: &Jacobian, m: usize) -> Result<Self, IkError> {
+        let act = robot.active_joints();
+        if act.len() != m {
+            return Err(IkError::Dimension { active: act.len(), task: m });
+        }
+        let mut a = Mat6::identity();
+        let mut active = [0; 6];
+        let mut colnorm = 1.0;
+        for (c, &j) in act.iter().enumerate() {
+            active[c] = j;
+            let mut norm2 = 0.0;
+            for r in 0..m {
+                a[(r, c)] = jac[(r, j)];
+                norm2 += jac[(r, j)] * jac[(r, j)];
+            }
+            colnorm *= norm2.sqrt();
+        }
+        let lu = a.lu();
+        let ratio = if colnorm > 0.0 { lu.determinant().abs() / colnorm } else { 0.0 };
+        if !(ratio > SINGULAR_RATIO) {
+            return Err(IkError::Singular { conditioning: ratio });
+        }
+        Ok(Self { lu, active, m })
+    }
+
+    /// Joint vector x (full chain, zeros at locked joints) with J_task·x = rhs.
+    pub fn solve(&self, rhs: &Vec6) -> JVec {
+        let mut b = Vec6::zeros();
+        b.rows_mut(0, self.m).copy_from(&rhs.rows(0, self.m));
+        let x = self.lu.solve(&b).expect("checked non-singular");
+        let mut q = JVec::zeros();
+        for c in 0..self.m {
+            q[self.active[c]] = x[c];
+        }
+        q
+    }
+}
+
+/// Options of the Newton iteration.
+#[derive(Clone, Debug)]
+pub struct IkOptions {
+    /// Converged when the task error is below this [m, rad]. Default 1e-12.
+    pub tolerance: f64,
+    /// Iteration cap. Default 100.
+    pub max_iterations: usize,
+    /// Largest joint step per iteration [rad]; keeps far starts from jumping branches. Default 0.3.
+    pub max_step: f64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        Self { tolerance: 1e-12, max_iterations: 100, max_step: 0.3 }
+    }
+}
+
+/// Solves for the configuration reaching `target`, starting from `start` (full chain).
+/// Newton steps where the Jacobian is well-conditioned, damped least squares elsewhere;
+/// the result is checked against the joint limits.
+pub fn solve(robot: &Robot, target: &Target, start: &JVec, opt: &IkOptions) -> Result<JVec, IkError> {
+    let m = target.dim();
+    let act = robot.active_joints();
+    if act.len() != m {
+        return Err(IkError::Dimension { active: act.len(), task: m });
+    }
+    let mut q = *start;
+    let mut residual = f64::INFINITY;
+    for it in 0..opt.max_iterations {
+        let f = forward(robot, &q);
+        let e = target.error(&f);
+        residual = e.rows(0, m).norm();
+        if residual < opt.tolerance {
+            check_limits(robot, &q)?;
+            // One last conditioning check at the solution itself.
+            TaskSolve::new(robot, &jacobian(robot, &f), m)?;
+            return Ok(q);
+        }
+        let jac = jacobian(robot, &f);
+        let dq = match TaskSolve::new(robot, &jac, m) {
+            Ok(ts) => ts.solve(&e),
+            Err(_) => damped_step(&jac, &act, m, &e),
+        };
+        let big = dq.amax();
+        let scale = if big > opt.max_step { opt.max_step / big } else { 1.0 };
+        q += dq * scale;
+        if it + 1 == opt.max_iterations {
+            break;
+        }
+    }
+    Err(IkError::NoConvergence { residual, iterations: opt.max_iterations })
+}
+
+/// Damped least squares: Δq = Jᵀ(JJᵀ + λ²I)⁻¹e, for steps near singularities.
+fn damped_step(jac: &Jacobian, act: &[usize], m: usize, e: &Vec6) -> JVec {
+    const LAMBDA2: f64 = 1e-4;
+    let mut jj = Mat6::identity();
+    for r in 0..m {
+        for c in 0..m {
+            jj[(r, c)] = act.iter().map(|&j| jac[(r, j)] * jac[(c, j)]).sum::<f64>() + if r == c { LAMBDA2 } else { 0.0 };
+        }
+    }
+    let mut b = Vec6::zeros();
+    b.rows_mut(0, m).copy_from(&e.rows(0, m));
+    let y = jj.lu().solve(&b).unwrap_or_else(Vec6::zeros);
+    let mut dq = JVec::zeros();
+    for &j in act {
+        dq[j] = (0..m).map(|r| jac[(r, j)] * y[r]).sum();
+    }
+    dq
+}
+
+/// Error naming the first moving joint outside its limits.
+pub fn check_limits(robot: &Robot, q: &JVec) -> Result<(), IkError> {
+    for (j, l) in robot.links.iter().enumerate() {
+        if l.locked.is_none() && !(q[j] >= l.q_min && q[j] <= l.q_max) {
+            return Err(IkError::JointLimit {
+                joint: j + 1,
+                value_deg: q[j].to_degrees(),
+                min_deg: l.q_min.to_degrees(),
+                max_deg: l.q_max.to_degrees(),
+            });
+        }
+    }
+    Ok(())
+}

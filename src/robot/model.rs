@@ -1,0 +1,176 @@
+//! The constant description of a serial arm: DH chain, inertia, actuators, limits.
+//! Nothing here changes while planning (Pinocchio's "model"); buffers live in the algorithms.
+
+use crate::math::{JVec, MAX_JOINTS, Mat3, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// One revolute joint and the link it moves, in standard Denavit–Hartenberg form:
+/// frame i = frame i−1 · Rz(q_i + offset) · Tz(d) · Tx(a) · Rx(alpha).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Link {
+    /// DH offset along the previous z axis [m].
+    pub d: f64,
+    /// DH length along the new x axis [m].
+    pub a: f64,
+    /// DH twist about the new x axis [rad].
+    pub alpha: f64,
+    /// Added to q before building the frame [rad] (0 for the PUMA 560 table).
+    pub offset: f64,
+    /// Joint position limits [rad].
+    pub q_min: f64,
+    pub q_max: f64,
+    /// Link mass [kg].
+    pub mass: f64,
+    /// Centre of mass in this link's frame [m].
+    pub com: Vec3,
+    /// Inertia about the centre of mass, axes of this link's frame [kg m²].
+    pub inertia: Mat3,
+    /// Motor rotor inertia [kg m²], reflected to the joint as `jm·gear²`.
+    pub jm: f64,
+    /// Gear ratio (motor turns per joint turn; the sign only encodes direction).
+    pub gear: f64,
+    /// Viscous friction at the motor [N m s/rad]; joint side `viscous·gear²·q̇`.
+    pub viscous: f64,
+    /// Coulomb friction at the motor for positive / negative motor speed [N m]
+    /// (`coulomb_pos > 0 > coulomb_neg`); joint side `|gear|·coulomb`.
+    pub coulomb_pos: f64,
+    pub coulomb_neg: f64,
+    /// Symmetric joint torque limit [N m]; `f64::INFINITY` for none.
+    pub torque_limit: f64,
+    /// `Some(q)`: the joint is locked at q and its link rides on the previous one.
+    pub locked: Option<f64>,
+}
+
+impl Link {
+    /// Reflected motor inertia Jm·G² [kg m²].
+    pub fn armature(&self) -> f64 {
+        self.jm * self.gear * self.gear
+    }
+
+    /// Joint-side friction torque at joint velocity `qd` (opposes the motion).
+    pub fn friction(&self, qd: f64) -> f64 {
+        self.viscous * self.gear * self.gear * qd + self.coulomb(qd)
+    }
+
+    /// Joint-side Coulomb torque for the sign of `qd`; zero at rest.
+    pub fn coulomb(&self, qd: f64) -> f64 {
+        if qd > 0.0 {
+            self.gear.abs() * self.coulomb_pos
+        } else if qd < 0.0 {
+            self.gear.abs() * self.coulomb_neg
+        } else {
+            0.0
+        }
+    }
+}
+
+/// A serial chain of revolute joints placed in the world.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Robot {
+    pub name: String,
+    pub links: Vec<Link>,
+    /// Base frame in the world: position [m] and rotation.
+    pub base_position: Vec3,
+    pub base_rotation: Mat3,
+    /// Tool frame relative to the last link frame.
+    pub tool_position: Vec3,
+    pub tool_rotation: Mat3,
+}
+
+/// Why a robot description is unusable.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ModelError {
+    #[error("robot '{0}' has no joints")]
+    Empty(String),
+    #[error("robot '{name}' has {n} joints; at most {MAX_JOINTS} are supported")]
+    TooManyJoints { name: String, n: usize },
+    #[error("robot '{name}', joint {joint}: {what}")]
+    BadJoint { name: String, joint: usize, what: String },
+}
+
+impl Robot {
+    /// Checks sizes, signs and finiteness; a robot that passes can be planned with.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let n = self.links.len();
+        if n == 0 {
+            return Err(ModelError::Empty(self.name.clone()));
+        }
+        if n > MAX_JOINTS {
+            return Err(ModelError::TooManyJoints { name: self.name.clone(), n });
+        }
+        for (j, l) in self.links.iter().enumerate() {
+            let bad = |what: &str| ModelError::BadJoint { name: self.name.clone(), joint: j + 1, what: what.into() };
+            let finite = [l.d, l.a, l.alpha, l.offset, l.mass, l.jm, l.gear, l.viscous, l.coulomb_pos, l.coulomb_neg]
+                .iter()
+                .all(|v| v.is_finite())
+                && l.com.iter().all(|v| v.is_finite())
+                && l.inertia.iter().all(|v| v.is_finite());
+            if !finite {
+                return Err(bad("a parameter is NaN or infinite"));
+            }
+            if l.mass < 0.0 || l.jm < 0.0 || l.viscous < 0.0 {
+                return Err(bad("mass, rotor inertia and viscous friction must be ≥ 0"));
+            }
+            if l.coulomb_pos < 0.0 || l.coulomb_neg > 0.0 {
+                return Err(bad("Coulomb friction needs coulomb_pos ≥ 0 ≥ coulomb_neg"));
+            }
+            if !(l.q_min <= l.q_max) {
+                return Err(bad("q_min must not exceed q_max"));
+            }
+            if !(l.torque_limit > 0.0) {
+                return Err(bad("torque limit must be > 0"));
+            }
+            if (l.inertia - l.inertia.transpose()).abs().max() > 1e-12
+                || l.inertia.symmetric_eigenvalues().min() < -1e-12
+            {
+                return Err(bad("inertia must be symmetric positive semi-definite"));
+            }
+            if let Some(q) = l.locked {
+                if !q.is_finite() {
+                    return Err(bad("locked position is not finite"));
+                }
+            }
+        }
+        if self.active_joints().is_empty() {
+            return Err(bad_all(&self.name));
+        }
+        Ok(())
+    }
+
+    pub fn dof(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Indices (0-based) of the joints that move.
+    pub fn active_joints(&self) -> Vec<usize> {
+        (0..self.links.len()).filter(|&j| self.links[j].locked.is_none()).collect()
+    }
+
+    /// Full chain configuration from the active joints' values (locked ones filled in).
+    pub fn expand(&self, active: &[f64]) -> JVec {
+        let mut q = JVec::zeros();
+        let mut k = 0;
+        for (j, l) in self.links.iter().enumerate() {
+            q[j] = match l.locked {
+                Some(v) => v,
+                None => {
+                    let v = active[k];
+                    k += 1;
+                    v
+                }
+            };
+        }
+        q
+    }
+
+    /// Place the base in the world.
+    pub fn with_base(mut self, position: Vec3, rotation: Mat3) -> Self {
+        self.base_position = position;
+        self.base_rotation = rotation;
+        self
+    }
+}
+
+fn bad_all(name: &str) -> ModelError {
+    ModelError::BadJoint { name: name.into(), joint: 0, what: "every joint is locked".into() }
+}

@@ -1,0 +1,342 @@
+//! A cooperative task and its path dynamics: each arm's joint path q(s), q'(s), q''(s)
+//! (paper eqs. 5–9), the object wrench F_o = F_o1·s̈ + F_o2·ṡ² + F_o3 (eq. 12), its
+//! split between the arms (eqs. 13–16) and every joint torque as
+//! a·s̈ + b·ṡ² + c + d·ṡ (eqs. 17–18), sampled on a grid of s.
+
+use super::grasp::{Grasp, GraspMap};
+use super::object::Object;
+use super::path::{ObjectPath, PathPoint};
+use crate::math::{JVec, Vec3, Vec6};
+use crate::robot::dynamics::{friction, mass_geometry, rnea};
+use crate::robot::ik::{self, IkError, IkOptions, Target, TaskSolve};
+use crate::robot::kinematics::{forward, jacobian, velocity_product};
+use crate::robot::{ModelError, Robot};
+use crate::topp::Constraints;
+use std::sync::Arc;
+
+/// One arm of the task: the robot (placed by its base pose), its IK seed and its grasp.
+#[derive(Clone, Debug)]
+pub struct Arm {
+    pub robot: Robot,
+    /// Initial guess for the inverse kinematics at s_start, full chain [rad].
+    pub seed: JVec,
+    pub grasp: Grasp,
+}
+
+/// Everything that defines a planning problem.
+#[derive(Clone)]
+pub struct Task {
+    pub name: String,
+    pub arms: Vec<Arm>,
+    pub object: Object,
+    pub path: Arc<dyn ObjectPath>,
+    pub s_start: f64,
+    pub s_end: f64,
+    /// Boundary path speeds ṡ [1/s] (0 for rest to rest).
+    pub sd_start: f64,
+    pub sd_end: f64,
+    /// Viscous and Coulomb joint friction on or off.
+    pub friction: bool,
+    /// World gravity [m/s²].
+    pub gravity: Vec3,
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TaskError {
+    #[error("the task has no arms")]
+    NoArms,
+    #[error("arm {arm}: {source}")]
+    Model { arm: usize, source: ModelError },
+    #[error("arm {arm}: {what}")]
+    Arm { arm: usize, what: String },
+    #[error("arm {arm} at s = {s:.6}: {source}")]
+    Ik { arm: usize, s: f64, source: IkError },
+    #[error("arm {arm} at s = {s:.6}: the joint path jumps by {jump:.3} rad between grid points (a singularity or a change of IK branch)")]
+    Jump { arm: usize, s: f64, jump: f64 },
+    #[error("at s = {s:.6} the object needs a wrench the grasps cannot apply (residual {residual:.3e})")]
+    Ungraspable { s: f64, residual: f64 },
+    #[error("the path is not finite at s = {s}")]
+    BadPath { s: f64 },
+    #[error("the s range [{start}, {end}] is empty")]
+    EmptyRange { start: f64, end: f64 },
+    #[error("invalid task: {0}")]
+    Invalid(String),
+}
+
+/// Which arm and joint a constraint row belongs to.
+#[derive(Clone, Debug, serde::Serialize, PartialEq)]
+pub struct ConstraintLabel {
+    /// 1-based arm number.
+    pub arm: usize,
+    /// 1-based joint number in the arm's chain.
+    pub joint: usize,
+    pub limit: f64,
+}
+
+impl std::fmt::Display for ConstraintLabel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "arm {} joint {}", self.arm, self.joint)
+    }
+}
+
+/// One arm's joint path at the grid nodes (full chain vectors).
+#[derive(Clone, Debug, Default)]
+pub struct JointPath {
+    pub q: Vec<JVec>,
+    /// dq/ds, d²q/ds².
+    pub dq: Vec<JVec>,
+    pub ddq: Vec<JVec>,
+}
+
+/// The task sampled on the grid: what the solver needs and what the plan reports.
+#[derive(Clone, Debug)]
+pub struct PathDynamics {
+    pub s: Vec<f64>,
+    pub joints: Vec<JointPath>,
+    pub labels: Vec<ConstraintLabel>,
+    pub constraints: Constraints,
+    /// Per arm, per node: wrench coefficients (w1, w2, w3) so that the wrench the arm
+    /// applies at its grasp is w1·s̈ + w2·ṡ² + w3 (world frame; force, then moment).
+    pub grasp_wrench: Vec<Vec<[Vec6; 3]>>,
+}
+
+/// Motion and torque of one arm at one instant (full chain vectors).
+#[derive(Clone, Debug)]
+pub struct ArmState {
+    pub q: JVec,
+    pub qd: JVec,
+    pub qdd: JVec,
+    pub tau: JVec,
+}
+
+/// Target, and task-space first and second derivatives in s, of one arm's tool.
+struct ArmTarget {
+    target: Target,
+    dx: Vec6,
+    ddx: Vec6,
+}
+
+fn arm_target(grasp: &Grasp, p: &PathPoint) -> ArmTarget {
+    let r = p.rot * grasp.position();
+    let pos = p.pos + r;
+    let dpos = p.dpos + p.omega.cross(&r);
+    let ddpos = p.ddpos + p.domega.cross(&r) + p.omega.cross(&p.omega.cross(&r));
+    let mut dx = Vec6::zeros();
+    let mut ddx = Vec6::zeros();
+    dx.fixed_rows_mut::<3>(0).copy_from(&dpos);
+    ddx.fixed_rows_mut::<3>(0).copy_from(&ddpos);
+    let target = match grasp {
+        Grasp::Point(_) => Target::Point(pos),
+        Grasp::Rigid(_, r_oi) => {
+            dx.fixed_rows_mut::<3>(3).copy_from(&p.omega);
+            ddx.fixed_rows_mut::<3>(3).copy_from(&p.domega);
+            Target::Pose(pos, p.rot * r_oi)
+        }
+    };
+    ArmTarget { target, dx, ddx }
+}
+
+fn wrench(lin: Vec3, ang: Vec3) -> Vec6 {
+    let mut w = Vec6::zeros();
+    w.fixed_rows_mut::<3>(0).copy_from(&lin);
+    w.fixed_rows_mut::<3>(3).copy_from(&ang);
+    w
+}
+
+impl Task {
+    /// Checks the description before any planning.
+    pub fn validate(&self) -> Result<(), TaskError> {
+        if self.arms.is_empty() {
+            return Err(TaskError::NoArms);
+        }
+        if !(self.s_end > self.s_start) {
+            return Err(TaskError::EmptyRange { start: self.s_start, end: self.s_end });
+        }
+        if !(self.object.mass >= 0.0 && self.object.mass.is_finite()) {
+            return Err(TaskError::Invalid(format!("object mass {} must be finite and ≥ 0", self.object.mass)));
+        }
+        let i = &self.object.inertia;
+        if !i.iter().all(|v| v.is_finite()) || (i - i.transpose()).abs().max() > 1e-12 || i.symmetric_eigenvalues().min() < -1e-12 {
+            return Err(TaskError::Invalid("object inertia must be finite, symmetric and positive semi-definite".into()));
+        }
+        for v in [self.sd_start, self.sd_end] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(TaskError::Invalid(format!("boundary speed ṡ = {v} must be finite and ≥ 0")));
+            }
+        }
+        if !self.gravity.iter().all(|v| v.is_finite()) {
+            return Err(TaskError::Invalid("gravity must be finite".into()));
+        }
+        for (k, arm) in self.arms.iter().enumerate() {
+            arm.robot.validate().map_err(|source| TaskError::Model { arm: k + 1, source })?;
+            let active = arm.robot.active_joints().len();
+            if active != arm.grasp.dim() {
+                return Err(TaskError::Arm {
+                    arm: k + 1,
+                    what: format!(
+                        "{} moving joints cannot hold a {} grasp ({} task coordinates); \
+                         a point grasp needs 3 moving joints, a rigid grasp 6",
+                        active,
+                        if arm.grasp.dim() == 3 { "point" } else { "rigid" },
+                        arm.grasp.dim()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Constraint labels, arm-major, moving joints in chain order.
+    pub fn labels(&self) -> Vec<ConstraintLabel> {
+        let mut v = Vec::new();
+        for (k, arm) in self.arms.iter().enumerate() {
+            for j in arm.robot.active_joints() {
+                v.push(ConstraintLabel { arm: k + 1, joint: j + 1, limit: arm.robot.links[j].torque_limit });
+            }
+        }
+        v
+    }
+
+    /// Samples the path dynamics at `intervals + 1` equally spaced s.
+    pub fn sample(&self, intervals: usize) -> Result<PathDynamics, TaskError> {
+        self.validate()?;
+        if intervals < 2 {
+            return Err(TaskError::Invalid(format!("the grid needs at least 2 intervals, got {intervals}")));
+        }
+        let h = (self.s_end - self.s_start) / intervals as f64;
+        let s: Vec<f64> = (0..=intervals).map(|i| if i == intervals { self.s_end } else { self.s_start + h * i as f64 }).collect();
+        let labels = self.labels();
+        let hi: Vec<f64> = labels.iter().map(|l| l.limit).collect();
+        let lo: Vec<f64> = hi.iter().map(|v| -v).collect();
+        let k = labels.len();
+        let mut cons = Constraints::new(s.clone(), lo, hi);
+        let na = self.arms.len();
+        let mut joints = vec![JointPath::default(); na];
+        let mut grasp_wrench = vec![Vec::with_capacity(s.len()); na];
+        let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
+        let ik_opt = IkOptions::default();
+        let mut w1 = vec![Vec6::zeros(); na];
+        let mut w2 = vec![Vec6::zeros(); na];
+        let mut w3 = vec![Vec6::zeros(); na];
+        let m = self.object.mass;
+        for (i, &si) in s.iter().enumerate() {
+            let p = self.path.eval(si);
+            let finite = [p.pos, p.dpos, p.ddpos, p.omega, p.domega].iter().all(|v| v.iter().all(|x| x.is_finite()))
+                && p.rot.iter().all(|x| x.is_finite());
+            if !finite {
+                return Err(TaskError::BadPath { s: si });
+            }
+            // Object wrench coefficients (eq. 12, corrected), inertia in world axes.
+            let d_w = p.rot * self.object.inertia * p.rot.transpose();
+            let f1 = wrench(p.dpos * m, d_w * p.omega);
+            let f2 = wrench(p.ddpos * m, d_w * p.domega + p.omega.cross(&(d_w * p.omega)));
+            let f3 = wrench(-self.gravity * m, Vec3::zeros());
+            for (f, w) in [(&f1, &mut w1), (&f2, &mut w2), (&f3, &mut w3)] {
+                let miss = gmap.distribute(&p.rot, f, w);
+                let scale = 1.0 + f.norm();
+                if miss.norm() > 1e-9 * scale {
+                    return Err(TaskError::Ungraspable { s: si, residual: miss.norm() });
+                }
+            }
+            let mut row = 0;
+            for (a, arm) in self.arms.iter().enumerate() {
+                let robot = &arm.robot;
+                let tg = arm_target(&arm.grasp, &p);
+                let jp = &mut joints[a];
+                let start = if i == 0 {
+                    arm.seed
+                } else {
+                    let hs = si - s[i - 1];
+                    jp.q[i - 1] + jp.dq[i - 1] * hs + jp.ddq[i - 1] * (0.5 * hs * hs)
+                };
+                let q = ik::solve(robot, &tg.target, &start, &ik_opt).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
+                if i > 0 {
+                    let jump = (q - start).amax();
+                    let step = (q - jp.q[i - 1]).amax();
+                    if jump > 0.05 + 0.5 * step {
+                        return Err(TaskError::Jump { arm: a + 1, s: si, jump });
+                    }
+                }
+                let fr = forward(robot, &q);
+                let jac = jacobian(robot, &fr);
+                let ts = TaskSolve::new(robot, &jac, tg.target.dim()).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
+                let dq = ts.solve(&tg.dx);
+                let (bl, ba) = velocity_product(&fr, &dq);
+                let ddq = ts.solve(&(tg.ddx - wrench(bl, ba)));
+                let geo = mass_geometry(robot, &fr);
+                let zero = JVec::zeros();
+                let ta = rnea(robot, &fr, &geo, &zero, &dq, &Vec3::zeros());
+                let tb = rnea(robot, &fr, &geo, &dq, &ddq, &Vec3::zeros());
+                let tc = rnea(robot, &fr, &geo, &zero, &zero, &self.gravity);
+                for j in robot.active_joints() {
+                    let col = jac.column(j);
+                    let idx = i * k + row;
+                    cons.a[idx] = ta[j] + col.dot(&w1[a]);
+                    cons.b[idx] = tb[j] + col.dot(&w2[a]);
+                    cons.c[idx] = tc[j] + col.dot(&w3[a]);
+                    if self.friction {
+                        let l = &robot.links[j];
+                        cons.d[idx] = l.viscous * l.gear * l.gear * dq[j];
+                        // Coulomb for ṡ > 0 (sign of q̇ = sign of q'); at the rest ends
+                        // this is the ṡ → 0⁺ limit, the conservative side of static friction.
+                        cons.c[idx] += l.coulomb(dq[j]);
+                    }
+                    row += 1;
+                }
+                jp.q.push(q);
+                jp.dq.push(dq);
+                jp.ddq.push(ddq);
+                grasp_wrench[a].push([w1[a], w2[a], w3[a]]);
+            }
+        }
+        Ok(PathDynamics { s, joints, labels, constraints: cons, grasp_wrench })
+    }
+
+    /// Re-evaluates every arm's motion and torque at (s, ṡ, s̈) from first principles:
+    /// inverse kinematics (started from `guess`), joint rates through the Jacobian,
+    /// one full Newton–Euler pass with the actual velocities, friction with the actual
+    /// signs, and the object's actual wrench split by W⁺. It shares no coefficient
+    /// with [`Task::sample`], so it checks the a·s̈ + b·ṡ² + c decomposition.
+    pub fn evaluate(&self, s: f64, sd: f64, sdd: f64, guess: &[JVec]) -> Result<Vec<ArmState>, TaskError> {
+        let p = self.path.eval(s);
+        let r = p.rot;
+        let d_w = r * self.object.inertia * r.transpose();
+        let acc_o = p.dpos * sdd + p.ddpos * sd * sd;
+        let w = p.omega * sd;
+        let wd = p.omega * sdd + p.domega * sd * sd;
+        let f_o = wrench((acc_o - self.gravity) * self.object.mass, d_w * wd + w.cross(&(d_w * w)));
+        let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
+        let mut shares = vec![Vec6::zeros(); self.arms.len()];
+        gmap.distribute(&r, &f_o, &mut shares);
+        let mut out = Vec::with_capacity(self.arms.len());
+        for (a, arm) in self.arms.iter().enumerate() {
+            let robot = &arm.robot;
+            let rel = r * arm.grasp.position();
+            let pos = p.pos + rel;
+            let vel = p.dpos * sd + w.cross(&rel);
+            let acc = acc_o + wd.cross(&rel) + w.cross(&w.cross(&rel));
+            let (target, xd, xdd) = match arm.grasp {
+                Grasp::Point(_) => (Target::Point(pos), wrench(vel, Vec3::zeros()), wrench(acc, Vec3::zeros())),
+                Grasp::Rigid(_, r_oi) => (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd)),
+            };
+            let err = |source| TaskError::Ik { arm: a + 1, s, source };
+            let q = ik::solve(robot, &target, &guess[a], &IkOptions::default()).map_err(err)?;
+            let fr = forward(robot, &q);
+            let jac = jacobian(robot, &fr);
+            let ts = TaskSolve::new(robot, &jac, target.dim()).map_err(err)?;
+            let qd = ts.solve(&xd);
+            let (bl, ba) = velocity_product(&fr, &qd);
+            let qdd = ts.solve(&(xdd - wrench(bl, ba)));
+            let geo = mass_geometry(robot, &fr);
+            let mut tau = rnea(robot, &fr, &geo, &qd, &qdd, &self.gravity);
+            if self.friction {
+                tau += friction(robot, &qd);
+            }
+            for j in robot.active_joints() {
+                tau[j] += jac.column(j).dot(&shares[a]);
+            }
+            out.push(ArmState { q, qd, qdd, tau });
+        }
+        Ok(out)
+    }
+}

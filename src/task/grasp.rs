@@ -1,0 +1,110 @@
+//! Grasps and the grasp map W (paper eqs. 13–15, corrected in PROBLEM.md).
+//!
+//! F_o = W·F with F = [f_1; (n_1); f_2; (n_2); …] the wrenches the arms apply at their
+//! grasp points and W's block for arm i = [I; S(r_i)] (force) and [0; I] (moment, rigid
+//! grasps only), r_i = Rot·P_oi. The reference split is the minimum-norm F = W⁺·F_o.
+
+use crate::math::{Mat3, Vec3, Vec6, skew};
+use nalgebra::{DMatrix, DVector};
+
+/// How an arm holds the object; positions and rotations in the object frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Grasp {
+    /// Holds a point: can push with a force, no moment (3 task coordinates).
+    Point(Vec3),
+    /// Holds rigidly with the tool frame at this pose: force and moment (6).
+    Rigid(Vec3, Mat3),
+}
+
+impl Grasp {
+    pub fn position(&self) -> Vec3 {
+        match self {
+            Grasp::Point(p) | Grasp::Rigid(p, _) => *p,
+        }
+    }
+
+    /// Number of wrench components the arm applies (3 or 6).
+    pub fn dim(&self) -> usize {
+        match self {
+            Grasp::Point(_) => 3,
+            Grasp::Rigid(..) => 6,
+        }
+    }
+}
+
+/// W in the object frame and its pseudo-inverse. Since r_i = Rot·P_oi,
+/// W(s) = T·W_o·Uᵀ with T, U block-diagonal copies of Rot, hence W⁺(s) = U·W_o⁺·Tᵀ:
+/// one SVD for the whole path.
+#[derive(Clone, Debug)]
+pub struct GraspMap {
+    grasps: Vec<Grasp>,
+    w: DMatrix<f64>,
+    w_pinv: DMatrix<f64>,
+    /// Rank of W (5 for two point grasps: no moment about the grasp line).
+    pub rank: usize,
+}
+
+impl GraspMap {
+    pub fn new(grasps: &[Grasp]) -> Self {
+        let cols: usize = grasps.iter().map(|g| g.dim()).sum();
+        let mut w = DMatrix::zeros(6, cols);
+        let mut c = 0;
+        for g in grasps {
+            w.view_mut((0, c), (3, 3)).copy_from(&Mat3::identity());
+            w.view_mut((3, c), (3, 3)).copy_from(&skew(&g.position()));
+            if g.dim() == 6 {
+                w.view_mut((3, c + 3), (3, 3)).copy_from(&Mat3::identity());
+            }
+            c += g.dim();
+        }
+        let svd = w.clone().svd(true, true);
+        let smax = svd.singular_values.max();
+        let tol = 1e-10 * smax.max(1.0);
+        let rank = svd.singular_values.iter().filter(|&&v| v > tol).count();
+        let w_pinv = svd.pseudo_inverse(tol).expect("SVD computed with U and V");
+        Self { grasps: grasps.to_vec(), w, w_pinv, rank }
+    }
+
+    /// W at orientation `rot` (world frame).
+    pub fn matrix(&self, rot: &Mat3) -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(6, self.w.ncols());
+        let mut c = 0;
+        for g in &self.grasps {
+            let r = rot * g.position();
+            m.view_mut((0, c), (3, 3)).copy_from(&Mat3::identity());
+            m.view_mut((3, c), (3, 3)).copy_from(&skew(&r));
+            if g.dim() == 6 {
+                m.view_mut((3, c + 3), (3, 3)).copy_from(&Mat3::identity());
+            }
+            c += g.dim();
+        }
+        m
+    }
+
+    /// Minimum-norm split of the object wrench `f_o` (world frame, about the centre of
+    /// mass) into one wrench per arm (force, then moment; moment zero for point grasps),
+    /// and the part of f_o the grasps cannot produce (zero when W·W⁺·f_o = f_o).
+    pub fn distribute(&self, rot: &Mat3, f_o: &Vec6, out: &mut [Vec6]) -> Vec6 {
+        let rt = rot.transpose();
+        let mut local = DVector::zeros(6);
+        local.rows_mut(0, 3).copy_from(&(rt * f_o.fixed_rows::<3>(0)));
+        local.rows_mut(3, 3).copy_from(&(rt * f_o.fixed_rows::<3>(3)));
+        let f = &self.w_pinv * &local;
+        let back = &self.w * &f - &local;
+        let mut c = 0;
+        for (g, o) in self.grasps.iter().zip(out.iter_mut()) {
+            *o = Vec6::zeros();
+            let force = rot * Vec3::new(f[c], f[c + 1], f[c + 2]);
+            o.fixed_rows_mut::<3>(0).copy_from(&force);
+            if g.dim() == 6 {
+                let m = rot * Vec3::new(f[c + 3], f[c + 4], f[c + 5]);
+                o.fixed_rows_mut::<3>(3).copy_from(&m);
+            }
+            c += g.dim();
+        }
+        let mut miss = Vec6::zeros();
+        miss.fixed_rows_mut::<3>(0).copy_from(&(rot * back.fixed_rows::<3>(0)));
+        miss.fixed_rows_mut::<3>(3).copy_from(&(rot * back.fixed_rows::<3>(3)));
+        miss
+    }
+}

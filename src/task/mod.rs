@@ -1,0 +1,13 @@
+//! The cooperative task: object, path, grasps and load sharing, turned into the
+//! solver's constraint coefficients.
+
+mod cooperative;
+pub mod grasp;
+mod object;
+pub mod path;
+pub mod reference;
+
+pub use cooperative::{Arm, ArmState, ConstraintLabel, JointPath, PathDynamics, Task, TaskError};
+pub use grasp::{Grasp, GraspMap};
+pub use object::Object;
+pub use path::{ObjectPath, PathPoint};

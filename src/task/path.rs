@@ -1,0 +1,65 @@
+//! The object's path X_o(s) (paper eq. 1) with exact first and second derivatives.
+
+use crate::math::{Mat3, Vec3, rot_z};
+use std::f64::consts::PI;
+
+/// Pose of the object frame at one s, with derivatives in s (world frame).
+#[derive(Clone, Copy, Debug)]
+pub struct PathPoint {
+    /// P_o(s), dP_o/ds, d²P_o/ds² [m].
+    pub pos: Vec3,
+    pub dpos: Vec3,
+    pub ddpos: Vec3,
+    /// Rot(s): object orientation in the world.
+    pub rot: Mat3,
+    /// ω'(s): angular velocity per unit ṡ, dRot/ds = S(ω')·Rot [rad].
+    pub omega: Vec3,
+    /// dω'/ds [rad].
+    pub domega: Vec3,
+}
+
+/// A path of the object frame over s ∈ [s_start, s_end].
+pub trait ObjectPath: Send + Sync {
+    fn eval(&self, s: f64) -> PathPoint;
+}
+
+/// Paper eq. 28 as fixed by PROBLEM.md:
+/// P_o(s) = (0.11 s + 0.22, 0.33 sin(πs/3) + 0.22, 0.22), Rot(s) = Rz(πs/6).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PaperPath;
+
+impl ObjectPath for PaperPath {
+    fn eval(&self, s: f64) -> PathPoint {
+        let w = PI / 3.0;
+        let (sn, cs) = (w * s).sin_cos();
+        PathPoint {
+            pos: Vec3::new(0.11 * s + 0.22, 0.33 * sn + 0.22, 0.22),
+            dpos: Vec3::new(0.11, 0.33 * w * cs, 0.0),
+            ddpos: Vec3::new(0.0, -0.33 * w * w * sn, 0.0),
+            rot: rot_z(PI * s / 6.0),
+            omega: Vec3::new(0.0, 0.0, PI / 6.0),
+            domega: Vec3::zeros(),
+        }
+    }
+}
+
+/// A path given by a closure (tests, and the scripting layer).
+pub struct FnPath<F: Fn(f64) -> PathPoint + Send + Sync>(pub F);
+
+impl<F: Fn(f64) -> PathPoint + Send + Sync> ObjectPath for FnPath<F> {
+    fn eval(&self, s: f64) -> PathPoint {
+        (self.0)(s)
+    }
+}
+
+/// A straight line from `a` to `b` over s ∈ [0, 1] with constant orientation.
+pub fn line(a: Vec3, b: Vec3, rot: Mat3) -> impl ObjectPath {
+    FnPath(move |s| PathPoint {
+        pos: a + (b - a) * s,
+        dpos: b - a,
+        ddpos: Vec3::zeros(),
+        rot,
+        omega: Vec3::zeros(),
+        domega: Vec3::zeros(),
+    })
+}

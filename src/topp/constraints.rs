@@ -1,0 +1,143 @@
+//! The one constraint form every solver sees, sampled on a grid of s:
+//!
+//! ```text
+//!   lo_k ≤ a_k(s)·s̈ + b_k(s)·ṡ² + c_k(s) + d_k(s)·ṡ ≤ hi_k      (k = 0..K)
+//! ```
+//!
+//! (paper eqs. 18–20: a = M̂, b = Q̂, c = Ĝ, d = R). With x = ṡ² and u = s̈ each
+//! constraint bounds u for a given x; the solvers know nothing of robots.
+
+use super::ToppError;
+
+/// Constraint coefficients at the grid points `s[0] < s[1] < … < s[N]`.
+/// Coefficient arrays are node-major: `a[i * k + j]` is constraint j at node i.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Constraints {
+    pub s: Vec<f64>,
+    pub k: usize,
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub c: Vec<f64>,
+    pub d: Vec<f64>,
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+}
+
+/// Coefficients of all K constraints at one value of s.
+#[derive(Clone, Copy, Debug)]
+pub struct View<'a> {
+    pub a: &'a [f64],
+    pub b: &'a [f64],
+    pub c: &'a [f64],
+    pub d: &'a [f64],
+}
+
+/// Owned coefficients at one s (interpolated between nodes).
+#[derive(Clone, Debug, Default)]
+pub struct Point {
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub c: Vec<f64>,
+    pub d: Vec<f64>,
+}
+
+impl Point {
+    pub fn view(&self) -> View<'_> {
+        View { a: &self.a, b: &self.b, c: &self.c, d: &self.d }
+    }
+}
+
+impl Constraints {
+    pub fn new(s: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>) -> Self {
+        let k = lo.len();
+        let n = s.len() * k;
+        Self { s, k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo, hi }
+    }
+
+    /// Number of grid points N + 1.
+    pub fn nodes(&self) -> usize {
+        self.s.len()
+    }
+
+    pub fn node(&self, i: usize) -> View<'_> {
+        let r = i * self.k..(i + 1) * self.k;
+        View { a: &self.a[r.clone()], b: &self.b[r.clone()], c: &self.c[r.clone()], d: &self.d[r] }
+    }
+
+    /// Sizes, ordering and finiteness; the first bad entry is named by s.
+    pub fn validate(&self) -> Result<(), ToppError> {
+        let n = self.s.len();
+        if n < 3 {
+            return Err(ToppError::BadInput(format!("need at least 3 grid points, got {n}")));
+        }
+        if self.lo.len() != self.k || self.hi.len() != self.k {
+            return Err(ToppError::BadInput("bound vectors do not match the constraint count".into()));
+        }
+        for arr in [&self.a, &self.b, &self.c, &self.d] {
+            if arr.len() != n * self.k {
+                return Err(ToppError::BadInput("coefficient array has the wrong length".into()));
+            }
+        }
+        for w in self.s.windows(2) {
+            if !(w[1] > w[0]) {
+                return Err(ToppError::BadInput(format!("grid is not strictly increasing at s = {}", w[0])));
+            }
+        }
+        for j in 0..self.k {
+            if !(self.lo[j] <= self.hi[j]) || self.lo[j].is_nan() || self.hi[j].is_nan() {
+                return Err(ToppError::BadInput(format!("constraint {j}: bounds [{}, {}] are empty", self.lo[j], self.hi[j])));
+            }
+        }
+        for i in 0..n {
+            let v = self.node(i);
+            for j in 0..self.k {
+                if ![v.a[j], v.b[j], v.c[j], v.d[j]].iter().all(|x| x.is_finite()) {
+                    return Err(ToppError::BadInput(format!(
+                        "constraint {j} has a non-finite coefficient at s = {}",
+                        self.s[i]
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Index i of the interval [s_i, s_{i+1}] that holds `s` (clamped to the grid).
+    pub fn interval(&self, s: f64) -> usize {
+        let n = self.s.len();
+        match self.s.binary_search_by(|v| v.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less)) {
+            Ok(i) => i.min(n - 2),
+            Err(i) => i.saturating_sub(1).min(n - 2),
+        }
+    }
+
+    /// Coefficients at any s by cubic Lagrange interpolation through the four
+    /// nearest nodes (O(h⁴)); at a node it returns the node's values exactly.
+    pub fn interpolate(&self, s: f64, out: &mut Point) {
+        let n = self.s.len();
+        let i = self.interval(s);
+        let i0 = if n < 4 { 0 } else { i.saturating_sub(1).min(n - 4) };
+        let m = n.min(4);
+        let xs = &self.s[i0..i0 + m];
+        let mut w = [0.0; 4];
+        for p in 0..m {
+            let mut l = 1.0;
+            for q in 0..m {
+                if q != p {
+                    l *= (s - xs[q]) / (xs[p] - xs[q]);
+                }
+            }
+            w[p] = l;
+        }
+        for (dst, src) in [(&mut out.a, &self.a), (&mut out.b, &self.b), (&mut out.c, &self.c), (&mut out.d, &self.d)] {
+            dst.clear();
+            dst.resize(self.k, 0.0);
+            for p in 0..m {
+                let row = &src[(i0 + p) * self.k..(i0 + p + 1) * self.k];
+                for j in 0..self.k {
+                    dst[j] += w[p] * row[j];
+                }
+            }
+        }
+    }
+}

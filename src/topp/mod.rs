@@ -1,0 +1,29 @@
+//! Time-optimal path parameterisation on the canonical constraint form.
+//! Independent of robots: it sees coefficient arrays along s, nothing else.
+
+mod bounds;
+mod constraints;
+pub mod phase_plane;
+mod trajectory;
+
+pub use bounds::{accel_bounds, max_velocity};
+pub use constraints::{Constraints, Point, View};
+pub use phase_plane::{Curve, CurveKind, Knot, Options, Profile, SwitchKind, SwitchPoint, solve};
+pub use trajectory::{Sample, Trajectory};
+
+/// Why no time-optimal profile could be produced.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum ToppError {
+    #[error("invalid constraint data: {0}")]
+    BadInput(String),
+    #[error("infeasible even at rest at s = {s}: constraint {constraint} cannot be met with ṡ = 0")]
+    InfeasibleAtRest { s: f64, constraint: usize },
+    #[error("the boundary velocity ṡ = {sd} at s = {s} exceeds the maximum velocity curve ({sd_max})")]
+    BoundaryVelocity { s: f64, sd: f64, sd_max: f64 },
+    #[error("the path cannot be traversed: ṡ falls to zero at s = {s}")]
+    Stalled { s: f64 },
+    #[error("cannot reach the final velocity ṡ = {sd} at s = {s}")]
+    FinalVelocity { s: f64, sd: f64 },
+    #[error("no switching point found on the maximum velocity curve for s in [{from}, {to}]")]
+    NoSwitchPoint { from: f64, to: f64 },
+}

@@ -1,0 +1,538 @@
+//! The phase-plane method (Bobrow et al. 1985; the paper's steps 1–7), made robust.
+//!
+//! 1. The maximum velocity curve (MVC) at every node and interval midpoint.
+//! 2. A deceleration curve (β) backwards from the end, an acceleration curve (α)
+//!    forwards from the start; integration is classical RK4 on x = ṡ² with
+//!    dx/ds = 2u, the coefficients at midpoints interpolated to O(h⁴).
+//! 3. Where an acceleration curve hits the MVC, the next switching point is sought
+//!    on the MVC: tangent points, singular (zero-inertia) points and discontinuities
+//!    all show as a sign change of g(s) = 2·u(s, x_mvc) − x_mvc'(s) from + to −,
+//!    refined by bisection; failing that, every node of the gap is tried. A candidate
+//!    is accepted when its backward β-curve meets the profile built so far.
+//! 4. The profile is the lower envelope of all curves (each is an upper bound of
+//!    every feasible profile), with crossings located between nodes.
+
+use super::bounds::{accel_bounds, max_velocity};
+use super::constraints::{Constraints, Point, View};
+use super::ToppError;
+use serde::Serialize;
+
+/// Solver settings.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// How far (relative) a curve may rise above the MVC before it counts as hitting
+    /// it. Absorbs the O(h⁴) error of the MVC between nodes. Default 1e-7.
+    pub mvc_tolerance: f64,
+    /// Switching-point curves start this far (relative) below the MVC. Default 1e-9.
+    pub start_below: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self { mvc_tolerance: 1e-7, start_below: 1e-9 }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum CurveKind {
+    /// s̈ = α(s, ṡ): maximum acceleration.
+    Accel,
+    /// s̈ = β(s, ṡ): maximum deceleration.
+    Decel,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SwitchKind {
+    /// An acceleration and a deceleration curve cross below the MVC.
+    Intersection,
+    /// The profile touches a smooth part of the MVC.
+    Tangent,
+    /// Zero-inertia point: some a_k(s) changes sign where it bounds the MVC.
+    Singular,
+    /// The MVC jumps.
+    Discontinuity,
+}
+
+impl std::fmt::Display for SwitchKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SwitchKind::Intersection => "intersection",
+            SwitchKind::Tangent => "tangent",
+            SwitchKind::Singular => "singular",
+            SwitchKind::Discontinuity => "discontinuity",
+        })
+    }
+}
+
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct SwitchPoint {
+    pub s: f64,
+    /// ṡ at the switch.
+    pub sd: f64,
+    pub kind: SwitchKind,
+}
+
+/// One integral curve in the phase plane, points in increasing s.
+#[derive(Clone, Debug, Serialize)]
+pub struct Curve {
+    pub kind: CurveKind,
+    pub s: Vec<f64>,
+    /// x = ṡ² at each point.
+    pub x: Vec<f64>,
+    /// u = s̈ of the curve's field at each point.
+    pub u: Vec<f64>,
+    /// The switching point the curve starts from, if any.
+    #[serde(skip)]
+    origin: Option<SwitchKind>,
+}
+
+impl Curve {
+    fn covers(&self, a: f64, b: f64) -> bool {
+        self.s[0] <= a && *self.s.last().unwrap() >= b
+    }
+
+    /// Cubic Hermite value at s (inside the curve's range).
+    pub fn value(&self, s: f64) -> f64 {
+        let i = match self.s.binary_search_by(|v| v.partial_cmp(&s).unwrap()) {
+            Ok(i) => return self.x[i],
+            Err(i) => i.clamp(1, self.s.len() - 1) - 1,
+        };
+        hermite(self.s[i], self.s[i + 1], self.x[i], self.x[i + 1], 2.0 * self.u[i], 2.0 * self.u[i + 1], s)
+    }
+}
+
+/// A corner of the optimal profile: x = ṡ² and s̈ on either side.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Knot {
+    pub s: f64,
+    pub x: f64,
+    pub u_left: f64,
+    pub u_right: f64,
+}
+
+/// The time-optimal ṡ(s) and what it was built from.
+#[derive(Clone, Debug, Serialize)]
+pub struct Profile {
+    pub knots: Vec<Knot>,
+    pub switches: Vec<SwitchPoint>,
+    /// Maximum velocity curve (as x = ṡ²) at the grid nodes; ∞ where unbounded.
+    pub mvc: Vec<f64>,
+    /// Every integral curve the search produced (the profile is their lower envelope).
+    pub curves: Vec<Curve>,
+}
+
+pub(crate) fn hermite(s0: f64, s1: f64, x0: f64, x1: f64, m0: f64, m1: f64, s: f64) -> f64 {
+    let h = s1 - s0;
+    let t = (s - s0) / h;
+    let (t2, t3) = (t * t, t * t * t);
+    (2.0 * t3 - 3.0 * t2 + 1.0) * x0 + (t3 - 2.0 * t2 + t) * h * m0 + (-2.0 * t3 + 3.0 * t2) * x1 + (t3 - t2) * h * m1
+}
+
+/// How an integration ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum End {
+    /// Reached the last (forward) or first (backward) node.
+    Boundary,
+    /// Rose above the MVC at this node (the point is kept, for crossing search).
+    HitMvc(usize),
+    /// Met (went above) the curves it was compared against at this node.
+    Crossed(usize),
+    /// x fell below zero past this s.
+    Stalled(f64),
+}
+
+struct Solver<'a> {
+    c: &'a Constraints,
+    /// Coefficients at interval midpoints (index i: middle of [s_i, s_{i+1}]).
+    mid: Constraints,
+    mvc: Vec<f64>,
+    opt: &'a Options,
+    scratch: Point,
+}
+
+/// Finds the time-optimal profile for `lo ≤ a·s̈ + b·ṡ² + c + d·ṡ ≤ hi` from
+/// ṡ(s_0)² = `x_start` to ṡ(s_N)² = `x_end`.
+pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result<Profile, ToppError> {
+    c.validate()?;
+    if !(x_start >= 0.0 && x_end >= 0.0 && x_start.is_finite() && x_end.is_finite()) {
+        return Err(ToppError::BadInput(format!("boundary velocities must be finite (x = {x_start}, {x_end})")));
+    }
+    let mut sv = Solver::new(c, opt)?;
+    let n = c.nodes() - 1;
+    for (i, x) in [(0, x_start), (n, x_end)] {
+        if x > sv.mvc[i] * (1.0 + opt.mvc_tolerance) {
+            return Err(ToppError::BoundaryVelocity { s: c.s[i], sd: x.sqrt(), sd_max: sv.mvc[i].sqrt() });
+        }
+    }
+    let (b_end, end) = sv.integrate(CurveKind::Decel, c.s[n], x_end, &[], None);
+    if let End::Stalled(s) = end {
+        return Err(ToppError::Stalled { s });
+    }
+    let b_first = first_valid_node(&sv, end);
+    let mut curves = vec![b_end];
+    let (mut f, mut end) = sv.integrate(CurveKind::Accel, c.s[0], x_start, &[], Some(&curves[0]));
+    loop {
+        match end {
+            End::Crossed(_) => {
+                curves.push(f);
+                break;
+            }
+            End::Boundary => {
+                let xf = *f.x.last().unwrap();
+                if xf < x_end * (1.0 - 1e-9) {
+                    return Err(ToppError::FinalVelocity { s: c.s[n], sd: x_end.sqrt() });
+                }
+                curves.push(f);
+                break;
+            }
+            End::Stalled(s) => return Err(ToppError::Stalled { s }),
+            End::HitMvc(i_hit) => {
+                curves.push(f);
+                let from = i_hit.saturating_sub(1);
+                let to = b_first.max(from + 1).min(n);
+                let mut accepted = None;
+                for (sigma, kind) in sv.candidates(from, to) {
+                    let x_sw = sv.switch_height(sigma) * (1.0 - opt.start_below);
+                    if !(x_sw.is_finite()) {
+                        continue;
+                    }
+                    let (mut b, bend) = sv.integrate(CurveKind::Decel, sigma, x_sw, &curves, None);
+                    if let End::Crossed(_) = bend {
+                        b.origin = Some(kind);
+                        accepted = Some((b, sigma, x_sw, kind));
+                        break;
+                    }
+                }
+                let Some((b, sigma, x_sw, kind)) = accepted else {
+                    return Err(ToppError::NoSwitchPoint { from: c.s[from], to: c.s[to] });
+                };
+                curves.push(b);
+                let (mut nf, nend) = sv.integrate(CurveKind::Accel, sigma, x_sw, &[], Some(&curves[0]));
+                nf.origin = Some(kind);
+                f = nf;
+                end = nend;
+            }
+        }
+    }
+    sv.envelope(curves)
+}
+
+/// First node of the end curve that lies on or under the MVC.
+fn first_valid_node(sv: &Solver, end: End) -> usize {
+    match end {
+        End::HitMvc(i) => (i + 1).min(sv.c.nodes() - 1),
+        _ => 0,
+    }
+}
+
+impl<'a> Solver<'a> {
+    fn new(c: &'a Constraints, opt: &'a Options) -> Result<Self, ToppError> {
+        let n = c.nodes();
+        let smid: Vec<f64> = c.s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+        let mut mid = Constraints::new(smid.clone(), c.lo.clone(), c.hi.clone());
+        let mut p = Point::default();
+        for (i, &s) in smid.iter().enumerate() {
+            c.interpolate(s, &mut p);
+            let r = i * c.k..(i + 1) * c.k;
+            mid.a[r.clone()].copy_from_slice(&p.a);
+            mid.b[r.clone()].copy_from_slice(&p.b);
+            mid.c[r.clone()].copy_from_slice(&p.c);
+            mid.d[r].copy_from_slice(&p.d);
+        }
+        let mut mvc = Vec::with_capacity(n);
+        for i in 0..n {
+            mvc.push(max_velocity(&c.node(i), &c.lo, &c.hi).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j })?);
+        }
+        // Midpoints must be feasible at rest too, else the grid hides an infeasible stretch.
+        for i in 0..n - 1 {
+            max_velocity(&mid.node(i), &c.lo, &c.hi).map_err(|j| ToppError::InfeasibleAtRest { s: mid.s[i], constraint: j })?;
+        }
+        Ok(Self { c, mid, mvc, opt, scratch: Point::default() })
+    }
+
+    fn field(&self, kind: CurveKind, v: &View, x: f64) -> f64 {
+        let (beta, alpha) = accel_bounds(v, &self.c.lo, &self.c.hi, x.max(0.0));
+        match kind {
+            CurveKind::Accel => alpha,
+            CurveKind::Decel => beta,
+        }
+    }
+
+    /// Field at an arbitrary s (node values exactly at nodes).
+    fn field_at(&mut self, kind: CurveKind, s: f64, x: f64) -> f64 {
+        let mut p = std::mem::take(&mut self.scratch);
+        self.c.interpolate(s, &mut p);
+        let u = self.field(kind, &p.view(), x);
+        self.scratch = p;
+        u
+    }
+
+    fn mvc_at(&mut self, s: f64) -> f64 {
+        let mut p = std::mem::take(&mut self.scratch);
+        self.c.interpolate(s, &mut p);
+        let x = max_velocity(&p.view(), &self.c.lo, &self.c.hi).unwrap_or(0.0);
+        self.scratch = p;
+        x
+    }
+
+    /// One RK4 step of dx/ds = 2u over [s0, s1] (either direction).
+    fn rk4(&self, kind: CurveKind, v0: &View, vm: &View, v1: &View, h: f64, x0: f64) -> f64 {
+        let k1 = 2.0 * self.field(kind, v0, x0);
+        let k2 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k1);
+        let k3 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k2);
+        let k4 = 2.0 * self.field(kind, v1, x0 + h * k3);
+        x0 + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    }
+
+    /// Integrates a curve from (s0, x0): Accel forwards, Decel backwards, node by node,
+    /// until it hits the MVC, reaches the end of the grid, stalls, or (forward) rises
+    /// above `target` or (backward) above the lower envelope of `against`.
+    fn integrate(&mut self, kind: CurveKind, s0: f64, x0: f64, against: &[Curve], target: Option<&Curve>) -> (Curve, End) {
+        let c = self.c;
+        let n = c.nodes() - 1;
+        let fwd = kind == CurveKind::Accel;
+        let mut s = vec![s0];
+        let mut x = vec![x0];
+        // Node index of s0, if it is one, and the next node in the direction of travel.
+        let i0 = c.interval(s0);
+        let on_node = |i: usize| (c.s[i] - s0).abs() <= 1e-14 * (1.0 + s0.abs());
+        let start_node = if on_node(i0) { Some(i0) } else if on_node(i0 + 1) { Some(i0 + 1) } else { None };
+        let mut next = match (fwd, start_node) {
+            (true, Some(i)) => i + 1,
+            (false, Some(i)) => i.wrapping_sub(1),
+            (true, None) => i0 + 1,
+            (false, None) => i0,
+        };
+        let at_boundary = |i: usize| if fwd { i > n } else { i == usize::MAX };
+        let mut end = End::Boundary;
+        let mut prev_s = s0;
+        let mut prev_node = start_node;
+        let mut xc = x0;
+        while !at_boundary(next) {
+            let s1 = c.s[next];
+            let h = s1 - prev_s;
+            let xn = match prev_node {
+                // Whole interval: node, midpoint, node.
+                Some(p) => {
+                    let m = p.min(next);
+                    self.rk4(kind, &c.node(p), &self.mid.node(m), &c.node(next), h, xc)
+                }
+                None => {
+                    let mut p0 = Point::default();
+                    let mut pm = Point::default();
+                    c.interpolate(prev_s, &mut p0);
+                    c.interpolate(0.5 * (prev_s + s1), &mut pm);
+                    self.rk4(kind, &p0.view(), &pm.view(), &c.node(next), h, xc)
+                }
+            };
+            if !(xn >= 0.0) {
+                end = End::Stalled(prev_s);
+                break;
+            }
+            s.push(s1);
+            x.push(xn);
+            let mvc = self.mvc[next];
+            if xn > mvc * (1.0 + self.opt.mvc_tolerance) + 1e-300 {
+                end = End::HitMvc(next);
+                break;
+            }
+            if let Some(t) = target {
+                if t.covers(s1, s1) && xn >= t.value(s1) {
+                    end = End::Crossed(next);
+                    break;
+                }
+            }
+            if !fwd {
+                let env = against.iter().filter(|cv| cv.covers(s1, s1)).map(|cv| cv.value(s1)).fold(f64::INFINITY, f64::min);
+                if xn >= env {
+                    end = End::Crossed(next);
+                    break;
+                }
+            }
+            xc = xn;
+            prev_s = s1;
+            prev_node = Some(next);
+            next = if fwd { next + 1 } else { next.wrapping_sub(1) };
+        }
+        if !fwd {
+            s.reverse();
+            x.reverse();
+        }
+        let mut curve = Curve { kind, s, x, u: Vec::new(), origin: None };
+        curve.u = (0..curve.s.len()).map(|i| self.field_at(kind, curve.s[i], curve.x[i])).collect();
+        (curve, end)
+    }
+
+    /// g(s) = 2·u(s, x_mvc(s)) − x_mvc'(s): positive where backward curves from the
+    /// MVC go under it, negative where forward ones do.
+    fn g(&mut self, s: f64) -> f64 {
+        let c = self.c;
+        let h = 1e-4 * (c.s[c.interval(s) + 1] - c.s[c.interval(s)]);
+        let lo = (s - h).max(c.s[0]);
+        let hi = (s + h).min(*c.s.last().unwrap());
+        let slope = (self.mvc_at(hi) - self.mvc_at(lo)) / (hi - lo);
+        let x = self.mvc_at(s);
+        let u = 0.5 * (self.field_at(CurveKind::Accel, s, x) + self.field_at(CurveKind::Decel, s, x));
+        2.0 * u - slope
+    }
+
+    /// Where to start a switching point's curves: the lowest MVC value nearby
+    /// (at a discontinuity, the lower side).
+    fn switch_height(&mut self, s: f64) -> f64 {
+        let c = self.c;
+        let i = c.interval(s);
+        let e = 1e-6 * (c.s[i + 1] - c.s[i]);
+        let lo = (s - e).max(c.s[0]);
+        let hi = (s + e).min(*c.s.last().unwrap());
+        self.mvc_at(lo).min(self.mvc_at(s)).min(self.mvc_at(hi))
+    }
+
+    /// Candidate switching points in nodes [from, to]: first the refined sign changes
+    /// of g, then every node (a slower but complete fallback).
+    fn candidates(&mut self, from: usize, to: usize) -> Vec<(f64, SwitchKind)> {
+        let c = self.c;
+        let mut out = Vec::new();
+        let node_g = |sv: &Self, i: usize| -> f64 {
+            let (l, r) = (i.saturating_sub(1), (i + 1).min(c.nodes() - 1));
+            // Slope from the midpoint MVC on either side (central, O(h²)).
+            let (xl, sl) = if i > 0 { (max_velocity(&sv.mid.node(i - 1), &c.lo, &c.hi).unwrap_or(0.0), sv.mid.s[i - 1]) } else { (sv.mvc[l], c.s[l]) };
+            let (xr, sr) = if i + 1 < c.nodes() { (max_velocity(&sv.mid.node(i), &c.lo, &c.hi).unwrap_or(0.0), sv.mid.s[i]) } else { (sv.mvc[r], c.s[r]) };
+            let x = sv.mvc[i];
+            let (beta, alpha) = accel_bounds(&c.node(i), &c.lo, &c.hi, x);
+            (alpha + beta) - (xr - xl) / (sr - sl)
+        };
+        let mut prev = node_g(self, from);
+        for i in from + 1..=to {
+            let gi = node_g(self, i);
+            if prev > 0.0 && gi <= 0.0 && self.mvc[i - 1].is_finite() && self.mvc[i].is_finite() {
+                let (mut a, mut b) = (c.s[i - 1], c.s[i]);
+                for _ in 0..40 {
+                    let m = 0.5 * (a + b);
+                    if self.g(m) > 0.0 {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                let sigma = 0.5 * (a + b);
+                out.push((sigma, self.classify(i - 1, i)));
+            }
+            prev = gi;
+        }
+        for i in from..=to {
+            out.push((c.s[i], SwitchKind::Tangent));
+        }
+        out
+    }
+
+    fn classify(&self, i: usize, j: usize) -> SwitchKind {
+        let c = self.c;
+        let (xi, xj) = (self.mvc[i], self.mvc[j]);
+        if (xi - xj).abs() > 0.1 * xi.max(xj) {
+            return SwitchKind::Discontinuity;
+        }
+        let (vi, vj) = (c.node(i), c.node(j));
+        let x = xi.min(xj);
+        for k in 0..c.k {
+            if vi.a[k] * vj.a[k] <= 0.0 {
+                // A sign change of a_k matters when constraint k is near its bound here.
+                let rest = vi.b[k] * x + vi.d[k] * x.sqrt() + vi.c[k];
+                let span = c.hi[k] - c.lo[k];
+                if (rest - c.hi[k]).abs() < 0.05 * span || (rest - c.lo[k]).abs() < 0.05 * span {
+                    return SwitchKind::Singular;
+                }
+            }
+        }
+        SwitchKind::Tangent
+    }
+
+    /// Lower envelope of all curves, with crossings between breakpoints located.
+    fn envelope(&mut self, curves: Vec<Curve>) -> Result<Profile, ToppError> {
+        let mut br: Vec<f64> = curves.iter().flat_map(|c| c.s.iter().copied()).collect();
+        br.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        br.dedup_by(|a, b| (*a - *b).abs() <= 1e-13 * (1.0 + b.abs()));
+        let argmin = |s: f64, a: f64, b: f64| -> Option<usize> {
+            curves
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.covers(a, b))
+                .map(|(i, c)| (i, c.value(s)))
+                .min_by(|p, q| p.1.partial_cmp(&q.1).unwrap())
+                .map(|p| p.0)
+        };
+        // Pieces: (s_start, s_end, curve index).
+        let mut pieces: Vec<(f64, f64, usize)> = Vec::new();
+        let mut switches = Vec::new();
+        for w in br.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let (Some(l), Some(r)) = (argmin(a, a, b), argmin(b, a, b)) else {
+                return Err(ToppError::NoSwitchPoint { from: a, to: b });
+            };
+            if l == r {
+                pieces.push((a, b, l));
+                continue;
+            }
+            // The two curves cross inside (a, b).
+            let diff = |s: f64| curves[l].value(s) - curves[r].value(s);
+            let (mut lo, mut hi) = (a, b);
+            for _ in 0..60 {
+                let m = 0.5 * (lo + hi);
+                if diff(m) <= 0.0 {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            let m = 0.5 * (lo + hi);
+            pieces.push((a, m, l));
+            pieces.push((m, b, r));
+        }
+        // Merge runs of the same curve; record where the profile changes curve.
+        let mut merged: Vec<(f64, f64, usize)> = Vec::new();
+        for p in pieces {
+            match merged.last_mut() {
+                Some(last) if last.2 == p.2 => last.1 = p.1,
+                _ => merged.push(p),
+            }
+        }
+        let mut knots = Vec::new();
+        for (idx, &(a, b, ci)) in merged.iter().enumerate() {
+            let cv = &curves[ci];
+            let mut ss: Vec<f64> = vec![a];
+            ss.extend(cv.s.iter().copied().filter(|&s| s > a && s < b));
+            ss.push(b);
+            for (j, &s) in ss.iter().enumerate() {
+                let x = cv.value(s).max(0.0);
+                let u = self.field_at(cv.kind, s, x);
+                if j == 0 && idx > 0 {
+                    // Joint with the previous piece: keep its left-hand acceleration.
+                    let k: &mut Knot = knots.last_mut().unwrap();
+                    k.u_right = u;
+                    let prev = &curves[merged[idx - 1].2];
+                    let kind = if cv.origin.is_some() && (cv.s[0] - s).abs() < 1e-12 && prev.kind == CurveKind::Decel {
+                        cv.origin.unwrap()
+                    } else if prev.origin.is_some() && (prev.s.last().unwrap() - s).abs() < 1e-12 && cv.kind == CurveKind::Accel {
+                        prev.origin.unwrap()
+                    } else {
+                        SwitchKind::Intersection
+                    };
+                    switches.push(SwitchPoint { s, sd: k.x.sqrt(), kind });
+                    continue;
+                }
+                knots.push(Knot { s, x, u_left: u, u_right: u });
+            }
+        }
+        // Honesty check: the envelope never rises above the MVC beyond the tolerance.
+        let c = self.c;
+        for (i, &s) in c.s.iter().enumerate() {
+            let k = knots.partition_point(|k| k.s < s - 1e-13);
+            if let Some(kn) = knots.get(k) {
+                if (kn.s - s).abs() < 1e-12 && kn.x > self.mvc[i] * (1.0 + 10.0 * self.opt.mvc_tolerance) + 1e-12 {
+                    return Err(ToppError::NoSwitchPoint { from: s, to: s });
+                }
+            }
+        }
+        Ok(Profile { knots, switches, mvc: self.mvc.clone(), curves })
+    }
+}

@@ -1,0 +1,131 @@
+//! From the profile ṡ(s) to time: t at every knot, and s(t) that can be sampled
+//! exactly at any t (quintic Hermite in t through s, ṡ, s̈ at the knots, so
+//! s(t) is C¹ everywhere and C² inside every bang-bang arc).
+
+use super::phase_plane::{Profile, hermite};
+use super::ToppError;
+use serde::Serialize;
+
+/// s, ṡ, s̈ at one instant.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Sample {
+    pub t: f64,
+    pub s: f64,
+    pub sd: f64,
+    pub sdd: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+struct Segment {
+    t0: f64,
+    dt: f64,
+    /// Polynomial coefficients of s(t0 + τ) in τ.
+    c: [f64; 6],
+}
+
+/// The time-parameterised path: s(t) on [0, duration].
+#[derive(Clone, Debug, Serialize)]
+pub struct Trajectory {
+    segments: Vec<Segment>,
+    pub duration: f64,
+    s_end: f64,
+}
+
+/// 8-point Gauss–Legendre nodes and weights on [0, 1].
+const GL8: [(f64, f64); 8] = [
+    (0.019855071751231856, 0.05061426814518813),
+    (0.10166676129318664, 0.11119051722668724),
+    (0.2372337950418355, 0.15685332293894363),
+    (0.4082826787521751, 0.18134189168918100),
+    (0.5917173212478249, 0.18134189168918100),
+    (0.7627662049581645, 0.15685332293894363),
+    (0.8983332387068134, 0.11119051722668724),
+    (0.9801449282487681, 0.05061426814518813),
+];
+
+/// ∫ ds/√x over one knot interval with x(s) cubic Hermite. The substitution
+/// θ = w²(3 − 2w) removes the 1/√ singularity where the interval starts or ends at rest.
+fn interval_time(s0: f64, s1: f64, x0: f64, x1: f64, u0: f64, u1: f64) -> f64 {
+    let h = s1 - s0;
+    let mut t = 0.0;
+    for (w, wt) in GL8 {
+        let theta = w * w * (3.0 - 2.0 * w);
+        let jac = 6.0 * w * (1.0 - w);
+        let x = hermite(0.0, 1.0, x0, x1, 2.0 * u0 * h, 2.0 * u1 * h, theta);
+        // Near a rest end x ≈ 2u·(s − s0); guard the Hermite's rounding there.
+        let x = x.max(1e-300);
+        t += wt * jac * h / x.sqrt();
+    }
+    t
+}
+
+impl Trajectory {
+    pub fn from_profile(p: &Profile) -> Result<Self, ToppError> {
+        let k = &p.knots;
+        let mut segments = Vec::with_capacity(k.len());
+        let mut t = 0.0;
+        for w in k.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            if a.x <= 0.0 && b.x <= 0.0 {
+                return Err(ToppError::Stalled { s: a.s });
+            }
+            let dt = interval_time(a.s, b.s, a.x, b.x, a.u_right, b.u_left);
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(ToppError::Stalled { s: a.s });
+            }
+            let (s0, v0, a0) = (a.s, a.x.sqrt(), a.u_right);
+            let (s1, v1, a1) = (b.s, b.x.sqrt(), b.u_left);
+            let delta = s1 - s0 - v0 * dt - 0.5 * a0 * dt * dt;
+            let dv = v1 - v0 - a0 * dt;
+            let da = a1 - a0;
+            let c3 = (10.0 * delta - 4.0 * dv * dt + 0.5 * da * dt * dt) / dt.powi(3);
+            let c4 = (-15.0 * delta + 7.0 * dv * dt - da * dt * dt) / dt.powi(4);
+            let c5 = (6.0 * delta - 3.0 * dv * dt + 0.5 * da * dt * dt) / dt.powi(5);
+            segments.push(Segment { t0: t, dt, c: [s0, v0, 0.5 * a0, c3, c4, c5] });
+            t += dt;
+        }
+        Ok(Self { segments, duration: t, s_end: k.last().map(|k| k.s).unwrap_or(0.0) })
+    }
+
+    /// s, ṡ, s̈ at time t (clamped to [0, duration]: at rest before and after).
+    pub fn sample(&self, t: f64) -> Sample {
+        if self.segments.is_empty() {
+            return Sample { t, s: self.s_end, sd: 0.0, sdd: 0.0 };
+        }
+        if t >= self.duration {
+            let last = self.segments.last().unwrap();
+            let mut smp = eval(last, last.dt);
+            smp.t = t;
+            if t > self.duration {
+                smp.sd = 0.0;
+                smp.sdd = 0.0;
+            }
+            return smp;
+        }
+        let tc = t.max(0.0);
+        let i = self.segments.partition_point(|seg| seg.t0 <= tc).saturating_sub(1);
+        let seg = &self.segments[i];
+        let mut smp = eval(seg, tc - seg.t0);
+        smp.t = t;
+        if t < 0.0 {
+            smp.sd = 0.0;
+            smp.sdd = 0.0;
+        }
+        smp
+    }
+
+    /// Knot times (start of every segment, then the duration).
+    pub fn knot_times(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = self.segments.iter().map(|s| s.t0).collect();
+        v.push(self.duration);
+        v
+    }
+}
+
+fn eval(seg: &Segment, tau: f64) -> Sample {
+    let c = &seg.c;
+    let s = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))));
+    let sd = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])));
+    let sdd = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]));
+    Sample { t: seg.t0 + tau, s, sd, sdd }
+}
