@@ -79,13 +79,7 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
         return Err(PlanError::Option(format!("torque scale must be > 0, got {}", opt.torque_scale)));
     }
-    let mut dynamics = task.sample(opt.grid)?;
-    for v in dynamics.constraints.lo.iter_mut().chain(dynamics.constraints.hi.iter_mut()) {
-        *v *= opt.torque_scale;
-    }
-    for (l, hi) in dynamics.labels.iter_mut().zip(&dynamics.constraints.hi) {
-        l.limit = *hi;
-    }
+    let dynamics = task.sample(opt.grid, opt.torque_scale)?;
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let named = |e: ToppError| PlanError::Topp(explain(&e, &dynamics.labels), e);
     let profile = topp::solve(&dynamics.constraints, x0, x1, &opt.solver).map_err(named)?;
@@ -155,11 +149,29 @@ impl Plan {
             .collect()
     }
 
-    /// Torques of every constraint row at (s, ṡ, s̈) from the interpolated coefficients.
+    /// Torques of every constraint row at (s, ṡ, s̈) from the interpolated coefficients,
+    /// with Coulomb friction of the sign of q̇_j = q'_j(s)·ṡ. At the instants the motion
+    /// starts or stops (ṡ = 0, s̈ ≠ 0) that is the one-sided limit from inside the motion;
+    /// holding at rest (ṡ = s̈ = 0) carries no Coulomb term.
     pub fn torques(&self, s: f64, sd: f64, sdd: f64, scratch: &mut Point) -> Vec<f64> {
-        let c = &self.dynamics.constraints;
+        let d = &self.dynamics;
+        let c = &d.constraints;
         c.interpolate(s, scratch);
-        (0..c.k).map(|k| scratch.a[k] * sdd + scratch.b[k] * sd * sd + scratch.c[k] + scratch.d[k] * sd).collect()
+        let w = c.weights(s);
+        let mut rigid = Vec::new();
+        c.apply(&w, &d.c_rigid, &mut rigid);
+        let moving = sd > 0.0 || sdd != 0.0;
+        let paths = if moving && d.coulomb.iter().any(|f| f.0 != 0.0 || f.1 != 0.0) { self.joint_path(s) } else { Vec::new() };
+        (0..c.k)
+            .map(|k| {
+                let mut tau = scratch.a[k] * sdd + scratch.b[k] * sd * sd + rigid[k] + scratch.d[k] * sd;
+                if !paths.is_empty() {
+                    let dq = paths[d.labels[k].arm - 1].1[d.row_joint[k]];
+                    tau += if dq > 0.0 { d.coulomb[k].0 } else if dq < 0.0 { d.coulomb[k].1 } else { 0.0 };
+                }
+                tau
+            })
+            .collect()
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
@@ -189,7 +201,7 @@ impl Plan {
             });
             row += n;
         }
-        let active = (0..c.k).filter(|&k| tau[k].abs() >= c.hi[k] * (1.0 - ACTIVE_TOLERANCE)).collect();
+        let active = (0..c.k).filter(|&k| tau[k].abs() >= self.dynamics.labels[k].limit * (1.0 - ACTIVE_TOLERANCE)).collect();
         let o: Vec3 = self.task.path.eval(s).pos;
         PlanSample { t, s, sd, sdd, arms, object: [o.x, o.y, o.z], active }
     }
@@ -216,7 +228,8 @@ impl Plan {
             let left = self.torques(kn.s, sd, kn.u_left, &mut scratch);
             let right = self.torques(kn.s, sd, kn.u_right, &mut scratch);
             for k in 0..c.k {
-                let at = |t: f64| t.abs() >= c.hi[k] * (1.0 - ACTIVE_TOLERANCE);
+                let lim = self.dynamics.labels[k].limit;
+                let at = |t: f64| t.abs() >= lim * (1.0 - ACTIVE_TOLERANCE);
                 let on = at(left[k]) || at(right[k]);
                 match (open[k], on) {
                     (None, true) => open[k] = Some(kn.s),

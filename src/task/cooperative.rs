@@ -94,7 +94,16 @@ pub struct PathDynamics {
     pub s: Vec<f64>,
     pub joints: Vec<JointPath>,
     pub labels: Vec<ConstraintLabel>,
+    /// The solver's view: every joint torque as a·s̈ + b·ṡ² + c + d·ṡ within its limits,
+    /// Coulomb friction folded into c (for ṡ > 0) except next to a joint reversal,
+    /// where c is rigid-body only and the bounds are tightened for both signs.
     pub constraints: Constraints,
+    /// c without Coulomb friction (node-major like `constraints.c`).
+    pub c_rigid: Vec<f64>,
+    /// Joint-side Coulomb torque (moving +, moving −) of every row; zero without friction.
+    pub coulomb: Vec<(f64, f64)>,
+    /// Chain index of every row's joint (its arm is `labels[k].arm`).
+    pub row_joint: Vec<usize>,
     /// Per arm, per node: wrench coefficients (w1, w2, w3) so that the wrench the arm
     /// applies at its grasp is w1·s̈ + w2·ṡ² + w3 (world frame; force, then moment).
     pub grasp_wrench: Vec<Vec<[Vec6; 3]>>,
@@ -134,6 +143,33 @@ fn arm_target(grasp: &Grasp, p: &PathPoint) -> ArmTarget {
         }
     };
     ArmTarget { target, dx, ddx }
+}
+
+/// Folds Coulomb friction (joint side: +`f.0` moving forwards, `f.1` < 0 backwards)
+/// into constraint `row`. For ṡ > 0 the sign of q̇ is the sign of q'(s), so c takes
+/// the friction of that sign; at the rest ends this is the ṡ → 0⁺ limit. At nodes
+/// next to a reversal of q' the sign is unknown between them: c stays rigid-body
+/// and the bounds tighten so both signs fit (lo − f⁻ ≤ τ_rigid ≤ hi − f⁺).
+fn apply_coulomb(cons: &mut Constraints, row: usize, f: (f64, f64), dq: impl Fn(usize) -> f64) {
+    let k = cons.k;
+    let n = cons.nodes();
+    let sign = |i: usize| {
+        let v = dq(i);
+        if v > 0.0 { 1 } else if v < 0.0 { -1 } else { 0 }
+    };
+    for i in 0..n {
+        let si = sign(i);
+        let reversal = (i > 0 && sign(i - 1) != si) || (i + 1 < n && sign(i + 1) != si);
+        let idx = i * k + row;
+        if reversal {
+            cons.hi[idx] -= f.0;
+            cons.lo[idx] -= f.1;
+        } else if si > 0 {
+            cons.c[idx] += f.0;
+        } else if si < 0 {
+            cons.c[idx] += f.1;
+        }
+    }
 }
 
 fn wrench(lin: Vec3, ang: Vec3) -> Vec6 {
@@ -197,15 +233,22 @@ impl Task {
         v
     }
 
-    /// Samples the path dynamics at `intervals + 1` equally spaced s.
-    pub fn sample(&self, intervals: usize) -> Result<PathDynamics, TaskError> {
+    /// Samples the path dynamics at `intervals + 1` equally spaced s, with every
+    /// torque limit multiplied by `torque_scale`.
+    pub fn sample(&self, intervals: usize, torque_scale: f64) -> Result<PathDynamics, TaskError> {
         self.validate()?;
         if intervals < 2 {
             return Err(TaskError::Invalid(format!("the grid needs at least 2 intervals, got {intervals}")));
         }
         let h = (self.s_end - self.s_start) / intervals as f64;
         let s: Vec<f64> = (0..=intervals).map(|i| if i == intervals { self.s_end } else { self.s_start + h * i as f64 }).collect();
-        let labels = self.labels();
+        if !(torque_scale > 0.0 && torque_scale.is_finite()) {
+            return Err(TaskError::Invalid(format!("torque scale must be finite and > 0, got {torque_scale}")));
+        }
+        let mut labels = self.labels();
+        for l in &mut labels {
+            l.limit *= torque_scale;
+        }
         let hi: Vec<f64> = labels.iter().map(|l| l.limit).collect();
         let lo: Vec<f64> = hi.iter().map(|v| -v).collect();
         let k = labels.len();
@@ -277,9 +320,6 @@ impl Task {
                     if self.friction {
                         let l = &robot.links[j];
                         cons.d[idx] = l.viscous * l.gear * l.gear * dq[j];
-                        // Coulomb for ṡ > 0 (sign of q̇ = sign of q'); at the rest ends
-                        // this is the ṡ → 0⁺ limit, the conservative side of static friction.
-                        cons.c[idx] += l.coulomb(dq[j]);
                     }
                     row += 1;
                 }
@@ -289,7 +329,22 @@ impl Task {
                 grasp_wrench[a].push([w1[a], w2[a], w3[a]]);
             }
         }
-        Ok(PathDynamics { s, joints, labels, constraints: cons, grasp_wrench })
+        let c_rigid = cons.c.clone();
+        let mut coulomb = vec![(0.0, 0.0); k];
+        let mut row_joint = Vec::with_capacity(k);
+        let mut row = 0;
+        for (a, arm) in self.arms.iter().enumerate() {
+            for j in arm.robot.active_joints() {
+                row_joint.push(j);
+                if self.friction {
+                    let l = &arm.robot.links[j];
+                    coulomb[row] = (l.coulomb(1.0), l.coulomb(-1.0));
+                    apply_coulomb(&mut cons, row, coulomb[row], |i| joints[a].dq[i][j]);
+                }
+                row += 1;
+            }
+        }
+        Ok(PathDynamics { s, joints, labels, constraints: cons, c_rigid, coulomb, row_joint, grasp_wrench })
     }
 
     /// Re-evaluates every arm's motion and torque at (s, ṡ, s̈) from first principles:
@@ -315,9 +370,10 @@ impl Task {
             let pos = p.pos + rel;
             let vel = p.dpos * sd + w.cross(&rel);
             let acc = acc_o + wd.cross(&rel) + w.cross(&w.cross(&rel));
-            let (target, xd, xdd) = match arm.grasp {
-                Grasp::Point(_) => (Target::Point(pos), wrench(vel, Vec3::zeros()), wrench(acc, Vec3::zeros())),
-                Grasp::Rigid(_, r_oi) => (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd)),
+            let vel_per_s = p.dpos + p.omega.cross(&rel);
+            let (target, xd, xdd, xd_per_s) = match arm.grasp {
+                Grasp::Point(_) => (Target::Point(pos), wrench(vel, Vec3::zeros()), wrench(acc, Vec3::zeros()), wrench(vel_per_s, Vec3::zeros())),
+                Grasp::Rigid(_, r_oi) => (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd), wrench(vel_per_s, p.omega)),
             };
             let err = |source| TaskError::Ik { arm: a + 1, s, source };
             let q = ik::solve(robot, &target, &guess[a], &IkOptions::default()).map_err(err)?;
@@ -330,7 +386,21 @@ impl Task {
             let geo = mass_geometry(robot, &fr);
             let mut tau = rnea(robot, &fr, &geo, &qd, &qdd, &self.gravity);
             if self.friction {
-                tau += friction(robot, &qd);
+                // At the instant the motion starts or stops (ṡ = 0, s̈ ≠ 0) the torque is
+                // its one-sided limit from inside the motion: kinetic friction in the
+                // direction of q'(s). Holding at rest (s̈ = 0 too) has none.
+                let dir = if sd > 0.0 {
+                    qd
+                } else if sdd != 0.0 {
+                    ts.solve(&xd_per_s)
+                } else {
+                    JVec::zeros()
+                };
+                let mut fr_tau = friction(robot, &qd);
+                for j in robot.active_joints() {
+                    fr_tau[j] = robot.links[j].viscous * robot.links[j].gear.powi(2) * qd[j] + robot.links[j].coulomb(dir[j]);
+                }
+                tau += fr_tau;
             }
             for j in robot.active_joints() {
                 tau[j] += jac.column(j).dot(&shares[a]);

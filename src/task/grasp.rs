@@ -32,6 +32,29 @@ impl Grasp {
     }
 }
 
+/// Moore–Penrose pseudo-inverse of a wide matrix as W⁺ = Wᵀ·(W·Wᵀ)⁺, the 6×6 Gram
+/// matrix inverted through its symmetric eigendecomposition (eigenvalues below
+/// 1e-12 of the largest count as zero). Returns W⁺ and the rank of W.
+/// (A general SVD of W loses ~1e-6 here: W's singular values come in equal pairs.)
+fn pseudo_inverse(w: &DMatrix<f64>) -> (DMatrix<f64>, usize) {
+    let gram = w * w.transpose();
+    let eig = gram.symmetric_eigen();
+    let top = eig.eigenvalues.max().max(f64::MIN_POSITIVE);
+    let mut inv_vals = eig.eigenvalues.clone();
+    let mut rank = 0;
+    for v in inv_vals.iter_mut() {
+        if *v > 1e-12 * top {
+            *v = 1.0 / *v;
+            rank += 1;
+        } else {
+            *v = 0.0;
+        }
+    }
+    let q = &eig.eigenvectors;
+    let gram_pinv = q * DMatrix::from_diagonal(&inv_vals) * q.transpose();
+    (w.transpose() * gram_pinv, rank)
+}
+
 /// W in the object frame and its pseudo-inverse. Since r_i = Rot·P_oi,
 /// W(s) = T·W_o·Uᵀ with T, U block-diagonal copies of Rot, hence W⁺(s) = U·W_o⁺·Tᵀ:
 /// one SVD for the whole path.
@@ -57,11 +80,7 @@ impl GraspMap {
             }
             c += g.dim();
         }
-        let svd = w.clone().svd(true, true);
-        let smax = svd.singular_values.max();
-        let tol = 1e-10 * smax.max(1.0);
-        let rank = svd.singular_values.iter().filter(|&&v| v > tol).count();
-        let w_pinv = svd.pseudo_inverse(tol).expect("SVD computed with U and V");
+        let (w_pinv, rank) = pseudo_inverse(&w);
         Self { grasps: grasps.to_vec(), w, w_pinv, rank }
     }
 

@@ -6,7 +6,8 @@
 use super::constraints::View;
 
 /// (β, α) at x = ṡ²; constraints with a = 0 bound x only and are left to the MVC.
-pub fn accel_bounds(v: &View, lo: &[f64], hi: &[f64], x: f64) -> (f64, f64) {
+pub fn accel_bounds(v: &View, x: f64) -> (f64, f64) {
+    let (lo, hi) = (v.lo, v.hi);
     let y = x.max(0.0).sqrt();
     let mut alpha = f64::INFINITY;
     let mut beta = f64::NEG_INFINITY;
@@ -40,7 +41,8 @@ struct Side {
 /// Each pair condition is written without dividing by a (so zero-inertia points are
 /// exact): for sides p (A_p > 0) and q (A_q < 0),
 /// `A_p·(B_q x + D_q y + C_q) − A_q·(B_p x + D_p y + C_p) ≤ 0`, a quadratic in y = ṡ.
-pub fn max_velocity(v: &View, lo: &[f64], hi: &[f64]) -> Result<f64, usize> {
+pub fn max_velocity(v: &View) -> Result<f64, usize> {
+    let (lo, hi) = (v.lo, v.hi);
     let k = v.a.len();
     let side = |j: usize, upper: bool| -> Side {
         if upper {
@@ -149,10 +151,10 @@ mod tests {
     fn mvc_of_point_mass_with_drag_is_exact() {
         // |u + y| ≤ 1 and |x| ≤ 4 (a zero-inertia bound): x_max = 4.
         let (a, b, c, d) = ([1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [1.0, 0.0]);
-        let v = View { a: &a, b: &b, c: &c, d: &d };
-        let x = max_velocity(&v, &[-1.0, -4.0], &[1.0, 4.0]).unwrap();
+        let v = View { a: &a, b: &b, c: &c, d: &d, lo: &[-1.0, -4.0], hi: &[1.0, 4.0] };
+        let x = max_velocity(&v).unwrap();
         assert!((x - 4.0).abs() < 1e-12);
-        let (beta, alpha) = accel_bounds(&v, &[-1.0, -4.0], &[1.0, 4.0], 1.0);
+        let (beta, alpha) = accel_bounds(&v, 1.0);
         assert_eq!((beta, alpha), (-2.0, 0.0));
     }
 }

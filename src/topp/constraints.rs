@@ -1,11 +1,13 @@
 //! The one constraint form every solver sees, sampled on a grid of s:
 //!
 //! ```text
-//!   lo_k ≤ a_k(s)·s̈ + b_k(s)·ṡ² + c_k(s) + d_k(s)·ṡ ≤ hi_k      (k = 0..K)
+//!   lo_k(s) ≤ a_k(s)·s̈ + b_k(s)·ṡ² + c_k(s) + d_k(s)·ṡ ≤ hi_k(s)      (k = 0..K)
 //! ```
 //!
 //! (paper eqs. 18–20: a = M̂, b = Q̂, c = Ĝ, d = R). With x = ṡ² and u = s̈ each
-//! constraint bounds u for a given x; the solvers know nothing of robots.
+//! constraint bounds u for a given x; the solvers know nothing of robots. Bounds may
+//! vary by node (a tightened bound absorbs a term that jumps between nodes); between
+//! nodes the tighter of the two neighbours' bounds applies.
 
 use super::ToppError;
 
@@ -30,6 +32,8 @@ pub struct View<'a> {
     pub b: &'a [f64],
     pub c: &'a [f64],
     pub d: &'a [f64],
+    pub lo: &'a [f64],
+    pub hi: &'a [f64],
 }
 
 /// Owned coefficients at one s (interpolated between nodes).
@@ -39,19 +43,23 @@ pub struct Point {
     pub b: Vec<f64>,
     pub c: Vec<f64>,
     pub d: Vec<f64>,
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
 }
 
 impl Point {
     pub fn view(&self) -> View<'_> {
-        View { a: &self.a, b: &self.b, c: &self.c, d: &self.d }
+        View { a: &self.a, b: &self.b, c: &self.c, d: &self.d, lo: &self.lo, hi: &self.hi }
     }
 }
 
 impl Constraints {
+    /// Zero coefficients and the same bounds `lo`, `hi` (one per constraint) at every node.
     pub fn new(s: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>) -> Self {
         let k = lo.len();
         let n = s.len() * k;
-        Self { s, k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo, hi }
+        let rep = |v: &[f64]| v.iter().copied().cycle().take(n).collect::<Vec<f64>>();
+        Self { k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo: rep(&lo), hi: rep(&hi), s }
     }
 
     /// Number of grid points N + 1.
@@ -61,7 +69,14 @@ impl Constraints {
 
     pub fn node(&self, i: usize) -> View<'_> {
         let r = i * self.k..(i + 1) * self.k;
-        View { a: &self.a[r.clone()], b: &self.b[r.clone()], c: &self.c[r.clone()], d: &self.d[r] }
+        View {
+            a: &self.a[r.clone()],
+            b: &self.b[r.clone()],
+            c: &self.c[r.clone()],
+            d: &self.d[r.clone()],
+            lo: &self.lo[r.clone()],
+            hi: &self.hi[r],
+        }
     }
 
     /// Sizes, ordering and finiteness; the first bad entry is named by s.
@@ -70,10 +85,7 @@ impl Constraints {
         if n < 3 {
             return Err(ToppError::BadInput(format!("need at least 3 grid points, got {n}")));
         }
-        if self.lo.len() != self.k || self.hi.len() != self.k {
-            return Err(ToppError::BadInput("bound vectors do not match the constraint count".into()));
-        }
-        for arr in [&self.a, &self.b, &self.c, &self.d] {
+        for arr in [&self.a, &self.b, &self.c, &self.d, &self.lo, &self.hi] {
             if arr.len() != n * self.k {
                 return Err(ToppError::BadInput("coefficient array has the wrong length".into()));
             }
@@ -83,14 +95,12 @@ impl Constraints {
                 return Err(ToppError::BadInput(format!("grid is not strictly increasing at s = {}", w[0])));
             }
         }
-        for j in 0..self.k {
-            if !(self.lo[j] <= self.hi[j]) || self.lo[j].is_nan() || self.hi[j].is_nan() {
-                return Err(ToppError::BadInput(format!("constraint {j}: bounds [{}, {}] are empty", self.lo[j], self.hi[j])));
-            }
-        }
         for i in 0..n {
             let v = self.node(i);
             for j in 0..self.k {
+                if !(v.lo[j] <= v.hi[j]) {
+                    return Err(ToppError::BadInput(format!("constraint {j}: bounds [{}, {}] are empty at s = {}", v.lo[j], v.hi[j], self.s[i])));
+                }
                 if ![v.a[j], v.b[j], v.c[j], v.d[j]].iter().all(|x| x.is_finite()) {
                     return Err(ToppError::BadInput(format!(
                         "constraint {j} has a non-finite coefficient at s = {}",
@@ -113,7 +123,26 @@ impl Constraints {
 
     /// Coefficients at any s by cubic Lagrange interpolation through the four
     /// nearest nodes (O(h⁴)); at a node it returns the node's values exactly.
+    /// Bounds are the tighter of the enclosing interval's two nodes (exact at nodes).
     pub fn interpolate(&self, s: f64, out: &mut Point) {
+        let i = self.interval(s);
+        let k = self.k;
+        let at_node = self.s[i] == s || self.s[i + 1] == s;
+        let (l, r) = if at_node { let j = if self.s[i] == s { i } else { i + 1 }; (j, j) } else { (i, i + 1) };
+        out.lo.clear();
+        out.hi.clear();
+        for j in 0..k {
+            out.lo.push(self.lo[l * k + j].max(self.lo[r * k + j]));
+            out.hi.push(self.hi[l * k + j].min(self.hi[r * k + j]));
+        }
+        let w = self.weights(s);
+        for (dst, src) in [(&mut out.a, &self.a), (&mut out.b, &self.b), (&mut out.c, &self.c), (&mut out.d, &self.d)] {
+            self.apply(&w, src, dst);
+        }
+    }
+
+    /// Cubic Lagrange weights at s: (first node, weights over up to 4 nodes).
+    pub fn weights(&self, s: f64) -> (usize, usize, [f64; 4]) {
         let n = self.s.len();
         let i = self.interval(s);
         let i0 = if n < 4 { 0 } else { i.saturating_sub(1).min(n - 4) };
@@ -129,14 +158,18 @@ impl Constraints {
             }
             w[p] = l;
         }
-        for (dst, src) in [(&mut out.a, &self.a), (&mut out.b, &self.b), (&mut out.c, &self.c), (&mut out.d, &self.d)] {
-            dst.clear();
-            dst.resize(self.k, 0.0);
-            for p in 0..m {
-                let row = &src[(i0 + p) * self.k..(i0 + p + 1) * self.k];
-                for j in 0..self.k {
-                    dst[j] += w[p] * row[j];
-                }
+        (i0, m, w)
+    }
+
+    /// Interpolates any node-major K-array with weights from [`Constraints::weights`].
+    pub fn apply(&self, w: &(usize, usize, [f64; 4]), src: &[f64], dst: &mut Vec<f64>) {
+        let (i0, m, w) = w;
+        dst.clear();
+        dst.resize(self.k, 0.0);
+        for p in 0..*m {
+            let row = &src[(i0 + p) * self.k..(i0 + p + 1) * self.k];
+            for j in 0..self.k {
+                dst[j] += w[p] * row[j];
             }
         }
     }

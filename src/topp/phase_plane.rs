@@ -39,10 +39,13 @@ pub enum CurveKind {
     Accel,
     /// s̈ = β(s, ṡ): maximum deceleration.
     Decel,
+    /// Along the MVC itself, where β ≤ ½·dx_mvc/ds ≤ α (an MVC bounded by a
+    /// zero-inertia constraint, e.g. a joint that carries only velocity terms).
+    Slide,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum SwitchKind {
     /// An acceleration and a deceleration curve cross below the MVC.
     Intersection,
@@ -52,6 +55,8 @@ pub enum SwitchKind {
     Singular,
     /// The MVC jumps.
     Discontinuity,
+    /// The profile enters or leaves an arc along the MVC (a velocity-type limit).
+    MvcArc,
 }
 
 impl std::fmt::Display for SwitchKind {
@@ -61,6 +66,7 @@ impl std::fmt::Display for SwitchKind {
             SwitchKind::Tangent => "tangent",
             SwitchKind::Singular => "singular",
             SwitchKind::Discontinuity => "discontinuity",
+            SwitchKind::MvcArc => "mvc-arc",
         })
     }
 }
@@ -129,6 +135,14 @@ pub(crate) fn hermite(s0: f64, s1: f64, x0: f64, x1: f64, m0: f64, m1: f64, s: f
     (2.0 * t3 - 3.0 * t2 + 1.0) * x0 + (t3 - 2.0 * t2 + t) * h * m0 + (-2.0 * t3 + 3.0 * t2) * x1 + (t3 - t2) * h * m1
 }
 
+/// What the search does next.
+enum Step {
+    Forward(f64, f64, Option<SwitchKind>),
+    Slide(usize),
+    Search(usize),
+    Done,
+}
+
 /// How an integration ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum End {
@@ -171,30 +185,45 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
     }
     let b_first = first_valid_node(&sv, end);
     let mut curves = vec![b_end];
-    let (mut f, mut end) = sv.integrate(CurveKind::Accel, c.s[0], x_start, &[], Some(&curves[0]));
-    loop {
-        match end {
-            End::Crossed(_) => {
-                curves.push(f);
-                break;
-            }
-            End::Boundary => {
+    let mut next = Step::Forward(c.s[0], x_start, None);
+    // Each pass adds one curve; every pass moves right, so this terminates.
+    for _ in 0..4 * c.nodes() + 16 {
+        next = match next {
+            Step::Done => break,
+            Step::Forward(s0, x0, origin) => {
+                let (mut f, end) = sv.integrate(CurveKind::Accel, s0, x0, &[], Some(&curves[0]));
+                f.origin = origin;
                 let xf = *f.x.last().unwrap();
-                if xf < x_end * (1.0 - 1e-9) {
-                    return Err(ToppError::FinalVelocity { s: c.s[n], sd: x_end.sqrt() });
+                curves.push(f);
+                match end {
+                    End::Crossed(_) => Step::Done,
+                    End::Boundary if xf >= x_end * (1.0 - 1e-9) => Step::Done,
+                    End::Boundary => return Err(ToppError::FinalVelocity { s: c.s[n], sd: x_end.sqrt() }),
+                    End::Stalled(s) => return Err(ToppError::Stalled { s }),
+                    End::HitMvc(i) if sv.slide_rate(i).is_some() => Step::Slide(i),
+                    End::HitMvc(i) => Step::Search(i.saturating_sub(1)),
                 }
-                curves.push(f);
-                break;
             }
-            End::Stalled(s) => return Err(ToppError::Stalled { s }),
-            End::HitMvc(i_hit) => {
-                curves.push(f);
-                let from = i_hit.saturating_sub(1);
+            Step::Slide(i) => {
+                let (sl, end) = sv.slide(i, &curves[0]);
+                let last = sl.s.len() - 1;
+                let (s_l, x_l) = (sl.s[last], sl.x[last]);
+                curves.push(sl);
+                match end {
+                    End::Crossed(_) => Step::Done,
+                    // The MVC rises faster than α allows: leave it accelerating.
+                    End::Boundary => Step::Forward(s_l, x_l, Some(SwitchKind::Tangent)),
+                    // It falls faster than β allows: a switch point lies ahead.
+                    End::HitMvc(j) => Step::Search(j),
+                    End::Stalled(s) => return Err(ToppError::Stalled { s }),
+                }
+            }
+            Step::Search(from) => {
                 let to = b_first.max(from + 1).min(n);
                 let mut accepted = None;
                 for (sigma, kind) in sv.candidates(from, to) {
                     let x_sw = sv.switch_height(sigma) * (1.0 - opt.start_below);
-                    if !(x_sw.is_finite()) {
+                    if !x_sw.is_finite() {
                         continue;
                     }
                     let (mut b, bend) = sv.integrate(CurveKind::Decel, sigma, x_sw, &curves, None);
@@ -208,12 +237,12 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
                     return Err(ToppError::NoSwitchPoint { from: c.s[from], to: c.s[to] });
                 };
                 curves.push(b);
-                let (mut nf, nend) = sv.integrate(CurveKind::Accel, sigma, x_sw, &[], Some(&curves[0]));
-                nf.origin = Some(kind);
-                f = nf;
-                end = nend;
+                Step::Forward(sigma, x_sw, Some(kind))
             }
-        }
+        };
+    }
+    if !matches!(next, Step::Done) {
+        return Err(ToppError::NoSwitchPoint { from: c.s[0], to: c.s[n] });
     }
     sv.envelope(curves)
 }
@@ -230,7 +259,7 @@ impl<'a> Solver<'a> {
     fn new(c: &'a Constraints, opt: &'a Options) -> Result<Self, ToppError> {
         let n = c.nodes();
         let smid: Vec<f64> = c.s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-        let mut mid = Constraints::new(smid.clone(), c.lo.clone(), c.hi.clone());
+        let mut mid = Constraints::new(smid.clone(), vec![0.0; c.k], vec![0.0; c.k]);
         let mut p = Point::default();
         for (i, &s) in smid.iter().enumerate() {
             c.interpolate(s, &mut p);
@@ -238,24 +267,27 @@ impl<'a> Solver<'a> {
             mid.a[r.clone()].copy_from_slice(&p.a);
             mid.b[r.clone()].copy_from_slice(&p.b);
             mid.c[r.clone()].copy_from_slice(&p.c);
-            mid.d[r].copy_from_slice(&p.d);
+            mid.d[r.clone()].copy_from_slice(&p.d);
+            mid.lo[r.clone()].copy_from_slice(&p.lo);
+            mid.hi[r].copy_from_slice(&p.hi);
         }
         let mut mvc = Vec::with_capacity(n);
         for i in 0..n {
-            mvc.push(max_velocity(&c.node(i), &c.lo, &c.hi).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j })?);
+            mvc.push(max_velocity(&c.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j })?);
         }
         // Midpoints must be feasible at rest too, else the grid hides an infeasible stretch.
         for i in 0..n - 1 {
-            max_velocity(&mid.node(i), &c.lo, &c.hi).map_err(|j| ToppError::InfeasibleAtRest { s: mid.s[i], constraint: j })?;
+            max_velocity(&mid.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: mid.s[i], constraint: j })?;
         }
         Ok(Self { c, mid, mvc, opt, scratch: Point::default() })
     }
 
     fn field(&self, kind: CurveKind, v: &View, x: f64) -> f64 {
-        let (beta, alpha) = accel_bounds(v, &self.c.lo, &self.c.hi, x.max(0.0));
+        let (beta, alpha) = accel_bounds(v, x.max(0.0));
         match kind {
             CurveKind::Accel => alpha,
             CurveKind::Decel => beta,
+            CurveKind::Slide => unreachable!("slides follow the MVC, they are not integrated"),
         }
     }
 
@@ -271,7 +303,7 @@ impl<'a> Solver<'a> {
     fn mvc_at(&mut self, s: f64) -> f64 {
         let mut p = std::mem::take(&mut self.scratch);
         self.c.interpolate(s, &mut p);
-        let x = max_velocity(&p.view(), &self.c.lo, &self.c.hi).unwrap_or(0.0);
+        let x = max_velocity(&p.view()).unwrap_or(0.0);
         self.scratch = p;
         x
     }
@@ -283,6 +315,40 @@ impl<'a> Solver<'a> {
         let k3 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k2);
         let k4 = 2.0 * self.field(kind, v1, x0 + h * k3);
         x0 + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    }
+
+    /// A step that starts at rest (x = 0). There x ≈ 2u·|s − s0| and √x (viscous
+    /// friction) is not Lipschitz in x, which costs RK4 in s its order; in time the
+    /// motion is regular: ṗ = y, ẏ = ±u(s0 ± p, y²). Integrate in t and land on
+    /// the node by Newton on the distance. Returns x at s1 (negative: cannot move).
+    fn rest_step(&mut self, kind: CurveKind, s0: f64, s1: f64) -> f64 {
+        let dir = (s1 - s0).signum();
+        let len = (s1 - s0).abs();
+        let acc = |sv: &mut Self, p: f64, y: f64| dir * sv.field_at(kind, s0 + dir * p.min(len), y * y);
+        let a0 = acc(self, 0.0, 0.0);
+        if !(a0 > 0.0) {
+            return -1.0;
+        }
+        let rk4 = |sv: &mut Self, p: f64, y: f64, dt: f64| -> (f64, f64) {
+            let (k1p, k1y) = (y, acc(sv, p, y));
+            let (k2p, k2y) = (y + 0.5 * dt * k1y, acc(sv, p + 0.5 * dt * k1p, y + 0.5 * dt * k1y));
+            let (k3p, k3y) = (y + 0.5 * dt * k2y, acc(sv, p + 0.5 * dt * k2p, y + 0.5 * dt * k2y));
+            let (k4p, k4y) = (y + dt * k3y, acc(sv, p + dt * k3p, y + dt * k3y));
+            (p + dt / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p), y + dt / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y))
+        };
+        const STEPS: usize = 8;
+        let dt = (2.0 * len / a0).sqrt() / STEPS as f64;
+        let (mut p, mut y) = (0.0, 0.0);
+        for _ in 0..STEPS {
+            (p, y) = rk4(self, p, y, dt);
+        }
+        for _ in 0..6 {
+            if (p - len).abs() <= 1e-15 * len || !(y > 0.0) {
+                break;
+            }
+            (p, y) = rk4(self, p, y, (len - p) / y);
+        }
+        if y > 0.0 { y * y } else { -1.0 }
     }
 
     /// Integrates a curve from (s0, x0): Accel forwards, Decel backwards, node by node,
@@ -312,7 +378,10 @@ impl<'a> Solver<'a> {
         while !at_boundary(next) {
             let s1 = c.s[next];
             let h = s1 - prev_s;
-            let xn = match prev_node {
+            let xn = if xc == 0.0 {
+                self.rest_step(kind, prev_s, s1)
+            } else {
+                match prev_node {
                 // Whole interval: node, midpoint, node.
                 Some(p) => {
                     let m = p.min(next);
@@ -325,6 +394,7 @@ impl<'a> Solver<'a> {
                     c.interpolate(0.5 * (prev_s + s1), &mut pm);
                     self.rk4(kind, &p0.view(), &pm.view(), &c.node(next), h, xc)
                 }
+                }
             };
             if !(xn >= 0.0) {
                 end = End::Stalled(prev_s);
@@ -332,23 +402,20 @@ impl<'a> Solver<'a> {
             }
             s.push(s1);
             x.push(xn);
-            let mvc = self.mvc[next];
-            if xn > mvc * (1.0 + self.opt.mvc_tolerance) + 1e-300 {
-                end = End::HitMvc(next);
+            let cap = self.mvc[next] * (1.0 + self.opt.mvc_tolerance);
+            // Meeting the curves it runs against (forward: the end curve; backward:
+            // the profile so far) counts first, as long as they are under the MVC there.
+            let env = match target {
+                Some(t) if t.covers(s1, s1) => t.value(s1),
+                _ => against.iter().filter(|cv| cv.covers(s1, s1)).map(|cv| cv.value(s1)).fold(f64::INFINITY, f64::min),
+            };
+            if xn >= env && env <= cap {
+                end = End::Crossed(next);
                 break;
             }
-            if let Some(t) = target {
-                if t.covers(s1, s1) && xn >= t.value(s1) {
-                    end = End::Crossed(next);
-                    break;
-                }
-            }
-            if !fwd {
-                let env = against.iter().filter(|cv| cv.covers(s1, s1)).map(|cv| cv.value(s1)).fold(f64::INFINITY, f64::min);
-                if xn >= env {
-                    end = End::Crossed(next);
-                    break;
-                }
+            if xn > cap {
+                end = End::HitMvc(next);
+                break;
             }
             xc = xn;
             prev_s = s1;
@@ -362,6 +429,61 @@ impl<'a> Solver<'a> {
         let mut curve = Curve { kind, s, x, u: Vec::new(), origin: None };
         curve.u = (0..curve.s.len()).map(|i| self.field_at(kind, curve.s[i], curve.x[i])).collect();
         (curve, end)
+    }
+
+    /// dx_mvc/ds at node i from the midpoint MVC on either side (O(h²)).
+    fn node_slope(&self, i: usize) -> f64 {
+        let c = self.c;
+        let last = c.nodes() - 1;
+        let (xl, sl) = if i > 0 { (max_velocity(&self.mid.node(i - 1)).unwrap_or(0.0), self.mid.s[i - 1]) } else { (self.mvc[0], c.s[0]) };
+        let (xr, sr) = if i < last { (max_velocity(&self.mid.node(i)).unwrap_or(0.0), self.mid.s[i]) } else { (self.mvc[last], c.s[last]) };
+        (xr - xl) / (sr - sl)
+    }
+
+    /// s̈ needed to follow the MVC at node i, if the torques allow it there.
+    fn slide_rate(&self, i: usize) -> Option<f64> {
+        let x = self.mvc[i];
+        if !x.is_finite() {
+            return None;
+        }
+        let u = 0.5 * self.node_slope(i);
+        let (beta, alpha) = accel_bounds(&self.c.node(i), x);
+        let tol = 1e-9 * (alpha.abs() + beta.abs() + u.abs());
+        (u.is_finite() && beta - tol <= u && u <= alpha + tol).then_some(u)
+    }
+
+    /// Follows the MVC from node i − 1 (where the accelerating curve crossed it) while
+    /// it is traversable. Ends `Crossed` on meeting `target`, `Boundary` where the MVC
+    /// rises too steeply (leave accelerating), `HitMvc(j)` where it falls too steeply.
+    fn slide(&self, i: usize, target: &Curve) -> (Curve, End) {
+        let c = self.c;
+        let n = c.nodes() - 1;
+        let first = i.saturating_sub(1);
+        let mut cv = Curve { kind: CurveKind::Slide, s: vec![], x: vec![], u: vec![], origin: None };
+        let mut end = End::Boundary;
+        for j in first..=n {
+            let x = self.mvc[j];
+            let u = 0.5 * self.node_slope(j);
+            cv.s.push(c.s[j]);
+            cv.x.push(x);
+            cv.u.push(u);
+            if j > first && target.covers(c.s[j], c.s[j]) && x >= target.value(c.s[j]) {
+                end = End::Crossed(j);
+                break;
+            }
+            if j > first && j >= i {
+                let (beta, alpha) = accel_bounds(&c.node(j), x);
+                let tol = 1e-9 * (alpha.abs() + beta.abs() + u.abs());
+                if u > alpha + tol {
+                    break;
+                }
+                if u < beta - tol {
+                    end = End::HitMvc(j);
+                    break;
+                }
+            }
+        }
+        (cv, end)
     }
 
     /// g(s) = 2·u(s, x_mvc(s)) − x_mvc'(s): positive where backward curves from the
@@ -394,13 +516,8 @@ impl<'a> Solver<'a> {
         let c = self.c;
         let mut out = Vec::new();
         let node_g = |sv: &Self, i: usize| -> f64 {
-            let (l, r) = (i.saturating_sub(1), (i + 1).min(c.nodes() - 1));
-            // Slope from the midpoint MVC on either side (central, O(h²)).
-            let (xl, sl) = if i > 0 { (max_velocity(&sv.mid.node(i - 1), &c.lo, &c.hi).unwrap_or(0.0), sv.mid.s[i - 1]) } else { (sv.mvc[l], c.s[l]) };
-            let (xr, sr) = if i + 1 < c.nodes() { (max_velocity(&sv.mid.node(i), &c.lo, &c.hi).unwrap_or(0.0), sv.mid.s[i]) } else { (sv.mvc[r], c.s[r]) };
-            let x = sv.mvc[i];
-            let (beta, alpha) = accel_bounds(&c.node(i), &c.lo, &c.hi, x);
-            (alpha + beta) - (xr - xl) / (sr - sl)
+            let (beta, alpha) = accel_bounds(&c.node(i), sv.mvc[i]);
+            (alpha + beta) - sv.node_slope(i)
         };
         let mut prev = node_g(self, from);
         for i in from + 1..=to {
@@ -438,13 +555,28 @@ impl<'a> Solver<'a> {
             if vi.a[k] * vj.a[k] <= 0.0 {
                 // A sign change of a_k matters when constraint k is near its bound here.
                 let rest = vi.b[k] * x + vi.d[k] * x.sqrt() + vi.c[k];
-                let span = c.hi[k] - c.lo[k];
-                if (rest - c.hi[k]).abs() < 0.05 * span || (rest - c.lo[k]).abs() < 0.05 * span {
+                let span = vi.hi[k] - vi.lo[k];
+                if (rest - vi.hi[k]).abs() < 0.05 * span || (rest - vi.lo[k]).abs() < 0.05 * span {
                     return SwitchKind::Singular;
                 }
             }
         }
         SwitchKind::Tangent
+    }
+
+    /// s̈ of a curve at s: its own field, or along the MVC the slope of its Hermite.
+    fn curve_rate(&mut self, cv: &Curve, s: f64, x: f64) -> f64 {
+        match cv.kind {
+            CurveKind::Slide => match cv.s.iter().position(|&v| v == s) {
+                Some(i) => cv.u[i],
+                None => {
+                    let e = 1e-7 * (cv.s[cv.s.len() - 1] - cv.s[0]);
+                    let (a, b) = ((s - e).max(cv.s[0]), (s + e).min(cv.s[cv.s.len() - 1]));
+                    0.5 * (cv.value(b) - cv.value(a)) / (b - a)
+                }
+            },
+            kind => self.field_at(kind, s, x),
+        }
     }
 
     /// Lower envelope of all curves, with crossings between breakpoints located.
@@ -485,8 +617,11 @@ impl<'a> Solver<'a> {
                 }
             }
             let m = 0.5 * (lo + hi);
-            pieces.push((a, m, l));
-            pieces.push((m, b, r));
+            let eps = 1e-12 * (1.0 + b.abs());
+            if m - a > eps {
+                pieces.push((a, m, l));
+            }
+            pieces.push((if b - m > eps { m } else { a }, b, if b - m > eps { r } else { l }));
         }
         // Merge runs of the same curve; record where the profile changes curve.
         let mut merged: Vec<(f64, f64, usize)> = Vec::new();
@@ -504,13 +639,15 @@ impl<'a> Solver<'a> {
             ss.push(b);
             for (j, &s) in ss.iter().enumerate() {
                 let x = cv.value(s).max(0.0);
-                let u = self.field_at(cv.kind, s, x);
+                let u = self.curve_rate(cv, s, x);
                 if j == 0 && idx > 0 {
                     // Joint with the previous piece: keep its left-hand acceleration.
                     let k: &mut Knot = knots.last_mut().unwrap();
                     k.u_right = u;
                     let prev = &curves[merged[idx - 1].2];
-                    let kind = if cv.origin.is_some() && (cv.s[0] - s).abs() < 1e-12 && prev.kind == CurveKind::Decel {
+                    let kind = if cv.kind == CurveKind::Slide || prev.kind == CurveKind::Slide {
+                        SwitchKind::MvcArc
+                    } else if cv.origin.is_some() && (cv.s[0] - s).abs() < 1e-12 && prev.kind == CurveKind::Decel {
                         cv.origin.unwrap()
                     } else if prev.origin.is_some() && (prev.s.last().unwrap() - s).abs() < 1e-12 && cv.kind == CurveKind::Accel {
                         prev.origin.unwrap()

@@ -43,20 +43,60 @@ const GL8: [(f64, f64); 8] = [
     (0.9801449282487681, 0.05061426814518813),
 ];
 
-/// ∫ ds/√x over one knot interval with x(s) cubic Hermite. The substitution
-/// θ = w²(3 − 2w) removes the 1/√ singularity where the interval starts or ends at rest.
+/// ∫ ds/√x over one knot interval with x(s) cubic Hermite, to near machine precision:
+/// pieces where x varies little get plain Gauss–Legendre; a piece that ends at rest
+/// gets θ = end ∓ w², under which x ∝ w² and the 1/√x singularity cancels exactly;
+/// anything between is bisected (x ≈ linear near rest, so this ends in a few levels).
 fn interval_time(s0: f64, s1: f64, x0: f64, x1: f64, u0: f64, u1: f64) -> f64 {
     let h = s1 - s0;
-    let mut t = 0.0;
-    for (w, wt) in GL8 {
-        let theta = w * w * (3.0 - 2.0 * w);
-        let jac = 6.0 * w * (1.0 - w);
-        let x = hermite(0.0, 1.0, x0, x1, 2.0 * u0 * h, 2.0 * u1 * h, theta);
-        // Near a rest end x ≈ 2u·(s − s0); guard the Hermite's rounding there.
-        let x = x.max(1e-300);
-        t += wt * jac * h / x.sqrt();
+    if x0 == 0.0 || x1 == 0.0 {
+        // An end at rest: p is the distance from it, D the slope dx/dp at the other end.
+        let (u_rest, x_far, d_far) = if x0 == 0.0 { (u0, x1, 2.0 * u1) } else { (u1, x0, -2.0 * u0) };
+        return rest_interval_time(h, 2.0 * u_rest.abs(), x_far, d_far);
     }
-    t
+    let x_at = |theta: f64| hermite(0.0, 1.0, x0, x1, 2.0 * u0 * h, 2.0 * u1 * h, theta).max(0.0);
+    h * piece(&x_at, 0.0, 1.0, x0.max(0.0), x1.max(0.0), 0)
+}
+
+/// ∫ ds/√x over [0, h] from rest, with x(p) = p·g(√p) and g quadratic in σ = √p:
+/// x ≈ g(0)·p at rest (the bang-bang start), matching x and dx/dp at p = h. Unlike a
+/// cubic in p this also carries the p^{3/2} term that viscous friction puts into x.
+/// Then dt = 2dσ/√g(σ), smooth for Gauss–Legendre.
+fn rest_interval_time(h: f64, g0: f64, x_far: f64, d_far: f64) -> f64 {
+    let sig1 = h.sqrt();
+    let g1 = x_far / h;
+    let dg1 = 2.0 * (d_far - g1) / sig1;
+    let q = (dg1 * sig1 - g1 + g0) / h;
+    let p = (g1 - g0 - q * h) / sig1;
+    GL8.iter()
+        .map(|(w, wt)| {
+            let sg = sig1 * w;
+            let g = (g0 + p * sg + q * sg * sg).max(1e-300);
+            wt * sig1 * 2.0 / g.sqrt()
+        })
+        .sum()
+}
+
+fn piece(x_at: &dyn Fn(f64) -> f64, a: f64, b: f64, xa: f64, xb: f64, depth: u32) -> f64 {
+    let (lo, hi) = (xa.min(xb), xa.max(xb));
+    let len = b - a;
+    if lo >= 0.5 * hi || depth >= 60 {
+        return GL8.iter().map(|(w, wt)| wt * len / x_at(a + len * w).max(1e-300).sqrt()).sum();
+    }
+    if lo <= 1e-13 * hi {
+        // Cluster at the end that is at rest.
+        let at_a = xa <= xb;
+        return GL8
+            .iter()
+            .map(|(w, wt)| {
+                let theta = if at_a { a + len * w * w } else { b - len * w * w };
+                wt * 2.0 * len * w / x_at(theta).max(1e-300).sqrt()
+            })
+            .sum();
+    }
+    let m = 0.5 * (a + b);
+    let xm = x_at(m);
+    piece(x_at, a, m, xa, xm, depth + 1) + piece(x_at, m, b, xm, xb, depth + 1)
 }
 
 impl Trajectory {

@@ -1,0 +1,61 @@
+//! The `cotopp` binary as a user runs it.
+
+use std::process::Command;
+
+fn cotopp(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cotopp")).args(args).output().expect("run cotopp")
+}
+
+#[test]
+fn plan_prints_t_switches_and_saturations_and_writes_csv_and_json() {
+    let dir = std::env::temp_dir().join(format!("cotopp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, json) = (dir.join("plan.csv"), dir.join("plan.json"));
+    let out = cotopp(&["plan", "--grid", "400", "--csv", csv.to_str().unwrap(), "--json", json.to_str().unwrap(), "--dt", "0.002"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("T = ") && text.contains("switching points:") && text.contains("saturated joints:"), "{text}");
+    let t_printed: f64 = text.lines().find_map(|l| l.strip_prefix("T = ")).unwrap().trim_end_matches(" s").parse().unwrap();
+
+    let mut rd = csv::Reader::from_path(&csv).unwrap();
+    let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    let mut expect = vec!["time", "s", "sd", "sdd"].into_iter().map(String::from).collect::<Vec<_>>();
+    for arm in 1..=2 {
+        for q in ["q", "qd", "qdd", "tau"] {
+            for j in 1..=3 {
+                expect.push(format!("arm{arm}.{q}[{j}]"));
+            }
+        }
+    }
+    expect.extend(["object.x", "object.y", "object.z"].map(String::from));
+    assert_eq!(header, expect);
+    let rows: Vec<Vec<f64>> = rd.records().map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect()).collect();
+    let last = rows.last().unwrap();
+    assert!((last[0] - t_printed).abs() < 1e-8, "last row at t = {} vs T = {t_printed}", last[0]);
+    for w in rows.windows(2).take(rows.len() - 2) {
+        assert!((w[1][0] - w[0][0] - 0.002).abs() < 1e-12);
+    }
+    assert!((last[1] - 1.0).abs() < 1e-12 && last[2].abs() < 1e-9, "ends at s = 1 at rest");
+    // Object position column matches the paper's path at the row's s.
+    for r in rows.iter().step_by(17) {
+        let s = r[1];
+        assert!((r[28] - (0.11 * s + 0.22)).abs() < 1e-12);
+        assert!((r[29] - (0.33 * (std::f64::consts::PI * s / 3.0).sin() + 0.22)).abs() < 1e-12);
+    }
+
+    let doc: serde_json::Value = serde_json::from_reader(std::fs::File::open(&json).unwrap()).unwrap();
+    assert!((doc["duration"].as_f64().unwrap() - t_printed).abs() < 1e-8);
+    assert_eq!(doc["samples"].as_array().unwrap().len(), rows.len());
+    assert!(!doc["switches"].as_array().unwrap().is_empty());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_options_fail_with_a_message() {
+    for args in [vec!["plan", "--grid", "1"], vec!["plan", "--dt", "0"], vec!["plan", "--torque-scale", "-1"], vec!["plan", "--torque-scale", "0.05"]] {
+        let out = cotopp(&args);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.starts_with("error: ") && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}

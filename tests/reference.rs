@@ -1,0 +1,165 @@
+//! The reference task of PROBLEM.md end to end: the plan is honest (its torques,
+//! re-evaluated from first principles, stay within the limits), bang-bang, and
+//! converged in the grid; bad tasks fail with errors that name arm and s.
+
+use cotopp::math::Vec3;
+use cotopp::plan::{Plan, PlanOptions, plan};
+use cotopp::task::reference::{paper1989, paper1989_6dof};
+use cotopp::task::{Task, path};
+use std::sync::Arc;
+
+/// Relative torque tolerance of the re-evaluated trajectory at N = 1000: the plan
+/// enforces the limits exactly at the grid nodes and its interpolation between them
+/// is O(h⁴); what remains shows at the bang-bang switches between nodes.
+const TORQUE_TOL: f64 = 1e-3;
+
+fn planned(task: &Task, n: usize) -> Plan {
+    plan(task, &PlanOptions { grid: n, ..Default::default() }).unwrap_or_else(|e| panic!("{}: {e}", task.name))
+}
+
+/// Re-evaluates torques from the output (s, ṡ, s̈) at `m` instants; returns the
+/// worst |τ|/τmax and the fraction of instants with some joint within 1e-3 of its limit.
+fn audit(p: &Plan, m: usize) -> (f64, f64, f64) {
+    let mut worst: f64 = 0.0;
+    let mut saturated = 0;
+    let mut max_gap: f64 = 0.0;
+    for i in 0..=m {
+        let t = p.duration() * i as f64 / m as f64;
+        let smp = p.sample(t);
+        let guess: Vec<_> = p.joint_path(smp.s).iter().map(|j| j.0).collect();
+        let states = p.task.evaluate(smp.s, smp.sd, smp.sdd, &guess).unwrap();
+        let mut any = false;
+        let mut row = 0;
+        for (a, arm) in p.task.arms.iter().enumerate() {
+            for (jj, j) in arm.robot.active_joints().into_iter().enumerate() {
+                let lim = p.labels()[row].limit;
+                let tau = states[a].tau[j];
+                worst = worst.max(tau.abs() / lim);
+                any |= tau.abs() >= lim * (1.0 - 1e-3);
+                // The plan's own reported torque agrees with the re-evaluation.
+                max_gap = max_gap.max((smp.arms[a].tau[jj] - tau).abs() / lim);
+                row += 1;
+            }
+        }
+        saturated += usize::from(any);
+    }
+    (worst, saturated as f64 / (m + 1) as f64, max_gap)
+}
+
+fn check_task(task: Task) {
+    let p = planned(&task, 1000);
+    // 10× finer than the default 1 ms output: the knots are ~1000, samples 10 000.
+    let (worst, bang, gap) = audit(&p, 10 * p.trajectory.knot_times().len());
+    assert!(worst <= 1.0 + TORQUE_TOL, "{}: worst |τ|/τmax = {worst}", task.name);
+    assert!(gap < TORQUE_TOL, "{}: sampled torques differ from re-evaluation by {gap}", task.name);
+    assert!(bang > 0.99, "{}: only {bang} of the motion has a joint at its limit", task.name);
+    // Rest to rest.
+    let (a, b) = (p.sample(0.0), p.sample(p.duration()));
+    assert!(a.sd == 0.0 && b.sd.abs() < 1e-9 && (b.s - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn reference_plan_is_within_limits_and_bang_bang() {
+    check_task(paper1989());
+}
+
+#[test]
+fn six_joint_variant_is_within_limits_and_bang_bang() {
+    check_task(paper1989_6dof());
+}
+
+#[test]
+fn friction_plans_are_within_limits_and_slower() {
+    for task in [paper1989(), paper1989_6dof()] {
+        let t0 = planned(&task, 1000).duration();
+        let mut f = task.clone();
+        f.friction = true;
+        let p = planned(&f, 1000);
+        assert!(p.duration() > t0, "friction must cost time: {} vs {t0}", p.duration());
+        let (worst, bang, _) = audit(&p, 4000);
+        assert!(worst <= 1.0 + TORQUE_TOL && bang > 0.99, "{}: {worst} {bang}", task.name);
+    }
+}
+
+#[test]
+fn duration_converges_as_the_grid_is_refined() {
+    for task in [paper1989(), paper1989_6dof()] {
+        let t: Vec<f64> = [125, 250, 500, 1000, 4000].iter().map(|&n| planned(&task, n).duration()).collect();
+        let limit = t[4];
+        let err: Vec<f64> = t[..4].iter().map(|v| (v - limit).abs() / limit).collect();
+        assert!(err[3] < 1e-4, "{}: T(1000) off by {} of T(4000)", task.name, err[3]);
+        assert!(err[0] > err[2] && err[1] > err[3], "{}: no convergence: {err:?}", task.name);
+    }
+}
+
+#[test]
+fn torque_scale_scales_the_motion() {
+    // Without gravity, τ ∝ (s̈, ṡ²): scaling every limit by k scales time by 1/√k.
+    let mut task = paper1989();
+    task.gravity = Vec3::zeros();
+    let opt = |k: f64| PlanOptions { grid: 1000, torque_scale: k, ..Default::default() };
+    let t1 = plan(&task, &opt(1.0)).unwrap().duration();
+    let t4 = plan(&task, &opt(4.0)).unwrap().duration();
+    assert!((t1 / t4 - 2.0).abs() < 1e-9, "{t1} {t4}");
+}
+
+fn err_of(task: &Task) -> String {
+    match plan(task, &PlanOptions { grid: 200, ..Default::default() }) {
+        Ok(p) => panic!("{} planned (T = {}), expected an error", task.name, p.duration()),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn unreachable_path_names_the_arm_and_s() {
+    let mut task = paper1989();
+    task.path = Arc::new(path::line(Vec3::new(0.22, 0.22, 0.22), Vec3::new(2.2, 0.22, 0.22), nalgebra::Matrix3::identity()));
+    // The object drifts away from both bases; arm 2 (1 m further along y) loses it first.
+    let e = err_of(&task);
+    assert!(e.contains("arm 2") && e.contains("at s = ") && e.contains("out of reach"), "{e}");
+}
+
+#[test]
+fn joint_limit_violation_names_the_joint_and_s() {
+    let mut task = paper1989();
+    // Arm 2 joint 1 moves from about −60° upwards; cap it at −58°.
+    task.arms[1].robot.links[0].q_max = (-58f64).to_radians();
+    let e = err_of(&task);
+    assert!(e.contains("arm 2") && e.contains("joint 1") && e.contains("outside its limits") && e.contains("at s = "), "{e}");
+}
+
+#[test]
+fn gravity_beyond_the_torque_limits_is_infeasible_at_rest() {
+    let task = paper1989();
+    let e = plan(&task, &PlanOptions { grid: 200, torque_scale: 0.05, ..Default::default() }).err().unwrap().to_string();
+    assert!(e.contains("even at rest") && e.contains("arm") && e.contains("joint") && e.contains("s = "), "{e}");
+}
+
+#[test]
+fn singular_or_degenerate_tasks_are_errors_not_nan() {
+    // Straight up through the shoulder axis of arm 1: the Jacobian degenerates there.
+    let mut task = paper1989();
+    task.path = Arc::new(path::line(Vec3::new(0.0, 0.06 + 0.15005, 0.3), Vec3::new(0.0, 0.06 + 0.15005, 1.6), nalgebra::Matrix3::identity()));
+    let e = err_of(&task);
+    assert!(e.contains("arm") && e.contains("s = "), "{e}");
+    // Empty s range.
+    let mut task = paper1989();
+    task.s_end = task.s_start;
+    assert!(err_of(&task).contains("empty"));
+    // A path that returns NaN.
+    let mut task = paper1989();
+    task.path = Arc::new(path::FnPath(|s| {
+        let mut p = path::PaperPath.eval(s);
+        if s > 0.5 {
+            p.pos.x = f64::NAN;
+        }
+        p
+    }));
+    assert!(err_of(&task).contains("not finite"));
+    // A 3-joint arm cannot hold a rigid grasp.
+    let mut task = paper1989();
+    task.arms[0].grasp = cotopp::task::Grasp::Rigid(Vec3::zeros(), nalgebra::Matrix3::identity());
+    assert!(err_of(&task).contains("rigid grasp"));
+}
+
+use cotopp::task::ObjectPath as _;

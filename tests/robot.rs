@@ -1,0 +1,157 @@
+//! Kinematics and dynamics of the arm model, checked against independent computations.
+
+use cotopp::math::{JVec, Vec3};
+use cotopp::robot::dynamics::{mass_geometry, mass_matrix, rnea};
+use cotopp::robot::ik::{self, IkOptions, Target};
+use cotopp::robot::kinematics::{forward, jacobian, velocity_product};
+use cotopp::robot::{Robot, puma560, puma560_3dof};
+
+fn q6(v: [f64; 6]) -> JVec {
+    let mut q = JVec::zeros();
+    for i in 0..6 {
+        q[i] = v[i];
+    }
+    q
+}
+
+const CONFIGS: [[f64; 6]; 3] = [[0.3, -0.4, 0.9, 0.2, -0.7, 1.1], [1.2, -0.16, -3.4, 0.9, 1.0, -2.6], [-1.0, 0.7, -1.5, -0.5, 0.4, 0.3]];
+
+#[test]
+fn jacobian_matches_finite_differences_of_forward_kinematics() {
+    let robot = puma560().with_base(Vec3::new(0.1, 1.0, -0.2), cotopp::math::rot_z(0.4));
+    for c in CONFIGS {
+        let q = q6(c);
+        let j = jacobian(&robot, &forward(&robot, &q));
+        for k in 0..6 {
+            let e = 1e-6;
+            let (mut qp, mut qm) = (q, q);
+            qp[k] += e;
+            qm[k] -= e;
+            let (fp, fm) = (forward(&robot, &qp), forward(&robot, &qm));
+            let dp = (fp.tool_pos - fm.tool_pos) / (2.0 * e);
+            // Angular: the rotation vector of R(q+e)·R(q−e)ᵀ over 2e.
+            let dw = cotopp::math::rotation_vector(&(fp.tool_rot * fm.tool_rot.transpose())) / (2.0 * e);
+            for r in 0..3 {
+                assert!((j[(r, k)] - dp[r]).abs() < 1e-8, "lin {r},{k}: {} vs {}", j[(r, k)], dp[r]);
+                assert!((j[(r + 3, k)] - dw[r]).abs() < 1e-8, "ang {r},{k}");
+            }
+        }
+    }
+}
+
+#[test]
+fn velocity_product_is_the_time_derivative_of_jacobian_times_rates() {
+    // J̇q̇ = d/dt (J(q(t))·q̇) along q(t) = q + t·q̇ at t = 0.
+    let robot = puma560();
+    let qd = q6([0.7, -1.1, 0.4, 2.0, -0.9, 1.3]);
+    for c in CONFIGS {
+        let q = q6(c);
+        let e = 1e-6;
+        let v = |t: f64| jacobian(&robot, &forward(&robot, &(q + qd * t))) * qd;
+        let fd = (v(e) - v(-e)) / (2.0 * e);
+        let (lin, ang) = velocity_product(&forward(&robot, &q), &qd);
+        for r in 0..3 {
+            assert!((lin[r] - fd[r]).abs() < 1e-6 && (ang[r] - fd[r + 3]).abs() < 1e-6, "{lin:?} {ang:?} vs {fd:?}");
+        }
+    }
+}
+
+#[test]
+fn mass_matrix_is_symmetric_positive_definite() {
+    for robot in [puma560(), puma560_3dof()] {
+        for c in CONFIGS {
+            let m = mass_matrix(&robot, &forward(&robot, &q6(c)));
+            assert!((&m - m.transpose()).abs().max() < 1e-10 * m.abs().max(), "{m}");
+            let eig = m.clone().symmetric_eigen().eigenvalues;
+            assert!(eig.min() > 0.0, "{eig}");
+        }
+    }
+}
+
+/// Kinetic (armature included) and potential energy of the arm at (q, q̇).
+fn energy(robot: &Robot, q: &JVec, qd: &JVec, g: &Vec3) -> f64 {
+    let f = forward(robot, q);
+    let m = mass_matrix(robot, &f);
+    let act = robot.active_joints();
+    let v = nalgebra::DVector::from_iterator(act.len(), act.iter().map(|&j| qd[j]));
+    let geo = mass_geometry(robot, &f);
+    let pot: f64 = robot.links.iter().enumerate().map(|(j, l)| -l.mass * g.dot(&geo.com[j])).sum();
+    0.5 * v.dot(&(&m * &v)) + pot
+}
+
+#[test]
+fn inverse_dynamics_balances_energy_along_a_motion() {
+    // Power in = rate of change of energy: τ·q̇ = dE/dt. This checks the Coriolis and
+    // gravity terms of RNEA against the mass matrix and the link heights alone.
+    let g = Vec3::new(0.0, 0.0, -9.81);
+    for robot in [puma560(), puma560_3dof()] {
+        let act = robot.active_joints();
+        let traj = |t: f64| -> (JVec, JVec, JVec) {
+            let (mut q, mut qd, mut qdd) = (JVec::zeros(), JVec::zeros(), JVec::zeros());
+            for &j in &act {
+                let (a, w, p) = (0.6 + 0.1 * j as f64, 1.3 + 0.4 * j as f64, 0.2 * j as f64);
+                q[j] = CONFIGS[0][j] + a * (w * t + p).sin();
+                qd[j] = a * w * (w * t + p).cos();
+                qdd[j] = -a * w * w * (w * t + p).sin();
+            }
+            (q, qd, qdd)
+        };
+        for t in [0.0, 0.37, 1.1] {
+            let (q, qd, qdd) = traj(t);
+            let f = forward(&robot, &q);
+            let tau = rnea(&robot, &f, &mass_geometry(&robot, &f), &qd, &qdd, &g);
+            let power: f64 = act.iter().map(|&j| tau[j] * qd[j]).sum();
+            let e = 1e-5;
+            let (qp, qdp, _) = traj(t + e);
+            let (qm, qdm, _) = traj(t - e);
+            let de = (energy(&robot, &qp, &qdp, &g) - energy(&robot, &qm, &qdm, &g)) / (2.0 * e);
+            assert!((power - de).abs() < 1e-5 * (1.0 + power.abs()), "{}: {power} vs {de}", robot.name);
+        }
+    }
+}
+
+#[test]
+fn single_link_pendulum_matches_the_textbook_formula() {
+    // One link of length a, point-like mass m at its tip region: τ = (I + m r² + Jm G²)q̈ + m g r cos q.
+    let mut robot = puma560();
+    robot.links.truncate(1);
+    let l = &mut robot.links[0];
+    l.alpha = 0.0;
+    l.d = 0.0;
+    l.a = 0.5;
+    l.mass = 2.0;
+    l.com = Vec3::new(-0.2, 0.0, 0.0); // r = 0.3 from the joint axis
+    l.inertia = nalgebra::Matrix3::from_diagonal(&Vec3::new(0.01, 0.02, 0.03));
+    // Joint axis is z of the base: rotate the base so that gravity acts in the link plane.
+    let robot = robot.with_base(Vec3::zeros(), cotopp::math::rot_x(std::f64::consts::FRAC_PI_2));
+    let l = &robot.links[0];
+    let (q, qd, qdd) = (0.4, 0.7, -1.3);
+    let f = forward(&robot, &q6([q, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    let mut v = JVec::zeros();
+    v[0] = qd;
+    let mut a = JVec::zeros();
+    a[0] = qdd;
+    let tau = rnea(&robot, &f, &mass_geometry(&robot, &f), &v, &a, &Vec3::new(0.0, 0.0, -9.81))[0];
+    let r = 0.3;
+    let expect = (0.03 + l.mass * r * r + l.armature()) * qdd + l.mass * 9.81 * r * q.cos();
+    assert!((tau - expect).abs() < 1e-12, "{tau} vs {expect}");
+}
+
+#[test]
+fn ik_reaches_targets_and_reports_why_it_cannot() {
+    let robot = puma560_3dof();
+    let seed = q6([69f64.to_radians(), -9f64.to_radians(), -196f64.to_radians(), 0.0, 0.0, 0.0]);
+    let target = Vec3::new(0.22, 0.16, 0.22);
+    let q = ik::solve(&robot, &Target::Point(target), &seed, &IkOptions::default()).unwrap();
+    assert!((forward(&robot, &q).tool_pos - target).norm() < 1e-12);
+    // Nearest solution: it stays on the seed's branch.
+    assert!((q - seed).amax() < 0.3, "{q:?}");
+    // Out of reach: a clear error, not a NaN.
+    let far = ik::solve(&robot, &Target::Point(Vec3::new(3.0, 0.0, 0.5)), &seed, &IkOptions::default());
+    assert!(matches!(far, Err(ik::IkError::NoConvergence { .. }) | Err(ik::IkError::Singular { .. })), "{far:?}");
+    // A reachable point whose solution near the seed breaks a joint limit.
+    let mut tight = robot.clone();
+    tight.links[2].q_min = -3.0;
+    let lim = ik::solve(&tight, &Target::Point(target), &seed, &IkOptions::default());
+    assert!(matches!(lim, Err(ik::IkError::JointLimit { joint: 3, .. })), "{lim:?}");
+}

@@ -1,0 +1,150 @@
+//! The cooperative-task layer: grasp map, joint paths and the torque decomposition.
+
+use cotopp::math::{Vec3, Vec6};
+use cotopp::robot::kinematics::forward;
+use cotopp::task::reference::{paper1989, paper1989_6dof};
+use cotopp::task::{Grasp, GraspMap, Task};
+
+fn tasks() -> Vec<Task> {
+    vec![paper1989(), paper1989_6dof()]
+}
+
+#[test]
+fn load_split_reproduces_the_object_wrench_along_the_path() {
+    for task in tasks() {
+        let grasps: Vec<Grasp> = task.arms.iter().map(|a| a.grasp).collect();
+        let gm = GraspMap::new(&grasps);
+        assert_eq!(gm.rank, if grasps[0].dim() == 3 { 5 } else { 6 });
+        let mut shares = vec![Vec6::zeros(); grasps.len()];
+        for i in 0..=20 {
+            let s = i as f64 / 20.0;
+            let p = task.path.eval(s);
+            // Any wrench the path asks for: gravity, and accelerations about world z.
+            let f_o = Vec6::new(0.3, -1.2, 9.81, 0.01, -0.02, 0.2 * s);
+            let f_o = if grasps[0].dim() == 3 {
+                // Point grasps cannot make a moment about the grasp line: project it out.
+                let line = (p.rot * (grasps[1].position() - grasps[0].position())).normalize();
+                let mut v = f_o;
+                let m: Vec3 = f_o.fixed_rows::<3>(3).into_owned();
+                v.fixed_rows_mut::<3>(3).copy_from(&(m - line * line.dot(&m)));
+                v
+            } else {
+                f_o
+            };
+            let miss = gm.distribute(&p.rot, &f_o, &mut shares);
+            assert!(miss.norm() < 1e-12, "s={s}: {miss:?}");
+            // W·F = F_o, with W built directly in the world frame.
+            let w = gm.matrix(&p.rot);
+            let mut f = nalgebra::DVector::zeros(w.ncols());
+            let mut c = 0;
+            for (g, sh) in grasps.iter().zip(&shares) {
+                for k in 0..g.dim() {
+                    f[c + k] = sh[k];
+                }
+                c += g.dim();
+            }
+            let back = &w * &f;
+            for r in 0..6 {
+                assert!((back[r] - f_o[r]).abs() < 1e-12, "s={s} row {r}");
+            }
+            // Minimum norm ⟺ F has no internal (null-space) component.
+            if grasps[0].dim() == 3 {
+                // Point grasps: the only internal force squeezes along the grasp line.
+                let d = (p.rot * (grasps[1].position() - grasps[0].position())).normalize();
+                let squeeze = (f.fixed_rows::<3>(0) - f.fixed_rows::<3>(3)).dot(&d);
+                assert!(squeeze.abs() < 1e-12 * (1.0 + f.norm()), "{} s={s}: squeeze {squeeze}", task.name);
+            } else {
+                // Rigid grasps: W has full row rank, so F must equal Wᵀ(WWᵀ)⁻¹W·F.
+                let y = (&w * w.transpose()).cholesky().unwrap().solve(&(&w * &f));
+                let back = w.transpose() * y;
+                assert!((back - &f).norm() < 1e-12 * (1.0 + f.norm()), "{} s={s}", task.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn joint_paths_reach_the_grasps_and_their_derivatives_match_finite_differences() {
+    for task in tasks() {
+        let n = 2000;
+        let pd = task.sample(n, 1.0).unwrap();
+        let h = 1.0 / n as f64;
+        for (a, arm) in task.arms.iter().enumerate() {
+            let jp = &pd.joints[a];
+            for i in (1..n).step_by(97) {
+                let p = task.path.eval(pd.s[i]);
+                let tool = forward(&arm.robot, &jp.q[i]);
+                assert!((tool.tool_pos - (p.pos + p.rot * arm.grasp.position())).norm() < 1e-11);
+                if let Grasp::Rigid(_, r) = arm.grasp {
+                    assert!((tool.tool_rot - p.rot * r).abs().max() < 1e-11);
+                }
+                let fd1 = (jp.q[i + 1] - jp.q[i - 1]) / (2.0 * h);
+                let fd2 = (jp.q[i + 1] - jp.q[i] * 2.0 + jp.q[i - 1]) / (h * h);
+                assert!((fd1 - jp.dq[i]).amax() < 1e-5 * (1.0 + jp.dq[i].amax()), "arm {a} s={}: {fd1:?} vs {:?}", pd.s[i], jp.dq[i]);
+                assert!((fd2 - jp.ddq[i]).amax() < 1e-4 * (1.0 + jp.ddq[i].amax()), "arm {a} s={}", pd.s[i]);
+                // Continuity: consecutive solutions are close (no branch jumps).
+                assert!((jp.q[i + 1] - jp.q[i]).amax() < 10.0 * h * (1.0 + jp.dq[i].amax()));
+            }
+        }
+    }
+}
+
+#[test]
+fn torque_coefficients_equal_a_direct_evaluation() {
+    // a·s̈ + b·ṡ² + c + d·ṡ at a node must equal one full Newton–Euler pass with the
+    // actual joint rates, the actual object wrench and the actual friction.
+    for mut task in tasks() {
+        for friction in [false, true] {
+            task.friction = friction;
+            let pd = task.sample(200, 1.0).unwrap();
+            let c = &pd.constraints;
+            for &i in &[1usize, 57, 123, 199] {
+                for (sd, sdd) in [(0.7, 3.1), (5.0, -40.0), (2.2, 0.0)] {
+                    let guess: Vec<_> = pd.joints.iter().map(|j| j.q[i]).collect();
+                    let states = task.evaluate(pd.s[i], sd, sdd, &guess).unwrap();
+                    let mut row = 0;
+                    for (a, arm) in task.arms.iter().enumerate() {
+                        for j in arm.robot.active_joints() {
+                            let idx = i * c.k + row;
+                            let dq = pd.joints[a].dq[i][j];
+                            let coul = if dq > 0.0 { pd.coulomb[row].0 } else { pd.coulomb[row].1 };
+                            let tau = c.a[idx] * sdd + c.b[idx] * sd * sd + pd.c_rigid[idx] + coul + c.d[idx] * sd;
+                            // Away from reversals the solver's c already holds that Coulomb term;
+                            // at one, its bounds are tightened by both signs instead.
+                            let rev = (c.hi[idx] - pd.labels[row].limit).abs() > 0.0;
+                            if rev {
+                                assert_eq!(c.c[idx], pd.c_rigid[idx]);
+                                assert!((c.hi[idx] - (pd.labels[row].limit - pd.coulomb[row].0)).abs() < 1e-12);
+                                assert!((c.lo[idx] - (-pd.labels[row].limit - pd.coulomb[row].1)).abs() < 1e-12);
+                            } else {
+                                assert!((c.c[idx] - (pd.c_rigid[idx] + if friction { coul } else { 0.0 })).abs() < 1e-12);
+                            }
+                            let direct = states[a].tau[j];
+                            assert!((tau - direct).abs() < 1e-9 * (1.0 + direct.abs()), "{} friction={friction} arm {a} joint {j}: {tau} vs {direct}", task.name);
+                            row += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_object_wrench_is_carried_by_both_arms() {
+    // Static check at rest: total vertical grasp force = m·g, shared about the COM
+    // in inverse proportion to the lever arms (0.06 and 0.09 m) — a property of the
+    // minimum-norm split only in the vertical-force/tilt-moment subspace.
+    let task = paper1989();
+    let pd = task.sample(10, 1.0).unwrap();
+    let w3: Vec<Vec6> = pd.grasp_wrench.iter().map(|g| g[0][2]).collect();
+    let fz = w3[0][2] + w3[1][2];
+    assert!((fz - 9.81).abs() < 1e-12, "{fz}");
+    // Moment balance about the COM: r1 × f1 + r2 × f2 = 0 (the object is not spun).
+    let r1 = Vec3::new(0.0, -0.06, 0.0);
+    let r2 = Vec3::new(0.0, 0.09, 0.0);
+    let f1: Vec3 = w3[0].fixed_rows::<3>(0).into_owned();
+    let f2: Vec3 = w3[1].fixed_rows::<3>(0).into_owned();
+    assert!((r1.cross(&f1) + r2.cross(&f2)).norm() < 1e-12);
+    assert!((f1.z - 9.81 * 0.09 / 0.15).abs() < 1e-12 && (f2.z - 9.81 * 0.06 / 0.15).abs() < 1e-12, "{f1} {f2}");
+}
