@@ -1,1 +1,32 @@
-fn main() {}
+//! Planning the reference task at N = 100, 1 000 and 10 000, split into the
+//! coefficient computation (IK, Newton–Euler, load split along the path) and the
+//! phase-plane solve (with timing). `cargo bench --bench plan`.
+
+use cotopp::task::reference::paper1989;
+use cotopp::topp::{self, Trajectory};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn bench(c: &mut Criterion) {
+    let task = paper1989();
+    let mut g = c.benchmark_group("reference");
+    g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    for n in [100usize, 1_000, 10_000] {
+        g.bench_with_input(BenchmarkId::new("coefficients", n), &n, |b, &n| b.iter(|| black_box(task.sample(n, 1.0).unwrap())));
+        let pd = task.sample(n, 1.0).unwrap();
+        g.bench_with_input(BenchmarkId::new("solve", n), &n, |b, _| {
+            b.iter(|| {
+                let p = topp::solve(&pd.constraints, 0.0, 0.0, &Default::default()).unwrap();
+                black_box(Trajectory::from_profile(&p).unwrap())
+            })
+        });
+        g.bench_with_input(BenchmarkId::new("total", n), &n, |b, &n| {
+            b.iter(|| black_box(cotopp::plan::plan(&task, &cotopp::plan::PlanOptions { grid: n, ..Default::default() }).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

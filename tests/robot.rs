@@ -88,7 +88,7 @@ fn inverse_dynamics_balances_energy_along_a_motion() {
         let act = robot.active_joints();
         let traj = |t: f64| -> (JVec, JVec, JVec) {
             let (mut q, mut qd, mut qdd) = (JVec::zeros(), JVec::zeros(), JVec::zeros());
-            for &j in &act {
+            for &j in act.iter() {
                 let (a, w, p) = (0.6 + 0.1 * j as f64, 1.3 + 0.4 * j as f64, 0.2 * j as f64);
                 q[j] = CONFIGS[0][j] + a * (w * t + p).sin();
                 qd[j] = a * w * (w * t + p).cos();
@@ -154,4 +154,28 @@ fn ik_reaches_targets_and_reports_why_it_cannot() {
     tight.links[2].q_min = -3.0;
     let lim = ik::solve(&tight, &Target::Point(target), &seed, &IkOptions::default());
     assert!(matches!(lim, Err(ik::IkError::JointLimit { joint: 3, .. })), "{lim:?}");
+}
+
+#[test]
+fn fused_path_passes_equal_three_rnea_calls() {
+    use cotopp::robot::dynamics::rnea_path;
+    let g = Vec3::new(0.0, 0.0, -9.81);
+    for robot in [puma560(), puma560_3dof()] {
+        let act = robot.active_joints();
+        for c in CONFIGS {
+            let f = forward(&robot, &q6(c));
+            let geo = mass_geometry(&robot, &f);
+            let (mut dq, mut ddq) = (JVec::zeros(), JVec::zeros());
+            for &j in act.iter() {
+                dq[j] = 0.3 + 0.2 * j as f64;
+                ddq[j] = -0.7 + 0.5 * j as f64;
+            }
+            let z = JVec::zeros();
+            let [a, b, cc] = rnea_path(&robot, &f, &geo, &dq, &ddq, &g);
+            let ea = rnea(&robot, &f, &geo, &z, &dq, &Vec3::zeros());
+            let eb = rnea(&robot, &f, &geo, &dq, &ddq, &Vec3::zeros());
+            let ec = rnea(&robot, &f, &geo, &z, &z, &g);
+            assert!((a - ea).amax() < 1e-12 && (b - eb).amax() < 1e-12 && (cc - ec).amax() < 1e-12);
+        }
+    }
 }

@@ -82,3 +82,66 @@ pub fn mass_matrix(robot: &Robot, f: &Frames) -> nalgebra::DMatrix<f64> {
     }
     m
 }
+
+/// The three Newton–Euler passes of a parameterised path in one sweep (paper eq. 11):
+/// with q̇ = q'·ṡ and q̈ = q'·s̈ + q''·ṡ², the joint torque is a·s̈ + b·ṡ² + c with
+///   a = rnea(q, 0, q', 0),   b = rnea(q, q', q'', 0),   c = rnea(q, 0, 0, g)
+/// (armature included). Same results as three [`rnea`] calls, in one pass over the chain.
+pub fn rnea_path(robot: &Robot, f: &Frames, geo: &MassGeometry, dq: &JVec, ddq: &JVec, gravity: &Vec3) -> [JVec; 3] {
+    #[derive(Clone, Copy, Default)]
+    struct Kin {
+        w_b: Vec3,
+        wd_a: Vec3,
+        wd_b: Vec3,
+        ac_a: Vec3,
+        ac_b: Vec3,
+    }
+    let n = f.n;
+    let mut kin = [Kin::default(); MAX_JOINTS];
+    // Forward: the a and c passes have ω = 0; c's only acceleration is −g at the base.
+    let (mut w_b, mut wd_a, mut wd_b) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+    let (mut o_a, mut o_b) = (Vec3::zeros(), Vec3::zeros());
+    for j in 0..n {
+        let z = f.axis(j);
+        wd_b += z * ddq[j] + w_b.cross(&z) * dq[j];
+        wd_a += z * dq[j];
+        w_b += z * dq[j];
+        let rc = geo.com[j] - f.org[j];
+        let r_next = f.org[j + 1] - f.org[j];
+        kin[j] = Kin {
+            w_b,
+            wd_a,
+            wd_b,
+            ac_a: o_a + wd_a.cross(&rc),
+            ac_b: o_b + wd_b.cross(&rc) + w_b.cross(&w_b.cross(&rc)),
+        };
+        o_a += wd_a.cross(&r_next);
+        o_b += wd_b.cross(&r_next) + w_b.cross(&w_b.cross(&r_next));
+    }
+    let ac_c = -gravity;
+    let mut out = [JVec::zeros(), JVec::zeros(), JVec::zeros()];
+    // Backward: force and moment (about o_{j+1}) from the outer links, per pass.
+    let mut fo = [Vec3::zeros(); 3];
+    let mut no = [Vec3::zeros(); 3];
+    for j in (0..n).rev() {
+        let l = &robot.links[j];
+        let k = &kin[j];
+        let i = &geo.inertia[j];
+        let rc = geo.com[j] - f.org[j];
+        let r_next = f.org[j + 1] - f.org[j];
+        let fm = [k.ac_a * l.mass, k.ac_b * l.mass, ac_c * l.mass];
+        let own = [i * k.wd_a, i * k.wd_b + k.w_b.cross(&(i * k.w_b)), Vec3::zeros()];
+        let z = f.axis(j);
+        for p in 0..3 {
+            let nm = own[p] + rc.cross(&fm[p]) + no[p] + r_next.cross(&fo[p]);
+            fo[p] += fm[p];
+            no[p] = nm;
+            out[p][j] = z.dot(&nm);
+        }
+        if l.locked.is_none() {
+            out[0][j] += l.armature() * dq[j];
+            out[1][j] += l.armature() * ddq[j];
+        }
+    }
+    out
+}

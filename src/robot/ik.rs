@@ -2,6 +2,7 @@
 //! square task-Jacobian solve that the path derivatives share with it.
 
 use super::kinematics::{Frames, forward, jacobian};
+
 use super::model::Robot;
 use crate::math::{JVec, Jacobian, Mat3, Mat6, Vec3, Vec6, rotation_vector};
 
@@ -46,11 +47,18 @@ pub enum IkError {
     Dimension { active: usize, task: usize },
 }
 
-/// LU of the square task Jacobian (task rows × moving joints), padded to 6×6.
+/// The square task Jacobian (task rows × moving joints), factored once.
 pub struct TaskSolve {
-    lu: nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>,
+    fact: Factor,
     active: [usize; 6],
     m: usize,
+}
+
+enum Factor {
+    /// Point grasps: the 3×3 inverse.
+    Three(nalgebra::Matrix3<f64>),
+    /// Rigid grasps: LU of the 6×6.
+    Six(nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>),
 }
 
 /// Below this Hadamard ratio |det J| / Π‖columns‖ the Jacobian counts as singular.
@@ -59,40 +67,63 @@ pub const SINGULAR_RATIO: f64 = 1e-9;
 impl TaskSolve {
     pub fn new(robot: &Robot, jac: &Jacobian, m: usize) -> Result<Self, IkError> {
         let act = robot.active_joints();
-        if act.len() != m {
+        if act.len() != m || !(m == 3 || m == 6) {
             return Err(IkError::Dimension { active: act.len(), task: m });
         }
-        let mut a = Mat6::identity();
         let mut active = [0; 6];
         let mut colnorm = 1.0;
         for (c, &j) in act.iter().enumerate() {
             active[c] = j;
-            let mut norm2 = 0.0;
-            for r in 0..m {
-                a[(r, c)] = jac[(r, j)];
-                norm2 += jac[(r, j)] * jac[(r, j)];
-            }
-            colnorm *= norm2.sqrt();
+            colnorm *= jac.fixed_view::<6, 1>(0, j).rows(0, m).norm();
         }
-        let lu = a.lu();
-        let ratio = if colnorm > 0.0 { lu.determinant().abs() / colnorm } else { 0.0 };
-        if !(ratio > SINGULAR_RATIO) {
-            return Err(IkError::Singular { conditioning: ratio });
+        let (fact, det) = if m == 3 {
+            let a = nalgebra::Matrix3::from_fn(|r, c| jac[(r, active[c])]);
+            let det = a.determinant();
+            (a.try_inverse().map(Factor::Three), det)
+        } else {
+            let a = Mat6::from_fn(|r, c| jac[(r, active[c])]);
+            let lu = a.lu();
+            let det = lu.determinant();
+            (Some(Factor::Six(lu)), det)
+        };
+        let ratio = if colnorm > 0.0 { det.abs() / colnorm } else { 0.0 };
+        match fact {
+            Some(fact) if ratio > SINGULAR_RATIO => Ok(Self { fact, active, m }),
+            _ => Err(IkError::Singular { conditioning: ratio }),
         }
-        Ok(Self { lu, active, m })
     }
 
     /// Joint vector x (full chain, zeros at locked joints) with J_task·x = rhs.
     pub fn solve(&self, rhs: &Vec6) -> JVec {
-        let mut b = Vec6::zeros();
-        b.rows_mut(0, self.m).copy_from(&rhs.rows(0, self.m));
-        let x = self.lu.solve(&b).expect("checked non-singular");
         let mut q = JVec::zeros();
-        for c in 0..self.m {
-            q[self.active[c]] = x[c];
+        match &self.fact {
+            Factor::Three(inv) => {
+                let x = inv * rhs.fixed_rows::<3>(0);
+                for c in 0..3 {
+                    q[self.active[c]] = x[c];
+                }
+            }
+            Factor::Six(lu) => {
+                let x = lu.solve(rhs).expect("checked non-singular");
+                for c in 0..6 {
+                    q[self.active[c]] = x[c];
+                }
+            }
         }
         q
     }
+
+    pub fn dim(&self) -> usize {
+        self.m
+    }
+}
+
+/// A converged IK solution with what was computed at it (reused by callers).
+pub struct Solution {
+    pub q: JVec,
+    pub frames: Frames,
+    pub jacobian: Jacobian,
+    pub solve: TaskSolve,
 }
 
 /// Options of the Newton iteration.
@@ -116,6 +147,11 @@ impl Default for IkOptions {
 /// Newton steps where the Jacobian is well-conditioned, damped least squares elsewhere;
 /// the result is checked against the joint limits.
 pub fn solve(robot: &Robot, target: &Target, start: &JVec, opt: &IkOptions) -> Result<JVec, IkError> {
+    solve_full(robot, target, start, opt).map(|s| s.q)
+}
+
+/// [`solve`], returning the frames, Jacobian and factored task Jacobian at the solution.
+pub fn solve_full(robot: &Robot, target: &Target, start: &JVec, opt: &IkOptions) -> Result<Solution, IkError> {
     let m = target.dim();
     let act = robot.active_joints();
     if act.len() != m {
@@ -123,25 +159,25 @@ pub fn solve(robot: &Robot, target: &Target, start: &JVec, opt: &IkOptions) -> R
     }
     let mut q = *start;
     let mut residual = f64::INFINITY;
-    for it in 0..opt.max_iterations {
+    for _ in 0..opt.max_iterations {
         let f = forward(robot, &q);
         let e = target.error(&f);
         residual = e.rows(0, m).norm();
+        let jac = jacobian(robot, &f);
+        let ts = TaskSolve::new(robot, &jac, m);
         if residual < opt.tolerance {
             check_limits(robot, &q)?;
-            // One last conditioning check at the solution itself.
-            TaskSolve::new(robot, &jacobian(robot, &f), m)?;
-            return Ok(q);
+            // The solution itself must be well-conditioned.
+            return Ok(Solution { q, frames: f, jacobian: jac, solve: ts? });
         }
-        let jac = jacobian(robot, &f);
-        let dq = match TaskSolve::new(robot, &jac, m) {
+        let dq = match ts {
             Ok(ts) => ts.solve(&e),
             Err(_) => damped_step(&jac, &act, m, &e),
         };
         let big = dq.amax();
         let scale = if big > opt.max_step { opt.max_step / big } else { 1.0 };
         q += dq * scale;
-        if it + 1 == opt.max_iterations {
+        if !q.iter().all(|v| v.is_finite()) {
             break;
         }
     }

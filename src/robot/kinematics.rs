@@ -33,7 +33,7 @@ pub fn forward(robot: &Robot, q: &JVec) -> Frames {
     org[0] = robot.base_position;
     for (j, l) in robot.links.iter().enumerate() {
         let (st, ct) = (q[j] + l.offset).sin_cos();
-        let (sa, ca) = l.alpha.sin_cos();
+        let (sa, ca) = l.twist_sin_cos();
         // Rz(θ)·Rx(α) and the frame origin offset Rz(θ)·(a, 0, 0) + (0, 0, d).
         let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
         org[j + 1] = org[j] + rot[j] * Vec3::new(l.a * ct, l.a * st, l.d);

@@ -6,5 +6,5 @@ pub mod kinematics;
 mod model;
 mod puma560;
 
-pub use model::{Link, ModelError, Robot};
+pub use model::{ActiveJoints, Link, ModelError, Robot};
 pub use puma560::{puma560, puma560_3dof};

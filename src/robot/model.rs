@@ -42,6 +42,21 @@ pub struct Link {
 }
 
 impl Link {
+    /// (sin α, cos α), exact for the usual twists 0 and ±π/2.
+    #[inline]
+    pub fn twist_sin_cos(&self) -> (f64, f64) {
+        use std::f64::consts::FRAC_PI_2;
+        if self.alpha == 0.0 {
+            (0.0, 1.0)
+        } else if self.alpha == FRAC_PI_2 {
+            (1.0, 0.0)
+        } else if self.alpha == -FRAC_PI_2 {
+            (-1.0, 0.0)
+        } else {
+            self.alpha.sin_cos()
+        }
+    }
+
     /// Reflected motor inertia Jm·G² [kg m²].
     pub fn armature(&self) -> f64 {
         self.jm * self.gear * self.gear
@@ -61,6 +76,28 @@ impl Link {
         } else {
             0.0
         }
+    }
+}
+
+/// The moving joints of a chain, as a slice of 0-based indices.
+#[derive(Clone, Copy, Debug)]
+pub struct ActiveJoints {
+    idx: [usize; MAX_JOINTS],
+    n: usize,
+}
+
+impl std::ops::Deref for ActiveJoints {
+    type Target = [usize];
+    fn deref(&self) -> &[usize] {
+        &self.idx[..self.n]
+    }
+}
+
+impl IntoIterator for ActiveJoints {
+    type Item = usize;
+    type IntoIter = std::iter::Take<std::array::IntoIter<usize, MAX_JOINTS>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.idx.into_iter().take(self.n)
     }
 }
 
@@ -141,9 +178,16 @@ impl Robot {
         self.links.len()
     }
 
-    /// Indices (0-based) of the joints that move.
-    pub fn active_joints(&self) -> Vec<usize> {
-        (0..self.links.len()).filter(|&j| self.links[j].locked.is_none()).collect()
+    /// Indices (0-based) of the joints that move (no allocation).
+    pub fn active_joints(&self) -> ActiveJoints {
+        let mut a = ActiveJoints { idx: [0; MAX_JOINTS], n: 0 };
+        for (j, l) in self.links.iter().enumerate().take(MAX_JOINTS) {
+            if l.locked.is_none() {
+                a.idx[a.n] = j;
+                a.n += 1;
+            }
+        }
+        a
     }
 
     /// Full chain configuration from the active joints' values (locked ones filled in).

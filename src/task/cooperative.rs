@@ -7,7 +7,7 @@ use super::grasp::{Grasp, GraspMap};
 use super::object::Object;
 use super::path::{ObjectPath, PathPoint};
 use crate::math::{JVec, Vec3, Vec6};
-use crate::robot::dynamics::{friction, mass_geometry, rnea};
+use crate::robot::dynamics::{friction, mass_geometry, rnea, rnea_path};
 use crate::robot::ik::{self, IkError, IkOptions, Target, TaskSolve};
 use crate::robot::kinematics::{forward, jacobian, velocity_product};
 use crate::robot::{ModelError, Robot};
@@ -292,7 +292,8 @@ impl Task {
                     let hs = si - s[i - 1];
                     jp.q[i - 1] + jp.dq[i - 1] * hs + jp.ddq[i - 1] * (0.5 * hs * hs)
                 };
-                let q = ik::solve(robot, &tg.target, &start, &ik_opt).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
+                let sol = ik::solve_full(robot, &tg.target, &start, &ik_opt).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
+                let q = sol.q;
                 if i > 0 {
                     let jump = (q - start).amax();
                     let step = (q - jp.q[i - 1]).amax();
@@ -300,17 +301,12 @@ impl Task {
                         return Err(TaskError::Jump { arm: a + 1, s: si, jump });
                     }
                 }
-                let fr = forward(robot, &q);
-                let jac = jacobian(robot, &fr);
-                let ts = TaskSolve::new(robot, &jac, tg.target.dim()).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
+                let (fr, jac, ts) = (&sol.frames, &sol.jacobian, &sol.solve);
                 let dq = ts.solve(&tg.dx);
-                let (bl, ba) = velocity_product(&fr, &dq);
+                let (bl, ba) = velocity_product(fr, &dq);
                 let ddq = ts.solve(&(tg.ddx - wrench(bl, ba)));
-                let geo = mass_geometry(robot, &fr);
-                let zero = JVec::zeros();
-                let ta = rnea(robot, &fr, &geo, &zero, &dq, &Vec3::zeros());
-                let tb = rnea(robot, &fr, &geo, &dq, &ddq, &Vec3::zeros());
-                let tc = rnea(robot, &fr, &geo, &zero, &zero, &self.gravity);
+                let geo = mass_geometry(robot, fr);
+                let [ta, tb, tc] = rnea_path(robot, fr, &geo, &dq, &ddq, &self.gravity);
                 for j in robot.active_joints() {
                     let col = jac.column(j);
                     let idx = i * k + row;

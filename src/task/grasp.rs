@@ -5,7 +5,7 @@
 //! grasps only), r_i = Rot·P_oi. The reference split is the minimum-norm F = W⁺·F_o.
 
 use crate::math::{Mat3, Vec3, Vec6, skew};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 /// How an arm holds the object; positions and rotations in the object frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,12 +104,22 @@ impl GraspMap {
     /// mass) into one wrench per arm (force, then moment; moment zero for point grasps),
     /// and the part of f_o the grasps cannot produce (zero when W·W⁺·f_o = f_o).
     pub fn distribute(&self, rot: &Mat3, f_o: &Vec6, out: &mut [Vec6]) -> Vec6 {
+        const STACK: usize = 48;
         let rt = rot.transpose();
-        let mut local = DVector::zeros(6);
-        local.rows_mut(0, 3).copy_from(&(rt * f_o.fixed_rows::<3>(0)));
-        local.rows_mut(3, 3).copy_from(&(rt * f_o.fixed_rows::<3>(3)));
-        let f = &self.w_pinv * &local;
-        let back = &self.w * &f - &local;
+        let mut local = Vec6::zeros();
+        local.fixed_rows_mut::<3>(0).copy_from(&(rt * f_o.fixed_rows::<3>(0)));
+        local.fixed_rows_mut::<3>(3).copy_from(&(rt * f_o.fixed_rows::<3>(3)));
+        let cols = self.w.ncols();
+        let mut buf = [0.0; STACK];
+        let mut heap = Vec::new();
+        let f: &mut [f64] = if cols <= STACK { &mut buf[..cols] } else { heap.resize(cols, 0.0); &mut heap };
+        for (r, fr) in f.iter_mut().enumerate() {
+            *fr = (0..6).map(|c| self.w_pinv[(r, c)] * local[c]).sum();
+        }
+        let mut back = -local;
+        for r in 0..6 {
+            back[r] += (0..cols).map(|c| self.w[(r, c)] * f[c]).sum::<f64>();
+        }
         let mut c = 0;
         for (g, o) in self.grasps.iter().zip(out.iter_mut()) {
             *o = Vec6::zeros();

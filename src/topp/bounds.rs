@@ -8,7 +8,7 @@ use super::constraints::View;
 /// (β, α) at x = ṡ²; constraints with a = 0 bound x only and are left to the MVC.
 pub fn accel_bounds(v: &View, x: f64) -> (f64, f64) {
     let (lo, hi) = (v.lo, v.hi);
-    let y = x.max(0.0).sqrt();
+    let y = if v.d.iter().any(|&d| d != 0.0) { x.max(0.0).sqrt() } else { 0.0 };
     let mut alpha = f64::INFINITY;
     let mut beta = f64::NEG_INFINITY;
     for j in 0..v.a.len() {
@@ -25,98 +25,141 @@ pub fn accel_bounds(v: &View, x: f64) -> (f64, f64) {
     (beta, alpha)
 }
 
-/// One-sided form A·u + B·x + D·√x + C ≤ 0 of a bound.
-#[derive(Clone, Copy)]
-struct Side {
-    a: f64,
-    b: f64,
-    d: f64,
-    c: f64,
-}
-
 /// The maximum velocity curve at one s, as x_max = ṡ²_max: the first x > 0 where
 /// some pair of bounds crosses (upper < lower) or a zero-inertia constraint breaks.
-/// `Err(j)` when even x = 0 is infeasible, naming the constraint j that fails.
+/// `Err(j)` when even x = 0 is infeasible, naming a constraint j that fails.
 ///
-/// Each pair condition is written without dividing by a (so zero-inertia points are
-/// exact): for sides p (A_p > 0) and q (A_q < 0),
-/// `A_p·(B_q x + D_q y + C_q) − A_q·(B_p x + D_p y + C_p) ≤ 0`, a quadratic in y = ṡ.
+/// Every constraint k gives one upper side `a_k u + (b_k x + d_k y + c_k − hi_k) ≤ 0` and
+/// one lower side `−a_k u − (b_k x + d_k y + c_k − lo_k) ≤ 0`. For an upper side p
+/// (A_p > 0) and a lower side q (A_q < 0) feasibility is, without dividing by a (so
+/// zero-inertia points are exact), `A_p·R_q − A_q·R_p ≤ 0` with R = B x + D y + C:
+/// a quadratic in y = ṡ, or linear in x when neither has a viscous term.
 pub fn max_velocity(v: &View) -> Result<f64, usize> {
-    let (lo, hi) = (v.lo, v.hi);
+    if v.d.iter().all(|&d| d == 0.0) {
+        return max_velocity_linear(v);
+    }
     let k = v.a.len();
-    let side = |j: usize, upper: bool| -> Side {
-        if upper {
-            Side { a: v.a[j], b: v.b[j], d: v.d[j], c: v.c[j] - hi[j] }
-        } else {
-            Side { a: -v.a[j], b: -v.b[j], d: -v.d[j], c: lo[j] - v.c[j] }
-        }
-    };
-    let mut y_max = f64::INFINITY;
-    // `mag` is the size of the terms that make up q0: "feasible at rest" allows
-    // for their rounding, nothing more.
+    let mut x_max = f64::INFINITY;
+    // Condition q2·x + q1·y + q0 ≤ 0 (y = √x) must hold on [0, x_max].
     let mut check = |q2: f64, q1: f64, q0: f64, mag: f64, who: usize| -> Result<(), usize> {
+        // "Feasible at rest" allows for the rounding of the terms in q0, nothing more.
         if q0 > 1e-12 * mag {
             return Err(who);
         }
-        let r = first_violation(q2, q1, q0);
-        if r < y_max {
-            y_max = r;
+        let x = first_violation(q2, q1, q0);
+        if x < x_max {
+            x_max = x;
         }
         Ok(())
     };
-    for j in 0..k {
-        for uj in [true, false] {
-            let p = side(j, uj);
-            if p.a == 0.0 {
-                check(p.b, p.d, p.c, p.c.abs() + lo[j].abs().max(hi[j].abs()), j)?;
-                continue;
+    for p in 0..k {
+        let ap = v.a[p];
+        if ap == 0.0 {
+            // Zero inertia: the constraint bounds x directly, from both sides.
+            let mag = v.c[p].abs() + v.lo[p].abs().max(v.hi[p].abs());
+            check(v.b[p], v.d[p], v.c[p] - v.hi[p], mag, p)?;
+            check(-v.b[p], -v.d[p], v.lo[p] - v.c[p], mag, p)?;
+            continue;
+        }
+        // The side of p with A > 0: its upper side if a_p > 0, else its lower side.
+        let (bp, dp, cp) = if ap > 0.0 { (v.b[p], v.d[p], v.c[p] - v.hi[p]) } else { (-v.b[p], -v.d[p], v.lo[p] - v.c[p]) };
+        let a_up = ap.abs();
+        for q in 0..k {
+            let aq = v.a[q];
+            if q == p || aq == 0.0 {
+                continue; // a bound and its own mirror never cross (lo ≤ hi)
             }
-            if p.a < 0.0 {
-                continue;
+            // The side of q with A < 0.
+            let (bq, dq, cq) = if aq > 0.0 { (-v.b[q], -v.d[q], v.lo[q] - v.c[q]) } else { (v.b[q], v.d[q], v.c[q] - v.hi[q]) };
+            let a_dn = -aq.abs();
+            let q2 = a_up * bq - a_dn * bp;
+            let q1 = a_up * dq - a_dn * dp;
+            let q0 = a_up * cq - a_dn * cp;
+            check(q2, q1, q0, (a_up * cq).abs() + (a_dn * cp).abs(), p)?;
+        }
+    }
+    Ok(x_max)
+}
+
+/// [`max_velocity`] without viscous terms: each pair condition is linear in x. With
+/// every side divided by |a| (exact at a = 0 in the limit; a = 0 itself is handled
+/// apart), pair (p up, q down) reads (B⁺_p + B⁻_q)·x + (C⁺_p + C⁻_q) ≤ 0.
+fn max_velocity_linear(v: &View) -> Result<f64, usize> {
+    const STACK: usize = 48;
+    let k = v.a.len();
+    // Sides divided by |a|: (B, C) of the upper side with A > 0 and of the lower with A < 0.
+    let mut buf = [(0.0, 0.0, 0.0, 0.0); STACK];
+    let mut heap = Vec::new();
+    let sides: &mut [(f64, f64, f64, f64)] = if k <= STACK { &mut buf[..k] } else { heap.resize(k, (0.0, 0.0, 0.0, 0.0)); &mut heap };
+    let mut x_max = f64::INFINITY;
+    for p in 0..k {
+        let (a, b, c) = (v.a[p], v.b[p], v.c[p]);
+        if a == 0.0 {
+            // Zero inertia: the constraint bounds x directly, from both sides.
+            let mag = c.abs() + v.lo[p].abs().max(v.hi[p].abs());
+            for (q2, q0) in [(b, c - v.hi[p]), (-b, v.lo[p] - c)] {
+                if q0 > 1e-12 * mag {
+                    return Err(p);
+                }
+                if q2 > 0.0 {
+                    x_max = x_max.min(-q0.min(0.0) / q2);
+                }
             }
-            for l in 0..k {
-                for ul in [true, false] {
-                    if l == j {
-                        continue; // a bound and its own mirror never cross (lo ≤ hi)
-                    }
-                    let q = side(l, ul);
-                    if q.a >= 0.0 {
-                        continue;
-                    }
-                    let q2 = p.a * q.b - q.a * p.b;
-                    let q1 = p.a * q.d - q.a * p.d;
-                    let q0 = p.a * q.c - q.a * p.c;
-                    check(q2, q1, q0, (p.a * q.c).abs() + (q.a * p.c).abs(), j)?;
+            continue;
+        }
+        let inv = 1.0 / a.abs();
+        let (up, dn) = if a > 0.0 { ((b, c - v.hi[p]), (-b, v.lo[p] - c)) } else { ((-b, v.lo[p] - c), (b, c - v.hi[p])) };
+        sides[p] = (up.0 * inv, up.1 * inv, dn.0 * inv, dn.1 * inv);
+    }
+    for p in 0..k {
+        if v.a[p] == 0.0 {
+            continue;
+        }
+        let (bp, cp, _, _) = sides[p];
+        for q in 0..k {
+            if q == p || v.a[q] == 0.0 {
+                continue; // a bound and its own mirror never cross (lo ≤ hi)
+            }
+            let (_, _, bq, cq) = sides[q];
+            let (q2, q0) = (bp + bq, cp + cq);
+            if q0 > 1e-12 * (cp.abs() + cq.abs()) {
+                return Err(p);
+            }
+            if q2 > 0.0 {
+                let x = -q0.min(0.0) / q2;
+                if x < x_max {
+                    x_max = x;
                 }
             }
         }
     }
-    Ok(y_max * y_max)
+    Ok(x_max)
 }
 
-/// Smallest y > 0 with q2·y² + q1·y + q0 > 0, given q0 ≤ 0 (∞ if none).
+/// Smallest x > 0 with q2·x + q1·√x + q0 > 0, given q0 ≤ 0 (∞ if none).
 fn first_violation(q2: f64, q1: f64, q0: f64) -> f64 {
     let q0 = q0.min(0.0);
-    if q2 == 0.0 {
-        return if q1 > 0.0 { -q0 / q1 } else { f64::INFINITY };
+    if q1 == 0.0 {
+        // No viscous term: linear in x.
+        return if q2 > 0.0 { -q0 / q2 } else { f64::INFINITY };
     }
-    let disc = q1 * q1 - 4.0 * q2 * q0;
-    if q2 > 0.0 {
-        // One non-negative root; the stable form avoids cancellation.
-        let sq = disc.max(0.0).sqrt();
-        if q1 >= 0.0 { if q1 + sq > 0.0 { -2.0 * q0 / (q1 + sq) } else { 0.0 } } else { (-q1 + sq) / (2.0 * q2) }
+    let y = if q2 == 0.0 {
+        if q1 > 0.0 { -q0 / q1 } else { f64::INFINITY }
     } else {
-        // Concave: positive somewhere only if both roots are positive.
-        if disc <= 0.0 || q1 <= 0.0 {
-            return f64::INFINITY;
+        let disc = q1 * q1 - 4.0 * q2 * q0;
+        if q2 > 0.0 {
+            // One non-negative root; the stable form avoids cancellation.
+            let sq = disc.max(0.0).sqrt();
+            if q1 >= 0.0 { if q1 + sq > 0.0 { -2.0 * q0 / (q1 + sq) } else { 0.0 } } else { (-q1 + sq) / (2.0 * q2) }
+        } else if disc <= 0.0 || q1 <= 0.0 {
+            // Concave in y: positive somewhere only if both roots are positive.
+            f64::INFINITY
+        } else {
+            let t = -(q1 + disc.sqrt()) / 2.0;
+            (q0 / t).min(t / q2).max(0.0)
         }
-        let sq = disc.sqrt();
-        // Smaller root of the concave parabola.
-        let t = -(q1 + sq) / 2.0;
-        let r1 = q0 / t;
-        let r2 = t / q2;
-        r1.min(r2).max(0.0)
-    }
+    };
+    y * y
 }
 
 #[cfg(test)]
@@ -127,7 +170,7 @@ mod tests {
     fn first_violation_matches_brute_force() {
         let cases = [(1.0, 0.0, -4.0), (0.0, 2.0, -1.0), (-1.0, 5.0, -4.0), (-1.0, -1.0, -1.0), (2.0, -3.0, -1.0), (1.0, 3.0, 0.0)];
         for (q2, q1, q0) in cases {
-            let r = first_violation(q2, q1, q0);
+            let r = first_violation(q2, q1, q0).sqrt();
             let f = |y: f64| q2 * y * y + q1 * y + q0;
             // Brute force: the first y on a fine grid where f > 0.
             let mut brute = f64::INFINITY;

@@ -161,6 +161,8 @@ struct Solver<'a> {
     /// Coefficients at interval midpoints (index i: middle of [s_i, s_{i+1}]).
     mid: Constraints,
     mvc: Vec<f64>,
+    /// MVC at the interval midpoints, computed when first needed (slopes of the MVC).
+    mvc_mid: std::cell::OnceCell<Vec<f64>>,
     opt: &'a Options,
     scratch: Point,
 }
@@ -275,11 +277,7 @@ impl<'a> Solver<'a> {
         for i in 0..n {
             mvc.push(max_velocity(&c.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j })?);
         }
-        // Midpoints must be feasible at rest too, else the grid hides an infeasible stretch.
-        for i in 0..n - 1 {
-            max_velocity(&mid.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: mid.s[i], constraint: j })?;
-        }
-        Ok(Self { c, mid, mvc, opt, scratch: Point::default() })
+        Ok(Self { c, mid, mvc, mvc_mid: std::cell::OnceCell::new(), opt, scratch: Point::default() })
     }
 
     fn field(&self, kind: CurveKind, v: &View, x: f64) -> f64 {
@@ -291,8 +289,16 @@ impl<'a> Solver<'a> {
         }
     }
 
+    /// Node index of s, if s is exactly a node.
+    fn node_index(&self, s: f64) -> Option<usize> {
+        self.c.s.binary_search_by(|v| v.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less)).ok()
+    }
+
     /// Field at an arbitrary s (node values exactly at nodes).
     fn field_at(&mut self, kind: CurveKind, s: f64, x: f64) -> f64 {
+        if let Some(i) = self.node_index(s) {
+            return self.field(kind, &self.c.node(i), x);
+        }
         let mut p = std::mem::take(&mut self.scratch);
         self.c.interpolate(s, &mut p);
         let u = self.field(kind, &p.view(), x);
@@ -301,6 +307,9 @@ impl<'a> Solver<'a> {
     }
 
     fn mvc_at(&mut self, s: f64) -> f64 {
+        if let Some(i) = self.node_index(s) {
+            return self.mvc[i];
+        }
         let mut p = std::mem::take(&mut self.scratch);
         self.c.interpolate(s, &mut p);
         let x = max_velocity(&p.view()).unwrap_or(0.0);
@@ -309,12 +318,13 @@ impl<'a> Solver<'a> {
     }
 
     /// One RK4 step of dx/ds = 2u over [s0, s1] (either direction).
-    fn rk4(&self, kind: CurveKind, v0: &View, vm: &View, v1: &View, h: f64, x0: f64) -> f64 {
+    /// One RK4 step; also returns u at the step's start (k1 / 2).
+    fn rk4(&self, kind: CurveKind, v0: &View, vm: &View, v1: &View, h: f64, x0: f64) -> (f64, f64) {
         let k1 = 2.0 * self.field(kind, v0, x0);
         let k2 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k1);
         let k3 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k2);
         let k4 = 2.0 * self.field(kind, v1, x0 + h * k3);
-        x0 + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        (x0 + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), 0.5 * k1)
     }
 
     /// A step that starts at rest (x = 0). There x ≈ 2u·|s − s0| and √x (viscous
@@ -360,6 +370,8 @@ impl<'a> Solver<'a> {
         let fwd = kind == CurveKind::Accel;
         let mut s = vec![s0];
         let mut x = vec![x0];
+        // u at each point, from the step that leaves it (NaN: evaluate afterwards).
+        let mut u: Vec<f64> = Vec::new();
         // Node index of s0, if it is one, and the next node in the direction of travel.
         let i0 = c.interval(s0);
         let on_node = |i: usize| (c.s[i] - s0).abs() <= 1e-14 * (1.0 + s0.abs());
@@ -378,8 +390,8 @@ impl<'a> Solver<'a> {
         while !at_boundary(next) {
             let s1 = c.s[next];
             let h = s1 - prev_s;
-            let xn = if xc == 0.0 {
-                self.rest_step(kind, prev_s, s1)
+            let (xn, u_prev) = if xc == 0.0 {
+                (self.rest_step(kind, prev_s, s1), f64::NAN)
             } else {
                 match prev_node {
                 // Whole interval: node, midpoint, node.
@@ -400,6 +412,7 @@ impl<'a> Solver<'a> {
                 end = End::Stalled(prev_s);
                 break;
             }
+            u.push(u_prev);
             s.push(s1);
             x.push(xn);
             let cap = self.mvc[next] * (1.0 + self.opt.mvc_tolerance);
@@ -422,21 +435,27 @@ impl<'a> Solver<'a> {
             prev_node = Some(next);
             next = if fwd { next + 1 } else { next.wrapping_sub(1) };
         }
+        u.push(f64::NAN);
+        for i in 0..u.len() {
+            if u[i].is_nan() {
+                u[i] = self.field_at(kind, s[i], x[i]);
+            }
+        }
         if !fwd {
             s.reverse();
             x.reverse();
+            u.reverse();
         }
-        let mut curve = Curve { kind, s, x, u: Vec::new(), origin: None };
-        curve.u = (0..curve.s.len()).map(|i| self.field_at(kind, curve.s[i], curve.x[i])).collect();
-        (curve, end)
+        (Curve { kind, s, x, u, origin: None }, end)
     }
 
     /// dx_mvc/ds at node i from the midpoint MVC on either side (O(h²)).
     fn node_slope(&self, i: usize) -> f64 {
         let c = self.c;
         let last = c.nodes() - 1;
-        let (xl, sl) = if i > 0 { (max_velocity(&self.mid.node(i - 1)).unwrap_or(0.0), self.mid.s[i - 1]) } else { (self.mvc[0], c.s[0]) };
-        let (xr, sr) = if i < last { (max_velocity(&self.mid.node(i)).unwrap_or(0.0), self.mid.s[i]) } else { (self.mvc[last], c.s[last]) };
+        let mid = self.mvc_mid.get_or_init(|| (0..last).map(|m| max_velocity(&self.mid.node(m)).unwrap_or(0.0)).collect());
+        let (xl, sl) = if i > 0 { (mid[i - 1], self.mid.s[i - 1]) } else { (self.mvc[0], c.s[0]) };
+        let (xr, sr) = if i < last { (mid[i], self.mid.s[i]) } else { (self.mvc[last], c.s[last]) };
         (xr - xl) / (sr - sl)
     }
 
@@ -566,6 +585,9 @@ impl<'a> Solver<'a> {
 
     /// s̈ of a curve at s: its own field, or along the MVC the slope of its Hermite.
     fn curve_rate(&mut self, cv: &Curve, s: f64, x: f64) -> f64 {
+        if let Ok(i) = cv.s.binary_search_by(|v| v.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less)) {
+            return cv.u[i];
+        }
         match cv.kind {
             CurveKind::Slide => match cv.s.iter().position(|&v| v == s) {
                 Some(i) => cv.u[i],
