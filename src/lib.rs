@@ -11,5 +11,6 @@
 pub mod math;
 pub mod plan;
 pub mod robot;
+pub mod script;
 pub mod task;
 pub mod topp;

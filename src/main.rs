@@ -18,10 +18,21 @@ enum Command {
     /// Plan a task (default: the reference task of PROBLEM.md) and print T,
     /// the switching points and the saturated joints.
     Plan(PlanArgs),
+    /// Validate a task script without planning: it loads, the task is complete, and
+    /// the path is reachable within the joint limits on a grid.
+    Check {
+        /// The task script (.rhai).
+        task: PathBuf,
+        /// Grid intervals on which the path is checked.
+        #[arg(long, default_value_t = 200)]
+        grid: usize,
+    },
 }
 
 #[derive(clap::Args)]
 struct PlanArgs {
+    /// A task script (.rhai); without it, the built-in reference task.
+    task: Option<PathBuf>,
     /// The six-joint variant of the reference task (rigid grasps, force and moment per arm).
     #[arg(long)]
     six_joint: bool,
@@ -59,8 +70,17 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
         Command::Plan(args) => {
-            let mut task: Task = if args.six_joint { reference::paper1989_6dof() } else { reference::paper1989() };
-            task.friction = args.friction;
+            let mut task: Task = match &args.task {
+                Some(path) => {
+                    if args.six_joint {
+                        return Err("--six-joint selects a built-in task; a script defines its own arms".into());
+                    }
+                    cotopp::script::load(path)?
+                }
+                None if args.six_joint => reference::paper1989_6dof(),
+                None => reference::paper1989(),
+            };
+            task.friction |= args.friction;
             if !(args.dt > 0.0 && args.dt.is_finite()) {
                 return Err(format!("--dt must be > 0, got {}", args.dt).into());
             }
@@ -75,6 +95,22 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 write_json(&p, path, args.dt)?;
                 eprintln!("wrote {}", path.display());
             }
+            Ok(())
+        }
+        Command::Check { task, grid } => {
+            let t = cotopp::script::load(&task)?;
+            let pd = t.sample(grid, 1.0)?;
+            let joints: Vec<String> = t.arms.iter().map(|a| a.robot.active_joints().len().to_string()).collect();
+            println!(
+                "ok: task '{}': {} arms ({} moving joints), object {} kg, s ∈ [{}, {}], path reachable within the joint limits at {} points",
+                t.name,
+                t.arms.len(),
+                joints.join(" + "),
+                t.object.mass,
+                t.s_start,
+                t.s_end,
+                pd.s.len()
+            );
             Ok(())
         }
     }

@@ -202,7 +202,9 @@ impl Plan {
             row += n;
         }
         let active = (0..c.k).filter(|&k| tau[k].abs() >= self.dynamics.labels[k].limit * (1.0 - ACTIVE_TOLERANCE)).collect();
-        let o: Vec3 = self.task.path.eval(s).pos;
+        let ob = &self.dynamics.object;
+        let hh = c.s[i + 1] - c.s[i];
+        let o = Vec3::from_fn(|r, _| hermite5(hh, ob[i][0][r], ob[i][1][r], ob[i][2][r], ob[i + 1][0][r], ob[i + 1][1][r], ob[i + 1][2][r], s - c.s[i]).0);
         PlanSample { t, s, sd, sdd, arms, object: [o.x, o.y, o.z], active }
     }
 

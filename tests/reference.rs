@@ -149,7 +149,7 @@ fn singular_or_degenerate_tasks_are_errors_not_nan() {
     // A path that returns NaN.
     let mut task = paper1989();
     task.path = Arc::new(path::FnPath(|s| {
-        let mut p = path::PaperPath.eval(s);
+        let mut p = path::PaperPath.point(s);
         if s > 0.5 {
             p.pos.x = f64::NAN;
         }
@@ -162,4 +162,4 @@ fn singular_or_degenerate_tasks_are_errors_not_nan() {
     assert!(err_of(&task).contains("rigid grasp"));
 }
 
-use cotopp::task::ObjectPath as _;
+

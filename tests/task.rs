@@ -18,7 +18,7 @@ fn load_split_reproduces_the_object_wrench_along_the_path() {
         let mut shares = vec![Vec6::zeros(); grasps.len()];
         for i in 0..=20 {
             let s = i as f64 / 20.0;
-            let p = task.path.eval(s);
+            let p = task.path.eval(s).unwrap();
             // Any wrench the path asks for: gravity, and accelerations about world z.
             let f_o = Vec6::new(0.3, -1.2, 9.81, 0.01, -0.02, 0.2 * s);
             let f_o = if grasps[0].dim() == 3 {
@@ -72,7 +72,7 @@ fn joint_paths_reach_the_grasps_and_their_derivatives_match_finite_differences()
         for (a, arm) in task.arms.iter().enumerate() {
             let jp = &pd.joints[a];
             for i in (1..n).step_by(97) {
-                let p = task.path.eval(pd.s[i]);
+                let p = task.path.eval(pd.s[i]).unwrap();
                 let tool = forward(&arm.robot, &jp.q[i]);
                 assert!((tool.tool_pos - (p.pos + p.rot * arm.grasp.position())).norm() < 1e-11);
                 if let Grasp::Rigid(_, r) = arm.grasp {

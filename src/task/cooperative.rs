@@ -57,6 +57,8 @@ pub enum TaskError {
     Ungraspable { s: f64, residual: f64 },
     #[error("the path is not finite at s = {s}")]
     BadPath { s: f64 },
+    #[error("the path failed at s = {s}: {msg}")]
+    PathFailed { s: f64, msg: String },
     #[error("the s range [{start}, {end}] is empty")]
     EmptyRange { start: f64, end: f64 },
     #[error("invalid task: {0}")]
@@ -104,6 +106,8 @@ pub struct PathDynamics {
     pub coulomb: Vec<(f64, f64)>,
     /// Chain index of every row's joint (its arm is `labels[k].arm`).
     pub row_joint: Vec<usize>,
+    /// Object path at the nodes: position, dP/ds, d²P/ds² (for sampling without re-evaluating it).
+    pub object: Vec<[Vec3; 3]>,
     /// Per arm, per node: wrench coefficients (w1, w2, w3) so that the wrench the arm
     /// applies at its grasp is w1·s̈ + w2·ṡ² + w3 (world frame; force, then moment).
     pub grasp_wrench: Vec<Vec<[Vec6; 3]>>,
@@ -262,13 +266,19 @@ impl Task {
         let mut w2 = vec![Vec6::zeros(); na];
         let mut w3 = vec![Vec6::zeros(); na];
         let m = self.object.mass;
+        let mut object = Vec::with_capacity(s.len());
+        let points = self.path.eval_many(&s).map_err(|(s, msg)| TaskError::PathFailed { s, msg })?;
         for (i, &si) in s.iter().enumerate() {
-            let p = self.path.eval(si);
+            let p = points[i];
             let finite = [p.pos, p.dpos, p.ddpos, p.omega, p.domega].iter().all(|v| v.iter().all(|x| x.is_finite()))
                 && p.rot.iter().all(|x| x.is_finite());
             if !finite {
                 return Err(TaskError::BadPath { s: si });
             }
+            if (p.rot.transpose() * p.rot - crate::math::Mat3::identity()).abs().max() > 1e-9 || p.rot.determinant() < 0.0 {
+                return Err(TaskError::PathFailed { s: si, msg: "the orientation is not a rotation matrix (RᵀR ≠ I or det R < 0)".into() });
+            }
+            object.push([p.pos, p.dpos, p.ddpos]);
             // Object wrench coefficients (eq. 12, corrected), inertia in world axes.
             let d_w = p.rot * self.object.inertia * p.rot.transpose();
             let f1 = wrench(p.dpos * m, d_w * p.omega);
@@ -340,7 +350,7 @@ impl Task {
                 row += 1;
             }
         }
-        Ok(PathDynamics { s, joints, labels, constraints: cons, c_rigid, coulomb, row_joint, grasp_wrench })
+        Ok(PathDynamics { s, joints, labels, constraints: cons, c_rigid, coulomb, row_joint, object, grasp_wrench })
     }
 
     /// Re-evaluates every arm's motion and torque at (s, ṡ, s̈) from first principles:
@@ -349,7 +359,7 @@ impl Task {
     /// signs, and the object's actual wrench split by W⁺. It shares no coefficient
     /// with [`Task::sample`], so it checks the a·s̈ + b·ṡ² + c decomposition.
     pub fn evaluate(&self, s: f64, sd: f64, sdd: f64, guess: &[JVec]) -> Result<Vec<ArmState>, TaskError> {
-        let p = self.path.eval(s);
+        let p = self.path.eval(s).map_err(|msg| TaskError::PathFailed { s, msg })?;
         let r = p.rot;
         let d_w = r * self.object.inertia * r.transpose();
         let acc_o = p.dpos * sdd + p.ddpos * sd * sd;

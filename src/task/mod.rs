@@ -3,9 +3,11 @@
 
 mod cooperative;
 pub mod grasp;
+pub mod jet;
 mod object;
 pub mod path;
 pub mod reference;
+pub mod segments;
 
 pub use cooperative::{Arm, ArmState, ConstraintLabel, JointPath, PathDynamics, Task, TaskError};
 pub use grasp::{Grasp, GraspMap};

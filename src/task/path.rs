@@ -18,9 +18,16 @@ pub struct PathPoint {
     pub domega: Vec3,
 }
 
-/// A path of the object frame over s ∈ [s_start, s_end].
+/// A path of the object frame over s ∈ [s_start, s_end]. Fallible: a scripted path
+/// can fail at some s, and that must reach the user as an error naming s.
 pub trait ObjectPath: Send + Sync {
-    fn eval(&self, s: f64) -> PathPoint;
+    fn eval(&self, s: f64) -> Result<PathPoint, String>;
+
+    /// The path at many s (once each); on failure, the s that failed and why.
+    /// Scripted paths override this to evaluate the grid in a few script runs.
+    fn eval_many(&self, s: &[f64]) -> Result<Vec<PathPoint>, (f64, String)> {
+        s.iter().map(|&v| self.eval(v).map_err(|e| (v, e))).collect()
+    }
 }
 
 /// Paper eq. 28 as fixed by PROBLEM.md:
@@ -28,8 +35,8 @@ pub trait ObjectPath: Send + Sync {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PaperPath;
 
-impl ObjectPath for PaperPath {
-    fn eval(&self, s: f64) -> PathPoint {
+impl PaperPath {
+    pub fn point(&self, s: f64) -> PathPoint {
         let w = PI / 3.0;
         let (sn, cs) = (w * s).sin_cos();
         PathPoint {
@@ -43,12 +50,18 @@ impl ObjectPath for PaperPath {
     }
 }
 
+impl ObjectPath for PaperPath {
+    fn eval(&self, s: f64) -> Result<PathPoint, String> {
+        Ok(self.point(s))
+    }
+}
+
 /// A path given by a closure (tests, and the scripting layer).
 pub struct FnPath<F: Fn(f64) -> PathPoint + Send + Sync>(pub F);
 
 impl<F: Fn(f64) -> PathPoint + Send + Sync> ObjectPath for FnPath<F> {
-    fn eval(&self, s: f64) -> PathPoint {
-        (self.0)(s)
+    fn eval(&self, s: f64) -> Result<PathPoint, String> {
+        Ok((self.0)(s))
     }
 }
 

@@ -1,0 +1,28 @@
+// The reference task of PROBLEM.md (Cho & Jeon 1989, eqs. 27–29): two three-joint
+// PUMA 560 arms, 1.0 m apart, carry a 1 kg sphere of 0.15 m diameter along the
+// paper's path, holding it at two points. `cotopp plan scripts/paper1989.rhai`.
+
+let t = task("paper1989");
+t.object = sphere(1.0, 0.15);
+
+// Arm 1's base is the world frame; arm 2's is 1.0 m along y.
+t.add_arm(#{
+    robot: puma560_3dof(),
+    base: [0.0, 0.0, 0.0],
+    seed: deg([69, -9, -196]),
+    grasp: point_grasp([0.0, -0.06, 0.0]),
+});
+t.add_arm(#{
+    robot: puma560_3dof(),
+    base: [0.0, 1.0, 0.0],
+    seed: deg([-60, -19, -114]),
+    grasp: point_grasp([0.0, 0.09, 0.0]),
+});
+
+// Eq. 28: s is a jet here, so the planner gets exact dP/ds and d²P/ds².
+t.path = |s| #{
+    position: [0.11 * s + 0.22, 0.33 * sin(PI() * s / 3.0) + 0.22, 0.22],
+    rotation: rot_z(PI() * s / 6.0),
+};
+// s runs from 0 to 1, rest to rest (the defaults).
+t

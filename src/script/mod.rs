@@ -1,0 +1,103 @@
+//! Task scripts in Rhai: robots, placement, object, grasps and path, defined without
+//! recompiling. A script ends with the task it builds (`task(..)` configured).
+
+pub mod api;
+pub mod engine;
+mod path;
+
+use crate::task::{ObjectPath, Task};
+use api::{PathSpec, TaskBuilder};
+use rhai::EvalAltResult;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+pub use path::ScriptPath;
+
+/// A script that cannot be turned into a task, with where and why.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum ScriptError {
+    #[error("{file}:{line}:{col}: {msg}")]
+    At { file: String, line: usize, col: usize, msg: String },
+    #[error("{file}: {msg}")]
+    File { file: String, msg: String },
+}
+
+/// A Rhai error's message without Rhai's own "(line …, position …)" suffix.
+pub(crate) fn describe(e: &EvalAltResult) -> String {
+    let s = e.to_string();
+    match s.rfind(" (line ") {
+        Some(i) if s.ends_with(')') => s[..i].to_string(),
+        _ => s,
+    }
+}
+
+fn located(file: &str, e: &EvalAltResult) -> ScriptError {
+    // The innermost position inside this file is where the user must look.
+    let pos = e.position();
+    match (pos.line(), pos.position()) {
+        (Some(line), col) => ScriptError::At { file: file.into(), line, col: col.unwrap_or(0), msg: describe(e) },
+        _ => ScriptError::File { file: file.into(), msg: describe(e) },
+    }
+}
+
+/// Loads a task from a script file; imports resolve inside its folder.
+pub fn load(path: &Path) -> Result<Task, ScriptError> {
+    let file = path.display().to_string();
+    let src = std::fs::read_to_string(path).map_err(|e| ScriptError::File { file: file.clone(), msg: format!("cannot read: {e}") })?;
+    let dir: PathBuf = path.parent().map(Path::to_path_buf).unwrap_or_else(|| ".".into());
+    let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
+    load_str(&src, &file, Some(&dir))
+}
+
+/// Loads a task from script text. `file` names it in errors; `base_dir` is where
+/// `import` may look (None: imports refused).
+pub fn load_str(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, ScriptError> {
+    // Nothing a script does may take the host down: a panic in a registered function
+    // becomes an error too.
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load_inner(src, file, base_dir)));
+    run.unwrap_or_else(|p| {
+        let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+        Err(ScriptError::File { file: file.into(), msg: format!("internal error while running the script: {msg}") })
+    })
+}
+
+fn load_inner(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, ScriptError> {
+    let engine = engine::sandboxed(base_dir);
+    let mut ast = engine.compile(src).map_err(|e| {
+        let pos = e.position();
+        ScriptError::At { file: file.into(), line: pos.line().unwrap_or(0), col: pos.position().unwrap_or(0), msg: e.0.to_string() }
+    })?;
+    ast.set_source(file);
+    let out: rhai::Dynamic = engine.eval_ast(&ast).map_err(|e| located(file, &e))?;
+    let ty = out.type_name().to_string();
+    let Some(b) = out.try_cast::<TaskBuilder>() else {
+        return Err(ScriptError::File { file: file.into(), msg: format!("the script must end with the task it builds (e.g. `let t = task(\"name\"); …; t`), not a {ty}") });
+    };
+    let bad = |msg: String| ScriptError::File { file: file.into(), msg };
+    let object = b.object.ok_or_else(|| bad("the task has no object: set `t.object = sphere(mass, diameter)` or similar".into()))?;
+    if b.arms.is_empty() {
+        return Err(bad("the task has no arms: add them with `t.add_arm(#{ robot: .., base: .., seed: .., grasp: .. })`".into()));
+    }
+    let (path, default_end): (Arc<dyn ObjectPath>, f64) = match b.path {
+        None => return Err(bad("the task has no path: set `t.path = |s| #{ position: [..], rotation: .. }` or a native path".into())),
+        Some(PathSpec::Native(n)) => {
+            let l = n.length();
+            (Arc::new(n), l)
+        }
+        Some(PathSpec::Script(f)) => (Arc::new(ScriptPath { engine: Arc::new(engine), ast: Arc::new(ast), f }), 1.0),
+    };
+    let task = Task {
+        name: if b.name.is_empty() { file.into() } else { b.name },
+        arms: b.arms,
+        object,
+        path,
+        s_start: b.s_start.unwrap_or(0.0),
+        s_end: b.s_end.unwrap_or(default_end),
+        sd_start: b.sd_start,
+        sd_end: b.sd_end,
+        friction: b.friction,
+        gravity: b.gravity.unwrap_or(crate::math::Vec3::new(0.0, 0.0, -9.81)),
+    };
+    task.validate().map_err(|e| bad(e.to_string()))?;
+    Ok(task)
+}
