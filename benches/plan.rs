@@ -28,5 +28,20 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The script's share: the reference task from `scripts/paper1989.rhai` (path on
+/// jets in Rhai) against the built-in one, and the path evaluation alone.
+fn script(c: &mut Criterion) {
+    use cotopp::task::ObjectPath;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/paper1989.rhai");
+    let task = cotopp::script::load(&path).unwrap();
+    let grid: Vec<f64> = (0..=1000).map(|i| i as f64 / 1000.0).collect();
+    let mut g = c.benchmark_group("script");
+    g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    g.bench_function("load", |b| b.iter(|| black_box(cotopp::script::load(&path).unwrap())));
+    g.bench_function("path_eval/1000", |b| b.iter(|| black_box(task.path.eval_many(&grid).unwrap())));
+    g.bench_function("plan/1000", |b| b.iter(|| black_box(cotopp::plan::plan(&task, &Default::default()).unwrap())));
+    g.finish();
+}
+
+criterion_group!(benches, bench, script);
 criterion_main!(benches);

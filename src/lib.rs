@@ -8,6 +8,7 @@
 //! - [`task`]: object, path, grasps, load sharing → constraint coefficients;
 //! - [`plan`]: the solved task as a trajectory that can be sampled at any t.
 
+pub mod fmi;
 pub mod math;
 pub mod plan;
 pub mod robot;

@@ -18,6 +18,19 @@ enum Command {
     /// Plan a task (default: the reference task of PROBLEM.md) and print T,
     /// the switching points and the saturated joints.
     Plan(PlanArgs),
+    /// Package a task as an FMI 2.0 co-simulation FMU (default: the reference task,
+    /// written to target/fmu/cotopp.fmu).
+    Fmu {
+        /// The task script (.rhai); its folder's scripts go into resources/.
+        task: Option<PathBuf>,
+        /// Output file.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// The FMU shared library (default: libcotopp_fmu.so next to this executable;
+        /// build it with `cargo build --release --workspace`).
+        #[arg(long)]
+        lib: Option<PathBuf>,
+    },
     /// Validate a task script without planning: it loads, the task is complete, and
     /// the path is reachable within the joint limits on a grid.
     Check {
@@ -97,6 +110,18 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(())
         }
+        Command::Fmu { task, output, lib } => {
+            let exe = std::env::current_exe()?;
+            let dir = exe.parent().ok_or("cannot locate the cotopp executable's folder")?;
+            let lib = lib.unwrap_or_else(|| dir.join("libcotopp_fmu.so"));
+            let out = output.unwrap_or_else(|| default_fmu_path(dir));
+            let p = cotopp::fmi::package::package(task.as_deref(), &lib, &out)?;
+            println!("wrote {} ({}, GUID {})", p.path.display(), p.layout.model_name, p.layout.guid);
+            if let Some(t) = p.duration {
+                println!("default task: T = {t:.9} s");
+            }
+            Ok(())
+        }
         Command::Check { task, grid } => {
             let t = cotopp::script::load(&task)?;
             let pd = t.sample(grid, 1.0)?;
@@ -113,6 +138,15 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             );
             Ok(())
         }
+    }
+}
+
+/// `target/fmu/cotopp.fmu` of the workspace the executable was built in (it lives in
+/// target/<profile>/), else ./cotopp.fmu.
+fn default_fmu_path(exe_dir: &std::path::Path) -> PathBuf {
+    match exe_dir.parent() {
+        Some(target) if target.file_name().is_some_and(|n| n == "target") => target.join("fmu").join("cotopp.fmu"),
+        _ => PathBuf::from("cotopp.fmu"),
     }
 }
 

@@ -208,6 +208,51 @@ impl Plan {
         PlanSample { t, s, sd, sdd, arms, object: [o.x, o.y, o.z], active }
     }
 
+    /// Writes the CSV columns after `time` (s, sd, sdd, each arm's q, qd, qdd, tau,
+    /// object.x/y/z) at time t into `out`, without allocating: the FMU's step.
+    /// Returns whether the motion is complete (t ≥ T). Same values as [`Plan::sample`].
+    pub fn write_outputs(&self, t: f64, out: &mut [f64]) -> bool {
+        let Sample { s, sd, sdd, .. } = self.trajectory.sample(t);
+        let d = &self.dynamics;
+        let c = &d.constraints;
+        let s = s.clamp(self.task.s_start, self.task.s_end);
+        let i = c.interval(s);
+        let h = c.s[i + 1] - c.s[i];
+        let tau = s - c.s[i];
+        let (i0, m, w) = c.weights(s);
+        let at = |arr: &[f64], k: usize| -> f64 { (0..m).map(|p| w[p] * arr[(i0 + p) * c.k + k]).sum() };
+        let moving = sd > 0.0 || sdd != 0.0;
+        out[0] = s;
+        out[1] = sd;
+        out[2] = sdd;
+        let mut o = 3;
+        let mut row = 0;
+        for (a, arm) in self.task.arms.iter().enumerate() {
+            let jp = &d.joints[a];
+            let act = arm.robot.active_joints();
+            let n = act.len();
+            for (jj, &j) in act.iter().enumerate() {
+                let (q, dq, ddq) = hermite5(h, jp.q[i][j], jp.dq[i][j], jp.ddq[i][j], jp.q[i + 1][j], jp.dq[i + 1][j], jp.ddq[i + 1][j], tau);
+                out[o + jj] = q;
+                out[o + n + jj] = dq * sd;
+                out[o + 2 * n + jj] = dq * sdd + ddq * sd * sd;
+                let k = row + jj;
+                let mut torque = at(&c.a, k) * sdd + at(&c.b, k) * sd * sd + at(&d.c_rigid, k) + at(&c.d, k) * sd;
+                if moving {
+                    torque += if dq > 0.0 { d.coulomb[k].0 } else if dq < 0.0 { d.coulomb[k].1 } else { 0.0 };
+                }
+                out[o + 3 * n + jj] = torque;
+            }
+            o += 4 * n;
+            row += n;
+        }
+        let ob = &d.object;
+        for r in 0..3 {
+            out[o + r] = hermite5(h, ob[i][0][r], ob[i][1][r], ob[i][2][r], ob[i + 1][0][r], ob[i + 1][1][r], ob[i + 1][2][r], tau).0;
+        }
+        t >= self.duration()
+    }
+
     /// Times 0, dt, 2dt, … and always T itself.
     pub fn sample_times(&self, dt: f64) -> Vec<f64> {
         let t_end = self.duration();

@@ -163,3 +163,20 @@ fn singular_or_degenerate_tasks_are_errors_not_nan() {
 }
 
 
+
+#[test]
+fn allocation_free_outputs_equal_the_sampled_rows() {
+    let mut task = paper1989();
+    task.friction = true;
+    let p = planned(&task, 300);
+    let mut out = vec![0.0; p.column_names().len() - 1];
+    for k in 0..=40 {
+        let t = -0.05 + (p.duration() + 0.1) * k as f64 / 40.0;
+        let done = p.write_outputs(t, &mut out);
+        let row = p.row(&p.sample(t));
+        assert_eq!(done, t >= p.duration());
+        for (a, b) in out.iter().zip(&row[1..]) {
+            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "t={t}: {a} vs {b}");
+        }
+    }
+}

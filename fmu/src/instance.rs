@@ -1,0 +1,418 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine over a cotopp plan.
+//! Safe Rust; every method returns `Err(message)` for the C layer to log.
+
+use crate::types::{CallbackFunctions, ComponentEnvironment, Logger, Status};
+use cotopp::fmi::package::LAYOUT_FILE;
+use cotopp::fmi::variables::{DEFAULT_GRID, vr};
+use cotopp::fmi::{Kind, Layout};
+use cotopp::plan::{Plan, PlanOptions, plan};
+use std::ffi::CString;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated,
+    Initialization,
+    StepComplete,
+    Terminated,
+    Error,
+}
+
+/// The parameters (all fixed: settable until initialisation ends).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    pub task: String,
+    pub grid: i32,
+    pub torque_scale: f64,
+    pub start_time: f64,
+}
+
+/// Everything a get/set FMU state saves (the plan itself is shared, not copied).
+#[derive(Clone)]
+pub struct Snapshot {
+    params: Params,
+    t_start: f64,
+    time: f64,
+    phase: Phase,
+    plan: Option<(Params, Arc<Plan>)>,
+}
+
+/// The logger and its environment pointer, as the master gave them.
+#[derive(Clone, Copy)]
+pub struct Log {
+    pub logger: Logger,
+    pub env: ComponentEnvironment,
+}
+// The master's environment pointer is only handed back to the master's logger.
+unsafe impl Send for Log {}
+
+pub struct Instance {
+    pub name: CString,
+    pub log: Log,
+    pub logging: bool,
+    resources: PathBuf,
+    pub layout: Layout,
+    params: Params,
+    t_start: f64,
+    time: f64,
+    /// The plan and the parameters it was made with.
+    plan: Option<(Params, Arc<Plan>)>,
+    /// Real outputs by value reference (CSV order), then duration, torqueScale, startTime.
+    outputs: Vec<f64>,
+    done: bool,
+    pub phase: Phase,
+    /// Keeps strings returned by fmi2GetString alive until the next call.
+    pub strings: Vec<CString>,
+}
+
+type Res<T> = Result<T, String>;
+
+/// Parses an FMI resource location (`file:///…`, `file:/…`, percent-encoded) or a plain path.
+pub fn resource_dir(uri: &str) -> Res<PathBuf> {
+    if uri.starts_with("file:") {
+        let u = url::Url::parse(uri).map_err(|e| format!("resource location '{uri}' is not a valid URI: {e}"))?;
+        return u.to_file_path().map_err(|_| format!("resource location '{uri}' is not a local file URI"));
+    }
+    if Path::new(uri).is_absolute() {
+        return Ok(PathBuf::from(uri));
+    }
+    Err(format!("resource location '{uri}' is neither a file: URI nor an absolute path"))
+}
+
+impl Instance {
+    pub fn new(name: &str, guid: &str, resource_uri: &str, cb: &CallbackFunctions, logging: bool) -> Res<Self> {
+        let resources = resource_dir(resource_uri)?;
+        let lf = resources.join(LAYOUT_FILE);
+        let text = std::fs::read_to_string(&lf).map_err(|e| format!("cannot read {}: {e} (is the resource location right?)", lf.display()))?;
+        let layout: Layout = serde_json::from_str(&text).map_err(|e| format!("{} is damaged: {e}", lf.display()))?;
+        if layout.guid != guid {
+            return Err(format!("GUID mismatch: the master passed {guid}, this FMU is {}", layout.guid));
+        }
+        let params = Params { task: layout.task.clone(), grid: DEFAULT_GRID, torque_scale: 1.0, start_time: 0.0 };
+        let n = layout.real_outputs() + 3;
+        let mut inst = Self {
+            name: CString::new(name.replace('\0', "")).unwrap_or_default(),
+            log: Log { logger: cb.logger, env: cb.component_environment },
+            logging,
+            resources,
+            layout,
+            params,
+            t_start: 0.0,
+            time: 0.0,
+            plan: None,
+            outputs: vec![0.0; n],
+            done: false,
+            phase: Phase::Instantiated,
+            strings: Vec::new(),
+        };
+        inst.sync_params();
+        Ok(inst)
+    }
+
+    /// Sends a message to the master's logger (always for errors; others if logging is on).
+    pub fn log(&self, status: Status, category: &str, msg: &str) {
+        if status != Status::Error && status != Status::Fatal && !self.logging {
+            return;
+        }
+        if let Some(logger) = self.log.logger {
+            let cat = CString::new(category).unwrap_or_default();
+            let text = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+            // SAFETY: the master gave this logger; "%s" consumes exactly one C string.
+            unsafe { logger(self.log.env, self.name.as_ptr(), status, cat.as_ptr(), c"%s".as_ptr(), text.as_ptr()) };
+        }
+    }
+
+    fn sync_params(&mut self) {
+        let n = self.layout.real_outputs();
+        self.outputs[n + 1] = self.params.torque_scale;
+        self.outputs[n + 2] = self.params.start_time;
+    }
+
+    fn require(&self, ok: &[Phase], what: &str) -> Res<()> {
+        if ok.contains(&self.phase) {
+            Ok(())
+        } else {
+            Err(format!("{what} is not allowed in state {:?} (allowed: {ok:?})", self.phase))
+        }
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Res<()> {
+        self.require(&[Phase::Instantiated], "fmi2SetupExperiment")?;
+        if !start.is_finite() {
+            return Err(format!("start time {start} is not finite"));
+        }
+        if let Some(s) = stop {
+            if !(s >= start) {
+                return Err(format!("stop time {s} is before the start time {start}"));
+            }
+        }
+        self.t_start = start;
+        self.time = start;
+        Ok(())
+    }
+
+    pub fn enter_initialization(&mut self) -> Res<()> {
+        self.require(&[Phase::Instantiated], "fmi2EnterInitializationMode")?;
+        self.phase = Phase::Initialization;
+        Ok(())
+    }
+
+    pub fn exit_initialization(&mut self) -> Res<()> {
+        self.require(&[Phase::Initialization], "fmi2ExitInitializationMode")?;
+        // A failed plan leaves the instance unusable until fmi2Reset; calls in the
+        // wrong state or with bad arguments are refused without changing state.
+        if let Err(e) = self.ensure_plan() {
+            self.phase = Phase::Error;
+            return Err(e);
+        }
+        self.time = self.t_start;
+        self.update_outputs();
+        self.phase = Phase::StepComplete;
+        Ok(())
+    }
+
+    fn script_path(&self) -> PathBuf {
+        let p = Path::new(&self.params.task);
+        if p.is_absolute() { p.to_path_buf() } else { self.resources.join(p) }
+    }
+
+    /// Plans with the current parameters unless a plan for them exists.
+    fn ensure_plan(&mut self) -> Res<Arc<Plan>> {
+        if let Some((p, plan)) = &self.plan {
+            if *p == self.params {
+                return Ok(plan.clone());
+            }
+        }
+        let path = self.script_path();
+        let task = cotopp::script::load(&path).map_err(|e| format!("task script: {e}"))?;
+        let arms: Vec<Vec<usize>> = task.arms.iter().map(|a| a.robot.active_joints().iter().map(|j| j + 1).collect()).collect();
+        if arms != self.layout.arms {
+            return Err(format!(
+                "the task '{}' has moving joints {arms:?} per arm, but this FMU was built for {:?}; package an FMU for it with `cotopp fmu {}`",
+                task.name,
+                self.layout.arms,
+                path.display()
+            ));
+        }
+        if self.params.grid < 2 {
+            return Err(format!("gridPoints must be ≥ 2, got {}", self.params.grid));
+        }
+        let opt = PlanOptions { grid: self.params.grid as usize, torque_scale: self.params.torque_scale, ..Default::default() };
+        let p = Arc::new(plan(&task, &opt).map_err(|e| format!("planning failed: {e}"))?);
+        self.log(Status::Ok, "logStatusOk", &format!("planned '{}': T = {} s", task.name, p.duration()));
+        let n = self.layout.real_outputs();
+        self.outputs[n] = p.duration();
+        self.plan = Some((self.params.clone(), p.clone()));
+        Ok(p)
+    }
+
+    fn update_outputs(&mut self) {
+        if let Some((_, p)) = &self.plan {
+            let n = self.layout.real_outputs();
+            self.done = p.write_outputs(self.time - self.params.start_time, &mut self.outputs[..n]);
+        }
+    }
+
+    pub fn do_step(&mut self, current: f64, step: f64) -> Res<()> {
+        self.require(&[Phase::StepComplete], "fmi2DoStep")?;
+        if !(step >= 0.0 && step.is_finite()) {
+            return Err(format!("communication step size {step} must be finite and ≥ 0"));
+        }
+        let tol = 1e-9 * (1.0 + self.time.abs());
+        if !((current - self.time).abs() <= tol) {
+            return Err(format!("currentCommunicationPoint {current} does not match the FMU's time {} (steps must continue where the last one ended)", self.time));
+        }
+        self.time = current + step;
+        self.update_outputs();
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> Res<()> {
+        self.require(&[Phase::StepComplete, Phase::Initialization], "fmi2Terminate")?;
+        self.phase = Phase::Terminated;
+        Ok(())
+    }
+
+    /// Back to the state right after instantiation (parameters at their defaults).
+    pub fn reset(&mut self) {
+        self.params = Params { task: self.layout.task.clone(), grid: DEFAULT_GRID, torque_scale: 1.0, start_time: 0.0 };
+        self.t_start = 0.0;
+        self.time = 0.0;
+        self.done = false;
+        self.outputs.iter_mut().for_each(|v| *v = 0.0);
+        self.sync_params();
+        self.phase = Phase::Instantiated;
+        // Keep the plan: a later initialisation with the same parameters reuses it.
+    }
+
+    fn outputs_ready(&mut self) -> Res<()> {
+        match self.phase {
+            Phase::Instantiated => Err("outputs are available from initialisation mode on".into()),
+            // Calculated values may be read during initialisation: plan on demand.
+            Phase::Initialization => {
+                self.ensure_plan()?;
+                self.time = self.t_start;
+                self.update_outputs();
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+
+    pub fn get_real(&mut self, r: u32) -> Res<f64> {
+        let n = self.layout.real_outputs() as u32;
+        if r == self.layout.vr_torque_scale() || r == self.layout.vr_start_time() {
+            return Ok(self.outputs[r as usize]);
+        }
+        if r > n {
+            return Err(format!("unknown Real value reference {r}"));
+        }
+        self.outputs_ready()?;
+        Ok(self.outputs[r as usize])
+    }
+
+    pub fn get_integer(&mut self, r: u32) -> Res<i32> {
+        if r == vr::GRID_POINTS { Ok(self.params.grid) } else { Err(format!("unknown Integer value reference {r}")) }
+    }
+
+    pub fn get_boolean(&mut self, r: u32) -> Res<bool> {
+        if r != vr::DONE {
+            return Err(format!("unknown Boolean value reference {r}"));
+        }
+        self.outputs_ready()?;
+        Ok(self.done)
+    }
+
+    pub fn get_string(&mut self, r: u32) -> Res<String> {
+        if r == vr::TASK { Ok(self.params.task.clone()) } else { Err(format!("unknown String value reference {r}")) }
+    }
+
+    fn settable(&self, name: &str) -> Res<()> {
+        self.require(&[Phase::Instantiated, Phase::Initialization], &format!("setting the fixed parameter '{name}'"))
+    }
+
+    fn name_of(&self, kind: Kind, r: u32) -> Option<String> {
+        self.layout.variables().into_iter().find(|v| v.kind == kind && v.vr == r).map(|v| v.name)
+    }
+
+    pub fn set_real(&mut self, r: u32, v: f64) -> Res<()> {
+        if r == self.layout.vr_torque_scale() {
+            self.settable("torqueScale")?;
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!("torqueScale must be finite and > 0, got {v}"));
+            }
+            self.params.torque_scale = v;
+        } else if r == self.layout.vr_start_time() {
+            self.settable("startTime")?;
+            if !v.is_finite() {
+                return Err(format!("startTime must be finite, got {v}"));
+            }
+            self.params.start_time = v;
+        } else {
+            return Err(match self.name_of(Kind::Real, r) {
+                Some(n) => format!("'{n}' is not a parameter and cannot be set"),
+                None => format!("unknown Real value reference {r}"),
+            });
+        }
+        self.sync_params();
+        Ok(())
+    }
+
+    pub fn set_integer(&mut self, r: u32, v: i32) -> Res<()> {
+        if r != vr::GRID_POINTS {
+            return Err(format!("unknown Integer value reference {r}"));
+        }
+        self.settable("gridPoints")?;
+        if !(2..=10_000_000).contains(&v) {
+            return Err(format!("gridPoints must be in 2..=10000000, got {v}"));
+        }
+        self.params.grid = v;
+        Ok(())
+    }
+
+    pub fn set_boolean(&mut self, r: u32, _v: bool) -> Res<()> {
+        Err(match self.name_of(Kind::Boolean, r) {
+            Some(n) => format!("'{n}' is an output and cannot be set"),
+            None => format!("unknown Boolean value reference {r}"),
+        })
+    }
+
+    pub fn set_string(&mut self, r: u32, v: &str) -> Res<()> {
+        if r != vr::TASK {
+            return Err(format!("unknown String value reference {r}"));
+        }
+        self.settable("task")?;
+        if v.is_empty() {
+            return Err("task must name a script".into());
+        }
+        self.params.task = v.into();
+        Ok(())
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot { params: self.params.clone(), t_start: self.t_start, time: self.time, phase: self.phase, plan: self.plan.clone() }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot) -> Res<()> {
+        if s.phase == Phase::Error {
+            return Err("cannot restore a state saved in the error state".into());
+        }
+        self.params = s.params.clone();
+        self.t_start = s.t_start;
+        self.time = s.time;
+        self.phase = s.phase;
+        if let Some(p) = &s.plan {
+            self.plan = Some(p.clone());
+        }
+        self.sync_params();
+        if matches!(self.phase, Phase::StepComplete | Phase::Terminated) {
+            // A deserialised state carries no plan: make (or reuse) it.
+            self.ensure_plan()?;
+        }
+        self.update_outputs();
+        Ok(())
+    }
+}
+
+const MAGIC: &[u8; 8] = b"COTOPP01";
+
+impl Snapshot {
+    pub fn serialize(&self) -> Vec<u8> {
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&self.params.grid.to_le_bytes());
+        for v in [self.params.torque_scale, self.params.start_time, self.t_start, self.time] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b.push(self.phase as u8);
+        b.extend_from_slice(&(self.params.task.len() as u64).to_le_bytes());
+        b.extend_from_slice(self.params.task.as_bytes());
+        b
+    }
+
+    pub fn deserialize(b: &[u8]) -> Res<Self> {
+        let bad = || "not a cotopp FMU state (wrong size or magic)".to_string();
+        if b.len() < 8 + 4 + 32 + 1 + 8 || &b[..8] != MAGIC {
+            return Err(bad());
+        }
+        let f = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+        let grid = i32::from_le_bytes(b[8..12].try_into().unwrap());
+        let phase = match b[44] {
+            0 => Phase::Instantiated,
+            1 => Phase::Initialization,
+            2 => Phase::StepComplete,
+            3 => Phase::Terminated,
+            _ => return Err(bad()),
+        };
+        let len = u64::from_le_bytes(b[45..53].try_into().unwrap()) as usize;
+        if b.len() != 53 + len {
+            return Err(bad());
+        }
+        let task = String::from_utf8(b[53..].to_vec()).map_err(|_| bad())?;
+        Ok(Snapshot { params: Params { task, grid, torque_scale: f(12), start_time: f(20) }, t_start: f(28), time: f(36), phase, plan: None })
+    }
+}

@@ -1,0 +1,338 @@
+//! A small FMI 2.0 importer: loads the built shared library with libloading and
+//! drives it the way a co-simulation master does.
+#![cfg(all(target_os = "linux", target_arch = "x86_64"))]
+
+use cotopp_fmu::types::{CallbackFunctions, Component, Status};
+use libloading::{Library, Symbol};
+use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The cdylib next to the test binary's deps folder (target/<profile>/). `cargo test`
+/// does not rebuild it: tests/run.sh runs `cargo build --workspace` first.
+fn library_path() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().unwrap().parent().unwrap().join("libcotopp_fmu.so")
+}
+
+static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// The logger is variadic in C; with the "%s" format cotopp always uses, the
+/// message is the sixth argument, which the x86-64 SysV ABI passes like a fixed one.
+extern "C" fn logger(_env: *mut c_void, _name: *const c_char, _status: c_int, _cat: *const c_char, _fmt: *const c_char, msg: *const c_char) {
+    let m = unsafe { CStr::from_ptr(msg) }.to_string_lossy().into_owned();
+    LOG.lock().unwrap().push(m);
+}
+
+fn callbacks() -> CallbackFunctions {
+    CallbackFunctions {
+        // SAFETY: see `logger`; same argument registers as the variadic call.
+        logger: Some(unsafe { std::mem::transmute::<*const (), _>(logger as *const ()) }),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    }
+}
+
+fn logged(needle: &str) -> bool {
+    LOG.lock().unwrap().iter().any(|m| m.contains(needle))
+}
+
+/// An unpacked FMU folder: resources/ with the reference script and its layout.
+fn resources(tag: &str) -> (PathBuf, cotopp::fmi::Layout) {
+    let dir = std::env::temp_dir().join(format!("cotopp-fmu-{tag}-{}", std::process::id())).join("resources with space");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("paper1989.rhai"), cotopp::fmi::package::REFERENCE_SCRIPT).unwrap();
+    let task = cotopp::script::load(&dir.join("paper1989.rhai")).unwrap();
+    let layout = cotopp::fmi::package::layout_for(&task, "paper1989.rhai");
+    std::fs::write(dir.join(cotopp::fmi::package::LAYOUT_FILE), serde_json::to_string(&layout).unwrap()).unwrap();
+    (dir, layout)
+}
+
+fn file_uri(p: &Path) -> String {
+    format!("file://{}", p.display().to_string().replace(' ', "%20"))
+}
+
+struct Fmu {
+    lib: Library,
+}
+
+type Vr = c_uint;
+
+impl Fmu {
+    fn load() -> Self {
+        let p = library_path();
+        assert!(p.exists(), "{} missing: the cdylib is built with the tests", p.display());
+        Fmu { lib: unsafe { Library::new(p).unwrap() } }
+    }
+    fn sym<T>(&self, name: &str) -> Symbol<'_, T> {
+        unsafe { self.lib.get(name.as_bytes()).unwrap_or_else(|e| panic!("{name}: {e}")) }
+    }
+    fn instantiate(&self, name: &str, guid: &str, uri: &str) -> Component {
+        let f: Symbol<unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component> = self.sym("fmi2Instantiate");
+        let (n, g, u) = (CString::new(name).unwrap(), CString::new(guid).unwrap(), CString::new(uri).unwrap());
+        let cb = callbacks();
+        unsafe { f(n.as_ptr(), 1, g.as_ptr(), u.as_ptr(), &cb, 0, 0) }
+    }
+    fn status0(&self, name: &str, c: Component) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component) -> Status> = self.sym(name);
+        unsafe { f(c) }
+    }
+    fn setup(&self, c: Component, t0: f64) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> Status> = self.sym("fmi2SetupExperiment");
+        unsafe { f(c, 0, 0.0, t0, 0, 0.0) }
+    }
+    fn init(&self, c: Component, t0: f64) -> Status {
+        assert_eq!(self.setup(c, t0), Status::Ok);
+        assert_eq!(self.status0("fmi2EnterInitializationMode", c), Status::Ok);
+        self.status0("fmi2ExitInitializationMode", c)
+    }
+    fn get_real(&self, c: Component, vr: &[Vr]) -> (Status, Vec<f64>) {
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status> = self.sym("fmi2GetReal");
+        let mut v = vec![0.0; vr.len()];
+        let s = unsafe { f(c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    fn set_real(&self, c: Component, vr: Vr, v: f64) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> Status> = self.sym("fmi2SetReal");
+        unsafe { f(c, &vr, 1, &v) }
+    }
+    fn set_string(&self, c: Component, vr: Vr, v: &str) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const *const c_char) -> Status> = self.sym("fmi2SetString");
+        let s = CString::new(v).unwrap();
+        let p = s.as_ptr();
+        unsafe { f(c, &vr, 1, &p) }
+    }
+    fn get_bool(&self, c: Component, vr: Vr) -> (Status, bool) {
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> Status> = self.sym("fmi2GetBoolean");
+        let mut v = 0;
+        let s = unsafe { f(c, &vr, 1, &mut v) };
+        (s, v != 0)
+    }
+    fn step(&self, c: Component, t: f64, h: f64) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, f64, f64, c_int) -> Status> = self.sym("fmi2DoStep");
+        unsafe { f(c, t, h, 1) }
+    }
+    fn free(&self, c: Component) {
+        let f: Symbol<unsafe extern "C" fn(Component)> = self.sym("fmi2FreeInstance");
+        unsafe { f(c) }
+    }
+}
+
+fn all_outputs(layout: &cotopp::fmi::Layout) -> Vec<Vr> {
+    (0..layout.real_outputs() as Vr).collect()
+}
+
+#[test]
+fn exports_every_function_an_importer_binds() {
+    let fmu = Fmu::load();
+    for name in [
+        "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance", "fmi2SetupExperiment",
+        "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
+        "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate",
+        "fmi2SetFMUstate", "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+        "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep",
+        "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+    ] {
+        let _: Symbol<unsafe extern "C" fn()> = fmu.sym(name);
+    }
+    let v: Symbol<unsafe extern "C" fn() -> *const c_char> = fmu.sym("fmi2GetVersion");
+    let p: Symbol<unsafe extern "C" fn() -> *const c_char> = fmu.sym("fmi2GetTypesPlatform");
+    unsafe {
+        assert_eq!(CStr::from_ptr(v()).to_str().unwrap(), "2.0");
+        assert_eq!(CStr::from_ptr(p()).to_str().unwrap(), "default");
+    }
+}
+
+#[test]
+fn steps_reproduce_the_plan_exactly_at_any_step_size() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("steps");
+    let c = fmu.instantiate("a", &layout.guid, &file_uri(&dir));
+    assert!(!c.is_null());
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    let (_, d) = fmu.get_real(c, &[layout.vr_duration()]);
+    let task = cotopp::script::load(&dir.join("paper1989.rhai")).unwrap();
+    let plan = cotopp::plan::plan(&task, &Default::default()).unwrap();
+    assert!((d[0] - plan.duration()).abs() < 1e-15, "{} vs {}", d[0], plan.duration());
+    let outs = all_outputs(&layout);
+    let mut t = 0.0;
+    let mut expect = vec![0.0; outs.len()];
+    // Irregular steps, well past the end of the motion.
+    for k in 0..400 {
+        let h = 0.0003 + 0.0021 * ((k * 7919) % 13) as f64 / 13.0;
+        assert_eq!(fmu.step(c, t, h), Status::Ok);
+        t += h;
+        let (s, got) = fmu.get_real(c, &outs);
+        assert_eq!(s, Status::Ok);
+        let done = plan.write_outputs(t, &mut expect);
+        assert_eq!(got, expect, "t = {t}");
+        assert_eq!(fmu.get_bool(c, 0), (Status::Ok, done));
+    }
+    assert!(t > plan.duration());
+    // After the motion: final pose, at rest.
+    let (_, v) = fmu.get_real(c, &[0, 1, 2]);
+    assert_eq!(v, vec![1.0, 0.0, 0.0]);
+    assert_eq!(fmu.status0("fmi2Terminate", c), Status::Ok);
+    fmu.free(c);
+}
+
+#[test]
+fn start_time_and_torque_scale_take_effect() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("params");
+    let c = fmu.instantiate("p", &layout.guid, &file_uri(&dir));
+    assert_eq!(fmu.set_real(c, layout.vr_start_time(), 0.5), Status::Ok);
+    assert_eq!(fmu.set_real(c, layout.vr_torque_scale(), 0.8), Status::Ok);
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    let (_, d) = fmu.get_real(c, &[layout.vr_duration()]);
+    let task = cotopp::script::load(&dir.join("paper1989.rhai")).unwrap();
+    let p = cotopp::plan::plan(&task, &cotopp::plan::PlanOptions { torque_scale: 0.8, ..Default::default() }).unwrap();
+    assert_eq!(d[0], p.duration());
+    // Before startTime the outputs hold the start pose.
+    assert_eq!(fmu.step(c, 0.0, 0.4), Status::Ok);
+    let (_, v) = fmu.get_real(c, &[0, 1, 3]);
+    let mut start = vec![0.0; layout.real_outputs()];
+    p.write_outputs(0.0, &mut start);
+    assert_eq!(v, vec![0.0, 0.0, start[3]]);
+    assert_eq!(fmu.step(c, 0.4, 0.2), Status::Ok);
+    let (_, v) = fmu.get_real(c, &[0]);
+    assert_eq!(v[0], p.trajectory.sample((0.4 + 0.2) - 0.5).s);
+    // Fixed parameters cannot change once initialised.
+    assert_eq!(fmu.set_real(c, layout.vr_torque_scale(), 2.0), Status::Error);
+    assert!(logged("not allowed in state StepComplete"));
+    fmu.free(c);
+}
+
+#[test]
+fn misuse_is_an_error_never_a_crash() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("misuse");
+    let uri = file_uri(&dir);
+    // NULL and foreign pointers.
+    assert_eq!(fmu.status0("fmi2EnterInitializationMode", std::ptr::null_mut()), Status::Error);
+    let mut junk = [0u8; 64];
+    assert_eq!(fmu.status0("fmi2Terminate", junk.as_mut_ptr() as Component), Status::Error);
+    fmu.free(std::ptr::null_mut());
+    // Wrong GUID, bad resource location, model exchange.
+    assert!(fmu.instantiate("g", "{0000}", &uri).is_null());
+    assert!(logged("GUID mismatch"));
+    assert!(fmu.instantiate("r", &layout.guid, "relative/path").is_null());
+    let c = fmu.instantiate("m", &layout.guid, &uri);
+    // Calls in the wrong state.
+    assert_eq!(fmu.step(c, 0.0, 0.1), Status::Error);
+    assert!(logged("fmi2DoStep is not allowed in state Instantiated"));
+    assert_eq!(fmu.get_real(c, &[0]).0, Status::Error);
+    assert_eq!(fmu.status0("fmi2ExitInitializationMode", c), Status::Error);
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    // Unknown references, outputs set, bad steps.
+    assert_eq!(fmu.get_real(c, &[9999]).0, Status::Error);
+    assert!(logged("unknown Real value reference 9999"));
+    assert_eq!(fmu.set_real(c, 0, 1.0), Status::Error);
+    assert!(logged("'s' is not a parameter"));
+    let getr: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status> = fmu.sym("fmi2GetReal");
+    assert_eq!(unsafe { getr(c, std::ptr::null(), 3, std::ptr::null_mut()) }, Status::Error);
+    assert_eq!(fmu.step(c, 0.0, -0.1), Status::Error);
+    assert_eq!(fmu.status0("fmi2Reset", c), Status::Ok);
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    assert_eq!(fmu.step(c, 0.5, 0.1), Status::Error);
+    assert!(logged("does not match the FMU's time"));
+    assert_eq!(fmu.status0("fmi2CancelStep", c), Status::Error);
+    // Refused calls leave the state alone; reset starts over.
+    assert_eq!(fmu.step(c, 0.0, 0.1), Status::Ok);
+    assert_eq!(fmu.status0("fmi2Reset", c), Status::Ok);
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    assert_eq!(fmu.step(c, 0.0, 0.1), Status::Ok);
+    fmu.free(c);
+    // Using a freed instance is refused.
+    assert_eq!(fmu.step(c, 0.1, 0.1), Status::Error);
+    fmu.free(c);
+}
+
+#[test]
+fn a_bad_task_script_fails_initialisation_with_its_message() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("bad");
+    let bad = dir.join("broken.rhai");
+    std::fs::write(&bad, "let t = task(\"x\");\nt.object = sphere(-2.0, 0.1);\nt").unwrap();
+    let c = fmu.instantiate("b", &layout.guid, &file_uri(&dir));
+    assert_eq!(fmu.set_string(c, 0, bad.to_str().unwrap()), Status::Ok);
+    assert_eq!(fmu.init(c, 0.0), Status::Error);
+    assert!(logged("broken.rhai:2:") && logged("mass must be > 0"), "{:?}", LOG.lock().unwrap());
+    fmu.free(c);
+}
+
+#[test]
+fn fmu_state_round_trips_including_serialisation() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("state");
+    let c = fmu.instantiate("s", &layout.guid, &format!("file:{}", dir.display().to_string().replace(' ', "%20")));
+    assert!(!c.is_null(), "file:/ form");
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    assert_eq!(fmu.step(c, 0.0, 0.1), Status::Ok);
+    let get: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = fmu.sym("fmi2GetFMUstate");
+    let set: Symbol<unsafe extern "C" fn(Component, *mut c_void) -> Status> = fmu.sym("fmi2SetFMUstate");
+    let free: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = fmu.sym("fmi2FreeFMUstate");
+    let size: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> Status> = fmu.sym("fmi2SerializedFMUstateSize");
+    let ser: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> Status> = fmu.sym("fmi2SerializeFMUstate");
+    let de: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> = fmu.sym("fmi2DeSerializeFMUstate");
+    let outs = all_outputs(&layout);
+    let mut st: *mut c_void = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(get(c, &mut st), Status::Ok);
+        let at_01 = fmu.get_real(c, &outs).1;
+        assert_eq!(fmu.step(c, 0.1, 0.05), Status::Ok);
+        let at_015 = fmu.get_real(c, &outs).1;
+        assert_eq!(set(c, st), Status::Ok);
+        assert_eq!(fmu.get_real(c, &outs).1, at_01);
+        assert_eq!(fmu.step(c, 0.1, 0.05), Status::Ok);
+        assert_eq!(fmu.get_real(c, &outs).1, at_015);
+        // Serialised into a fresh instance.
+        let mut n = 0;
+        assert_eq!(size(c, st, &mut n), Status::Ok);
+        let mut buf = vec![0 as c_char; n];
+        assert_eq!(ser(c, st, buf.as_mut_ptr(), n), Status::Ok);
+        let c2 = fmu.instantiate("s2", &layout.guid, &file_uri(&dir));
+        assert_eq!(fmu.init(c2, 0.0), Status::Ok);
+        let mut st2: *mut c_void = std::ptr::null_mut();
+        assert_eq!(de(c2, buf.as_ptr(), n, &mut st2), Status::Ok);
+        assert_eq!(set(c2, st2), Status::Ok);
+        assert_eq!(fmu.get_real(c2, &outs).1, at_01);
+        assert_eq!(de(c2, buf.as_ptr(), n - 1, &mut st2), Status::Error);
+        assert_eq!(free(c, &mut st), Status::Ok);
+        assert!(st.is_null());
+        let mut gone = st2;
+        assert_eq!(free(c2, &mut gone), Status::Ok);
+        assert_eq!(set(c2, st2), Status::Error); // freed state is refused
+        fmu.free(c2);
+    }
+    fmu.free(c);
+}
+
+#[test]
+fn instances_in_threads_match_a_sequential_run() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("threads");
+    let uri = file_uri(&dir);
+    let run = |fmu: &Fmu, seed: usize| -> Vec<f64> {
+        let c = fmu.instantiate(&format!("t{seed}"), &layout.guid, &uri);
+        assert_eq!(fmu.init(c, 0.0), Status::Ok);
+        let mut t = 0.0;
+        let mut out = Vec::new();
+        for k in 0..150 {
+            let h = 0.001 + 0.001 * ((k + seed) % 3) as f64;
+            assert_eq!(fmu.step(c, t, h), Status::Ok);
+            t += h;
+            out.extend(fmu.get_real(c, &all_outputs(&layout)).1);
+        }
+        fmu.free(c);
+        out
+    };
+    let seq: Vec<Vec<f64>> = (0..4).map(|s| run(&fmu, s)).collect();
+    let par: Vec<Vec<f64>> = std::thread::scope(|sc| {
+        let hs: Vec<_> = (0..4).map(|s| { let f = &fmu; let r = &run; sc.spawn(move || r(f, s)) }).collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(seq, par);
+}

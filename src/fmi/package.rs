@@ -1,0 +1,140 @@
+//! Builds a self-contained `.fmu`: modelDescription.xml, the shared library, the
+//! task script with its imports in `resources/`, and `documentation/index.html`.
+
+use super::description::{MODEL_IDENTIFIER, model_description};
+use super::variables::Layout;
+use crate::plan::{PlanOptions, plan};
+use crate::task::Task;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The reference task as a script, for FMUs built without one.
+pub const REFERENCE_SCRIPT: &str = include_str!("../../scripts/paper1989.rhai");
+pub const REFERENCE_NAME: &str = "paper1989.rhai";
+/// Where the binary finds its layout inside the FMU.
+pub const LAYOUT_FILE: &str = "cotopp-fmu.json";
+
+#[derive(Debug, thiserror::Error)]
+pub enum PackageError {
+    #[error(transparent)]
+    Script(#[from] crate::script::ScriptError),
+    #[error("cannot read {0}: {1}")]
+    Read(PathBuf, std::io::Error),
+    #[error("cannot write {0}: {1}")]
+    Write(PathBuf, String),
+    #[error("the FMU library {0} does not exist; build it with `cargo build --release --workspace` (or pass --lib)")]
+    NoLibrary(PathBuf),
+    #[error("packaging for this platform is not supported (only linux64)")]
+    Platform,
+}
+
+/// What was packaged.
+pub struct Packaged {
+    pub path: PathBuf,
+    pub layout: Layout,
+    /// T of the default task, if it planned.
+    pub duration: Option<f64>,
+}
+
+/// The platform folder of the FMI 2.0 standard for this build.
+fn platform() -> Result<&'static str, PackageError> {
+    if cfg!(all(target_os = "linux", target_pointer_width = "64")) { Ok("linux64") } else { Err(PackageError::Platform) }
+}
+
+/// Every `.rhai` file below `dir`, as (relative path, absolute path).
+fn scripts_below(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, PackageError> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).map_err(|e| PackageError::Read(d.clone(), e))? {
+            let p = e.map_err(|e| PackageError::Read(d.clone(), e))?.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rhai") {
+                out.push((p.strip_prefix(dir).unwrap().to_path_buf(), p));
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// The layout (variables) an FMU of `task` has, with `default_task` as the script.
+pub fn layout_for(task: &Task, default_task: &str) -> Layout {
+    let arms: Vec<Vec<usize>> = task.arms.iter().map(|a| a.robot.active_joints().iter().map(|j| j + 1).collect()).collect();
+    Layout { guid: Layout::guid_for(&arms), task: default_task.into(), model_name: format!("cotopp: {}", task.name), arms }
+}
+
+/// Packages `script` (None: the reference task) with the shared library `lib` into `out`.
+pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged, PackageError> {
+    let platform = platform()?;
+    if !lib.is_file() {
+        return Err(PackageError::NoLibrary(lib.to_path_buf()));
+    }
+    // The task (to know its variables) and the files of resources/.
+    let (task, default_task, resources): (Task, String, Vec<(PathBuf, Vec<u8>)>) = match script {
+        None => (
+            crate::script::load_str(REFERENCE_SCRIPT, REFERENCE_NAME, None)?,
+            REFERENCE_NAME.into(),
+            vec![(PathBuf::from(REFERENCE_NAME), REFERENCE_SCRIPT.as_bytes().to_vec())],
+        ),
+        Some(path) => {
+            let task = crate::script::load(path)?;
+            let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let mut files = Vec::new();
+            for (rel, abs) in scripts_below(dir)? {
+                files.push((rel, std::fs::read(&abs).map_err(|e| PackageError::Read(abs.clone(), e))?));
+            }
+            let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            (task, name, files)
+        }
+    };
+    let layout = layout_for(&task, &default_task);
+    let duration = plan(&task, &PlanOptions::default()).ok().map(|p| p.duration());
+    let xml = model_description(&layout, duration);
+    let lib_bytes = std::fs::read(lib).map_err(|e| PackageError::Read(lib.to_path_buf(), e))?;
+
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| PackageError::Write(parent.to_path_buf(), e.to_string()))?;
+    }
+    let werr = |e: &dyn std::fmt::Display| PackageError::Write(out.to_path_buf(), e.to_string());
+    let file = std::fs::File::create(out).map_err(|e| werr(&e))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let mut add = |name: &str, bytes: &[u8]| -> Result<(), PackageError> {
+        zip.start_file(name, opts).map_err(|e| werr(&e))?;
+        zip.write_all(bytes).map_err(|e| werr(&e))
+    };
+    add("modelDescription.xml", xml.as_bytes())?;
+    add(&format!("binaries/{platform}/{MODEL_IDENTIFIER}.so"), &lib_bytes)?;
+    for (rel, bytes) in &resources {
+        add(&format!("resources/{}", rel.to_string_lossy().replace('\\', "/")), bytes)?;
+    }
+    add(&format!("resources/{LAYOUT_FILE}"), serde_json::to_string_pretty(&layout).expect("serialisable").as_bytes())?;
+    add("documentation/index.html", documentation(&layout, duration).as_bytes())?;
+    zip.finish().map_err(|e| werr(&e))?;
+    Ok(Packaged { path: out.to_path_buf(), layout, duration })
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+fn documentation(layout: &Layout, duration: Option<f64>) -> String {
+    let rows: String = layout
+        .variables()
+        .iter()
+        .map(|v| format!("<tr><td><code>{}</code></td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", esc(&v.name), v.kind, v.causality, v.unit.unwrap_or(""), esc(&v.description)))
+        .collect();
+    let t = duration.map(|d| format!("<p>Planned travel time of the default task: T = {d:.6} s.</p>")).unwrap_or_default();
+    format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title></head><body>\n<h1>{name}</h1>\n\
+<p>A cotopp planner as an FMI 2.0 co-simulation FMU. It plans the time-optimal motion of the task script \
+<code>{task}</code> (parameter <code>task</code>) when initialisation ends, then outputs the plan evaluated \
+exactly at the end of every step, for any step size. Before <code>startTime</code> the outputs hold the start \
+pose; after the motion, the final pose, and <code>done</code> is true.</p>\n{t}\n\
+<table border=\"1\"><tr><th>name</th><th>type</th><th>causality</th><th>unit</th><th>description</th></tr>\n{rows}</table>\n</body></html>\n",
+        name = esc(&layout.model_name),
+        task = esc(&layout.task),
+    )
+}

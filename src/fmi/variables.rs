@@ -1,0 +1,151 @@
+//! The FMU's variables, derived from the task's arms and joints. Shared by the
+//! packager (modelDescription.xml) and the FMU binary (value references), so the
+//! two cannot disagree.
+
+use serde::{Deserialize, Serialize};
+
+/// What the packager records in `resources/cotopp-fmu.json` for the binary.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Layout {
+    pub guid: String,
+    /// Default of the `task` parameter: a script in `resources/`.
+    pub task: String,
+    /// Per arm, the 1-based chain numbers of its moving joints.
+    pub arms: Vec<Vec<usize>>,
+    pub model_name: String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub kind: Kind,
+    /// Unique within its kind.
+    pub vr: u32,
+    pub causality: &'static str,
+    pub variability: &'static str,
+    pub initial: Option<&'static str>,
+    pub start: Option<String>,
+    pub unit: Option<&'static str>,
+    pub description: String,
+}
+
+/// Value references of the fixed variables (Real outputs come first, 0..n_outputs).
+pub mod vr {
+    pub const GRID_POINTS: u32 = 0; // Integer
+    pub const DONE: u32 = 0; // Boolean
+    pub const TASK: u32 = 0; // String
+}
+
+/// Defaults of the tunable-before-initialisation parameters.
+pub const DEFAULT_GRID: i32 = 1000;
+
+impl Layout {
+    /// Number of Real outputs (s, sd, sdd, every arm's q, qd, qdd, tau, object.x/y/z),
+    /// in the CLI's CSV column order.
+    pub fn real_outputs(&self) -> usize {
+        3 + self.arms.iter().map(|a| 4 * a.len()).sum::<usize>() + 3
+    }
+
+    pub fn vr_duration(&self) -> u32 {
+        self.real_outputs() as u32
+    }
+    pub fn vr_torque_scale(&self) -> u32 {
+        self.real_outputs() as u32 + 1
+    }
+    pub fn vr_start_time(&self) -> u32 {
+        self.real_outputs() as u32 + 2
+    }
+
+    /// Every variable, in modelDescription order.
+    pub fn variables(&self) -> Vec<Variable> {
+        let mut v = Vec::new();
+        let mut real = 0u32;
+        let mut out = |name: String, unit: &'static str, description: String, v: &mut Vec<Variable>| {
+            v.push(Variable {
+                name,
+                kind: Kind::Real,
+                vr: real,
+                causality: "output",
+                variability: "continuous",
+                initial: Some("calculated"),
+                start: None,
+                unit: if unit.is_empty() { None } else { Some(unit) },
+                description,
+            });
+            real += 1;
+        };
+        out("s".into(), "", "path parameter".into(), &mut v);
+        out("sd".into(), "1/s", "path speed ds/dt".into(), &mut v);
+        out("sdd".into(), "1/s2", "path acceleration d²s/dt²".into(), &mut v);
+        for (a, joints) in self.arms.iter().enumerate() {
+            for (q, unit, what) in [("q", "rad", "position"), ("qd", "rad/s", "velocity"), ("qdd", "rad/s2", "acceleration"), ("tau", "N.m", "feed-forward torque")] {
+                for j in joints {
+                    out(format!("arm{}.{q}[{j}]", a + 1), unit, format!("arm {} joint {j} {what}", a + 1), &mut v);
+                }
+            }
+        }
+        for c in ["x", "y", "z"] {
+            out(format!("object.{c}"), "m", format!("object centre of mass, world {c}"), &mut v);
+        }
+        let n = self.real_outputs() as u32;
+        let param = |name: &str, kind, vr, start: String, unit, description: &str| Variable {
+            name: name.into(),
+            kind,
+            vr,
+            causality: "parameter",
+            variability: "fixed",
+            initial: Some("exact"),
+            start: Some(start),
+            unit,
+            description: description.into(),
+        };
+        v.push(Variable {
+            name: "duration".into(),
+            kind: Kind::Real,
+            vr: n,
+            causality: "calculatedParameter",
+            variability: "fixed",
+            initial: Some("calculated"),
+            start: None,
+            unit: Some("s"),
+            description: "time-optimal travel time T of the planned motion".into(),
+        });
+        v.push(param("torqueScale", Kind::Real, n + 1, "1".into(), None, "factor on every joint torque limit"));
+        v.push(param("startTime", Kind::Real, n + 2, "0".into(), Some("s"), "when the motion begins; before it the outputs hold the start pose"));
+        v.push(param("gridPoints", Kind::Integer, vr::GRID_POINTS, DEFAULT_GRID.to_string(), None, "grid intervals in s"));
+        v.push(param("task", Kind::String, vr::TASK, self.task.clone(), None, "task script: a file in the FMU's resources, or an absolute path"));
+        v.push(Variable {
+            name: "done".into(),
+            kind: Kind::Boolean,
+            vr: vr::DONE,
+            causality: "output",
+            variability: "discrete",
+            initial: Some("calculated"),
+            start: None,
+            unit: None,
+            description: "the motion is complete (the outputs hold the final pose)".into(),
+        });
+        v
+    }
+
+    /// A GUID that changes exactly when the variable list changes (a stable
+    /// 128-bit FNV-1a hash of names, kinds, references and causalities).
+    pub fn guid_for(arms: &[Vec<usize>]) -> String {
+        let probe = Layout { guid: String::new(), task: String::new(), arms: arms.to_vec(), model_name: String::new() };
+        let mut text = String::new();
+        for v in probe.variables() {
+            text.push_str(&format!("{}|{:?}|{}|{}|{}\n", v.name, v.kind, v.vr, v.causality, v.variability));
+        }
+        let fnv = |seed: u64| text.bytes().fold(seed, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3));
+        let (a, b) = (fnv(0xcbf29ce484222325), fnv(0x84222325cbf29ce4));
+        format!("{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}", a >> 32, (a >> 16) & 0xffff, a & 0xffff, b >> 48, b & 0xffff_ffff_ffff)
+    }
+}
