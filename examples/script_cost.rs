@@ -1,4 +1,4 @@
-use cotopp::task::ObjectPath;
+use cotopp::task::ObjectPath as _;
 fn main() {
     for body in ["[s, 0.0, 0.0]", "[0.11 * s + 0.22, 0.33 * sin(PI() * s / 3.0) + 0.22, 0.22]", "#{ position: [0.11 * s + 0.22, 0.33 * sin(PI() * s / 3.0) + 0.22, 0.22], rotation: rot_z(PI() * s / 6.0) }"] {
         let src = format!("let t = task(\"x\"); t.object = sphere(1.0, 0.1); t.add_arm(#{{ robot: puma560_3dof(), grasp: point_grasp([0.0,0.0,0.0]) }}); t.path = |s| {body}; t");

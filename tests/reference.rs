@@ -8,10 +8,11 @@ use cotopp::task::reference::{paper1989, paper1989_6dof};
 use cotopp::task::{Task, path};
 use std::sync::Arc;
 
-/// Relative torque tolerance of the re-evaluated trajectory at N = 1000: the plan
-/// enforces the limits exactly at the grid nodes and its interpolation between them
-/// is O(h⁴); what remains shows at the bang-bang switches between nodes.
-const TORQUE_TOL: f64 = 1e-3;
+/// Relative torque tolerance of the re-evaluated trajectory at N = 1000. The plan meets
+/// the limits exactly at its knots (grid nodes, switching points and every hand-over of
+/// the active joint); between knots its interpolation is high-order. Measured worst:
+/// 1.4e-6 (three-joint), 1.4e-6 (six-joint), in the first interval from rest.
+const TORQUE_TOL: f64 = 1e-5;
 
 fn planned(task: &Task, n: usize) -> Plan {
     plan(task, &PlanOptions { grid: n, ..Default::default() }).unwrap_or_else(|e| panic!("{}: {e}", task.name))
@@ -50,8 +51,9 @@ fn check_task(task: Task) {
     let p = planned(&task, 1000);
     // 10× finer than the default 1 ms output: the knots are ~1000, samples 10 000.
     let (worst, bang, gap) = audit(&p, 10 * p.trajectory.knot_times().len());
+    eprintln!("{}: worst re-evaluated |τ|/τmax − 1 = {:.3e}", task.name, worst - 1.0);
     assert!(worst <= 1.0 + TORQUE_TOL, "{}: worst |τ|/τmax = {worst}", task.name);
-    assert!(gap < TORQUE_TOL, "{}: sampled torques differ from re-evaluation by {gap}", task.name);
+    assert!(gap < 1e-6, "{}: sampled torques differ from re-evaluation by {gap} of the limit", task.name);
     assert!(bang > 0.99, "{}: only {bang} of the motion has a joint at its limit", task.name);
     // Rest to rest.
     let (a, b) = (p.sample(0.0), p.sample(p.duration()));

@@ -25,6 +25,41 @@ pub fn accel_bounds(v: &View, x: f64) -> (f64, f64) {
     (beta, alpha)
 }
 
+/// (β, index of the constraint giving β, α, index giving α) at x = ṡ².
+pub fn accel_bounds_active(v: &View, x: f64) -> (f64, usize, f64, usize) {
+    let (lo, hi) = (v.lo, v.hi);
+    let y = if v.d.iter().any(|&d| d != 0.0) { x.max(0.0).sqrt() } else { 0.0 };
+    let (mut alpha, mut ka, mut beta, mut kb) = (f64::INFINITY, usize::MAX, f64::NEG_INFINITY, usize::MAX);
+    for j in 0..v.a.len() {
+        let a = v.a[j];
+        if a == 0.0 {
+            continue;
+        }
+        let rest = v.b[j] * x + v.d[j] * y + v.c[j];
+        let (p, q) = ((hi[j] - rest) / a, (lo[j] - rest) / a);
+        let (up, low) = if a > 0.0 { (p, q) } else { (q, p) };
+        if up < alpha {
+            alpha = up;
+            ka = j;
+        }
+        if low > beta {
+            beta = low;
+            kb = j;
+        }
+    }
+    (beta, kb, alpha, ka)
+}
+
+/// The bound on s̈ that constraint j alone gives at x: its upper bound when
+/// `upper`, else its lower one (NaN for a zero-inertia constraint).
+pub fn single_bound(v: &View, x: f64, j: usize, upper: bool) -> f64 {
+    let a = v.a[j];
+    let y = if v.d[j] != 0.0 { x.max(0.0).sqrt() } else { 0.0 };
+    let rest = v.b[j] * x + v.d[j] * y + v.c[j];
+    let (p, q) = ((v.hi[j] - rest) / a, (v.lo[j] - rest) / a);
+    if (a > 0.0) == upper { p } else { q }
+}
+
 /// The maximum velocity curve at one s, as x_max = ṡ²_max: the first x > 0 where
 /// some pair of bounds crosses (upper < lower) or a zero-inertia constraint breaks.
 /// `Err(j)` when even x = 0 is infeasible, naming a constraint j that fails.

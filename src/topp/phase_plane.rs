@@ -12,7 +12,7 @@
 //! 4. The profile is the lower envelope of all curves (each is an upper bound of
 //!    every feasible profile), with crossings located between nodes.
 
-use super::bounds::{accel_bounds, max_velocity};
+use super::bounds::{accel_bounds, accel_bounds_active, max_velocity, single_bound};
 use super::constraints::{Constraints, Point, View};
 use super::ToppError;
 use serde::Serialize;
@@ -327,6 +327,67 @@ impl<'a> Solver<'a> {
         (x0 + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), 0.5 * k1)
     }
 
+    /// RK4 from (s0, x0) to s1 with interpolated coefficients (any s0, s1).
+    fn rk4_between(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> f64 {
+        if x0 == 0.0 {
+            return self.rest_step(kind, s0, s1);
+        }
+        let (mut p0, mut pm, mut p1) = (Point::default(), Point::default(), Point::default());
+        self.c.interpolate(s0, &mut p0);
+        self.c.interpolate(0.5 * (s0 + s1), &mut pm);
+        self.c.interpolate(s1, &mut p1);
+        self.rk4(kind, &p0.view(), &pm.view(), &p1.view(), s1 - s0, x0).0
+    }
+
+    /// If the active constraint differs at the two ends of the step (s0, x0) → (s1, x1),
+    /// the corner (s_c, x_c, u_c) where the two bounds meet, and x at s1 integrated on
+    /// from it. None if there is no corner, or it cannot be bracketed.
+    fn handover(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64, x1: f64) -> Option<(f64, f64, f64, f64)> {
+        let upper = kind == CurveKind::Accel;
+        let mut p = std::mem::take(&mut self.scratch);
+        let pick = |v: &View, x: f64| {
+            let (_, kb, _, ka) = accel_bounds_active(v, x.max(0.0));
+            if upper { ka } else { kb }
+        };
+        self.c.interpolate(s0, &mut p);
+        let k0 = pick(&p.view(), x0);
+        self.c.interpolate(s1, &mut p);
+        let k1 = pick(&p.view(), x1);
+        self.scratch = p;
+        if k0 == k1 || k0 == usize::MAX || k1 == usize::MAX {
+            return None;
+        }
+        // gap(σ) = bound_k0 − bound_k1 along the curve integrated from s0.
+        let gap = |sv: &mut Self, sg: f64| -> (f64, f64) {
+            let xg = sv.rk4_between(kind, s0, x0, sg);
+            let mut p = std::mem::take(&mut sv.scratch);
+            sv.c.interpolate(sg, &mut p);
+            let v = p.view();
+            let g = single_bound(&v, xg, k0, upper) - single_bound(&v, xg, k1, upper);
+            sv.scratch = p;
+            (g, xg)
+        };
+        let g0 = gap(self, s0 + 1e-9 * (s1 - s0)).0;
+        let g1 = gap(self, s1).0;
+        if !(g0.is_finite() && g1.is_finite()) || g0 * g1 >= 0.0 {
+            return None;
+        }
+        let (mut lo, mut hi) = (s0, s1);
+        for _ in 0..48 {
+            let m = 0.5 * (lo + hi);
+            if gap(self, m).0 * g0 > 0.0 { lo = m } else { hi = m }
+        }
+        let sc = 0.5 * (lo + hi);
+        let eps = 1e-9 * (s1 - s0).abs();
+        if (sc - s0).abs() <= eps || (s1 - sc).abs() <= eps {
+            return None;
+        }
+        let xc = gap(self, sc).1;
+        let uc = self.field_at(kind, sc, xc);
+        let xe = self.rk4_between(kind, sc, xc, s1);
+        Some((sc, xc, uc, xe))
+    }
+
     /// A step that starts at rest (x = 0). There x ≈ 2u·|s − s0| and √x (viscous
     /// friction) is not Lipschitz in x, which costs RK4 in s its order; in time the
     /// motion is regular: ṗ = y, ẏ = ±u(s0 ± p, y²). Integrate in t and land on
@@ -412,6 +473,19 @@ impl<'a> Solver<'a> {
                 end = End::Stalled(prev_s);
                 break;
             }
+            // A change of the active constraint inside the step is a corner of s̈:
+            // locate it and integrate to it and on from it, so the curve has a point
+            // exactly there (RK4 across a corner loses its order, and interpolants
+            // between points would round the corner off).
+            let (xn, u_prev) = match self.handover(kind, prev_s, xc, s1, xn) {
+                Some((sc, xk, uk, xe)) => {
+                    u.push(u_prev);
+                    s.push(sc);
+                    x.push(xk);
+                    (xe, uk)
+                }
+                None => (xn, u_prev),
+            };
             u.push(u_prev);
             s.push(s1);
             x.push(xn);
