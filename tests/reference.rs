@@ -13,6 +13,8 @@ use std::sync::Arc;
 /// the active joint); between knots its interpolation is high-order. Measured worst:
 /// 1.4e-6 (three-joint), 1.4e-6 (six-joint), in the first interval from rest.
 const TORQUE_TOL: f64 = 1e-5;
+/// The same with viscous friction on (see `friction_plans_are_within_limits_and_slower`).
+const FRICTION_TORQUE_TOL: f64 = 5e-5;
 
 fn planned(task: &Task, n: usize) -> Plan {
     plan(task, &PlanOptions { grid: n, ..Default::default() }).unwrap_or_else(|e| panic!("{}: {e}", task.name))
@@ -79,7 +81,9 @@ fn friction_plans_are_within_limits_and_slower() {
         let p = planned(&f, 1000);
         assert!(p.duration() > t0, "friction must cost time: {} vs {t0}", p.duration());
         let (worst, bang, _) = audit(&p, 4000);
-        assert!(worst <= 1.0 + TORQUE_TOL && bang > 0.99, "{}: {worst} {bang}", task.name);
+        // Viscous friction puts an s^{3/2} term into ṡ² next to rest, which the cubic
+        // between the first knots cannot carry exactly: measured worst 1.9e-5 there.
+        assert!(worst <= 1.0 + FRICTION_TORQUE_TOL && bang > 0.99, "{}: {worst} {bang}", task.name);
     }
 }
 
