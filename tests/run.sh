@@ -1,14 +1,24 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it: `bash tests/run.sh` from anywhere.
-# Installs nothing outside the repository (cargo fetches the crates).
+# Builds everything, makes a Python venv with fmpy and pytest in .venv (first run
+# only), then runs the Rust tests (doc tests, then nextest) and the fmpy suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# nextest does not run doc tests: run them first, the main suite last.
+# Release build of the CLI and the FMU library: `cargo test` does not rebuild the
+# cdylib, and the importer test and fmpy load it from target/release/.
+cargo build --release --workspace
+
+venv=.venv
+if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import fmpy, pytest" 2>/dev/null; then
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+fi
+
 cargo test --release --workspace --doc
-# Release builds: the reference-task checks plan many grids and audit 10⁴ samples.
 if cargo nextest --version >/dev/null 2>&1; then
     cargo nextest run --release --workspace --no-fail-fast
 else
     cargo test --release --workspace --no-fail-fast
 fi
+"$venv/bin/python" -m pytest -q tests/python
