@@ -99,19 +99,10 @@ fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
 }
 
 /// Quintic Hermite through value, slope and curvature at both ends of [0, h]:
-/// returns value, first and second derivative at τ.
+/// value, first and second derivative at τ.
+#[inline]
 fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau: f64) -> (f64, f64, f64) {
-    let delta = y1 - y0 - d0 * h - 0.5 * dd0 * h * h;
-    let dv = d1 - d0 - dd0 * h;
-    let da = dd1 - dd0;
-    let c3 = (10.0 * delta - 4.0 * dv * h + 0.5 * da * h * h) / h.powi(3);
-    let c4 = (-15.0 * delta + 7.0 * dv * h - da * h * h) / h.powi(4);
-    let c5 = (6.0 * delta - 3.0 * dv * h + 0.5 * da * h * h) / h.powi(5);
-    let t = tau;
-    let y = y0 + t * (d0 + t * (0.5 * dd0 + t * (c3 + t * (c4 + t * c5))));
-    let d = d0 + t * (dd0 + t * (3.0 * c3 + t * (4.0 * c4 + t * 5.0 * c5)));
-    let dd = dd0 + t * (6.0 * c3 + t * (12.0 * c4 + t * 20.0 * c5));
-    (y, d, dd)
+    topp::eval_quintic(&topp::quintic(h, y0, d0, dd0, y1, d1, dd1), tau)
 }
 
 impl Plan {

@@ -6,22 +6,9 @@
 use super::constraints::View;
 
 /// (β, α) at x = ṡ²; constraints with a = 0 bound x only and are left to the MVC.
+#[inline]
 pub fn accel_bounds(v: &View, x: f64) -> (f64, f64) {
-    let (lo, hi) = (v.lo, v.hi);
-    let y = if v.d.iter().any(|&d| d != 0.0) { x.max(0.0).sqrt() } else { 0.0 };
-    let mut alpha = f64::INFINITY;
-    let mut beta = f64::NEG_INFINITY;
-    for j in 0..v.a.len() {
-        let a = v.a[j];
-        if a == 0.0 {
-            continue;
-        }
-        let rest = v.b[j] * x + v.d[j] * y + v.c[j];
-        let (p, q) = ((hi[j] - rest) / a, (lo[j] - rest) / a);
-        let (up, low) = if a > 0.0 { (p, q) } else { (q, p) };
-        alpha = alpha.min(up);
-        beta = beta.max(low);
-    }
+    let (beta, _, alpha, _) = accel_bounds_active(v, x);
     (beta, alpha)
 }
 

@@ -9,7 +9,7 @@ mod trajectory;
 pub use bounds::{accel_bounds, max_velocity};
 pub use constraints::{Constraints, Point, View};
 pub use phase_plane::{Curve, CurveKind, Knot, Options, Profile, SwitchKind, SwitchPoint, solve};
-pub use trajectory::{Sample, Trajectory};
+pub use trajectory::{Sample, Trajectory, eval_quintic, quintic};
 
 /// Why no time-optimal profile could be produced.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]

@@ -99,6 +99,26 @@ fn piece(x_at: &dyn Fn(f64) -> f64, a: f64, b: f64, xa: f64, xb: f64, depth: u32
     piece(x_at, a, m, xa, xm, depth + 1) + piece(x_at, m, b, xm, xb, depth + 1)
 }
 
+/// Coefficients c₀…c₅ of the quintic on [0, h] with value, first and second
+/// derivative (y0, d0, dd0) at 0 and (y1, d1, dd1) at h.
+pub fn quintic(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64) -> [f64; 6] {
+    let delta = y1 - y0 - d0 * h - 0.5 * dd0 * h * h;
+    let dv = d1 - d0 - dd0 * h;
+    let da = dd1 - dd0;
+    let c3 = (10.0 * delta - 4.0 * dv * h + 0.5 * da * h * h) / h.powi(3);
+    let c4 = (-15.0 * delta + 7.0 * dv * h - da * h * h) / h.powi(4);
+    let c5 = (6.0 * delta - 3.0 * dv * h + 0.5 * da * h * h) / h.powi(5);
+    [y0, d0, 0.5 * dd0, c3, c4, c5]
+}
+
+/// Value, first and second derivative of a quintic's coefficients at τ.
+pub fn eval_quintic(c: &[f64; 6], tau: f64) -> (f64, f64, f64) {
+    let y = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))));
+    let d = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])));
+    let dd = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]));
+    (y, d, dd)
+}
+
 impl Trajectory {
     pub fn from_profile(p: &Profile) -> Result<Self, ToppError> {
         let k = &p.knots;
@@ -113,15 +133,8 @@ impl Trajectory {
             if !(dt.is_finite() && dt > 0.0) {
                 return Err(ToppError::Stalled { s: a.s });
             }
-            let (s0, v0, a0) = (a.s, a.x.sqrt(), a.u_right);
-            let (s1, v1, a1) = (b.s, b.x.sqrt(), b.u_left);
-            let delta = s1 - s0 - v0 * dt - 0.5 * a0 * dt * dt;
-            let dv = v1 - v0 - a0 * dt;
-            let da = a1 - a0;
-            let c3 = (10.0 * delta - 4.0 * dv * dt + 0.5 * da * dt * dt) / dt.powi(3);
-            let c4 = (-15.0 * delta + 7.0 * dv * dt - da * dt * dt) / dt.powi(4);
-            let c5 = (6.0 * delta - 3.0 * dv * dt + 0.5 * da * dt * dt) / dt.powi(5);
-            segments.push(Segment { t0: t, dt, c: [s0, v0, 0.5 * a0, c3, c4, c5] });
+            let c = quintic(dt, a.s, a.x.sqrt(), a.u_right, b.s, b.x.sqrt(), b.u_left);
+            segments.push(Segment { t0: t, dt, c });
             t += dt;
         }
         Ok(Self { segments, duration: t, s_end: k.last().map(|k| k.s).unwrap_or(0.0) })
@@ -163,9 +176,6 @@ impl Trajectory {
 }
 
 fn eval(seg: &Segment, tau: f64) -> Sample {
-    let c = &seg.c;
-    let s = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))));
-    let sd = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])));
-    let sdd = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]));
+    let (s, sd, sdd) = eval_quintic(&seg.c, tau);
     Sample { t: seg.t0 + tau, s, sd, sdd }
 }
