@@ -327,6 +327,22 @@ impl<'a> Solver<'a> {
         (x0 + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), 0.5 * k1)
     }
 
+    /// Index of the constraint giving α (`upper`) or β at (s, x); node values at nodes.
+    fn active_at(&mut self, upper: bool, s: f64, x: f64) -> usize {
+        let pick = |v: &View| {
+            let (_, kb, _, ka) = accel_bounds_active(v, x.max(0.0));
+            if upper { ka } else { kb }
+        };
+        if let Some(i) = self.node_index(s) {
+            return pick(&self.c.node(i));
+        }
+        let mut p = std::mem::take(&mut self.scratch);
+        self.c.interpolate(s, &mut p);
+        let k = pick(&p.view());
+        self.scratch = p;
+        k
+    }
+
     /// RK4 from (s0, x0) to s1 with interpolated coefficients (any s0, s1).
     fn rk4_between(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> f64 {
         if x0 == 0.0 {
@@ -344,16 +360,8 @@ impl<'a> Solver<'a> {
     /// from it. None if there is no corner, or it cannot be bracketed.
     fn handover(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64, x1: f64) -> Option<(f64, f64, f64, f64)> {
         let upper = kind == CurveKind::Accel;
-        let mut p = std::mem::take(&mut self.scratch);
-        let pick = |v: &View, x: f64| {
-            let (_, kb, _, ka) = accel_bounds_active(v, x.max(0.0));
-            if upper { ka } else { kb }
-        };
-        self.c.interpolate(s0, &mut p);
-        let k0 = pick(&p.view(), x0);
-        self.c.interpolate(s1, &mut p);
-        let k1 = pick(&p.view(), x1);
-        self.scratch = p;
+        let k0 = self.active_at(upper, s0, x0);
+        let k1 = self.active_at(upper, s1, x1);
         if k0 == k1 || k0 == usize::MAX || k1 == usize::MAX {
             return None;
         }
