@@ -380,8 +380,9 @@ impl<'a> Solver<'a> {
         if !(g0.is_finite() && g1.is_finite()) || g0 * g1 >= 0.0 {
             return None;
         }
+        // Bisection (2⁻⁴⁰ of the step: below rounding of s for any grid).
         let (mut lo, mut hi) = (s0, s1);
-        for _ in 0..48 {
+        for _ in 0..40 {
             let m = 0.5 * (lo + hi);
             if gap(self, m).0 * g0 > 0.0 { lo = m } else { hi = m }
         }
