@@ -2,6 +2,9 @@
 //! coefficient computation (IK, Newton–Euler, load split along the path) and the
 //! phase-plane solve (with timing). `cargo bench --bench plan`.
 
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use cotopp::task::reference::paper1989;
 use cotopp::topp::{self, Trajectory};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};

@@ -1,6 +1,9 @@
 //! `cotopp` command line: plan a task and write its trajectory.
 
 use clap::{Parser, Subcommand};
+
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use cotopp::plan::{Plan, PlanOptions, plan};
 use cotopp::task::{Task, reference};
 use std::path::PathBuf;

@@ -2,6 +2,9 @@
 //! ends; each `fmi2DoStep` sets the outputs to the plan evaluated exactly at the end
 //! of the step. See `ffi` for the C ABI and `instance` for the state machine.
 
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 pub mod ffi;
 pub mod instance;
 pub mod types;
