@@ -2,9 +2,8 @@
 //! ends; each `fmi2DoStep` sets the outputs to the plan evaluated exactly at the end
 //! of the step. See `ffi` for the C ABI and `instance` for the state machine.
 
-#[global_allocator]
-static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
+// The system allocator on purpose: mimalloc's initial-exec TLS fails when a master
+// dlopens several extracted copies of the FMU into one process.
 pub mod ffi;
 pub mod instance;
 pub mod types;
