@@ -199,6 +199,15 @@ fn start_time_and_torque_scale_take_effect() {
     assert_eq!(fmu.step(c, 0.4, 0.2), Status::Ok);
     let (_, v) = fmu.get_real(c, &[0]);
     assert_eq!(v[0], p.trajectory.sample((0.4 + 0.2) - 0.5).s);
+    // Integer and String parameters read back.
+    let gi: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> Status> = fmu.sym("fmi2GetInteger");
+    let gs: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> Status> = fmu.sym("fmi2GetString");
+    let (mut grid, mut task) = (0, std::ptr::null());
+    unsafe {
+        assert_eq!(gi(c, &0, 1, &mut grid), Status::Ok);
+        assert_eq!(gs(c, &0, 1, &mut task), Status::Ok);
+        assert_eq!((grid, CStr::from_ptr(task).to_str().unwrap()), (1000, "paper1989.rhai"));
+    }
     // Fixed parameters cannot change once initialised.
     assert_eq!(fmu.set_real(c, layout.vr_torque_scale(), 2.0), Status::Error);
     assert!(logged("not allowed in state StepComplete"));

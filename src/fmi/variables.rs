@@ -149,3 +149,33 @@ impl Layout {
         format!("{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}", a >> 32, (a >> 16) & 0xffff, a & 0xffff, b >> 48, b & 0xffff_ffff_ffff)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guid_changes_exactly_when_the_variables_do() {
+        let a = Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]]);
+        assert_eq!(a, Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]]));
+        for other in [vec![vec![1, 2, 3]], vec![vec![1, 2, 3], vec![1, 2, 4]], vec![vec![1, 2, 3, 4, 5, 6], vec![1, 2, 3]]] {
+            assert_ne!(a, Layout::guid_for(&other), "{other:?}");
+        }
+        assert!(a.starts_with('{') && a.ends_with('}') && a.len() == 38);
+    }
+
+    #[test]
+    fn value_references_are_unique_per_type() {
+        let l = Layout { guid: String::new(), task: "t.rhai".into(), arms: vec![vec![1, 2, 3], vec![1, 2, 3, 4, 5, 6]], model_name: "m".into() };
+        let vars = l.variables();
+        for kind in [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String] {
+            let mut vrs: Vec<u32> = vars.iter().filter(|v| v.kind == kind).map(|v| v.vr).collect();
+            let n = vrs.len();
+            vrs.sort();
+            vrs.dedup();
+            assert_eq!(vrs.len(), n, "{kind:?}");
+        }
+        assert_eq!(vars.iter().filter(|v| v.causality == "output" && v.kind == Kind::Real).count(), l.real_outputs());
+        assert_eq!(l.real_outputs(), 3 + 4 * 9 + 3);
+    }
+}
