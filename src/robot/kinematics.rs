@@ -32,7 +32,9 @@ pub fn forward(robot: &Robot, q: &JVec) -> Frames {
     rot[0] = robot.base_rotation;
     org[0] = robot.base_position;
     for (j, l) in robot.links.iter().enumerate() {
-        let (st, ct) = (q[j] + l.offset).sin_cos();
+        let th = q[j] + l.offset;
+        // Exact, and common: locked joints (e.g. the 3-joint PUMA's wrist) sit at 0.
+        let (st, ct) = if th == 0.0 { (0.0, 1.0) } else { th.sin_cos() };
         let (sa, ca) = l.twist_sin_cos();
         // Rz(θ)·Rx(α) and the frame origin offset Rz(θ)·(a, 0, 0) + (0, 0, d).
         let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);

@@ -137,6 +137,8 @@ pub(crate) fn hermite(s0: f64, s1: f64, x0: f64, x1: f64, m0: f64, m1: f64, s: f
 
 /// What the search does next.
 enum Step {
+    /// The start curve, already integrated, and how it ended.
+    Start(Curve, End),
     Forward(f64, f64, Option<SwitchKind>),
     Slide(usize),
     Search(usize),
@@ -154,6 +156,8 @@ enum End {
     Crossed(usize),
     /// x fell below zero past this s.
     Stalled(f64),
+    /// Stopped at the requested node, to be resumed if needed.
+    Paused,
 }
 
 struct Solver<'a> {
@@ -181,20 +185,55 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
             return Err(ToppError::BoundaryVelocity { s: c.s[i], sd: x.sqrt(), sd_max: sv.mvc[i].sqrt() });
         }
     }
-    let (b_end, end) = sv.integrate(CurveKind::Decel, c.s[n], x_end, &[], None);
+    // The end curve is integrated back to the middle first: in the common case the
+    // start curve meets it there and its left half is never needed.
+    let (b_end, mut end) = sv.integrate_until(CurveKind::Decel, c.s[n], x_end, &[], None, Some(n / 2));
     if let End::Stalled(s) = end {
         return Err(ToppError::Stalled { s });
     }
-    let b_first = first_valid_node(&sv, end);
     let mut curves = vec![b_end];
-    let mut next = Step::Forward(c.s[0], x_start, None);
+    let (f0, f0_end) = sv.integrate(CurveKind::Accel, c.s[0], x_start, &[], Some(&curves[0]));
+    let crossed_beyond = matches!(f0_end, End::Crossed(i) if i > n / 2);
+    if end == End::Paused && !crossed_beyond {
+        // Resume the end curve from where it paused: against the start curve when they
+        // met at its first node (the crossing lies further left), else to its own end.
+        let met_at_pause = matches!(f0_end, End::Crossed(i) if i == n / 2);
+        let (head, hend) = {
+            let b = &curves[0];
+            let against = if met_at_pause { std::slice::from_ref(&f0) } else { &[] };
+            sv.integrate(CurveKind::Decel, b.s[0], b.x[0], against, None)
+        };
+        if let End::Stalled(s) = hend {
+            return Err(ToppError::Stalled { s });
+        }
+        let b = &mut curves[0];
+        let mut merged = Curve { kind: CurveKind::Decel, s: head.s, x: head.x, u: head.u, origin: None };
+        merged.s.extend_from_slice(&b.s[1..]);
+        merged.x.extend_from_slice(&b.x[1..]);
+        merged.u.extend_from_slice(&b.u[1..]);
+        *b = merged;
+        end = if met_at_pause { End::Boundary } else { hend };
+        if met_at_pause {
+            curves.push(f0);
+            return sv.envelope(curves);
+        }
+    }
+    let b_first = first_valid_node(&sv, end);
+    let mut next = Step::Start(f0, f0_end);
     // Each pass adds one curve; every pass moves right, so this terminates.
     for _ in 0..4 * c.nodes() + 16 {
         next = match next {
             Step::Done => break,
-            Step::Forward(s0, x0, origin) => {
-                let (mut f, end) = sv.integrate(CurveKind::Accel, s0, x0, &[], Some(&curves[0]));
-                f.origin = origin;
+            Step::Start(..) | Step::Forward(..) => {
+                let (f, end) = match std::mem::replace(&mut next, Step::Done) {
+                    Step::Start(f, end) => (f, end),
+                    Step::Forward(s0, x0, origin) => {
+                        let (mut f, end) = sv.integrate(CurveKind::Accel, s0, x0, &[], Some(&curves[0]));
+                        f.origin = origin;
+                        (f, end)
+                    }
+                    _ => unreachable!(),
+                };
                 let xf = *f.x.last().unwrap();
                 curves.push(f);
                 match end {
@@ -204,6 +243,7 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
                     End::Stalled(s) => return Err(ToppError::Stalled { s }),
                     End::HitMvc(i) if sv.slide_rate(i).is_some() => Step::Slide(i),
                     End::HitMvc(i) => Step::Search(i.saturating_sub(1)),
+                    End::Paused => return Err(ToppError::BadInput("internal: a forward curve paused".into())),
                 }
             }
             Step::Slide(i) => {
@@ -218,6 +258,7 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
                     // It falls faster than β allows: a switch point lies ahead.
                     End::HitMvc(j) => Step::Search(j),
                     End::Stalled(s) => return Err(ToppError::Stalled { s }),
+                    End::Paused => return Err(ToppError::BadInput("internal: a slide paused".into())),
                 }
             }
             Step::Search(from) => {
@@ -435,6 +476,11 @@ impl<'a> Solver<'a> {
     /// until it hits the MVC, reaches the end of the grid, stalls, or (forward) rises
     /// above `target` or (backward) above the lower envelope of `against`.
     fn integrate(&mut self, kind: CurveKind, s0: f64, x0: f64, against: &[Curve], target: Option<&Curve>) -> (Curve, End) {
+        self.integrate_until(kind, s0, x0, against, target, None)
+    }
+
+    /// [`Solver::integrate`], pausing (End::Paused) once node `pause` is reached.
+    fn integrate_until(&mut self, kind: CurveKind, s0: f64, x0: f64, against: &[Curve], target: Option<&Curve>, pause: Option<usize>) -> (Curve, End) {
         let c = self.c;
         let n = c.nodes() - 1;
         let fwd = kind == CurveKind::Accel;
@@ -511,6 +557,10 @@ impl<'a> Solver<'a> {
             }
             if xn > cap {
                 end = End::HitMvc(next);
+                break;
+            }
+            if pause == Some(next) {
+                end = End::Paused;
                 break;
             }
             xc = xn;
