@@ -1,9 +1,9 @@
 //! A solved task: the time-optimal trajectory, sampled at any t with every arm's
 //! q, q̇, q̈, τ and the object's position.
 
-use crate::math::{JVec, Vec3, Vec6};
+use crate::math::{JVec, Vec6};
 use crate::task::{ConstraintLabel, PathDynamics, Task, TaskError};
-use crate::topp::{self, Point, Profile, Sample, SwitchPoint, ToppError, Trajectory};
+use crate::topp::{self, Profile, Sample, SwitchPoint, ToppError, Trajectory};
 
 /// Planning settings.
 #[derive(Clone, Debug)]
@@ -140,68 +140,65 @@ impl Plan {
             .collect()
     }
 
-    /// Torques of every constraint row at (s, ṡ, s̈) from the interpolated coefficients,
-    /// with Coulomb friction of the sign of q̇_j = q'_j(s)·ṡ. At the instants the motion
-    /// starts or stops (ṡ = 0, s̈ ≠ 0) that is the one-sided limit from inside the motion;
-    /// holding at rest (ṡ = s̈ = 0) carries no Coulomb term.
-    pub fn torques(&self, s: f64, sd: f64, sdd: f64, scratch: &mut Point) -> Vec<f64> {
+    /// Torque of constraint row k at (ṡ, s̈) from coefficients interpolated with the
+    /// weights `w` of [`Constraints::weights`], plus Coulomb friction of the sign of
+    /// q̇_j = q'_j(s)·ṡ (`dq` = q'_j(s)). At the instants the motion starts or stops
+    /// (ṡ = 0, s̈ ≠ 0) that is the one-sided limit from inside the motion; holding at
+    /// rest (ṡ = s̈ = 0) carries no Coulomb term.
+    fn row_torque(&self, k: usize, w: &(usize, usize, [f64; 4]), sd: f64, sdd: f64, dq: f64) -> f64 {
         let d = &self.dynamics;
         let c = &d.constraints;
-        c.interpolate(s, scratch);
+        let (i0, m, wt) = w;
+        let at = |arr: &[f64]| -> f64 { (0..*m).map(|p| wt[p] * arr[(i0 + p) * c.k + k]).sum() };
+        let mut tau = at(&c.a) * sdd + at(&c.b) * sd * sd + at(&d.c_rigid) + at(&c.d) * sd;
+        if sd > 0.0 || sdd != 0.0 {
+            tau += if dq > 0.0 { d.coulomb[k].0 } else if dq < 0.0 { d.coulomb[k].1 } else { 0.0 };
+        }
+        tau
+    }
+
+    /// Torques of every constraint row at (s, ṡ, s̈) (see [`Plan::row_torque`]).
+    pub fn torques(&self, s: f64, sd: f64, sdd: f64) -> Vec<f64> {
+        let d = &self.dynamics;
+        let c = &d.constraints;
         let w = c.weights(s);
-        let mut rigid = Vec::new();
-        c.apply(&w, &d.c_rigid, &mut rigid);
-        let moving = sd > 0.0 || sdd != 0.0;
-        let paths = if moving && d.coulomb.iter().any(|f| f.0 != 0.0 || f.1 != 0.0) { self.joint_path(s) } else { Vec::new() };
-        (0..c.k)
-            .map(|k| {
-                let mut tau = scratch.a[k] * sdd + scratch.b[k] * sd * sd + rigid[k] + scratch.d[k] * sd;
-                if !paths.is_empty() {
-                    let dq = paths[d.labels[k].arm - 1].1[d.row_joint[k]];
-                    tau += if dq > 0.0 { d.coulomb[k].0 } else if dq < 0.0 { d.coulomb[k].1 } else { 0.0 };
-                }
-                tau
-            })
-            .collect()
+        let paths = self.joint_path(s);
+        (0..c.k).map(|k| self.row_torque(k, &w, sd, sdd, paths[d.labels[k].arm - 1].1[d.row_joint[k]])).collect()
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
     pub fn sample(&self, t: f64) -> PlanSample {
-        let Sample { t, s, sd, sdd } = self.trajectory.sample(t);
-        let s = s.clamp(self.task.s_start, self.task.s_end);
-        let mut scratch = Point::default();
-        let tau = self.torques(s, sd, sdd, &mut scratch);
-        let paths = self.joint_path(s);
+        let mut out = vec![0.0; self.column_names().len() - 1];
+        self.write_outputs(t, &mut out);
+        let (s, sd, sdd) = (out[0], out[1], out[2]);
         let c = &self.dynamics.constraints;
         let i = c.interval(s);
         let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
-        let mut row = 0;
-        let mut arms = Vec::with_capacity(paths.len());
-        for (a, (q, dq, ddq)) in paths.iter().enumerate() {
-            let act = self.task.arms[a].robot.active_joints();
-            let n = act.len();
+        let (mut o, mut row) = (3, 0);
+        let mut arms = Vec::with_capacity(self.task.arms.len());
+        let mut active = Vec::new();
+        for (a, arm) in self.task.arms.iter().enumerate() {
+            let n = arm.robot.active_joints().len();
+            let part = |q: usize| out[o + q * n..o + (q + 1) * n].to_vec();
+            let tau = part(3);
+            for (jj, t) in tau.iter().enumerate() {
+                if t.abs() >= self.dynamics.labels[row + jj].limit * (1.0 - ACTIVE_TOLERANCE) {
+                    active.push(row + jj);
+                }
+            }
             let gw = &self.dynamics.grasp_wrench[a];
             let w = |node: usize| -> Vec6 { gw[node][0] * sdd + gw[node][1] * sd * sd + gw[node][2] };
             let wr = w(i) * (1.0 - th) + w(i + 1) * th;
-            arms.push(ArmSample {
-                q: act.iter().map(|&j| q[j]).collect(),
-                qd: act.iter().map(|&j| dq[j] * sd).collect(),
-                qdd: act.iter().map(|&j| dq[j] * sdd + ddq[j] * sd * sd).collect(),
-                tau: tau[row..row + n].to_vec(),
-                wrench: [wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]],
-            });
+            arms.push(ArmSample { q: part(0), qd: part(1), qdd: part(2), tau, wrench: [wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]] });
+            o += 4 * n;
             row += n;
         }
-        let active = (0..c.k).filter(|&k| tau[k].abs() >= self.dynamics.labels[k].limit * (1.0 - ACTIVE_TOLERANCE)).collect();
-        let ob = &self.dynamics.object;
-        let hh = c.s[i + 1] - c.s[i];
-        let o = Vec3::from_fn(|r, _| hermite5(hh, ob[i][0][r], ob[i][1][r], ob[i][2][r], ob[i + 1][0][r], ob[i + 1][1][r], ob[i + 1][2][r], s - c.s[i]).0);
-        PlanSample { t, s, sd, sdd, arms, object: [o.x, o.y, o.z], active }
+        PlanSample { t, s, sd, sdd, arms, object: [out[o], out[o + 1], out[o + 2]], active }
     }
 
     /// Writes the CSV columns after `time` (s, sd, sdd, each arm's q, qd, qdd, tau,
-    /// object.x/y/z) at time t into `out`, without allocating: the FMU's step.
-    /// Returns whether the motion is complete (t ≥ T). Same values as [`Plan::sample`].
+    /// object.x/y/z) at time t into `out`, without allocating: the FMU's step and the
+    /// core of [`Plan::sample`]. Returns whether the motion is complete (t ≥ T).
     pub fn write_outputs(&self, t: f64, out: &mut [f64]) -> bool {
         let Sample { s, sd, sdd, .. } = self.trajectory.sample(t);
         let d = &self.dynamics;
@@ -210,9 +207,7 @@ impl Plan {
         let i = c.interval(s);
         let h = c.s[i + 1] - c.s[i];
         let tau = s - c.s[i];
-        let (i0, m, w) = c.weights(s);
-        let at = |arr: &[f64], k: usize| -> f64 { (0..m).map(|p| w[p] * arr[(i0 + p) * c.k + k]).sum() };
-        let moving = sd > 0.0 || sdd != 0.0;
+        let w = c.weights(s);
         out[0] = s;
         out[1] = sd;
         out[2] = sdd;
@@ -227,12 +222,7 @@ impl Plan {
                 out[o + jj] = q;
                 out[o + n + jj] = dq * sd;
                 out[o + 2 * n + jj] = dq * sdd + ddq * sd * sd;
-                let k = row + jj;
-                let mut torque = at(&c.a, k) * sdd + at(&c.b, k) * sd * sd + at(&d.c_rigid, k) + at(&c.d, k) * sd;
-                if moving {
-                    torque += if dq > 0.0 { d.coulomb[k].0 } else if dq < 0.0 { d.coulomb[k].1 } else { 0.0 };
-                }
-                out[o + 3 * n + jj] = torque;
+                out[o + 3 * n + jj] = self.row_torque(row + jj, &w, sd, sdd, dq);
             }
             o += 4 * n;
             row += n;
@@ -256,15 +246,14 @@ impl Plan {
     /// Where each joint is at its torque limit, from the profile's knots.
     pub fn saturations(&self) -> Vec<Saturation> {
         let c = &self.dynamics.constraints;
-        let mut scratch = Point::default();
         let mut open: Vec<Option<f64>> = vec![None; c.k];
         let mut out = Vec::new();
         let knots = &self.profile.knots;
         for (n, kn) in knots.iter().enumerate() {
             // A knot is saturated for row k if either side's torque is at the limit.
             let sd = kn.x.sqrt();
-            let left = self.torques(kn.s, sd, kn.u_left, &mut scratch);
-            let right = self.torques(kn.s, sd, kn.u_right, &mut scratch);
+            let left = self.torques(kn.s, sd, kn.u_left);
+            let right = self.torques(kn.s, sd, kn.u_right);
             for k in 0..c.k {
                 let lim = self.dynamics.labels[k].limit;
                 let at = |t: f64| t.abs() >= lim * (1.0 - ACTIVE_TOLERANCE);

@@ -170,8 +170,10 @@ fn singular_or_degenerate_tasks_are_errors_not_nan() {
 
 
 
+/// The FMU's allocation-free outputs are the CSV row after `time`, and `done` flips at T.
+/// (`Plan::sample` is built on them; the torques' physics is checked by `audit`.)
 #[test]
-fn allocation_free_outputs_equal_the_sampled_rows() {
+fn outputs_are_the_csv_row_and_done_flips_at_t() {
     let mut task = paper1989();
     task.friction = true;
     let p = planned(&task, 300);
