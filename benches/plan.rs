@@ -34,7 +34,6 @@ fn bench(c: &mut Criterion) {
 /// The script's share: the reference task from `scripts/paper1989.rhai` (path on
 /// jets in Rhai) against the built-in one, and the path evaluation alone.
 fn script(c: &mut Criterion) {
-    use cotopp::task::ObjectPath;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/paper1989.rhai");
     let task = cotopp::script::load(&path).unwrap();
     let grid: Vec<f64> = (0..=1000).map(|i| i as f64 / 1000.0).collect();

@@ -70,6 +70,18 @@ struct PlanArgs {
     /// Write the plan (T, switching points, saturations, samples) as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// The time-optimal solver: phase-plane (switching points; exact with viscous
+    /// friction) or reachability (TOPP-RA; needed for --load-sharing optimal).
+    #[arg(long, default_value_t = cotopp::topp::Solver::PhasePlane)]
+    solver: cotopp::topp::Solver,
+    /// Split of the object's wrench: min-norm (W⁺, the paper's) or optimal
+    /// (internal forces chosen to minimise T; requires --solver reachability).
+    #[arg(long, default_value_t = cotopp::plan::LoadSharing::MinNorm)]
+    load_sharing: cotopp::plan::LoadSharing,
+    /// Write the solver's constraint coefficients (a, b, c, d, bounds at every grid
+    /// point) as JSON, e.g. for toppra (examples/toppra_side_by_side.py).
+    #[arg(long)]
+    export_constraints: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -100,9 +112,20 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             if !(args.dt > 0.0 && args.dt.is_finite()) {
                 return Err(format!("--dt must be > 0, got {}", args.dt).into());
             }
-            let opt = PlanOptions { grid: args.grid, torque_scale: args.torque_scale, ..Default::default() };
+            let opt = PlanOptions {
+                grid: args.grid,
+                torque_scale: args.torque_scale,
+                algorithm: args.solver,
+                load_sharing: args.load_sharing,
+                ..Default::default()
+            };
             let p = plan(&task, &opt)?;
             report(&p, &opt);
+            if let Some(path) = &args.export_constraints {
+                let f = std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+                serde_json::to_writer(std::io::BufWriter::new(f), &p.dynamics.constraints)?;
+                eprintln!("wrote {}", path.display());
+            }
             if let Some(path) = &args.csv {
                 write_csv(&p, path, args.dt)?;
                 eprintln!("wrote {}", path.display());
@@ -157,7 +180,15 @@ fn default_fmu_path(exe_dir: &std::path::Path) -> PathBuf {
 fn report(p: &Plan, opt: &PlanOptions) {
     use std::fmt::Write as _;
     let mut out = String::new();
-    let _ = writeln!(out, "task: {} ({} arms, grid N = {})", p.task.name, p.task.arms.len(), opt.grid);
+    let _ = writeln!(
+        out,
+        "task: {} ({} arms, grid N = {}, {} solver, {} load sharing)",
+        p.task.name,
+        p.task.arms.len(),
+        opt.grid,
+        opt.algorithm,
+        opt.load_sharing
+    );
     let _ = writeln!(out, "T = {:.9} s", p.duration());
     let _ = writeln!(out, "switching points:");
     for sw in p.switches() {
@@ -165,7 +196,11 @@ fn report(p: &Plan, opt: &PlanOptions) {
     }
     let _ = writeln!(out, "saturated joints:");
     for sat in p.saturations() {
-        let _ = writeln!(out, "  arm {} joint {}: s ∈ [{:.6}, {:.6}]", sat.arm, sat.joint, sat.s_from, sat.s_to);
+        let what = match sat.kind {
+            cotopp::task::RowKind::Torque => format!("joint {}", sat.joint),
+            cotopp::task::RowKind::GraspForce => format!("grasp force {}", ["x", "y", "z"][sat.joint - 1]),
+        };
+        let _ = writeln!(out, "  arm {} {what}: s ∈ [{:.6}, {:.6}]", sat.arm, sat.s_from, sat.s_to);
     }
     use std::io::Write as _;
     let _ = std::io::stdout().write_all(out.as_bytes());

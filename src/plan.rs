@@ -2,8 +2,40 @@
 //! q, q̇, q̈, τ and the object's position.
 
 use crate::math::{JVec, Vec6};
-use crate::task::{ConstraintLabel, PathDynamics, Task, TaskError};
-use crate::topp::{self, Profile, Sample, SwitchPoint, ToppError, Trajectory};
+use crate::task::{ConstraintLabel, PathDynamics, RowKind, Task, TaskError};
+use crate::topp::{self, Profile, Sample, Solver, SwitchPoint, ToppError, Trajectory};
+
+/// How the object's wrench is split between the arms.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LoadSharing {
+    /// The minimum-norm split F = W⁺·F_o (the paper's): no internal force.
+    #[default]
+    MinNorm,
+    /// W⁺·F_o plus internal forces chosen per stage by the reachability solver to
+    /// make the motion as fast as the torque (and grasp-force) limits allow.
+    Optimal,
+}
+
+impl std::str::FromStr for LoadSharing {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "min-norm" => Ok(Self::MinNorm),
+            "optimal" => Ok(Self::Optimal),
+            other => Err(format!("unknown load sharing \"{other}\" (expected min-norm or optimal)")),
+        }
+    }
+}
+
+impl std::fmt::Display for LoadSharing {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::MinNorm => "min-norm",
+            Self::Optimal => "optimal",
+        })
+    }
+}
 
 /// Planning settings.
 #[derive(Clone, Debug)]
@@ -12,12 +44,16 @@ pub struct PlanOptions {
     pub grid: usize,
     /// Scales every torque limit (1 = as the robot states). Default 1.
     pub torque_scale: f64,
+    /// Phase plane (default) or reachability analysis.
+    pub algorithm: Solver,
+    pub load_sharing: LoadSharing,
+    /// Settings of the phase-plane solver.
     pub solver: topp::Options,
 }
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        Self { grid: 1000, torque_scale: 1.0, solver: topp::Options::default() }
+        Self { grid: 1000, torque_scale: 1.0, algorithm: Solver::PhasePlane, load_sharing: LoadSharing::MinNorm, solver: topp::Options::default() }
     }
 }
 
@@ -62,7 +98,9 @@ pub struct PlanSample {
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Saturation {
     pub arm: usize,
+    /// Joint number (grasp-force axis 1–3 when `kind` is a grasp force).
     pub joint: usize,
+    pub kind: RowKind,
     pub s_from: f64,
     pub s_to: f64,
 }
@@ -79,10 +117,23 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
         return Err(PlanError::Option(format!("torque scale must be > 0, got {}", opt.torque_scale)));
     }
-    let dynamics = task.sample(opt.grid, opt.torque_scale)?;
+    if opt.load_sharing == LoadSharing::Optimal && opt.algorithm != Solver::Reachability {
+        return Err(PlanError::Option(
+            "optimal load sharing is solved by the reachability solver: use --solver reachability with it".into(),
+        ));
+    }
+    let mut dynamics = task.sample(opt.grid, opt.torque_scale)?;
+    if opt.load_sharing == LoadSharing::Optimal {
+        dynamics.constraints.m = dynamics.internal_dim;
+        dynamics.constraints.e = dynamics.internal_rows.clone();
+    }
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let named = |e: ToppError| PlanError::Topp(explain(&e, &dynamics.labels), e);
-    let profile = topp::solve(&dynamics.constraints, x0, x1, &opt.solver).map_err(named)?;
+    let profile = match opt.algorithm {
+        Solver::PhasePlane => topp::solve(&dynamics.constraints, x0, x1, &opt.solver),
+        Solver::Reachability => topp::reachability::solve(&dynamics.constraints, x0, x1),
+    }
+    .map_err(named)?;
     let trajectory = Trajectory::from_profile(&profile).map_err(named)?;
     Ok(Plan { task: task.clone(), dynamics, profile, trajectory })
 }
@@ -140,21 +191,75 @@ impl Plan {
             .collect()
     }
 
-    /// Torque of constraint row k at (ṡ, s̈) from coefficients interpolated with the
-    /// weights `w` of [`Constraints::weights`], plus Coulomb friction of the sign of
-    /// q̇_j = q'_j(s)·ṡ (`dq` = q'_j(s)). At the instants the motion starts or stops
-    /// (ṡ = 0, s̈ ≠ 0) that is the one-sided limit from inside the motion; holding at
-    /// rest (ṡ = s̈ = 0) carries no Coulomb term.
-    fn row_torque(&self, k: usize, w: &(usize, usize, [f64; 4]), sd: f64, sdd: f64, dq: f64) -> f64 {
+    /// Value of constraint row k (a torque, or a grasp-force component) at (ṡ, s̈)
+    /// from coefficients interpolated with the weights `w` of
+    /// [`Constraints::weights`], plus the internal forces of the plan and Coulomb
+    /// friction of the sign of q̇_j = q'_j(s)·ṡ (`dq` = q'_j(s)). At the instants the
+    /// motion starts or stops (ṡ = 0, s̈ ≠ 0) that is the one-sided limit from inside
+    /// the motion; holding at rest (ṡ = s̈ = 0) carries no Coulomb term.
+    fn row_torque(&self, k: usize, w: &(usize, usize, [f64; 4]), stage: (usize, f64), sd: f64, sdd: f64, dq: f64) -> f64 {
         let d = &self.dynamics;
         let c = &d.constraints;
         let (i0, m, wt) = w;
         let at = |arr: &[f64]| -> f64 { (0..*m).map(|p| wt[p] * arr[(i0 + p) * c.k + k]).sum() };
         let mut tau = at(&c.a) * sdd + at(&c.b) * sd * sd + at(&d.c_rigid) + at(&c.d) * sd;
+        for j in 0..c.m {
+            let e: f64 = (0..*m).map(|p| wt[p] * c.e[((i0 + p) * c.k + k) * c.m + j]).sum();
+            tau += e * self.internal(stage, j);
+        }
         if sd > 0.0 || sdd != 0.0 {
             tau += if dq > 0.0 { d.coulomb[k].0 } else if dq < 0.0 { d.coulomb[k].1 } else { 0.0 };
         }
         tau
+    }
+
+    /// Internal force λ_j within stage `(i, θ)` (θ ∈ [0, 1] across it): linear between
+    /// the values the solver chose at the stage's two ends; 0 for min-norm sharing.
+    fn internal(&self, (i, th): (usize, f64), j: usize) -> f64 {
+        let m = self.dynamics.constraints.m;
+        let lam = &self.profile.internal;
+        if m == 0 || lam.is_empty() {
+            return 0.0;
+        }
+        let base = i * 2 * m;
+        lam[base + j] * (1.0 - th) + lam[base + m + j] * th
+    }
+
+    /// The internal forces λ at s (empty for min-norm sharing).
+    pub fn internal_forces(&self, s: f64) -> Vec<f64> {
+        let stage = self.stage(s);
+        (0..self.dynamics.constraints.m).map(|j| self.internal(stage, j)).collect()
+    }
+
+    /// Stage (grid interval) of s and the fraction θ across it.
+    fn stage(&self, s: f64) -> (usize, f64) {
+        let c = &self.dynamics.constraints;
+        let i = c.interval(s);
+        (i, ((s - c.s[i]) / (c.s[i + 1] - c.s[i])).clamp(0.0, 1.0))
+    }
+
+    /// The wrench arm `a` applies to the object at s (world frame, force then moment):
+    /// its share of the object's wrench plus the internal forces, the node
+    /// coefficients interpolated like the torques' (cubic Lagrange, O(h⁴)).
+    pub fn grasp_wrench(&self, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
+        let d = &self.dynamics;
+        let c = &d.constraints;
+        let (i0, nw, wt) = c.weights(s);
+        let stage = self.stage(s);
+        let (m, na) = (c.m, self.task.arms.len());
+        let mut wr = Vec6::zeros();
+        for p in 0..nw {
+            let node = i0 + p;
+            let [w1, w2, w3] = &d.grasp_wrench[a][node];
+            wr += (w1 * sdd + w2 * sd * sd + w3) * wt[p];
+        }
+        for j in 0..m {
+            let l = self.internal(stage, j);
+            for p in 0..nw {
+                wr += d.internal_wrench[((i0 + p) * na + a) * d.internal_dim + j] * (l * wt[p]);
+            }
+        }
+        wr
     }
 
     /// Torques of every constraint row at (s, ṡ, s̈) (see [`Plan::row_torque`]).
@@ -162,18 +267,16 @@ impl Plan {
         let d = &self.dynamics;
         let c = &d.constraints;
         let w = c.weights(s);
+        let stage = self.stage(s);
         let paths = self.joint_path(s);
-        (0..c.k).map(|k| self.row_torque(k, &w, sd, sdd, paths[d.labels[k].arm - 1].1[d.row_joint[k]])).collect()
+        (0..c.k).map(|k| self.row_torque(k, &w, stage, sd, sdd, paths[d.labels[k].arm - 1].1[d.row_joint[k]])).collect()
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
     pub fn sample(&self, t: f64) -> PlanSample {
-        let mut out = vec![0.0; self.column_names().len() - 1];
+        let mut out = vec![0.0; self.output_names().len()];
         self.write_outputs(t, &mut out);
         let (s, sd, sdd) = (out[0], out[1], out[2]);
-        let c = &self.dynamics.constraints;
-        let i = c.interval(s);
-        let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
         let (mut o, mut row) = (3, 0);
         let mut arms = Vec::with_capacity(self.task.arms.len());
         let mut active = Vec::new();
@@ -186,9 +289,7 @@ impl Plan {
                     active.push(row + jj);
                 }
             }
-            let gw = &self.dynamics.grasp_wrench[a];
-            let w = |node: usize| -> Vec6 { gw[node][0] * sdd + gw[node][1] * sd * sd + gw[node][2] };
-            let wr = w(i) * (1.0 - th) + w(i + 1) * th;
+            let wr = self.grasp_wrench(a, s, sd, sdd);
             arms.push(ArmSample { q: part(0), qd: part(1), qdd: part(2), tau, wrench: [wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]] });
             o += 4 * n;
             row += n;
@@ -196,9 +297,10 @@ impl Plan {
         PlanSample { t, s, sd, sdd, arms, object: [out[o], out[o + 1], out[o + 2]], active }
     }
 
-    /// Writes the CSV columns after `time` (s, sd, sdd, each arm's q, qd, qdd, tau,
-    /// object.x/y/z) at time t into `out`, without allocating: the FMU's step and the
-    /// core of [`Plan::sample`]. Returns whether the motion is complete (t ≥ T).
+    /// Writes [`Plan::output_names`] (the CSV columns after `time`: s, sd, sdd, each
+    /// arm's q, qd, qdd, tau, object.x/y/z; then each arm's grasp force) at time t
+    /// into `out`, without allocating: the FMU's step and the core of
+    /// [`Plan::sample`]. Returns whether the motion is complete (t ≥ T).
     pub fn write_outputs(&self, t: f64, out: &mut [f64]) -> bool {
         let Sample { s, sd, sdd, .. } = self.trajectory.sample(t);
         let d = &self.dynamics;
@@ -208,6 +310,7 @@ impl Plan {
         let h = c.s[i + 1] - c.s[i];
         let tau = s - c.s[i];
         let w = c.weights(s);
+        let stage = self.stage(s);
         out[0] = s;
         out[1] = sd;
         out[2] = sdd;
@@ -222,7 +325,7 @@ impl Plan {
                 out[o + jj] = q;
                 out[o + n + jj] = dq * sd;
                 out[o + 2 * n + jj] = dq * sdd + ddq * sd * sd;
-                out[o + 3 * n + jj] = self.row_torque(row + jj, &w, sd, sdd, dq);
+                out[o + 3 * n + jj] = self.row_torque(row + jj, &w, stage, sd, sdd, dq);
             }
             o += 4 * n;
             row += n;
@@ -230,6 +333,12 @@ impl Plan {
         let ob = &d.object;
         for r in 0..3 {
             out[o + r] = hermite5(h, ob[i][0][r], ob[i][1][r], ob[i][2][r], ob[i + 1][0][r], ob[i + 1][1][r], ob[i + 1][2][r], tau).0;
+        }
+        o += 3;
+        for a in 0..self.task.arms.len() {
+            let f = self.grasp_wrench(a, s, sd, sdd);
+            out[o..o + 3].copy_from_slice(&[f[0], f[1], f[2]]);
+            o += 3;
         }
         t >= self.duration()
     }
@@ -280,7 +389,7 @@ impl Plan {
 
     fn saturation(&self, k: usize, s_from: f64, s_to: f64) -> Saturation {
         let l = &self.dynamics.labels[k];
-        Saturation { arm: l.arm, joint: l.joint, s_from, s_to }
+        Saturation { arm: l.arm, joint: l.joint, kind: l.kind, s_from, s_to }
     }
 
     /// CSV/FMU variable names, in column order.
@@ -295,6 +404,16 @@ impl Plan {
             }
         }
         v.extend(["object.x", "object.y", "object.z"].iter().map(|s| s.to_string()));
+        v
+    }
+
+    /// Every output of [`Plan::write_outputs`]: the CSV columns without `time`, then
+    /// each arm's grasp force `arm<i>.f[1..3]` (world frame) [N].
+    pub fn output_names(&self) -> Vec<String> {
+        let mut v = self.column_names().split_off(1);
+        for a in 0..self.task.arms.len() {
+            v.extend((1..=3).map(|c| format!("arm{}.f[{c}]", a + 1)));
+        }
         v
     }
 

@@ -2,6 +2,8 @@
 //! re-evaluated from first principles, stay within the limits), bang-bang, and
 //! converged in the grid; bad tasks fail with errors that name arm and s.
 
+mod common;
+
 use cotopp::math::Vec3;
 use cotopp::plan::{Plan, PlanOptions, plan};
 use cotopp::task::reference::{paper1989, paper1989_6dof};
@@ -20,33 +22,11 @@ fn planned(task: &Task, n: usize) -> Plan {
     plan(task, &PlanOptions { grid: n, ..Default::default() }).unwrap_or_else(|e| panic!("{}: {e}", task.name))
 }
 
-/// Re-evaluates torques from the output (s, ṡ, s̈) at `m` instants; returns the
-/// worst |τ|/τmax and the fraction of instants with some joint within 1e-3 of its limit.
+/// (worst |τ|/τmax, fraction of instants at a limit, plan-vs-re-evaluation gap).
 fn audit(p: &Plan, m: usize) -> (f64, f64, f64) {
-    let mut worst: f64 = 0.0;
-    let mut saturated = 0;
-    let mut max_gap: f64 = 0.0;
-    for i in 0..=m {
-        let t = p.duration() * i as f64 / m as f64;
-        let smp = p.sample(t);
-        let guess: Vec<_> = p.joint_path(smp.s).iter().map(|j| j.0).collect();
-        let states = p.task.evaluate(smp.s, smp.sd, smp.sdd, &guess).unwrap();
-        let mut any = false;
-        let mut row = 0;
-        for (a, arm) in p.task.arms.iter().enumerate() {
-            for (jj, j) in arm.robot.active_joints().into_iter().enumerate() {
-                let lim = p.labels()[row].limit;
-                let tau = states[a].tau[j];
-                worst = worst.max(tau.abs() / lim);
-                any |= tau.abs() >= lim * (1.0 - 1e-3);
-                // The plan's own reported torque agrees with the re-evaluation.
-                max_gap = max_gap.max((smp.arms[a].tau[jj] - tau).abs() / lim);
-                row += 1;
-            }
-        }
-        saturated += usize::from(any);
-    }
-    (worst, saturated as f64 / (m + 1) as f64, max_gap)
+    let a = common::audit::audit(p, m);
+    assert!(a.newton < 1e-9, "{}: the grasp wrenches miss the object's Newton–Euler by {}", p.task.name, a.newton);
+    (a.worst, a.bang, a.gap)
 }
 
 fn check_task(task: Task) {
@@ -177,7 +157,7 @@ fn outputs_are_the_csv_row_and_done_flips_at_t() {
     let mut task = paper1989();
     task.friction = true;
     let p = planned(&task, 300);
-    let mut out = vec![0.0; p.column_names().len() - 1];
+    let mut out = vec![0.0; p.output_names().len()];
     for k in 0..=40 {
         let t = -0.05 + (p.duration() + 0.1) * k as f64 / 40.0;
         let done = p.write_outputs(t, &mut out);

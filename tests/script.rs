@@ -77,7 +77,7 @@ fn every_example_script_checks_and_plans() {
             for k in 0..=200 {
                 let smp = p.sample(p.duration() * k as f64 / 200.0);
                 let guess: Vec<_> = p.joint_path(smp.s).iter().map(|j| j.0).collect();
-                let st = p.task.evaluate(smp.s, smp.sd, smp.sdd, &guess).unwrap();
+                let st = p.task.evaluate(smp.s, smp.sd, smp.sdd, &guess, &[]).unwrap();
                 let mut row = 0;
                 for (a, arm) in p.task.arms.iter().enumerate() {
                     for j in arm.robot.active_joints() {

@@ -101,7 +101,7 @@ fn torque_coefficients_equal_a_direct_evaluation() {
             for &i in &[1usize, 57, 123, 199] {
                 for (sd, sdd) in [(0.7, 3.1), (5.0, -40.0), (2.2, 0.0)] {
                     let guess: Vec<_> = pd.joints.iter().map(|j| j.q[i]).collect();
-                    let states = task.evaluate(pd.s[i], sd, sdd, &guess).unwrap();
+                    let states = task.evaluate(pd.s[i], sd, sdd, &guess, &[]).unwrap();
                     let mut row = 0;
                     for (a, arm) in task.arms.iter().enumerate() {
                         for j in arm.robot.active_joints() {

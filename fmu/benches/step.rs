@@ -55,7 +55,7 @@ fn bench(cr: &mut Criterion) {
     let mut g = cr.benchmark_group("startup");
     g.sample_size(20);
     g.bench_function("instantiate → first step (reference task)", |b| {
-        b.iter(|| unsafe {
+        b.iter(|| {
             let c = start(&guid, &uri);
             fmi2DoStep(c, 0.0, 1e-3, 1);
             fmi2FreeInstance(c);

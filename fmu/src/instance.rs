@@ -5,7 +5,8 @@ use crate::types::{CallbackFunctions, ComponentEnvironment, Logger, Status};
 use cotopp::fmi::package::LAYOUT_FILE;
 use cotopp::fmi::variables::{DEFAULT_GRID, vr};
 use cotopp::fmi::{Kind, Layout};
-use cotopp::plan::{Plan, PlanOptions, plan};
+use cotopp::plan::{LoadSharing, Plan, PlanOptions, plan};
+use cotopp::topp::Solver;
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -26,6 +27,14 @@ pub struct Params {
     pub grid: i32,
     pub torque_scale: f64,
     pub start_time: f64,
+    pub solver: Solver,
+    pub load_sharing: LoadSharing,
+}
+
+impl Params {
+    fn defaults(task: &str) -> Self {
+        Self { task: task.into(), grid: DEFAULT_GRID, torque_scale: 1.0, start_time: 0.0, solver: Solver::PhasePlane, load_sharing: LoadSharing::MinNorm }
+    }
 }
 
 /// Everything a get/set FMU state saves (the plan itself is shared, not copied).
@@ -89,7 +98,7 @@ impl Instance {
         if layout.guid != guid {
             return Err(format!("GUID mismatch: the master passed {guid}, this FMU is {}", layout.guid));
         }
-        let params = Params { task: layout.task.clone(), grid: DEFAULT_GRID, torque_scale: 1.0, start_time: 0.0 };
+        let params = Params::defaults(&layout.task);
         let n = layout.real_outputs() + 3;
         let mut inst = Self {
             name: CString::new(name.replace('\0', "")).unwrap_or_default(),
@@ -198,7 +207,13 @@ impl Instance {
         if self.params.grid < 2 {
             return Err(format!("gridPoints must be ≥ 2, got {}", self.params.grid));
         }
-        let opt = PlanOptions { grid: self.params.grid as usize, torque_scale: self.params.torque_scale, ..Default::default() };
+        let opt = PlanOptions {
+            grid: self.params.grid as usize,
+            torque_scale: self.params.torque_scale,
+            algorithm: self.params.solver,
+            load_sharing: self.params.load_sharing,
+            ..Default::default()
+        };
         let p = Arc::new(plan(&task, &opt).map_err(|e| format!("planning failed: {e}"))?);
         self.log(Status::Ok, "logStatusOk", &format!("planned '{}': T = {} s", task.name, p.duration()));
         let n = self.layout.real_outputs();
@@ -236,7 +251,7 @@ impl Instance {
 
     /// Back to the state right after instantiation (parameters at their defaults).
     pub fn reset(&mut self) {
-        self.params = Params { task: self.layout.task.clone(), grid: DEFAULT_GRID, torque_scale: 1.0, start_time: 0.0 };
+        self.params = Params::defaults(&self.layout.task);
         self.t_start = 0.0;
         self.time = 0.0;
         self.done = false;
@@ -285,7 +300,12 @@ impl Instance {
     }
 
     pub fn get_string(&mut self, r: u32) -> Res<String> {
-        if r == vr::TASK { Ok(self.params.task.clone()) } else { Err(format!("unknown String value reference {r}")) }
+        match r {
+            vr::TASK => Ok(self.params.task.clone()),
+            vr::SOLVER => Ok(self.params.solver.to_string()),
+            vr::LOAD_SHARING => Ok(self.params.load_sharing.to_string()),
+            _ => Err(format!("unknown String value reference {r}")),
+        }
     }
 
     fn settable(&self, name: &str) -> Res<()> {
@@ -339,8 +359,19 @@ impl Instance {
     }
 
     pub fn set_string(&mut self, r: u32, v: &str) -> Res<()> {
-        if r != vr::TASK {
-            return Err(format!("unknown String value reference {r}"));
+        match r {
+            vr::SOLVER => {
+                self.settable("solver")?;
+                self.params.solver = v.parse().map_err(|e| format!("solver: {e}"))?;
+                return Ok(());
+            }
+            vr::LOAD_SHARING => {
+                self.settable("loadSharing")?;
+                self.params.load_sharing = v.parse().map_err(|e| format!("loadSharing: {e}"))?;
+                return Ok(());
+            }
+            vr::TASK => {}
+            _ => return Err(format!("unknown String value reference {r}")),
         }
         self.settable("task")?;
         if v.is_empty() {
@@ -379,7 +410,7 @@ impl Instance {
     }
 }
 
-const MAGIC: &[u8; 8] = b"COTOPP01";
+const MAGIC: &[u8; 8] = b"COTOPP02";
 
 impl Snapshot {
     pub fn serialize(&self) -> Vec<u8> {
@@ -389,6 +420,8 @@ impl Snapshot {
             b.extend_from_slice(&v.to_le_bytes());
         }
         b.push(self.phase as u8);
+        b.push(self.params.solver as u8);
+        b.push(self.params.load_sharing as u8);
         b.extend_from_slice(&(self.params.task.len() as u64).to_le_bytes());
         b.extend_from_slice(self.params.task.as_bytes());
         b
@@ -396,7 +429,7 @@ impl Snapshot {
 
     pub fn deserialize(b: &[u8]) -> Res<Self> {
         let bad = || "not a cotopp FMU state (wrong size or magic)".to_string();
-        if b.len() < 8 + 4 + 32 + 1 + 8 || &b[..8] != MAGIC {
+        if b.len() < 8 + 4 + 32 + 3 + 8 || &b[..8] != MAGIC {
             return Err(bad());
         }
         let f = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
@@ -408,11 +441,22 @@ impl Snapshot {
             3 => Phase::Terminated,
             _ => return Err(bad()),
         };
-        let len = u64::from_le_bytes(b[45..53].try_into().unwrap()) as usize;
-        if b.len() != 53 + len {
+        let solver = match b[45] {
+            0 => Solver::PhasePlane,
+            1 => Solver::Reachability,
+            _ => return Err(bad()),
+        };
+        let load_sharing = match b[46] {
+            0 => LoadSharing::MinNorm,
+            1 => LoadSharing::Optimal,
+            _ => return Err(bad()),
+        };
+        let len = u64::from_le_bytes(b[47..55].try_into().unwrap()) as usize;
+        if b.len() != 55 + len {
             return Err(bad());
         }
-        let task = String::from_utf8(b[53..].to_vec()).map_err(|_| bad())?;
-        Ok(Snapshot { params: Params { task, grid, torque_scale: f(12), start_time: f(20) }, t_start: f(28), time: f(36), phase, plan: None })
+        let task = String::from_utf8(b[55..].to_vec()).map_err(|_| bad())?;
+        let params = Params { task, grid, torque_scale: f(12), start_time: f(20), solver, load_sharing };
+        Ok(Snapshot { params, t_start: f(28), time: f(36), phase, plan: None })
     }
 }

@@ -42,6 +42,8 @@ pub mod vr {
     pub const GRID_POINTS: u32 = 0; // Integer
     pub const DONE: u32 = 0; // Boolean
     pub const TASK: u32 = 0; // String
+    pub const SOLVER: u32 = 1; // String
+    pub const LOAD_SHARING: u32 = 2; // String
 }
 
 /// Defaults of the tunable-before-initialisation parameters.
@@ -51,7 +53,7 @@ impl Layout {
     /// Number of Real outputs (s, sd, sdd, every arm's q, qd, qdd, tau, object.x/y/z),
     /// in the CLI's CSV column order.
     pub fn real_outputs(&self) -> usize {
-        3 + self.arms.iter().map(|a| 4 * a.len()).sum::<usize>() + 3
+        3 + self.arms.iter().map(|a| 4 * a.len()).sum::<usize>() + 3 + 3 * self.arms.len()
     }
 
     pub fn vr_duration(&self) -> u32 {
@@ -95,6 +97,11 @@ impl Layout {
         for c in ["x", "y", "z"] {
             out(format!("object.{c}"), "m", format!("object centre of mass, world {c}"), &mut v);
         }
+        for a in 1..=self.arms.len() {
+            for (i, c) in ["x", "y", "z"].iter().enumerate() {
+                out(format!("arm{a}.f[{}]", i + 1), "N", format!("force arm {a} applies to the object at its grasp, world {c}"), &mut v);
+            }
+        }
         let n = self.real_outputs() as u32;
         let param = |name: &str, kind, vr, start: String, unit, description: &str| Variable {
             name: name.into(),
@@ -122,6 +129,15 @@ impl Layout {
         v.push(param("startTime", Kind::Real, n + 2, "0".into(), Some("s"), "when the motion begins; before it the outputs hold the start pose"));
         v.push(param("gridPoints", Kind::Integer, vr::GRID_POINTS, DEFAULT_GRID.to_string(), None, "grid intervals in s"));
         v.push(param("task", Kind::String, vr::TASK, self.task.clone(), None, "task script: a file in the FMU's resources, or an absolute path"));
+        v.push(param("solver", Kind::String, vr::SOLVER, "phase-plane".into(), None, "time-optimal solver: phase-plane or reachability"));
+        v.push(param(
+            "loadSharing",
+            Kind::String,
+            vr::LOAD_SHARING,
+            "min-norm".into(),
+            None,
+            "split of the object's wrench: min-norm (pseudo-inverse) or optimal (internal forces chosen per stage; needs solver = reachability)",
+        ));
         v.push(Variable {
             name: "done".into(),
             kind: Kind::Boolean,
@@ -176,6 +192,6 @@ mod tests {
             assert_eq!(vrs.len(), n, "{kind:?}");
         }
         assert_eq!(vars.iter().filter(|v| v.causality == "output" && v.kind == Kind::Real).count(), l.real_outputs());
-        assert_eq!(l.real_outputs(), 3 + 4 * 9 + 3);
+        assert_eq!(l.real_outputs(), 3 + 4 * 9 + 3 + 2 * 3);
     }
 }

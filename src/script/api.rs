@@ -157,7 +157,7 @@ fn preset(name: &str) -> Res<Robot> {
 }
 
 fn arm(m: Map) -> Res<Arm> {
-    let get = keys(&m, &["robot", "base", "base_rotation", "seed", "grasp"], "arm")?;
+    let get = keys(&m, &["robot", "base", "base_rotation", "seed", "grasp", "grasp_force_limit"], "arm")?;
     let robot: Robot = get("robot").and_then(|v| v.clone().try_cast::<Robot>()).map_or_else(|| err("an arm needs 'robot' (e.g. puma560_3dof())"), Ok)?;
     let base = get("base").map_or(Ok(Vec3::zeros()), |v| vec3(v, "base"))?;
     let base_rot = match get("base_rotation") {
@@ -181,7 +181,14 @@ fn arm(m: Map) -> Res<Arm> {
     } else {
         return err(format!("the seed has {} values; the robot has {} joints, {} of them moving", seed_v.len(), n, active.len()));
     };
-    Ok(Arm { robot: robot.with_base(base, base_rot), seed, grasp })
+    let grasp_force_limit = match get("grasp_force_limit") {
+        None => None,
+        Some(v) => match v.as_float().ok().or_else(|| v.as_int().ok().map(|i| i as f64)) {
+            Some(f) if f > 0.0 && f.is_finite() => Some(f),
+            _ => return err(format!("grasp_force_limit must be a positive number of newtons, got {v}")),
+        },
+    };
+    Ok(Arm { robot: robot.with_base(base, base_rot), seed, grasp, grasp_force_limit })
 }
 
 fn jet_or(d: &Dynamic) -> Option<Jet> {

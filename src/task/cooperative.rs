@@ -21,6 +21,9 @@ pub struct Arm {
     /// Initial guess for the inverse kinematics at s_start, full chain [rad].
     pub seed: JVec,
     pub grasp: Grasp,
+    /// Largest force the grasp may carry along each axis of the object frame [N]
+    /// (|f_x|, |f_y|, |f_z| ≤ limit); `None`: only the torque limits bound it.
+    pub grasp_force_limit: Option<f64>,
 }
 
 /// Everything that defines a planning problem.
@@ -65,19 +68,33 @@ pub enum TaskError {
     Invalid(String),
 }
 
-/// Which arm and joint a constraint row belongs to.
+/// What a constraint row limits.
+#[derive(Clone, Copy, Debug, serde::Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RowKind {
+    /// A joint torque [N m]; `joint` is the joint number.
+    Torque,
+    /// A component of the grasp force along an object axis [N]; `joint` is the axis 1–3.
+    GraspForce,
+}
+
+/// Which arm and joint (or grasp-force axis) a constraint row belongs to.
 #[derive(Clone, Debug, serde::Serialize, PartialEq)]
 pub struct ConstraintLabel {
     /// 1-based arm number.
     pub arm: usize,
-    /// 1-based joint number in the arm's chain.
+    /// 1-based joint number in the arm's chain (axis 1–3 for a grasp force).
     pub joint: usize,
     pub limit: f64,
+    pub kind: RowKind,
 }
 
 impl std::fmt::Display for ConstraintLabel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "arm {} joint {}", self.arm, self.joint)
+        match self.kind {
+            RowKind::Torque => write!(f, "arm {} joint {}", self.arm, self.joint),
+            RowKind::GraspForce => write!(f, "arm {} grasp force along object {}", self.arm, ["x", "y", "z"][self.joint - 1]),
+        }
     }
 }
 
@@ -111,6 +128,16 @@ pub struct PathDynamics {
     /// Per arm, per node: wrench coefficients (w1, w2, w3) so that the wrench the arm
     /// applies at its grasp is w1·s̈ + w2·ṡ² + w3 (world frame; force, then moment).
     pub grasp_wrench: Vec<Vec<[Vec6; 3]>>,
+    /// Number m of internal forces (null space of W): 1 for two point grasps, 6 for two rigid ones.
+    pub internal_dim: usize,
+    /// Every row's coefficients of the internal forces λ, node-major like
+    /// `Constraints::e`; the optimal load sharing hands them to the solver.
+    pub internal_rows: Vec<f64>,
+    /// Wrench each arm applies for a unit internal force j at node i:
+    /// `internal_wrench[(i * arms + a) * m + j]` (world frame).
+    pub internal_wrench: Vec<Vec6>,
+    /// Number of torque rows (the grasp-force rows follow them).
+    pub torque_rows: usize,
 }
 
 /// Motion and torque of one arm at one instant (full chain vectors).
@@ -227,11 +254,19 @@ impl Task {
     }
 
     /// Constraint labels, arm-major, moving joints in chain order.
+    /// Torque rows first, then three grasp-force rows for every arm with a grasp-force limit.
     pub fn labels(&self) -> Vec<ConstraintLabel> {
         let mut v = Vec::new();
         for (k, arm) in self.arms.iter().enumerate() {
             for j in arm.robot.active_joints() {
-                v.push(ConstraintLabel { arm: k + 1, joint: j + 1, limit: arm.robot.links[j].torque_limit });
+                v.push(ConstraintLabel { arm: k + 1, joint: j + 1, limit: arm.robot.links[j].torque_limit, kind: RowKind::Torque });
+            }
+        }
+        for (k, arm) in self.arms.iter().enumerate() {
+            if let Some(limit) = arm.grasp_force_limit {
+                for axis in 1..=3 {
+                    v.push(ConstraintLabel { arm: k + 1, joint: axis, limit, kind: RowKind::GraspForce });
+                }
             }
         }
         v
@@ -250,9 +285,10 @@ impl Task {
             return Err(TaskError::Invalid(format!("torque scale must be finite and > 0, got {torque_scale}")));
         }
         let mut labels = self.labels();
-        for l in &mut labels {
+        for l in labels.iter_mut().filter(|l| l.kind == RowKind::Torque) {
             l.limit *= torque_scale;
         }
+        let torque_rows = labels.iter().filter(|l| l.kind == RowKind::Torque).count();
         let hi: Vec<f64> = labels.iter().map(|l| l.limit).collect();
         let lo: Vec<f64> = hi.iter().map(|v| -v).collect();
         let k = labels.len();
@@ -261,6 +297,10 @@ impl Task {
         let mut joints = vec![JointPath::default(); na];
         let mut grasp_wrench = vec![Vec::with_capacity(s.len()); na];
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
+        let m_int = gmap.internal_dim();
+        let mut internal_rows = vec![0.0; s.len() * k * m_int];
+        let mut internal_wrench = Vec::with_capacity(s.len() * na * m_int);
+        let mut iw = vec![vec![Vec6::zeros(); na]; m_int];
         let ik_opt = IkOptions::default();
         let mut w1 = vec![Vec6::zeros(); na];
         let mut w2 = vec![Vec6::zeros(); na];
@@ -290,6 +330,12 @@ impl Task {
                 if miss.norm() > 1e-9 * scale {
                     return Err(TaskError::Ungraspable { s: si, residual: miss.norm() });
                 }
+            }
+            for (j, w) in iw.iter_mut().enumerate() {
+                gmap.internal(&p.rot, j, w);
+            }
+            for a in 0..na {
+                internal_wrench.extend(iw.iter().map(|w| w[a]));
             }
             let mut row = 0;
             for (a, arm) in self.arms.iter().enumerate() {
@@ -327,12 +373,34 @@ impl Task {
                         let l = &robot.links[j];
                         cons.d[idx] = l.viscous * l.gear * l.gear * dq[j];
                     }
+                    for (jj, w) in iw.iter().enumerate() {
+                        internal_rows[idx * m_int + jj] = col.dot(&w[a]);
+                    }
                     row += 1;
                 }
                 jp.q.push(q);
                 jp.dq.push(dq);
                 jp.ddq.push(ddq);
                 grasp_wrench[a].push([w1[a], w2[a], w3[a]]);
+            }
+            // Grasp-force rows: the force's components along the object axes.
+            let rt = p.rot.transpose();
+            let local = |w: &Vec6| rt * w.fixed_rows::<3>(0);
+            for (a, arm) in self.arms.iter().enumerate() {
+                if arm.grasp_force_limit.is_none() {
+                    continue;
+                }
+                let (f1, f2, f3) = (local(&w1[a]), local(&w2[a]), local(&w3[a]));
+                for axis in 0..3 {
+                    let idx = i * k + row;
+                    cons.a[idx] = f1[axis];
+                    cons.b[idx] = f2[axis];
+                    cons.c[idx] = f3[axis];
+                    for (jj, w) in iw.iter().enumerate() {
+                        internal_rows[idx * m_int + jj] = local(&w[a])[axis];
+                    }
+                    row += 1;
+                }
             }
         }
         let c_rigid = cons.c.clone();
@@ -350,7 +418,22 @@ impl Task {
                 row += 1;
             }
         }
-        Ok(PathDynamics { s, joints, labels, constraints: cons, c_rigid, coulomb, row_joint, object, grasp_wrench })
+        row_joint.resize(k, 0);
+        Ok(PathDynamics {
+            s,
+            joints,
+            labels,
+            constraints: cons,
+            c_rigid,
+            coulomb,
+            row_joint,
+            object,
+            grasp_wrench,
+            internal_dim: m_int,
+            internal_rows,
+            internal_wrench,
+            torque_rows,
+        })
     }
 
     /// Re-evaluates every arm's motion and torque at (s, ṡ, s̈) from first principles:
@@ -358,7 +441,8 @@ impl Task {
     /// one full Newton–Euler pass with the actual velocities, friction with the actual
     /// signs, and the object's actual wrench split by W⁺. It shares no coefficient
     /// with [`Task::sample`], so it checks the a·s̈ + b·ṡ² + c decomposition.
-    pub fn evaluate(&self, s: f64, sd: f64, sdd: f64, guess: &[JVec]) -> Result<Vec<ArmState>, TaskError> {
+    /// `internal` adds internal forces λ (the null space of W; empty for none).
+    pub fn evaluate(&self, s: f64, sd: f64, sdd: f64, guess: &[JVec], internal: &[f64]) -> Result<Vec<ArmState>, TaskError> {
         let p = self.path.eval(s).map_err(|msg| TaskError::PathFailed { s, msg })?;
         let r = p.rot;
         let d_w = r * self.object.inertia * r.transpose();
@@ -369,6 +453,13 @@ impl Task {
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
         let mut shares = vec![Vec6::zeros(); self.arms.len()];
         gmap.distribute(&r, &f_o, &mut shares);
+        let mut unit = vec![Vec6::zeros(); self.arms.len()];
+        for (j, &lam) in internal.iter().enumerate() {
+            gmap.internal(&r, j, &mut unit);
+            for (sh, u) in shares.iter_mut().zip(&unit) {
+                *sh += u * lam;
+            }
+        }
         let mut out = Vec::with_capacity(self.arms.len());
         for (a, arm) in self.arms.iter().enumerate() {
             let robot = &arm.robot;

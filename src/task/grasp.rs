@@ -55,6 +55,26 @@ fn pseudo_inverse(w: &DMatrix<f64>) -> (DMatrix<f64>, usize) {
     (w.transpose() * gram_pinv, rank)
 }
 
+/// Orthonormal null space of W (eigenvectors of WᵀW with zero eigenvalue). With one
+/// internal force between two grasps its sign is fixed so that λ > 0 squeezes the
+/// object (arm 1 pushes towards arm 2's grasp).
+fn null_space(w: &DMatrix<f64>, grasps: &[Grasp]) -> DMatrix<f64> {
+    let eig = (w.transpose() * w).symmetric_eigen();
+    let top = eig.eigenvalues.max().max(f64::MIN_POSITIVE);
+    let cols: Vec<_> = (0..w.ncols()).filter(|&i| eig.eigenvalues[i] <= 1e-12 * top).map(|i| eig.eigenvectors.column(i).into_owned()).collect();
+    if cols.is_empty() {
+        return DMatrix::zeros(w.ncols(), 0);
+    }
+    let mut n = DMatrix::from_columns(&cols);
+    if n.ncols() == 1 && grasps.len() == 2 {
+        let d = grasps[1].position() - grasps[0].position();
+        if Vec3::new(n[(0, 0)], n[(1, 0)], n[(2, 0)]).dot(&d) < 0.0 {
+            n.neg_mut();
+        }
+    }
+    n
+}
+
 /// W in the object frame and its pseudo-inverse. Since r_i = Rot·P_oi,
 /// W(s) = T·W_o·Uᵀ with T, U block-diagonal copies of Rot, hence W⁺(s) = U·W_o⁺·Tᵀ:
 /// one SVD for the whole path.
@@ -63,6 +83,9 @@ pub struct GraspMap {
     grasps: Vec<Grasp>,
     w: DMatrix<f64>,
     w_pinv: DMatrix<f64>,
+    /// Orthonormal basis of W's null space in the object frame (columns): the
+    /// internal forces, wrenches that squeeze or twist the object and move nothing.
+    null: DMatrix<f64>,
     /// Rank of W (5 for two point grasps: no moment about the grasp line).
     pub rank: usize,
 }
@@ -81,7 +104,27 @@ impl GraspMap {
             c += g.dim();
         }
         let (w_pinv, rank) = pseudo_inverse(&w);
-        Self { grasps: grasps.to_vec(), w, w_pinv, rank }
+        let null = null_space(&w, grasps);
+        Self { grasps: grasps.to_vec(), w, w_pinv, null, rank }
+    }
+
+    /// Number m of independent internal forces (columns of W minus its rank).
+    pub fn internal_dim(&self) -> usize {
+        self.null.ncols()
+    }
+
+    /// Internal force `j` at orientation `rot`: the wrench each arm applies (world frame).
+    pub fn internal(&self, rot: &Mat3, j: usize, out: &mut [Vec6]) {
+        let col = self.null.column(j);
+        let mut c = 0;
+        for (g, o) in self.grasps.iter().zip(out.iter_mut()) {
+            *o = Vec6::zeros();
+            o.fixed_rows_mut::<3>(0).copy_from(&(rot * Vec3::new(col[c], col[c + 1], col[c + 2])));
+            if g.dim() == 6 {
+                o.fixed_rows_mut::<3>(3).copy_from(&(rot * Vec3::new(col[c + 3], col[c + 4], col[c + 5])));
+            }
+            c += g.dim();
+        }
     }
 
     /// W at orientation `rot` (world frame).

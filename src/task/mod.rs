@@ -9,7 +9,7 @@ pub mod path;
 pub mod reference;
 pub mod segments;
 
-pub use cooperative::{Arm, ArmState, ConstraintLabel, JointPath, PathDynamics, Task, TaskError};
+pub use cooperative::{Arm, ArmState, ConstraintLabel, JointPath, PathDynamics, RowKind, Task, TaskError};
 pub use grasp::{Grasp, GraspMap};
 pub use object::Object;
 pub use path::{ObjectPath, PathPoint};

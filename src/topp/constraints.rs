@@ -4,7 +4,9 @@
 //!   lo_k(s) ≤ a_k(s)·s̈ + b_k(s)·ṡ² + c_k(s) + d_k(s)·ṡ ≤ hi_k(s)      (k = 0..K)
 //! ```
 //!
-//! (paper eqs. 18–20: a = M̂, b = Q̂, c = Ĝ, d = R). With x = ṡ² and u = s̈ each
+//! (paper eqs. 18–20: a = M̂, b = Q̂, c = Ĝ, d = R), optionally plus `e_k(s)·λ` with
+//! λ ∈ Rᵐ free decision variables at every s (the arms' internal forces when the load
+//! sharing is optimised; only the reachability solver takes them). With x = ṡ² and u = s̈ each
 //! constraint bounds u for a given x; the solvers know nothing of robots. Bounds may
 //! vary by node (a tightened bound absorbs a term that jumps between nodes); between
 //! nodes the tighter of the two neighbours' bounds applies.
@@ -23,6 +25,10 @@ pub struct Constraints {
     pub d: Vec<f64>,
     pub lo: Vec<f64>,
     pub hi: Vec<f64>,
+    /// Number m of free variables λ (0: none).
+    pub m: usize,
+    /// Their coefficients, `e[(i * k + j) * m + l]` for node i, constraint j, variable l.
+    pub e: Vec<f64>,
 }
 
 /// Coefficients of all K constraints at one value of s.
@@ -59,7 +65,7 @@ impl Constraints {
         let k = lo.len();
         let n = s.len() * k;
         let rep = |v: &[f64]| v.iter().copied().cycle().take(n).collect::<Vec<f64>>();
-        Self { k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo: rep(&lo), hi: rep(&hi), s }
+        Self { k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo: rep(&lo), hi: rep(&hi), s, m: 0, e: Vec::new() }
     }
 
     /// Number of grid points N + 1.
@@ -89,6 +95,16 @@ impl Constraints {
             if arr.len() != n * self.k {
                 return Err(ToppError::BadInput("coefficient array has the wrong length".into()));
             }
+        }
+        if self.e.len() != n * self.k * self.m {
+            return Err(ToppError::BadInput("free-variable coefficient array has the wrong length".into()));
+        }
+        if let Some(p) = self.e.iter().position(|v| !v.is_finite()) {
+            return Err(ToppError::BadInput(format!(
+                "constraint {} has a non-finite free-variable coefficient at s = {}",
+                (p / self.m) % self.k,
+                self.s[p / (self.m * self.k)]
+            )));
         }
         for w in self.s.windows(2) {
             if !(w[1] > w[0]) {

@@ -3,13 +3,47 @@
 
 mod bounds;
 mod constraints;
+mod lp2;
 pub mod phase_plane;
+pub mod reachability;
 mod trajectory;
 
 pub use bounds::{accel_bounds, max_velocity};
 pub use constraints::{Constraints, Point, View};
 pub use phase_plane::{Curve, CurveKind, Knot, Options, Profile, SwitchKind, SwitchPoint, solve};
 pub use trajectory::{Sample, Trajectory, eval_quintic, quintic};
+
+/// Which algorithm finds the time-optimal profile.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Solver {
+    /// Integration of the phase plane with switching points (the paper's method):
+    /// exact for viscous friction, constraints met between nodes to O(h⁴).
+    #[default]
+    PhasePlane,
+    /// Reachability analysis (TOPP-RA): takes free variables (optimal load sharing).
+    Reachability,
+}
+
+impl std::str::FromStr for Solver {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "phase-plane" => Ok(Self::PhasePlane),
+            "reachability" => Ok(Self::Reachability),
+            other => Err(format!("unknown solver \"{other}\" (expected phase-plane or reachability)")),
+        }
+    }
+}
+
+impl std::fmt::Display for Solver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::PhasePlane => "phase-plane",
+            Self::Reachability => "reachability",
+        })
+    }
+}
 
 /// Why no time-optimal profile could be produced.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]

@@ -126,6 +126,11 @@ pub struct Profile {
     pub mvc: Vec<f64>,
     /// Every integral curve the search produced (the profile is their lower envelope).
     pub curves: Vec<Curve>,
+    /// Reachability solver only: the controllable set [x_lo, x_hi] at every node.
+    pub controllable: Vec<[f64; 2]>,
+    /// Reachability solver with free variables only: λ at the start and the end of
+    /// every stage, 2m values per stage.
+    pub internal: Vec<f64>,
 }
 
 pub(crate) fn hermite(s0: f64, s1: f64, x0: f64, x1: f64, m0: f64, m1: f64, s: f64) -> f64 {
@@ -175,6 +180,11 @@ struct Solver<'a> {
 /// ṡ(s_0)² = `x_start` to ṡ(s_N)² = `x_end`.
 pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result<Profile, ToppError> {
     c.validate()?;
+    if c.m > 0 {
+        return Err(ToppError::BadInput(
+            "the phase-plane solver cannot choose free variables (optimal load sharing); use the reachability solver".into(),
+        ));
+    }
     if !(x_start >= 0.0 && x_end >= 0.0 && x_start.is_finite() && x_end.is_finite()) {
         return Err(ToppError::BadInput(format!("boundary velocities must be finite (x = {x_start}, {x_end})")));
     }
@@ -825,6 +835,6 @@ impl<'a> Solver<'a> {
                 }
             }
         }
-        Ok(Profile { knots, switches, mvc: self.mvc.clone(), curves })
+        Ok(Profile { knots, switches, mvc: self.mvc.clone(), curves, controllable: Vec::new(), internal: Vec::new() })
     }
 }

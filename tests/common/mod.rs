@@ -2,6 +2,8 @@
 //! it re-derives the acceleration bounds and integrates on its own.
 #![allow(dead_code)]
 
+pub mod audit;
+
 /// Coefficients (a, b, c, d) of every constraint at one s.
 pub type Coeffs = Vec<[f64; 4]>;
 
