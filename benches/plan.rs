@@ -1,6 +1,7 @@
 //! Planning the reference task at N = 100, 1 000 and 10 000, split into the
 //! coefficient computation (IK, Newton–Euler, load split along the path) and the
-//! phase-plane solve (with timing). `cargo bench --bench plan`.
+//! phase-plane solve (with timing); the reachability solver with min-norm and optimal
+//! load sharing at N = 1 000. `cargo bench --bench plan`.
 
 #[global_allocator]
 static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
@@ -45,5 +46,29 @@ fn script(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, script);
+/// The reachability solver on the reference task's coefficients (N = 1 000), without
+/// and with the internal force as a decision variable; the six-joint task's six
+/// internal forces through the general LP at N = 200.
+fn reachability(c: &mut Criterion) {
+    let mut g = c.benchmark_group("reachability");
+    g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    let solve = |cons: &topp::Constraints| {
+        let p = topp::reachability::solve(cons, 0.0, 0.0).unwrap();
+        black_box(Trajectory::from_profile(&p).unwrap())
+    };
+    for (name, task, n) in [("reference", paper1989(), 1000usize), ("six-joint", cotopp::task::reference::paper1989_6dof(), 200)] {
+        let pd = task.sample(n, 1.0).unwrap();
+        let mut shared = pd.constraints.clone();
+        shared.m = pd.internal_dim;
+        shared.e = pd.internal_rows.clone();
+        if name == "reference" {
+            g.bench_function(BenchmarkId::new("min-norm", format!("{name}/{n}")), |b| b.iter(|| solve(&pd.constraints)));
+        }
+        g.sample_size(10);
+        g.bench_function(BenchmarkId::new("optimal", format!("{name}/{n}")), |b| b.iter(|| solve(&shared)));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, script, reachability);
 criterion_main!(benches);

@@ -73,9 +73,9 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
     let mut k_set = vec![[0.0; 2]; n + 1];
     k_set[n] = [x_end, x_end];
     for i in (0..n).rev() {
-        let (lo, hi) = match (stage.extreme_x(i, k_set[i + 1], false), stage.extreme_x(i, k_set[i + 1], true)) {
-            (Some(lo), Some(hi)) => (lo.max(0.0), hi),
-            _ => {
+        let (lo, hi) = match stage.extremes(i, k_set[i + 1]) {
+            Some((lo, hi)) => (lo.max(0.0), hi),
+            None => {
                 return Err(if i == n - 1 {
                     ToppError::FinalVelocity { s: c.s[n], sd: x_end.sqrt() }
                 } else {
@@ -210,11 +210,13 @@ struct Stage<'a> {
     sets: &'a NodeSets,
     /// Scratch: node i+1's half-planes in stage variables, then the K bounds.
     next: Vec<HalfPlane>,
+    /// Warm starts of the LP sequences: MVC, K's bottom, K's top.
+    warm: [lp2::Warm; 3],
 }
 
 impl<'a> Stage<'a> {
     fn new(c: &'a Constraints, sets: &'a NodeSets) -> Self {
-        Self { c, sets, next: Vec::new() }
+        Self { c, sets, next: Vec::new(), warm: [lp2::Warm::new(), lp2::Warm::new(), lp2::Warm::new()] }
     }
 
     /// Node i+1's half-planes on (u, x + 2Δu), and x + 2Δu ∈ [k_lo, k_hi] widened by
@@ -232,20 +234,25 @@ impl<'a> Stage<'a> {
 
     fn node_max_x(&mut self, i: usize) -> Option<f64> {
         if self.sets.planar {
-            lp2::maximise([0.0, 1.0], BOX, &[self.sets.node(i)]).map(|v| v[1])
+            lp2::maximise([0.0, 1.0], BOX, &[self.sets.node(i)], &mut self.warm[0]).map(|v| v[1])
         } else {
             general::node_max_x(self.c, i)
         }
     }
 
-    /// Largest (or smallest) x at s_i from which K_{i+1} is reachable within stage i.
-    fn extreme_x(&mut self, i: usize, k: [f64; 2], max: bool) -> Option<f64> {
-        let sign = if max { 1.0 } else { -1.0 };
+    /// Smallest and largest x at s_i from which K_{i+1} is reachable within stage i.
+    fn extremes(&mut self, i: usize, k: [f64; 2]) -> Option<(f64, f64)> {
         if self.sets.planar {
             self.build_next(i, k, 0.0);
-            lp2::maximise([0.0, sign], BOX, &[self.sets.node(i), &self.next]).map(|v| v[1])
+            let sets: [&[HalfPlane]; 2] = [self.sets.node(i), &self.next];
+            let [_, w_lo, w_hi] = &mut self.warm;
+            let hi = lp2::maximise([0.0, 1.0], BOX, &sets, w_hi)?[1];
+            let lo = lp2::maximise([0.0, -1.0], BOX, &sets, w_lo)?[1];
+            Some((lo, hi))
         } else {
-            general::stage_lp(self.c, i, k, general::Goal::X(sign), None).map(|v| v[1])
+            let hi = general::stage_lp(self.c, i, k, general::Goal::X(1.0), None)?[1];
+            let lo = general::stage_lp(self.c, i, k, general::Goal::X(-1.0), None)?[1];
+            Some((lo, hi))
         }
     }
 

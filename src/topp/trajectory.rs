@@ -49,6 +49,10 @@ const GL8: [(f64, f64); 8] = [
 /// anything between is bisected (x ≈ linear near rest, so this ends in a few levels).
 fn interval_time(s0: f64, s1: f64, x0: f64, x1: f64, u0: f64, u1: f64) -> f64 {
     let h = s1 - s0;
+    if u0 == u1 && (x1 - x0 - 2.0 * h * u0).abs() <= 1e-12 * (x0 + x1) {
+        // Constant s̈ (a reachability stage): x is linear, the time exact.
+        return 2.0 * h / (x0.max(0.0).sqrt() + x1.max(0.0).sqrt());
+    }
     if x0 == 0.0 || x1 == 0.0 {
         // An end at rest: p is the distance from it, D the slope dx/dp at the other end.
         let (u_rest, x_far, d_far) = if x0 == 0.0 { (u0, x1, 2.0 * u1) } else { (u1, x0, -2.0 * u0) };
