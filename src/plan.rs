@@ -119,7 +119,7 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     }
     if opt.load_sharing == LoadSharing::Optimal && opt.algorithm != Solver::Reachability {
         return Err(PlanError::Option(
-            "optimal load sharing is solved by the reachability solver: use --solver reachability with it".into(),
+            "optimal load sharing needs the reachability solver (CLI --solver reachability, FMU parameter solver = \"reachability\")".into(),
         ));
     }
     let mut dynamics = task.sample(opt.grid, opt.torque_scale)?;

@@ -215,6 +215,55 @@ fn start_time_and_torque_scale_take_effect() {
 }
 
 #[test]
+fn solver_and_load_sharing_parameters_and_grasp_forces() {
+    use cotopp::fmi::variables::vr;
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("sharing");
+    let c = fmu.instantiate("s", &layout.guid, &file_uri(&dir));
+    // Bad values are refused with their name; good ones read back.
+    assert_eq!(fmu.set_string(c, vr::SOLVER, "simplex"), Status::Error);
+    assert!(logged("solver: unknown solver \"simplex\""));
+    assert_eq!(fmu.set_string(c, vr::LOAD_SHARING, "squeeze"), Status::Error);
+    assert!(logged("loadSharing: unknown load sharing"));
+    assert_eq!(fmu.set_string(c, vr::SOLVER, "reachability"), Status::Ok);
+    assert_eq!(fmu.set_string(c, vr::LOAD_SHARING, "optimal"), Status::Ok);
+    let gs: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> Status> = fmu.sym("fmi2GetString");
+    let vrs = [vr::SOLVER, vr::LOAD_SHARING];
+    let mut got = [std::ptr::null(); 2];
+    unsafe {
+        assert_eq!(gs(c, vrs.as_ptr(), 2, got.as_mut_ptr()), Status::Ok);
+        assert_eq!((CStr::from_ptr(got[0]).to_str().unwrap(), CStr::from_ptr(got[1]).to_str().unwrap()), ("reachability", "optimal"));
+    }
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    let task = cotopp::script::load(&dir.join("paper1989.rhai")).unwrap();
+    let opt = cotopp::plan::PlanOptions { algorithm: cotopp::topp::Solver::Reachability, load_sharing: cotopp::plan::LoadSharing::Optimal, ..Default::default() };
+    let plan = cotopp::plan::plan(&task, &opt).unwrap();
+    let (_, d) = fmu.get_real(c, &[layout.vr_duration()]);
+    assert_eq!(d[0], plan.duration());
+    let outs = all_outputs(&layout);
+    let names: Vec<String> = layout.variables().into_iter().filter(|v| v.causality == "output" && v.kind == cotopp::fmi::Kind::Real).map(|v| v.name).collect();
+    let fz: Vec<usize> = ["arm1.f[3]", "arm2.f[3]"].iter().map(|n| names.iter().position(|m| m == n).unwrap()).collect();
+    let mut expect = vec![0.0; outs.len()];
+    let mut t = 0.0;
+    for _ in 0..300 {
+        assert_eq!(fmu.step(c, t, 0.001), Status::Ok);
+        t += 0.001;
+        let (_, v) = fmu.get_real(c, &outs);
+        plan.write_outputs(t, &mut expect);
+        assert_eq!(v, expect, "t = {t}");
+        // The object moves in a horizontal plane: the arms carry exactly its weight.
+        assert!((v[fz[0]] + v[fz[1]] - 9.81).abs() < 1e-9, "t = {t}: {} + {}", v[fz[0]], v[fz[1]]);
+    }
+    fmu.free(c);
+    // Optimal sharing with the phase-plane solver: initialisation fails and says why.
+    let c = fmu.instantiate("s2", &layout.guid, &file_uri(&dir));
+    assert_eq!(fmu.set_string(c, vr::LOAD_SHARING, "optimal"), Status::Ok);
+    assert_eq!(fmu.init(c, 0.0), Status::Error);
+    assert!(logged("needs the reachability solver"));
+    fmu.free(c);
+}
+
+#[test]
 fn misuse_is_an_error_never_a_crash() {
     let fmu = Fmu::load();
     let (dir, layout) = resources("misuse");

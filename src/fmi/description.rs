@@ -8,12 +8,13 @@ use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 pub const MODEL_IDENTIFIER: &str = "cotopp";
 
 /// SI units of the variables, as FMI 2.0 unit definitions.
-const UNITS: [(&str, &[(&str, &str)]); 8] = [
+const UNITS: [(&str, &[(&str, &str)]); 9] = [
     ("m", &[("m", "1")]),
     ("rad", &[("rad", "1")]),
     ("rad/s", &[("s", "-1"), ("rad", "1")]),
     ("rad/s2", &[("s", "-2"), ("rad", "1")]),
     ("N.m", &[("kg", "1"), ("m", "2"), ("s", "-2")]),
+    ("N", &[("kg", "1"), ("m", "1"), ("s", "-2")]),
     ("s", &[("s", "1")]),
     ("1/s", &[("s", "-1")]),
     ("1/s2", &[("s", "-2")]),
@@ -109,7 +110,7 @@ pub fn model_description(layout: &Layout, stop_time: Option<f64>) -> String {
     // Outputs depend on no inputs (there are none); initially, every output and the
     // calculated parameter depend on the parameters.
     let index = |name: &str| vars.iter().position(|v| v.name == name).unwrap() + 1;
-    let params: Vec<String> = ["torqueScale", "startTime", "gridPoints", "task"].iter().map(|n| index(n)).collect::<std::collections::BTreeSet<_>>().iter().map(|i| i.to_string()).collect();
+    let params: Vec<String> = ["torqueScale", "startTime", "gridPoints", "task", "solver", "loadSharing"].iter().map(|n| index(n)).collect::<std::collections::BTreeSet<_>>().iter().map(|i| i.to_string()).collect();
     let deps = params.join(" ");
     put(Event::Start(BytesStart::new("ModelStructure")));
     put(Event::Start(BytesStart::new("Outputs")));

@@ -30,10 +30,43 @@ def test_variables_follow_the_csv_columns(reference_fmu, reference_csv):
     header, _ = reference_csv
     md = read_model_description(str(reference_fmu))
     outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-    assert outputs == header[1:]
+    # The CSV columns, then each arm's grasp force.
+    assert outputs == header[1:] + [f"arm{a}.f[{c}]" for a in (1, 2) for c in (1, 2, 3)]
     units = {v.name: v.unit for v in md.modelVariables}
     assert units["arm1.q[1]"] == "rad" and units["arm2.tau[3]"] == "N.m" and units["object.x"] == "m"
     assert units["arm1.qd[2]"] == "rad/s" and units["arm1.qdd[2]"] == "rad/s2" and units["duration"] == "s"
+    assert units["arm2.f[1]"] == "N"
+    params = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    assert params["solver"] == "phase-plane" and params["loadSharing"] == "min-norm"
+
+
+def cli_duration(*args):
+    out = run("plan", *args).stdout
+    return float(next(line for line in out.splitlines() if line.startswith("T = ")).split()[2])
+
+
+def test_optimal_load_sharing_squeezes_and_obeys_newton(reference_fmu):
+    # The object (1 kg) follows PROBLEM.md's path: P(s) = (0.11 s + 0.22, 0.33 sin(πs/3) + 0.22, 0.22).
+    start = {"solver": "reachability", "loadSharing": "optimal"}
+    md = read_model_description(str(reference_fmu))
+    record = [v.name for v in md.modelVariables if v.causality == "output"] + ["duration"]
+    res = simulate_fmu(str(reference_fmu), output_interval=0.0005, stop_time=0.3, start_values=start, output=record)
+    duration = res["duration"][-1]
+    # The CLI prints T to 1e-9 s.
+    assert duration == pytest.approx(cli_duration("--solver", "reachability", "--load-sharing", "optimal"), abs=1e-9)
+    assert duration < cli_duration("--solver", "reachability") * 0.99
+    s, sd, sdd = res["s"], res["sd"], res["sdd"]
+    k = math.pi / 3
+    acc = np.stack([0.11 * sdd, 0.33 * k * np.cos(k * s) * sdd - 0.33 * k * k * np.sin(k * s) * sd**2, 0.0 * s])
+    total = np.stack([res[f"arm1.f[{c}]"] + res[f"arm2.f[{c}]"] for c in (1, 2, 3)])
+    need = acc + np.array([[0.0], [0.0], [9.81]])
+    assert np.max(np.abs(total - need)) < 1e-6
+    # The arms squeeze: the force along the grasp line exceeds what moving the object takes.
+    assert np.max(np.abs(res["arm1.f[2]"] - res["arm2.f[2]"])) > 10.0
+    for name in [v for v in res.dtype.names if ".tau[" in v]:
+        j = int(name.split("[")[1].rstrip("]"))
+        # Reachability meets the limits at the grid nodes; see tests/load_sharing.rs.
+        assert np.max(np.abs(res[name])) <= PUMA_LIMITS[j - 1] * (1 + 1e-3), name
 
 
 def test_simulation_equals_the_cli_plan(reference_fmu, reference_csv):
