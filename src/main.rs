@@ -82,6 +82,9 @@ struct PlanArgs {
     /// point) as JSON, e.g. for toppra (examples/toppra_side_by_side.py).
     #[arg(long)]
     export_constraints: Option<PathBuf>,
+    /// Plan this many times and report the fastest timing (warm caches, for benchmarks).
+    #[arg(long, default_value_t = 1)]
+    repeat: usize,
 }
 
 fn main() -> ExitCode {
@@ -119,7 +122,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 load_sharing: args.load_sharing,
                 ..Default::default()
             };
-            let p = plan(&task, &opt)?;
+            let mut p = plan(&task, &opt)?;
+            for _ in 1..args.repeat {
+                let again = plan(&task, &opt)?;
+                p.timing.coefficients = p.timing.coefficients.min(again.timing.coefficients);
+                p.timing.solve = p.timing.solve.min(again.timing.solve);
+            }
             report(&p, &opt);
             if let Some(path) = &args.export_constraints {
                 let f = std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
@@ -190,6 +198,7 @@ fn report(p: &Plan, opt: &PlanOptions) {
         opt.load_sharing
     );
     let _ = writeln!(out, "T = {:.9} s", p.duration());
+    let _ = writeln!(out, "timing: coefficients {:.3} ms, solve {:.3} ms", p.timing.coefficients * 1e3, p.timing.solve * 1e3);
     let _ = writeln!(out, "switching points:");
     for sw in p.switches() {
         let _ = writeln!(out, "  s = {:.6}  ṡ = {:.6} 1/s  ({})", sw.s, sw.sd, sw.kind);

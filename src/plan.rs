@@ -110,6 +110,16 @@ pub struct Plan {
     pub dynamics: PathDynamics,
     pub profile: Profile,
     pub trajectory: Trajectory,
+    pub timing: Timing,
+}
+
+/// Where planning spent its time (wall clock).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct Timing {
+    /// Sampling the path dynamics: IK, Newton–Euler, load split [s].
+    pub coefficients: f64,
+    /// The time-optimal solve and its timing law [s].
+    pub solve: f64,
 }
 
 /// Plans `task`: samples its path dynamics, solves the phase plane, times the profile.
@@ -122,7 +132,10 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             "optimal load sharing needs the reachability solver (CLI --solver reachability, FMU parameter solver = \"reachability\")".into(),
         ));
     }
+    let clock = std::time::Instant::now();
     let mut dynamics = task.sample(opt.grid, opt.torque_scale)?;
+    let coefficients = clock.elapsed().as_secs_f64();
+    let clock = std::time::Instant::now();
     if opt.load_sharing == LoadSharing::Optimal {
         dynamics.constraints.m = dynamics.internal_dim;
         dynamics.constraints.e = dynamics.internal_rows.clone();
@@ -135,7 +148,8 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     }
     .map_err(named)?;
     let trajectory = Trajectory::from_profile(&profile).map_err(named)?;
-    Ok(Plan { task: task.clone(), dynamics, profile, trajectory })
+    let timing = Timing { coefficients, solve: clock.elapsed().as_secs_f64() };
+    Ok(Plan { task: task.clone(), dynamics, profile, trajectory, timing })
 }
 
 /// A solver error in the task's own words (arm and joint instead of row numbers).

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it: `bash tests/run.sh` from anywhere.
-# Builds everything, makes a Python venv with fmpy and pytest in .venv (first run
+# Builds everything, makes a Python venv with fmpy, pytest and toppra in .venv (first run
 # only), then runs the Rust tests (doc tests, then nextest) and the fmpy suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
