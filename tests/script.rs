@@ -176,3 +176,21 @@ fn imports_resolve_only_inside_the_scripts_folder() {
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_file(&outside).ok();
 }
+
+#[test]
+fn grasp_force_limit_is_read_and_checked() {
+    let src = |v: &str| {
+        format!(
+            "let t = task(\"g\");\nt.object = sphere(1.0, 0.15);\nt.add_arm(#{{ robot: puma560_3dof(), seed: deg([69, -9, -196]), grasp: point_grasp([0.0, -0.06, 0.0]), grasp_force_limit: {v} }});\nt.add_arm(#{{ robot: puma560_3dof(), base: [0.0, 1.0, 0.0], seed: deg([-60, -19, -114]), grasp: point_grasp([0.0, 0.09, 0.0]) }});\nt.path = |s| #{{ position: [0.11 * s + 0.22, 0.33 * sin(PI() * s / 3.0) + 0.22, 0.22] }};\nt\n"
+        )
+    };
+    let t = load_str(&src("120.0"), "g.rhai", None).unwrap();
+    assert_eq!((t.arms[0].grasp_force_limit, t.arms[1].grasp_force_limit), (Some(120.0), None));
+    let labels = t.labels();
+    assert_eq!(labels.len(), 6 + 3);
+    assert_eq!(labels[7].to_string(), "arm 1 grasp force along object y");
+    for bad in ["-1.0", "\"strong\""] {
+        let e = script_err(&src(bad)).to_string();
+        assert!(e.contains("bad.rhai:3:") && e.contains("grasp_force_limit must be a positive number"), "{e}");
+    }
+}
