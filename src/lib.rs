@@ -6,11 +6,13 @@
 //! - [`robot`]: serial-arm model, kinematics, inverse kinematics, inverse dynamics;
 //! - [`topp`]: the generic constraint form and the phase-plane solver (knows no robots);
 //! - [`task`]: object, path, grasps, load sharing → constraint coefficients;
-//! - [`plan`]: the solved task as a trajectory that can be sampled at any t.
+//! - [`plan`]: the solved task as a trajectory that can be sampled at any t;
+//! - [`plot`]: figures and an animated page of a plan.
 
 pub mod fmi;
 pub mod math;
 pub mod plan;
+pub mod plot;
 pub mod robot;
 pub mod script;
 pub mod task;

@@ -82,6 +82,10 @@ struct PlanArgs {
     /// point) as JSON, e.g. for toppra (examples/toppra_side_by_side.py).
     #[arg(long)]
     export_constraints: Option<PathBuf>,
+    /// Write SVG figures (phase plane, torques, joints, motion) and an animated
+    /// index.html into this folder.
+    #[arg(long)]
+    plot: Option<PathBuf>,
     /// Plan this many times and report the fastest timing (warm caches, for benchmarks).
     #[arg(long, default_value_t = 1)]
     repeat: usize,
@@ -141,6 +145,10 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             if let Some(path) = &args.json {
                 write_json(&p, path, args.dt)?;
                 eprintln!("wrote {}", path.display());
+            }
+            if let Some(dir) = &args.plot {
+                let files = cotopp::plot::write(&p, dir)?;
+                eprintln!("wrote {} files into {} (open {})", files.len(), dir.display(), dir.join("index.html").display());
             }
             Ok(())
         }
