@@ -205,6 +205,9 @@ fn report(p: &Plan, opt: &PlanOptions) {
         opt.algorithm,
         opt.load_sharing
     );
+    if let Some(why) = &p.fallback {
+        let _ = writeln!(out, "note: {why}");
+    }
     let _ = writeln!(out, "T = {:.9} s", p.duration());
     let _ = writeln!(out, "timing: coefficients {:.3} ms, solve {:.3} ms", p.timing.coefficients * 1e3, p.timing.solve * 1e3);
     let _ = writeln!(out, "switching points:");

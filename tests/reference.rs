@@ -73,8 +73,11 @@ fn duration_converges_as_the_grid_is_refined() {
         let t: Vec<f64> = [125, 250, 500, 1000, 4000].iter().map(|&n| planned(&task, n).duration()).collect();
         let limit = t[4];
         let err: Vec<f64> = t[..4].iter().map(|v| (v - limit).abs() / limit).collect();
+        eprintln!("{}: |T(N) − T(4000)|/T at N = 125, 250, 500, 1000: {err:?}", task.name);
         assert!(err[3] < 1e-4, "{}: T(1000) off by {} of T(4000)", task.name, err[3]);
-        assert!(err[0] > err[2] && err[1] > err[3], "{}: no convergence: {err:?}", task.name);
+        // Settled: even the coarsest grid is within 1e-6 (measured ≈ 1e-7; RK4 in s,
+        // knots at every hand-over, extra knots next to rest).
+        assert!(err.iter().all(|&e| e < 1e-6), "{}: not settled: {err:?}", task.name);
     }
 }
 

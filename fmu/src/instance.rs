@@ -215,6 +215,9 @@ impl Instance {
             ..Default::default()
         };
         let p = Arc::new(plan(&task, &opt).map_err(|e| format!("planning failed: {e}"))?);
+        if let Some(why) = &p.fallback {
+            self.log(Status::Warning, "logStatusWarning", &format!("'{}': {why}", task.name));
+        }
         self.log(Status::Ok, "logStatusOk", &format!("planned '{}': T = {} s", task.name, p.duration()));
         let n = self.layout.real_outputs();
         self.outputs[n] = p.duration();

@@ -275,12 +275,21 @@ impl Task {
     /// Samples the path dynamics at `intervals + 1` equally spaced s, with every
     /// torque limit multiplied by `torque_scale`.
     pub fn sample(&self, intervals: usize, torque_scale: f64) -> Result<PathDynamics, TaskError> {
-        self.validate()?;
         if intervals < 2 {
             return Err(TaskError::Invalid(format!("the grid needs at least 2 intervals, got {intervals}")));
         }
         let h = (self.s_end - self.s_start) / intervals as f64;
         let s: Vec<f64> = (0..=intervals).map(|i| if i == intervals { self.s_end } else { self.s_start + h * i as f64 }).collect();
+        self.sample_at(s, torque_scale)
+    }
+
+    /// [`Task::sample`] on any grid from s_start to s_end, strictly increasing.
+    pub fn sample_at(&self, s: Vec<f64>, torque_scale: f64) -> Result<PathDynamics, TaskError> {
+        self.validate()?;
+        let ok = s.len() >= 3 && s[0] == self.s_start && *s.last().unwrap() == self.s_end && s.windows(2).all(|w| w[1] > w[0]);
+        if !ok {
+            return Err(TaskError::Invalid("the grid must run strictly increasing from s_start to s_end with at least 2 intervals".into()));
+        }
         if !(torque_scale > 0.0 && torque_scale.is_finite()) {
             return Err(TaskError::Invalid(format!("torque scale must be finite and > 0, got {torque_scale}")));
         }

@@ -174,6 +174,8 @@ struct Solver<'a> {
     mvc_mid: std::cell::OnceCell<Vec<f64>>,
     opt: &'a Options,
     scratch: Point,
+    /// Some constraint has a ṡ-linear (viscous) term.
+    viscous: bool,
 }
 
 /// Finds the time-optimal profile for `lo ≤ a·s̈ + b·ṡ² + c + d·ṡ ≤ hi` from
@@ -230,6 +232,7 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
     }
     let b_first = first_valid_node(&sv, end);
     let mut next = Step::Start(f0, f0_end);
+    let mut last_switch = f64::NEG_INFINITY;
     // Each pass adds one curve; every pass moves right, so this terminates.
     for _ in 0..4 * c.nodes() + 16 {
         next = match next {
@@ -275,22 +278,34 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
                 let to = b_first.max(from + 1).min(n);
                 let mut accepted = None;
                 for (sigma, kind) in sv.candidates(from, to) {
+                    // Progress: a switching point whose forward curve met the MVC at
+                    // once must not be taken again; the next one lies further on.
+                    if sigma <= last_switch + 1e-12 * (1.0 + sigma.abs()) {
+                        continue;
+                    }
                     let x_sw = sv.switch_height(sigma) * (1.0 - opt.start_below);
                     if !x_sw.is_finite() {
                         continue;
                     }
-                    let (mut b, bend) = sv.integrate(CurveKind::Decel, sigma, x_sw, &curves, None);
+                    // A zero-inertia point is passed along its singular arc: the field
+                    // is singular there, so the curves start a grid step away from it.
+                    let bridge = if kind == SwitchKind::Singular { sv.singular_bridge(sigma, x_sw) } else { None };
+                    let (s_b, x_b) = bridge.as_ref().map_or((sigma, x_sw), |br| (br.s[0], br.x[0]));
+                    let (mut b, bend) = sv.integrate(CurveKind::Decel, s_b, x_b, &curves, None);
                     if let End::Crossed(_) = bend {
                         b.origin = Some(kind);
-                        accepted = Some((b, sigma, x_sw, kind));
+                        let (s_f, x_f) = bridge.as_ref().map_or((sigma, x_sw), |br| (br.s[2], br.x[2]));
+                        accepted = Some((b, bridge, s_f, x_f, kind));
                         break;
                     }
                 }
-                let Some((b, sigma, x_sw, kind)) = accepted else {
+                let Some((b, bridge, s_f, x_f, kind)) = accepted else {
                     return Err(ToppError::NoSwitchPoint { from: c.s[from], to: c.s[to] });
                 };
                 curves.push(b);
-                Step::Forward(sigma, x_sw, Some(kind))
+                curves.extend(bridge);
+                last_switch = s_f;
+                Step::Forward(s_f, x_f, Some(kind))
             }
         };
     }
@@ -328,7 +343,7 @@ impl<'a> Solver<'a> {
         for i in 0..n {
             mvc.push(max_velocity(&c.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j })?);
         }
-        Ok(Self { c, mid, mvc, mvc_mid: std::cell::OnceCell::new(), opt, scratch: Point::default() })
+        Ok(Self { c, mid, mvc, mvc_mid: std::cell::OnceCell::new(), opt, scratch: Point::default(), viscous: c.d.iter().any(|&d| d != 0.0) })
     }
 
     fn field(&self, kind: CurveKind, v: &View, x: f64) -> f64 {
@@ -448,6 +463,31 @@ impl<'a> Solver<'a> {
         Some((sc, xc, uc, xe))
     }
 
+    /// Whether a step (s0, x0, u0) → (s1, x1) agrees with the field at its end: the
+    /// trapezoid h·(u0 + u1) and the RK4 increment may differ by the step's curvature
+    /// (a small fraction), not in sign or size.
+    fn consistent(&mut self, kind: CurveKind, s0: f64, x0: f64, u0: f64, s1: f64, x1: f64) -> bool {
+        let u1 = self.field_at(kind, s1, x1);
+        let (dx, trap) = (x1 - x0, (s1 - s0) * (u0 + u1));
+        u1.is_finite() && (dx - trap).abs() <= 0.25 * (dx.abs() + trap.abs()) + 1e-9 * (1.0 + x0)
+    }
+
+    /// The step (s0, x0) → s1 in 8 consistent substeps, or None.
+    fn substeps(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> Option<f64> {
+        const PARTS: usize = 8;
+        let mut x = x0;
+        for k in 0..PARTS {
+            let (a, b) = (s0 + (s1 - s0) * k as f64 / PARTS as f64, s0 + (s1 - s0) * (k + 1) as f64 / PARTS as f64);
+            let ua = self.field_at(kind, a, x);
+            let xb = self.rk4_between(kind, a, x, b);
+            if !(xb >= 0.0) || !self.consistent(kind, a, x, ua, b, xb) {
+                return None;
+            }
+            x = xb;
+        }
+        Some(x)
+    }
+
     /// A step that starts at rest (x = 0). There x ≈ 2u·|s − s0| and √x (viscous
     /// friction) is not Lipschitz in x, which costs RK4 in s its order; in time the
     /// motion is regular: ṗ = y, ẏ = ±u(s0 ± p, y²). Integrate in t and land on
@@ -516,7 +556,19 @@ impl<'a> Solver<'a> {
         while !at_boundary(next) {
             let s1 = c.s[next];
             let h = s1 - prev_s;
+            // Next to rest s̈ changes fastest in time (s ∝ t², and the step from rest is
+            // the longest in time): points at 1/64, 1/16 and 1/4 of it give the timing law
+            // knots where it needs them. (Not with viscous friction: its √s term in x is
+            // carried by the timing law's own rest-end model over the whole step.)
+            let mut rest_pts: Vec<(f64, f64)> = Vec::new();
             let (xn, u_prev) = if xc == 0.0 {
+                for frac in if self.viscous { &[][..] } else { &[1.0 / 64.0, 1.0 / 16.0, 0.25][..] } {
+                    let sf = prev_s + frac * h;
+                    let xf = self.rest_step(kind, prev_s, sf);
+                    if xf > 0.0 {
+                        rest_pts.push((sf, xf));
+                    }
+                }
                 (self.rest_step(kind, prev_s, s1), f64::NAN)
             } else {
                 match prev_node {
@@ -538,6 +590,21 @@ impl<'a> Solver<'a> {
                 end = End::Stalled(prev_s);
                 break;
             }
+            // Guard: RK4's inner stages may land above the MVC, where the field means
+            // nothing (next to a zero-inertia point it even flips sign) and the step's
+            // result contradicts its own end slopes. Retry in substeps; if the field
+            // stays inconsistent, the curve cannot go on feasibly: it meets the MVC.
+            let xn = if xc == 0.0 || self.consistent(kind, prev_s, xc, u_prev, s1, xn) {
+                xn
+            } else {
+                match self.substeps(kind, prev_s, xc, s1) {
+                    Some(v) => v,
+                    None => {
+                        end = End::HitMvc(next);
+                        break;
+                    }
+                }
+            };
             // A change of the active constraint inside the step is a corner of s̈:
             // locate it and integrate to it and on from it, so the curve has a point
             // exactly there (RK4 across a corner loses its order, and interpolants
@@ -549,7 +616,14 @@ impl<'a> Solver<'a> {
                     x.push(xk);
                     (xe, uk)
                 }
-                None => (xn, u_prev),
+                None => {
+                    for &(sf, xf) in &rest_pts {
+                        u.push(f64::NAN);
+                        s.push(sf);
+                        x.push(xf);
+                    }
+                    (xn, u_prev)
+                }
             };
             u.push(u_prev);
             s.push(s1);
@@ -726,6 +800,56 @@ impl<'a> Solver<'a> {
         SwitchKind::Tangent
     }
 
+    /// The singular arc through a zero-inertia point (σ, x*): the constraint k whose
+    /// inertia a_k changes sign there stays at its bound, so differentiating
+    /// a·u + b·x + c + d·√x along x' = 2u at a = 0 gives the only admissible s̈:
+    /// u* = −(b′x + c′ + d′√x) / (a′ + 2b + d/√x). Returned as a three-point curve
+    /// (σ − h, σ, σ + h) with constant u*, when the torques allow u* at both ends.
+    fn singular_bridge(&mut self, sigma: f64, x_star: f64) -> Option<Curve> {
+        let c = self.c;
+        let i = c.interval(sigma);
+        let h = c.s[i + 1] - c.s[i];
+        let (s_b, s_f) = (sigma - h, sigma + h);
+        if s_b < c.s[0] || s_f > *c.s.last().unwrap() {
+            return None;
+        }
+        let e = 1e-3 * h;
+        let (mut p, mut pl, mut pr) = (Point::default(), Point::default(), Point::default());
+        c.interpolate(sigma, &mut p);
+        c.interpolate(sigma - e, &mut pl);
+        c.interpolate(sigma + e, &mut pr);
+        let y = x_star.sqrt();
+        // The row nearest zero inertia among those at a bound here.
+        let k = (0..c.k)
+            .filter(|&k| {
+                let rest = p.b[k] * x_star + p.c[k] + p.d[k] * y;
+                let span = p.hi[k] - p.lo[k];
+                (rest - p.hi[k]).abs() < 1e-3 * span || (rest - p.lo[k]).abs() < 1e-3 * span
+            })
+            .min_by(|&j, &k| (p.a[j].abs() / (pr.a[j] - pl.a[j]).abs().max(1e-300)).partial_cmp(&(p.a[k].abs() / (pr.a[k] - pl.a[k]).abs().max(1e-300))).unwrap())?;
+        let d = |f: &[f64]| (f[k] - 0.0) / 1.0;
+        let der = |l: &[f64], r: &[f64]| (d(r) - d(l)) / (2.0 * e);
+        let (da, db, dc, dd) = (der(&pl.a, &pr.a), der(&pl.b, &pr.b), der(&pl.c, &pr.c), der(&pl.d, &pr.d));
+        let den = da + 2.0 * p.b[k] + if y > 0.0 { p.d[k] / y } else { 0.0 };
+        let u = -(db * x_star + dc + dd * y) / den;
+        if !u.is_finite() {
+            return None;
+        }
+        let (x_b, x_f) = (x_star - 2.0 * u * h, x_star + 2.0 * u * h);
+        for (sv, xv) in [(s_b, x_b), (s_f, x_f)] {
+            if !(xv > 0.0) || xv > self.mvc_at(sv) {
+                return None;
+            }
+            c.interpolate(sv, &mut p);
+            let (beta, alpha) = accel_bounds(&p.view(), xv);
+            let tol = 1e-9 * (alpha.abs() + beta.abs() + u.abs());
+            if !(beta - tol <= u && u <= alpha + tol) {
+                return None;
+            }
+        }
+        Some(Curve { kind: CurveKind::Slide, s: vec![s_b, sigma, s_f], x: vec![x_b, x_star, x_f], u: vec![u; 3], origin: Some(SwitchKind::Singular) })
+    }
+
     /// s̈ of a curve at s: its own field, or along the MVC the slope of its Hermite.
     fn curve_rate(&mut self, cv: &Curve, s: f64, x: f64) -> f64 {
         if let Ok(i) = cv.s.binary_search_by(|v| v.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less)) {
@@ -810,6 +934,14 @@ impl<'a> Solver<'a> {
                     let k: &mut Knot = knots.last_mut().unwrap();
                     k.u_right = u;
                     let prev = &curves[merged[idx - 1].2];
+                    // A singular arc is one switching point, at its middle.
+                    if prev.kind == CurveKind::Slide && prev.origin == Some(SwitchKind::Singular) {
+                        continue;
+                    }
+                    if cv.kind == CurveKind::Slide && cv.origin == Some(SwitchKind::Singular) && cv.s.len() == 3 {
+                        switches.push(SwitchPoint { s: cv.s[1], sd: cv.x[1].sqrt(), kind: SwitchKind::Singular });
+                        continue;
+                    }
                     let kind = if cv.kind == CurveKind::Slide || prev.kind == CurveKind::Slide {
                         SwitchKind::MvcArc
                     } else if cv.origin.is_some() && (cv.s[0] - s).abs() < 1e-12 && prev.kind == CurveKind::Decel {

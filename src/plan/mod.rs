@@ -1,6 +1,8 @@
 //! A solved task: the time-optimal trajectory, sampled at any t with every arm's
 //! q, q̇, q̈, τ and the object's position.
 
+mod refine;
+
 use crate::math::{JVec, Vec6};
 use crate::task::{ConstraintLabel, PathDynamics, RowKind, Task, TaskError};
 use crate::topp::{self, Profile, Sample, Solver, SwitchPoint, ToppError, Trajectory};
@@ -65,7 +67,13 @@ pub enum PlanError {
     Topp(String, #[source] ToppError),
     #[error("invalid option: {0}")]
     Option(String),
+    #[error("the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer --grid")]
+    Unverified { what: String, s: f64, ratio: f64 },
 }
+
+/// How far the plan's own torques between its knots may exceed a limit before the
+/// plan is refused (the phase plane meets the limits at its knots exactly).
+pub const VERIFY_TOLERANCE: f64 = 1e-3;
 
 /// Relative closeness to a torque limit that counts as "at the limit".
 pub const ACTIVE_TOLERANCE: f64 = 1e-6;
@@ -111,6 +119,9 @@ pub struct Plan {
     pub profile: Profile,
     pub trajectory: Trajectory,
     pub timing: Timing,
+    /// Why the plan was made otherwise than asked (the phase-plane solver failed or
+    /// its plan broke a limit between knots, and the reachability solver stood in).
+    pub fallback: Option<String>,
 }
 
 /// Where planning spent its time (wall clock).
@@ -122,8 +133,9 @@ pub struct Timing {
     pub solve: f64,
 }
 
-/// Plans `task`: samples its path dynamics, solves the phase plane, times the profile.
-pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
+/// Plans `task` with exactly the solver asked for: samples its path dynamics, solves,
+/// refines the grid where needed, times the profile, and checks the result.
+fn plan_as_asked(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
         return Err(PlanError::Option(format!("torque scale must be > 0, got {}", opt.torque_scale)));
     }
@@ -132,24 +144,76 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             "optimal load sharing needs the reachability solver (CLI --solver reachability, FMU parameter solver = \"reachability\")".into(),
         ));
     }
+    let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
+    let (mut coefficients, mut solve) = (0.0, 0.0);
     let clock = std::time::Instant::now();
     let mut dynamics = task.sample(opt.grid, opt.torque_scale)?;
-    let coefficients = clock.elapsed().as_secs_f64();
-    let clock = std::time::Instant::now();
-    if opt.load_sharing == LoadSharing::Optimal {
-        dynamics.constraints.m = dynamics.internal_dim;
-        dynamics.constraints.e = dynamics.internal_rows.clone();
-    }
+    timed(&mut coefficients, clock);
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
+    let mut round = 0;
+    let profile = loop {
+        if opt.load_sharing == LoadSharing::Optimal {
+            dynamics.constraints.m = dynamics.internal_dim;
+            dynamics.constraints.e = dynamics.internal_rows.clone();
+        }
+        let clock = std::time::Instant::now();
+        let named = |e: ToppError| PlanError::Topp(explain(&e, &dynamics.labels), e);
+        let profile = match opt.algorithm {
+            Solver::PhasePlane => topp::solve(&dynamics.constraints, x0, x1, &opt.solver),
+            Solver::Reachability => topp::reachability::solve(&dynamics.constraints, x0, x1),
+        }
+        .map_err(named)?;
+        // Refine where the coefficients curve too fast for the grid (a few rounds,
+        // at most 8× the nodes), then plan again on the finer grid.
+        let rough = refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE);
+        timed(&mut solve, clock);
+        if rough.is_empty() || round == 3 || dynamics.s.len() > 8 * (opt.grid + 1) {
+            break profile;
+        }
+        round += 1;
+        let clock = std::time::Instant::now();
+        dynamics = task.sample_at(refine::refined_grid(&dynamics.s, &rough), opt.torque_scale)?;
+        timed(&mut coefficients, clock);
+    };
+    let clock = std::time::Instant::now();
     let named = |e: ToppError| PlanError::Topp(explain(&e, &dynamics.labels), e);
-    let profile = match opt.algorithm {
-        Solver::PhasePlane => topp::solve(&dynamics.constraints, x0, x1, &opt.solver),
-        Solver::Reachability => topp::reachability::solve(&dynamics.constraints, x0, x1),
-    }
-    .map_err(named)?;
     let trajectory = Trajectory::from_profile(&profile).map_err(named)?;
-    let timing = Timing { coefficients, solve: clock.elapsed().as_secs_f64() };
-    Ok(Plan { task: task.clone(), dynamics, profile, trajectory, timing })
+    timed(&mut solve, clock);
+    let timing = Timing { coefficients, solve };
+    let p = Plan { task: task.clone(), dynamics, profile, trajectory, timing, fallback: None };
+    match p.violation() {
+        None => Ok(p),
+        Some((k, s, ratio)) => {
+            let what = p.dynamics.labels[k].to_string();
+            stand_in(task, opt, p.timing, format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}"))
+                .unwrap_or(Err(PlanError::Unverified { what, s, ratio }))
+        }
+    }
+}
+
+/// Plans with `opt` as asked; if the phase-plane solver fails where the reachability
+/// solver can take the task (no viscous friction), that one stands in.
+pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
+    match plan_as_asked(task, opt) {
+        Err(PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. }))) => {
+            stand_in(task, opt, Timing::default(), format!("the phase-plane solver failed: {msg}")).unwrap_or(Err(PlanError::Topp(msg, e)))
+        }
+        other => other,
+    }
+}
+
+/// The reachability solver in place of the phase plane, if it can take the task.
+fn stand_in(task: &Task, opt: &PlanOptions, spent: Timing, why: String) -> Option<Result<Plan, PlanError>> {
+    if opt.algorithm != Solver::PhasePlane || task.friction {
+        return None;
+    }
+    let ra = PlanOptions { algorithm: Solver::Reachability, ..opt.clone() };
+    Some(plan_as_asked(task, &ra).map(|mut p| {
+        p.fallback = Some(format!("{why}; planned with the reachability solver instead"));
+        p.timing.coefficients += spent.coefficients;
+        p.timing.solve += spent.solve;
+        p
+    }))
 }
 
 /// A solver error in the task's own words (arm and joint instead of row numbers).
@@ -171,6 +235,33 @@ fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau:
 }
 
 impl Plan {
+    /// The worst excess of any constraint row between the knots (at ¼, ½, ¾ of every
+    /// timing-law segment) beyond [`VERIFY_TOLERANCE`], for phase-plane plans: the
+    /// solver meets the limits at its knots, and this checks that the timing law
+    /// between them does too. (Reachability plans meet them at the grid points only,
+    /// by construction.) Returns (row, s, |value|/limit).
+    fn violation(&self) -> Option<(usize, f64, f64)> {
+        if !self.profile.controllable.is_empty() {
+            return None;
+        }
+        let times = self.trajectory.knot_times();
+        let mut worst: Option<(usize, f64, f64)> = None;
+        let mut row = vec![0.0; self.dynamics.constraints.k];
+        for w in times.windows(2) {
+            for f in [0.25, 0.5, 0.75] {
+                let smp = self.trajectory.sample(w[0] + f * (w[1] - w[0]));
+                self.torques_into(smp.s, smp.sd, smp.sdd, &mut row);
+                for (k, v) in row.iter().enumerate() {
+                    let ratio = v.abs() / self.dynamics.labels[k].limit;
+                    if ratio > 1.0 + VERIFY_TOLERANCE && worst.is_none_or(|w| ratio > w.2) {
+                        worst = Some((k, smp.s, ratio));
+                    }
+                }
+            }
+        }
+        worst
+    }
+
     pub fn duration(&self) -> f64 {
         self.trajectory.duration
     }
@@ -278,12 +369,28 @@ impl Plan {
 
     /// Torques of every constraint row at (s, ṡ, s̈) (see [`Plan::row_torque`]).
     pub fn torques(&self, s: f64, sd: f64, sdd: f64) -> Vec<f64> {
+        let mut out = vec![0.0; self.dynamics.constraints.k];
+        self.torques_into(s, sd, sdd, &mut out);
+        out
+    }
+
+    /// [`Plan::torques`] into `out`; q'(s) (for the Coulomb sign) only where friction acts.
+    fn torques_into(&self, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
         let d = &self.dynamics;
         let c = &d.constraints;
         let w = c.weights(s);
         let stage = self.stage(s);
-        let paths = self.joint_path(s);
-        (0..c.k).map(|k| self.row_torque(k, &w, stage, sd, sdd, paths[d.labels[k].arm - 1].1[d.row_joint[k]])).collect()
+        let i = c.interval(s);
+        let h = c.s[i + 1] - c.s[i];
+        for (k, o) in out.iter_mut().enumerate() {
+            let dq = if d.coulomb[k] == (0.0, 0.0) {
+                0.0
+            } else {
+                let (jp, j) = (&d.joints[d.labels[k].arm - 1], d.row_joint[k]);
+                hermite5(h, jp.q[i][j], jp.dq[i][j], jp.ddq[i][j], jp.q[i + 1][j], jp.dq[i + 1][j], jp.ddq[i + 1][j], s - c.s[i]).1
+            };
+            *o = self.row_torque(k, &w, stage, sd, sdd, dq);
+        }
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
