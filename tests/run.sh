@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it: `bash tests/run.sh` from anywhere.
 # Builds everything, makes a Python venv with fmpy, pytest and toppra in .venv (first run
-# only), then runs the Rust tests (doc tests, then nextest) and the fmpy suite.
+# only), then runs the Rust tests (doc tests, then nextest), the Python suite and
+# valgrind memcheck (tests/memcheck.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -22,3 +23,9 @@ else
     cargo test --release --workspace --no-fail-fast
 fi
 "$venv/bin/python" -m pytest -q tests/python
+# Memory: valgrind memcheck on the FMU importer tests and an fmpy simulation.
+if command -v valgrind >/dev/null 2>&1; then
+    bash tests/memcheck.sh
+else
+    echo "valgrind not found: memcheck skipped"
+fi

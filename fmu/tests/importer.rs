@@ -370,27 +370,230 @@ fn fmu_state_round_trips_including_serialisation() {
 
 #[test]
 fn instances_in_threads_match_a_sequential_run() {
+    // 16 instances stepped from 8 threads (two each, interleaved, with their own
+    // step sizes and torque scales) give exactly the outputs of a sequential run.
     let fmu = Fmu::load();
     let (dir, layout) = resources("threads");
     let uri = file_uri(&dir);
-    let run = |fmu: &Fmu, seed: usize| -> Vec<f64> {
-        let c = fmu.instantiate(&format!("t{seed}"), &layout.guid, &uri);
-        assert_eq!(fmu.init(c, 0.0), Status::Ok);
-        let mut t = 0.0;
-        let mut out = Vec::new();
-        for k in 0..150 {
-            let h = 0.001 + 0.001 * ((k + seed) % 3) as f64;
-            assert_eq!(fmu.step(c, t, h), Status::Ok);
-            t += h;
-            out.extend(fmu.get_real(c, &all_outputs(&layout)).1);
+    let outs = all_outputs(&layout);
+    let run_pair = |fmu: &Fmu, pair: usize| -> Vec<Vec<f64>> {
+        let seeds = [2 * pair, 2 * pair + 1];
+        let cs: Vec<_> = seeds
+            .iter()
+            .map(|&seed| {
+                let c = fmu.instantiate(&format!("t{seed}"), &layout.guid, &uri);
+                assert_eq!(fmu.set_real(c, layout.vr_torque_scale(), 0.7 + 0.1 * (seed % 4) as f64), Status::Ok);
+                assert_eq!(fmu.init(c, 0.0), Status::Ok);
+                c
+            })
+            .collect();
+        let mut t = [0.0; 2];
+        let mut out = vec![Vec::new(), Vec::new()];
+        for k in 0..120 {
+            for (i, &c) in cs.iter().enumerate() {
+                let h = 0.001 + 0.001 * ((k + seeds[i]) % 3) as f64;
+                assert_eq!(fmu.step(c, t[i], h), Status::Ok);
+                t[i] += h;
+                out[i].extend(fmu.get_real(c, &outs).1);
+            }
         }
-        fmu.free(c);
+        cs.into_iter().for_each(|c| fmu.free(c));
         out
     };
-    let seq: Vec<Vec<f64>> = (0..4).map(|s| run(&fmu, s)).collect();
+    let seq: Vec<Vec<f64>> = (0..8).flat_map(|p| run_pair(&fmu, p)).collect();
     let par: Vec<Vec<f64>> = std::thread::scope(|sc| {
-        let hs: Vec<_> = (0..4).map(|s| { let f = &fmu; let r = &run; sc.spawn(move || r(f, s)) }).collect();
-        hs.into_iter().map(|h| h.join().unwrap()).collect()
+        let hs: Vec<_> = (0..8)
+            .map(|p| {
+                let (f, r) = (&fmu, &run_pair);
+                sc.spawn(move || r(f, p))
+            })
+            .collect();
+        hs.into_iter().flat_map(|h| h.join().unwrap()).collect()
     });
+    assert_eq!(seq.len(), 16);
     assert_eq!(seq, par);
+}
+
+/// Resident memory of this process [bytes] (Linux).
+fn rss() -> usize {
+    let statm = std::fs::read_to_string("/proc/self/statm").unwrap();
+    statm.split_whitespace().nth(1).unwrap().parse::<usize>().unwrap() * 4096
+}
+
+#[test]
+fn ten_thousand_instances_keep_memory_flat() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("many");
+    let uri = file_uri(&dir);
+    let cycle = |k: usize| {
+        let c = fmu.instantiate(&format!("m{k}"), &layout.guid, &uri);
+        assert!(!c.is_null());
+        // Every 500th instance also plans and steps (the plan is the big allocation).
+        if k % 500 == 0 {
+            assert_eq!(fmu.init(c, 0.0), Status::Ok);
+            assert_eq!(fmu.step(c, 0.0, 0.01), Status::Ok);
+        }
+        fmu.free(c);
+    };
+    (0..1000).for_each(cycle);
+    let before = rss();
+    (1000..11_000).for_each(cycle);
+    let after = rss();
+    eprintln!("RSS after 1 000 instances {:.1} MiB, after 10 000 more {:.1} MiB", before as f64 / 1048576.0, after as f64 / 1048576.0);
+    assert!(after < before + 4 * 1024 * 1024, "memory grew by {} KiB over 10 000 instances", (after - before) / 1024);
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum State {
+    Instantiated,
+    Initialization,
+    StepComplete,
+    Terminated,
+}
+
+#[test]
+fn every_function_in_every_wrong_state() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("states");
+    let uri = file_uri(&dir);
+    use State::*;
+    let to = |s: State| -> Component {
+        let c = fmu.instantiate("st", &layout.guid, &uri);
+        if s != Instantiated {
+            assert_eq!(fmu.setup(c, 0.0), Status::Ok);
+            assert_eq!(fmu.status0("fmi2EnterInitializationMode", c), Status::Ok);
+        }
+        if matches!(s, StepComplete | Terminated) {
+            assert_eq!(fmu.status0("fmi2ExitInitializationMode", c), Status::Ok);
+        }
+        if s == Terminated {
+            assert_eq!(fmu.status0("fmi2Terminate", c), Status::Ok);
+        }
+        c
+    };
+    // (function, the states it is allowed in), per the FMI 2.0 co-simulation state machine.
+    type Call<'a> = Box<dyn Fn(Component) -> Status + 'a>;
+    let calls: Vec<(&str, Vec<State>, Call)> = vec![
+        ("fmi2SetupExperiment", vec![Instantiated], Box::new(|c| fmu.setup(c, 0.0))),
+        ("fmi2EnterInitializationMode", vec![Instantiated], Box::new(|c| fmu.status0("fmi2EnterInitializationMode", c))),
+        ("fmi2ExitInitializationMode", vec![Initialization], Box::new(|c| fmu.status0("fmi2ExitInitializationMode", c))),
+        ("fmi2DoStep", vec![StepComplete], Box::new(|c| fmu.step(c, 0.0, 0.001))),
+        ("fmi2Terminate", vec![Initialization, StepComplete], Box::new(|c| fmu.status0("fmi2Terminate", c))),
+        ("setting the fixed parameter 'torqueScale'", vec![Instantiated, Initialization], Box::new(|c| fmu.set_real(c, layout.vr_torque_scale(), 0.9))),
+        ("fmi2GetReal", vec![Initialization, StepComplete, Terminated], Box::new(|c| fmu.get_real(c, &[0]).0)),
+        ("fmi2Reset", vec![Instantiated, Initialization, StepComplete, Terminated], Box::new(|c| fmu.status0("fmi2Reset", c))),
+    ];
+    let mut checked = 0;
+    for state in [Instantiated, Initialization, StepComplete, Terminated] {
+        for (name, allowed, call) in &calls {
+            let c = to(state);
+            LOG.lock().unwrap().clear();
+            let st = call(c);
+            if allowed.contains(&state) {
+                assert_eq!(st, Status::Ok, "{name} in {state:?}: {:?}", LOG.lock().unwrap());
+            } else {
+                assert_eq!(st, Status::Error, "{name} must be refused in {state:?}");
+                let logs = LOG.lock().unwrap().join("\n");
+                assert!(logs.contains("not allowed in state") || logs.contains("outputs are available from initialisation mode on"), "{name} in {state:?}: {logs}");
+                checked += 1;
+            }
+            fmu.free(c);
+        }
+    }
+    assert_eq!(checked, 17, "wrong-state calls checked");
+}
+
+#[test]
+fn fmi_rows_of_the_catalogue_hold() {
+    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/bad-input.md")).unwrap();
+    let rows: Vec<(String, Option<String>)> = doc
+        .lines()
+        .filter(|l| l.starts_with("| `fmi-"))
+        .map(|l| {
+            let cells: Vec<&str> = l.split(" | ").collect();
+            let id = cells[0].trim_start_matches("| ").trim_matches('`').to_string();
+            let last = cells.last().unwrap().trim_end_matches(" |");
+            (id, last.split('`').nth(1).map(str::to_string))
+        })
+        .collect();
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("catalogue");
+    let uri = file_uri(&dir);
+    let inst: Symbol<unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component> = fmu.sym("fmi2Instantiate");
+    let cb = callbacks();
+    let (name, guid, curi) = (CString::new("cat").unwrap(), CString::new(layout.guid.clone()).unwrap(), CString::new(uri.clone()).unwrap());
+    for (id, frag) in &rows {
+        LOG.lock().unwrap().clear();
+        let mut status = Status::Error;
+        match id.as_str() {
+            "fmi-wrong-guid" => assert!(fmu.instantiate("g", "{00000000-0000-0000-0000-000000000000}", &uri).is_null()),
+            "fmi-model-exchange" => assert!(unsafe { inst(name.as_ptr(), 0, guid.as_ptr(), curi.as_ptr(), &cb, 0, 0) }.is_null()),
+            "fmi-null-callbacks" => assert!(unsafe { inst(name.as_ptr(), 1, guid.as_ptr(), curi.as_ptr(), std::ptr::null(), 0, 0) }.is_null()),
+            "fmi-bad-resources" => assert!(fmu.instantiate("r", &layout.guid, "file:///nonexistent/resources").is_null()),
+            "fmi-wrong-state" => {
+                let c = fmu.instantiate("w", &layout.guid, &uri);
+                status = fmu.step(c, 0.0, 0.001);
+                fmu.free(c);
+            }
+            "fmi-unknown-vr" | "fmi-set-output" | "fmi-null-array" | "fmi-time-gap" | "fmi-negative-step" => {
+                let c = fmu.instantiate("v", &layout.guid, &uri);
+                assert_eq!(fmu.init(c, 0.0), Status::Ok);
+                status = match id.as_str() {
+                    "fmi-unknown-vr" => fmu.get_real(c, &[9999]).0,
+                    "fmi-set-output" => fmu.set_real(c, 0, 0.5),
+                    "fmi-null-array" => {
+                        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status> = fmu.sym("fmi2GetReal");
+                        unsafe { f(c, [0 as Vr].as_ptr(), 1, std::ptr::null_mut()) }
+                    }
+                    "fmi-time-gap" => fmu.step(c, 0.5, 0.001),
+                    _ => fmu.step(c, 0.0, -0.001),
+                };
+                fmu.free(c);
+            }
+            "fmi-bad-param" => {
+                let c = fmu.instantiate("p", &layout.guid, &uri);
+                status = fmu.set_real(c, layout.vr_torque_scale(), -1.0);
+                fmu.free(c);
+            }
+            "fmi-bad-solver" => {
+                let c = fmu.instantiate("s", &layout.guid, &uri);
+                status = fmu.set_string(c, cotopp::fmi::variables::vr::SOLVER, "simplex");
+                fmu.free(c);
+            }
+            "fmi-bad-script" => {
+                std::fs::write(dir.join("broken.rhai"), "let t = task(\"x\"\n").unwrap();
+                let c = fmu.instantiate("b", &layout.guid, &uri);
+                assert_eq!(fmu.set_string(c, 0, "broken.rhai"), Status::Ok);
+                assert_eq!(fmu.setup(c, 0.0), Status::Ok);
+                assert_eq!(fmu.status0("fmi2EnterInitializationMode", c), Status::Ok);
+                status = fmu.status0("fmi2ExitInitializationMode", c);
+                fmu.free(c);
+            }
+            "fmi-foreign-pointer" => {
+                let c = fmu.instantiate("f", &layout.guid, &uri);
+                fmu.free(c);
+                for p in [c, 0x1234 as Component, std::ptr::null_mut()] {
+                    assert_eq!(fmu.step(p, 0.0, 0.001), Status::Error);
+                    assert_eq!(fmu.get_real(p, &[0]).0, Status::Error);
+                    fmu.free(p);
+                }
+            }
+            "fmi-bad-state-bytes" => {
+                let c = fmu.instantiate("d", &layout.guid, &uri);
+                let f: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> = fmu.sym("fmi2DeSerializeFMUstate");
+                let junk = [0x41 as c_char; 20];
+                let mut st = std::ptr::null_mut();
+                status = unsafe { f(c, junk.as_ptr(), junk.len(), &mut st) };
+                assert!(st.is_null());
+                fmu.free(c);
+            }
+            other => panic!("docs/bad-input.md row `{other}` has no case here"),
+        }
+        assert_eq!(status, Status::Error, "{id}");
+        if let Some(frag) = frag {
+            let logs = LOG.lock().unwrap().join("\n");
+            assert!(logs.contains(frag.as_str()), "row `{id}`: the log says\n{logs}\nbut the table promises\n  {frag}");
+        }
+    }
+    assert!(rows.len() >= 15, "{} FMI rows", rows.len());
 }

@@ -25,10 +25,13 @@ pub enum ScriptError {
 /// A Rhai error's message without Rhai's own "(line …, position …)" suffix.
 pub(crate) fn describe(e: &EvalAltResult) -> String {
     let s = e.to_string();
-    match s.rfind(" (line ") {
+    let s = match s.rfind(" (line ") {
         Some(i) if s.ends_with(')') => s[..i].to_string(),
         _ => s,
-    }
+    };
+    // Rhai prefixes every error thrown from Rust, at every level it passes:
+    // "Runtime error: arm 2: Runtime error: base …" says nothing the position doesn't.
+    s.replace("Runtime error: ", "")
 }
 
 fn located(file: &str, e: &EvalAltResult) -> ScriptError {
