@@ -138,6 +138,15 @@ impl Trajectory {
                 return Err(ToppError::Stalled { s: a.s });
             }
             let c = quintic(dt, a.s, a.x.sqrt(), a.u_right, b.s, b.x.sqrt(), b.u_left);
+            if !c.iter().all(|v| v.is_finite()) {
+                // Only absurd coefficients get here (ṡ beyond 1e90 and the like).
+                return Err(ToppError::BadInput(format!(
+                    "the timing law overflows at s = {} (ṡ = {:e}, s̈ = {:e}): the constraint coefficients are out of any physical scale",
+                    a.s,
+                    a.x.sqrt(),
+                    a.u_right
+                )));
+            }
             segments.push(Segment { t0: t, dt, c });
             t += dt;
         }
