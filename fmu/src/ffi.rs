@@ -6,14 +6,16 @@
 
 use crate::instance::{Instance, Phase, Snapshot};
 use crate::types::*;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Mutex, RwLock};
 
 /// Live instances and FMU states, by address.
 static INSTANCES: RwLock<Option<HashSet<usize>>> = RwLock::new(None);
-static STATES: Mutex<Option<HashSet<usize>>> = Mutex::new(None);
+/// Live FMU states and the instance that made each: fmi2FreeInstance frees the
+/// states its instance made (the standard: it frees everything the FMU allocated).
+static STATES: Mutex<Option<HashMap<usize, usize>>> = Mutex::new(None);
 
 type Cell = Mutex<Instance>;
 
@@ -157,6 +159,7 @@ pub extern "C" fn fmi2FreeInstance(c: Component) {
         if g.as_mut().is_some_and(|s| s.remove(&(c as usize))) {
             // SAFETY: it was registered, hence came from Box::into_raw, and is now unregistered.
             drop(unsafe { Box::from_raw(c as *mut Cell) });
+            free_states_of(c);
         }
     });
 }
@@ -262,17 +265,29 @@ pub unsafe extern "C" fn fmi2SetString(c: Component, vr: *const ValueReference, 
     })
 }
 
-fn new_state(s: Snapshot) -> FmuState {
+fn new_state(owner: Component, s: Snapshot) -> FmuState {
     let p = Box::into_raw(Box::new(s));
     if let Ok(mut g) = STATES.lock() {
-        g.get_or_insert_with(HashSet::new).insert(p as usize);
+        g.get_or_insert_with(HashMap::new).insert(p as usize, owner as usize);
     }
     p as FmuState
 }
 
+/// Frees every state `owner` made and the master did not free.
+fn free_states_of(owner: Component) {
+    let Ok(mut g) = STATES.lock() else { return };
+    let Some(map) = g.as_mut() else { return };
+    let mine: Vec<usize> = map.iter().filter(|(_, o)| **o == owner as usize).map(|(s, _)| *s).collect();
+    for s in mine {
+        map.remove(&s);
+        // SAFETY: registered (from Box::into_raw in new_state) and now unregistered.
+        drop(unsafe { Box::from_raw(s as *mut Snapshot) });
+    }
+}
+
 /// The snapshot behind a registered FMU state pointer.
 fn state_ptr(s: FmuState) -> Result<*mut Snapshot, String> {
-    let live = STATES.lock().map(|g| g.as_ref().is_some_and(|h| h.contains(&(s as usize)))).unwrap_or(false);
+    let live = STATES.lock().map(|g| g.as_ref().is_some_and(|h| h.contains_key(&(s as usize)))).unwrap_or(false);
     if !live {
         return Err("not an FMU state of this FMU (or already freed)".into());
     }
@@ -296,7 +311,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> 
             // SAFETY: a live snapshot from Box::into_raw; the master owns no reference into it.
             unsafe { *old = i.snapshot() };
         } else {
-            *out = new_state(i.snapshot());
+            *out = new_state(c, i.snapshot());
         }
         Ok(Status::Ok)
     })
@@ -319,7 +334,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) ->
         if slot.is_null() {
             return Ok(Status::Ok);
         }
-        let removed = STATES.lock().map(|mut g| g.as_mut().is_some_and(|h| h.remove(&(*slot as usize)))).unwrap_or(false);
+        let removed = STATES.lock().map(|mut g| g.as_mut().is_some_and(|h| h.remove(&(*slot as usize)).is_some())).unwrap_or(false);
         if !removed {
             return Err("not an FMU state of this FMU (or already freed)".into());
         }
@@ -364,7 +379,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, bytes: *const Byt
         let data = unsafe { slice(bytes as *const u8, size)? };
         let snap = Snapshot::deserialize(data)?;
         let out = unsafe { state.as_mut() }.ok_or("NULL state pointer")?;
-        *out = new_state(snap);
+        *out = new_state(c, snap);
         Ok(Status::Ok)
     })
 }

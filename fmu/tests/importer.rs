@@ -597,3 +597,32 @@ fn fmi_rows_of_the_catalogue_hold() {
     }
     assert!(rows.len() >= 15, "{} FMI rows", rows.len());
 }
+
+#[test]
+fn freeing_an_instance_frees_the_states_it_made() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("states-free");
+    let uri = file_uri(&dir);
+    let get: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = fmu.sym("fmi2GetFMUstate");
+    let set: Symbol<unsafe extern "C" fn(Component, *mut c_void) -> Status> = fmu.sym("fmi2SetFMUstate");
+    let cycle = |k: usize| -> *mut c_void {
+        let c = fmu.instantiate(&format!("s{k}"), &layout.guid, &uri);
+        assert_eq!(fmu.init(c, 0.0), Status::Ok);
+        let mut st = std::ptr::null_mut();
+        assert_eq!(unsafe { get(c, &mut st) }, Status::Ok);
+        // The master forgets fmi2FreeFMUstate; fmi2FreeInstance must release it.
+        fmu.free(c);
+        st
+    };
+    let stale = cycle(0);
+    (1..40).for_each(|k| drop(cycle(k)));
+    let before = rss();
+    (40..240).for_each(|k| drop(cycle(k)));
+    let after = rss();
+    assert!(after < before + 4 * 1024 * 1024, "memory grew by {} KiB over 200 forgotten states", (after - before) / 1024);
+    // A state freed with its instance is refused, not dereferenced.
+    let c = fmu.instantiate("late", &layout.guid, &uri);
+    assert_eq!(unsafe { set(c, stale) }, Status::Error);
+    assert!(logged("not an FMU state of this FMU"));
+    fmu.free(c);
+}
