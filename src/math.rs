@@ -54,7 +54,7 @@ pub fn rotation_vector(r: &Mat3) -> Vec3 {
     }
     // Near π the skew part vanishes: the axis is the dominant column of R + I.
     let m = r + Mat3::identity();
-    let col = (0..3).max_by(|&a, &b| m.column(a).norm().partial_cmp(&m.column(b).norm()).unwrap()).unwrap();
+    let col = (0..3).max_by(|&a, &b| m.column(a).norm().total_cmp(&m.column(b).norm())).unwrap_or(0);
     let mut axis = m.column(col).normalize();
     if axis.dot(&v) < 0.0 {
         axis = -axis;

@@ -504,7 +504,7 @@ impl Plan {
             }
         }
         out.retain(|s| s.s_to > s.s_from);
-        out.sort_by(|a, b| a.s_from.partial_cmp(&b.s_from).unwrap());
+        out.sort_by(|a, b| a.s_from.total_cmp(&b.s_from));
         out
     }
 

@@ -100,7 +100,7 @@ impl Curve {
 
     /// Cubic Hermite value at s (inside the curve's range).
     pub fn value(&self, s: f64) -> f64 {
-        let i = match self.s.binary_search_by(|v| v.partial_cmp(&s).unwrap()) {
+        let i = match self.s.binary_search_by(|v| v.total_cmp(&s)) {
             Ok(i) => return self.x[i],
             Err(i) => i.clamp(1, self.s.len() - 1) - 1,
         };
@@ -826,7 +826,7 @@ impl<'a> Solver<'a> {
                 let span = p.hi[k] - p.lo[k];
                 (rest - p.hi[k]).abs() < 1e-3 * span || (rest - p.lo[k]).abs() < 1e-3 * span
             })
-            .min_by(|&j, &k| (p.a[j].abs() / (pr.a[j] - pl.a[j]).abs().max(1e-300)).partial_cmp(&(p.a[k].abs() / (pr.a[k] - pl.a[k]).abs().max(1e-300))).unwrap())?;
+            .min_by(|&j, &k| (p.a[j].abs() / (pr.a[j] - pl.a[j]).abs().max(1e-300)).total_cmp(&(p.a[k].abs() / (pr.a[k] - pl.a[k]).abs().max(1e-300))))?;
         let d = |f: &[f64]| (f[k] - 0.0) / 1.0;
         let der = |l: &[f64], r: &[f64]| (d(r) - d(l)) / (2.0 * e);
         let (da, db, dc, dd) = (der(&pl.a, &pr.a), der(&pl.b, &pr.b), der(&pl.c, &pr.c), der(&pl.d, &pr.d));
@@ -871,7 +871,7 @@ impl<'a> Solver<'a> {
     /// Lower envelope of all curves, with crossings between breakpoints located.
     fn envelope(&mut self, curves: Vec<Curve>) -> Result<Profile, ToppError> {
         let mut br: Vec<f64> = curves.iter().flat_map(|c| c.s.iter().copied()).collect();
-        br.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        br.sort_by(f64::total_cmp);
         br.dedup_by(|a, b| (*a - *b).abs() <= 1e-13 * (1.0 + b.abs()));
         let argmin = |s: f64, a: f64, b: f64| -> Option<usize> {
             curves
@@ -879,7 +879,9 @@ impl<'a> Solver<'a> {
                 .enumerate()
                 .filter(|(_, c)| c.covers(a, b))
                 .map(|(i, c)| (i, c.value(s)))
-                .min_by(|p, q| p.1.partial_cmp(&q.1).unwrap())
+                // A non-finite curve value is no candidate for the profile.
+                .filter(|p| p.1.is_finite())
+                .min_by(|p, q| p.1.total_cmp(&q.1))
                 .map(|p| p.0)
         };
         // Pieces: (s_start, s_end, curve index).
