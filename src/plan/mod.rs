@@ -235,7 +235,7 @@ fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau:
 }
 
 impl Plan {
-    /// The worst excess of any constraint row between the knots (at the middle of every
+    /// The worst excess of any constraint row between the knots (at ¼, ½, ¾ of every
     /// timing-law segment) beyond [`VERIFY_TOLERANCE`], for phase-plane plans: the
     /// solver meets the limits at its knots, and this checks that the timing law
     /// between them does too. (Reachability plans meet them at the grid points only,
@@ -248,8 +248,8 @@ impl Plan {
         let mut worst: Option<(usize, f64, f64)> = None;
         let mut row = vec![0.0; self.dynamics.constraints.k];
         for w in times.windows(2) {
-            {
-                let smp = self.trajectory.sample(0.5 * (w[0] + w[1]));
+            for f in [0.25, 0.5, 0.75] {
+                let smp = self.trajectory.sample(w[0] + f * (w[1] - w[0]));
                 self.torques_into(smp.s, smp.sd, smp.sdd, &mut row);
                 for (k, v) in row.iter().enumerate() {
                     let ratio = v.abs() / self.dynamics.labels[k].limit;
