@@ -615,9 +615,13 @@ fn freeing_an_instance_frees_the_states_it_made() {
         st
     };
     let stale = cycle(0);
-    (1..40).for_each(|k| drop(cycle(k)));
+    (1..40).for_each(|k| {
+        cycle(k);
+    });
     let before = rss();
-    (40..240).for_each(|k| drop(cycle(k)));
+    (40..240).for_each(|k| {
+        cycle(k);
+    });
     let after = rss();
     assert!(after < before + 4 * 1024 * 1024, "memory grew by {} KiB over 200 forgotten states", (after - before) / 1024);
     // A state freed with its instance is refused, not dereferenced.
