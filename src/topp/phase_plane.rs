@@ -385,8 +385,9 @@ impl<'a> Solver<'a> {
 
     /// One RK4 step of dx/ds = 2u over [s0, s1] (either direction).
     /// One RK4 step; also returns u at the step's start (k1 / 2).
-    fn rk4(&self, kind: CurveKind, v0: &View, vm: &View, v1: &View, h: f64, x0: f64) -> (f64, f64) {
-        let k1 = 2.0 * self.field(kind, v0, x0);
+    /// `u0`: the field at the start when the caller has it already.
+    fn rk4(&self, kind: CurveKind, v0: &View, vm: &View, v1: &View, h: f64, x0: f64, u0: Option<f64>) -> (f64, f64) {
+        let k1 = 2.0 * u0.unwrap_or_else(|| self.field(kind, v0, x0));
         let k2 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k1);
         let k3 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k2);
         let k4 = 2.0 * self.field(kind, v1, x0 + h * k3);
@@ -418,7 +419,7 @@ impl<'a> Solver<'a> {
         self.c.interpolate(s0, &mut p0);
         self.c.interpolate(0.5 * (s0 + s1), &mut pm);
         self.c.interpolate(s1, &mut p1);
-        self.rk4(kind, &p0.view(), &pm.view(), &p1.view(), s1 - s0, x0).0
+        self.rk4(kind, &p0.view(), &pm.view(), &p1.view(), s1 - s0, x0, None).0
     }
 
     /// If the active constraint differs at the two ends of the step (s0, x0) → (s1, x1),
@@ -466,10 +467,11 @@ impl<'a> Solver<'a> {
     /// Whether a step (s0, x0, u0) → (s1, x1) agrees with the field at its end: the
     /// trapezoid h·(u0 + u1) and the RK4 increment may differ by the step's curvature
     /// (a small fraction), not in sign or size.
-    fn consistent(&mut self, kind: CurveKind, s0: f64, x0: f64, u0: f64, s1: f64, x1: f64) -> bool {
+    /// Returns the field at the end if consistent (the next step starts from it).
+    fn consistent(&mut self, kind: CurveKind, s0: f64, x0: f64, u0: f64, s1: f64, x1: f64) -> Option<f64> {
         let u1 = self.field_at(kind, s1, x1);
         let (dx, trap) = (x1 - x0, (s1 - s0) * (u0 + u1));
-        u1.is_finite() && (dx - trap).abs() <= 0.25 * (dx.abs() + trap.abs()) + 1e-9 * (1.0 + x0)
+        (u1.is_finite() && (dx - trap).abs() <= 0.25 * (dx.abs() + trap.abs()) + 1e-9 * (1.0 + x0)).then_some(u1)
     }
 
     /// The step (s0, x0) → s1 in 8 consistent substeps, or None.
@@ -480,7 +482,7 @@ impl<'a> Solver<'a> {
             let (a, b) = (s0 + (s1 - s0) * k as f64 / PARTS as f64, s0 + (s1 - s0) * (k + 1) as f64 / PARTS as f64);
             let ua = self.field_at(kind, a, x);
             let xb = self.rk4_between(kind, a, x, b);
-            if !(xb >= 0.0) || !self.consistent(kind, a, x, ua, b, xb) {
+            if !(xb >= 0.0) || self.consistent(kind, a, x, ua, b, xb).is_none() {
                 return None;
             }
             x = xb;
@@ -553,6 +555,8 @@ impl<'a> Solver<'a> {
         let mut prev_s = s0;
         let mut prev_node = start_node;
         let mut xc = x0;
+        // The field at (prev_s, xc) when the last step's check computed it already.
+        let mut u_here: Option<f64> = None;
         while !at_boundary(next) {
             let s1 = c.s[next];
             let h = s1 - prev_s;
@@ -575,14 +579,14 @@ impl<'a> Solver<'a> {
                 // Whole interval: node, midpoint, node.
                 Some(p) => {
                     let m = p.min(next);
-                    self.rk4(kind, &c.node(p), &self.mid.node(m), &c.node(next), h, xc)
+                    self.rk4(kind, &c.node(p), &self.mid.node(m), &c.node(next), h, xc, u_here.take())
                 }
                 None => {
                     let mut p0 = Point::default();
                     let mut pm = Point::default();
                     c.interpolate(prev_s, &mut p0);
                     c.interpolate(0.5 * (prev_s + s1), &mut pm);
-                    self.rk4(kind, &p0.view(), &pm.view(), &c.node(next), h, xc)
+                    self.rk4(kind, &p0.view(), &pm.view(), &c.node(next), h, xc, None)
                 }
                 }
             };
@@ -594,7 +598,10 @@ impl<'a> Solver<'a> {
             // nothing (next to a zero-inertia point it even flips sign) and the step's
             // result contradicts its own end slopes. Retry in substeps; if the field
             // stays inconsistent, the curve cannot go on feasibly: it meets the MVC.
-            let xn = if xc == 0.0 || self.consistent(kind, prev_s, xc, u_prev, s1, xn) {
+            let xn = if xc == 0.0 {
+                xn
+            } else if let Some(u1) = self.consistent(kind, prev_s, xc, u_prev, s1, xn) {
+                u_here = Some(u1);
                 xn
             } else {
                 match self.substeps(kind, prev_s, xc, s1) {
@@ -611,6 +618,7 @@ impl<'a> Solver<'a> {
             // between points would round the corner off).
             let (xn, u_prev) = match self.handover(kind, prev_s, xc, s1, xn) {
                 Some((sc, xk, uk, xe)) => {
+                    u_here = None;
                     u.push(u_prev);
                     s.push(sc);
                     x.push(xk);
@@ -826,9 +834,12 @@ impl<'a> Solver<'a> {
                 let span = p.hi[k] - p.lo[k];
                 (rest - p.hi[k]).abs() < 1e-3 * span || (rest - p.lo[k]).abs() < 1e-3 * span
             })
-            .min_by(|&j, &k| (p.a[j].abs() / (pr.a[j] - pl.a[j]).abs().max(1e-300)).total_cmp(&(p.a[k].abs() / (pr.a[k] - pl.a[k]).abs().max(1e-300))))?;
-        let d = |f: &[f64]| (f[k] - 0.0) / 1.0;
-        let der = |l: &[f64], r: &[f64]| (d(r) - d(l)) / (2.0 * e);
+            // Distance (in s) to where a_k vanishes: |a| / |a′| up to a common factor.
+            .min_by(|&j, &k| {
+                let gap = |k: usize| p.a[k].abs() / (pr.a[k] - pl.a[k]).abs().max(1e-300);
+                gap(j).total_cmp(&gap(k))
+            })?;
+        let der = |l: &[f64], r: &[f64]| (r[k] - l[k]) / (2.0 * e);
         let (da, db, dc, dd) = (der(&pl.a, &pr.a), der(&pl.b, &pr.b), der(&pl.c, &pr.c), der(&pl.d, &pr.d));
         let den = da + 2.0 * p.b[k] + if y > 0.0 { p.d[k] / y } else { 0.0 };
         let u = -(db * x_star + dc + dd * y) / den;
