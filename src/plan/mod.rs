@@ -133,9 +133,11 @@ pub struct Timing {
     pub solve: f64,
 }
 
-/// Plans `task` with exactly the solver asked for: samples its path dynamics, solves,
-/// refines the grid where needed, times the profile, and checks the result.
-fn plan_as_asked(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
+/// Plans `task`: samples its path dynamics, solves with the solver asked for, refines
+/// the grid where needed, times the profile and checks it. If the phase-plane solver
+/// finds no profile, or its plan breaks a limit between knots, the reachability
+/// solver stands in on the same samples (when it can: no viscous friction).
+pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
         return Err(PlanError::Option(format!("torque scale must be > 0, got {}", opt.torque_scale)));
     }
@@ -144,11 +146,36 @@ fn plan_as_asked(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             "optimal load sharing needs the reachability solver (CLI --solver reachability, FMU parameter solver = \"reachability\")".into(),
         ));
     }
-    let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
-    let (mut coefficients, mut solve) = (0.0, 0.0);
     let clock = std::time::Instant::now();
-    let mut dynamics = task.sample(opt.grid, opt.torque_scale)?;
-    timed(&mut coefficients, clock);
+    let dynamics = task.sample(opt.grid, opt.torque_scale)?;
+    let spent = Timing { coefficients: clock.elapsed().as_secs_f64(), solve: 0.0 };
+    let can_stand_in = opt.algorithm == Solver::PhasePlane && !task.friction;
+    let (why, dynamics, spent, refused) = match solve_on(task, opt, opt.algorithm, dynamics, spent) {
+        Ok(p) => match p.violation() {
+            None => return Ok(p),
+            Some((k, s, ratio)) => {
+                let what = p.dynamics.labels[k].to_string();
+                let why = format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}");
+                (why, p.dynamics, p.timing, PlanError::Unverified { what, s, ratio })
+            }
+        },
+        Err((PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })), dynamics, spent)) if can_stand_in => {
+            (format!("the phase-plane solver failed: {msg}"), dynamics, spent, PlanError::Topp(msg, e))
+        }
+        Err((e, ..)) => return Err(e),
+    };
+    if !can_stand_in {
+        return Err(refused);
+    }
+    let mut p = solve_on(task, opt, Solver::Reachability, dynamics, spent).map_err(|(e, ..)| e)?;
+    p.fallback = Some(format!("{why}; planned with the reachability solver instead"));
+    Ok(p)
+}
+
+/// Solves sampled path dynamics with `algorithm`, refining the grid where the
+/// coefficients curve too fast for it; on failure hands the samples back.
+fn solve_on(task: &Task, opt: &PlanOptions, algorithm: Solver, mut dynamics: PathDynamics, mut timing: Timing) -> Result<Plan, (PlanError, PathDynamics, Timing)> {
+    let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let mut round = 0;
     let profile = loop {
@@ -157,63 +184,39 @@ fn plan_as_asked(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             dynamics.constraints.e = dynamics.internal_rows.clone();
         }
         let clock = std::time::Instant::now();
-        let named = |e: ToppError| PlanError::Topp(explain(&e, &dynamics.labels), e);
-        let profile = match opt.algorithm {
+        let solved = match algorithm {
             Solver::PhasePlane => topp::solve(&dynamics.constraints, x0, x1, &opt.solver),
             Solver::Reachability => topp::reachability::solve(&dynamics.constraints, x0, x1),
-        }
-        .map_err(named)?;
+        };
+        let profile = match solved {
+            Ok(p) => p,
+            Err(e) => {
+                timed(&mut timing.solve, clock);
+                return Err((PlanError::Topp(explain(&e, &dynamics.labels), e), dynamics, timing));
+            }
+        };
         // Refine where the coefficients curve too fast for the grid (a few rounds,
         // at most 8× the nodes), then plan again on the finer grid.
-        let rough = refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE);
-        timed(&mut solve, clock);
-        if rough.is_empty() || round == 3 || dynamics.s.len() > 8 * (opt.grid + 1) {
+        let rough = if round == 3 || dynamics.s.len() > 8 * (opt.grid + 1) { Vec::new() } else { refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE) };
+        timed(&mut timing.solve, clock);
+        if rough.is_empty() {
             break profile;
         }
         round += 1;
         let clock = std::time::Instant::now();
-        dynamics = task.sample_at(refine::refined_grid(&dynamics.s, &rough), opt.torque_scale)?;
-        timed(&mut coefficients, clock);
+        match task.sample_at(refine::refined_grid(&dynamics.s, &rough), opt.torque_scale) {
+            Ok(d) => dynamics = d,
+            Err(e) => return Err((e.into(), dynamics, timing)),
+        }
+        timed(&mut timing.coefficients, clock);
     };
     let clock = std::time::Instant::now();
-    let named = |e: ToppError| PlanError::Topp(explain(&e, &dynamics.labels), e);
-    let trajectory = Trajectory::from_profile(&profile).map_err(named)?;
-    timed(&mut solve, clock);
-    let timing = Timing { coefficients, solve };
-    let p = Plan { task: task.clone(), dynamics, profile, trajectory, timing, fallback: None };
-    match p.violation() {
-        None => Ok(p),
-        Some((k, s, ratio)) => {
-            let what = p.dynamics.labels[k].to_string();
-            stand_in(task, opt, p.timing, format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}"))
-                .unwrap_or(Err(PlanError::Unverified { what, s, ratio }))
-        }
-    }
-}
-
-/// Plans with `opt` as asked; if the phase-plane solver fails where the reachability
-/// solver can take the task (no viscous friction), that one stands in.
-pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
-    match plan_as_asked(task, opt) {
-        Err(PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. }))) => {
-            stand_in(task, opt, Timing::default(), format!("the phase-plane solver failed: {msg}")).unwrap_or(Err(PlanError::Topp(msg, e)))
-        }
-        other => other,
-    }
-}
-
-/// The reachability solver in place of the phase plane, if it can take the task.
-fn stand_in(task: &Task, opt: &PlanOptions, spent: Timing, why: String) -> Option<Result<Plan, PlanError>> {
-    if opt.algorithm != Solver::PhasePlane || task.friction {
-        return None;
-    }
-    let ra = PlanOptions { algorithm: Solver::Reachability, ..opt.clone() };
-    Some(plan_as_asked(task, &ra).map(|mut p| {
-        p.fallback = Some(format!("{why}; planned with the reachability solver instead"));
-        p.timing.coefficients += spent.coefficients;
-        p.timing.solve += spent.solve;
-        p
-    }))
+    let trajectory = match Trajectory::from_profile(&profile) {
+        Ok(t) => t,
+        Err(e) => return Err((PlanError::Topp(explain(&e, &dynamics.labels), e), dynamics, timing)),
+    };
+    timed(&mut timing.solve, clock);
+    Ok(Plan { task: task.clone(), dynamics, profile, trajectory, timing, fallback: None })
 }
 
 /// A solver error in the task's own words (arm and joint instead of row numbers).
