@@ -2,36 +2,19 @@
 //! profile or an error, never a panic; a profile times to a finite trajectory.
 #![no_main]
 
-use cotopp::topp::{self, Constraints, Trajectory};
+use cotopp::topp::{self, Trajectory};
 use libfuzzer_sys::fuzz_target;
+
+#[path = "../../tests/support/solver_input.rs"]
+mod solver_input;
+use solver_input::decode;
 
 fuzz_target!(|data: &[u8]| {
     if data.len() < 4 {
         return;
     }
-    let k = 1 + data[0] as usize % 3;
-    let n = 3 + data[1] as usize % 30;
-    let m = (data[2] % 3 == 0) as usize;
-    let (x0, x1) = (if data[3] & 1 == 1 { 0.5 } else { 0.0 }, if data[3] & 2 == 2 { 0.3 } else { 0.0 });
-    let mut words = data[4..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap()));
-    let mut next = || words.next().unwrap_or(1.0);
-    let s: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
-    let mut c = Constraints::new(s, vec![-1.0; k], vec![1.0; k]);
-    for i in 0..n * k {
-        c.a[i] = next();
-        c.b[i] = next();
-        c.c[i] = next();
-        c.d[i] = if m == 0 { next() } else { 0.0 };
-        let (lo, hi) = (next(), next());
-        c.lo[i] = lo.min(hi);
-        c.hi[i] = lo.max(hi);
-    }
-    let pp = topp::solve(&c, x0, x1, &Default::default());
-    c.d.iter_mut().for_each(|d| *d = 0.0);
-    if m == 1 {
-        c.m = 1;
-        c.e = (0..n * k).map(|_| next()).collect();
-    }
+    let (pp, c, x0, x1) = decode(data);
+    let pp = topp::solve(&pp, x0, x1, &Default::default());
     let ra = topp::reachability::solve(&c, x0, x1);
     for p in [pp, ra].into_iter().flatten() {
         if let Ok(t) = Trajectory::from_profile(&p) {
