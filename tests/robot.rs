@@ -4,6 +4,7 @@ use cotopp::math::{JVec, Vec3};
 use cotopp::robot::dynamics::{mass_geometry, mass_matrix, rnea};
 use cotopp::robot::ik::{self, IkOptions, Target};
 use cotopp::robot::kinematics::{forward, jacobian, velocity_product};
+use cotopp::robot::chain::{Chain, ChainFrames};
 use cotopp::robot::{Robot, puma560, puma560_3dof};
 
 fn q6(v: [f64; 6]) -> JVec {
@@ -156,26 +157,74 @@ fn ik_reaches_targets_and_reports_why_it_cannot() {
     assert!(matches!(lim, Err(ik::IkError::JointLimit { joint: 3, .. })), "{lim:?}");
 }
 
+/// Robots whose locked joints sit at the start, in the middle and at the end of the
+/// chain, with tool offsets and a turned base, for the moving-joint form's tests.
+fn locked_variants() -> Vec<Robot> {
+    let tool = |mut r: Robot| {
+        r.tool_position = Vec3::new(0.02, -0.03, 0.11);
+        r.tool_rotation = cotopp::math::rot_y(0.3) * cotopp::math::rot_x(-0.2);
+        r.with_base(Vec3::new(0.1, 1.0, -0.2), cotopp::math::rot_z(0.4) * cotopp::math::rot_x(0.1))
+    };
+    let mut first = puma560();
+    first.links[0].locked = Some(0.4);
+    let mut middle = puma560();
+    middle.links[2].locked = Some(-1.1);
+    middle.links[3].locked = Some(0.5);
+    middle.links[1].offset = 0.2;
+    let mut tail = puma560_3dof();
+    tail.links[4].locked = Some(0.7);
+    vec![puma560(), puma560_3dof(), tool(puma560_3dof()), tool(first), tool(middle), tool(tail)]
+}
+
+/// The configuration `c` with every locked joint at its locked value.
+fn at_locks(robot: &Robot, c: [f64; 6]) -> JVec {
+    let mut q = q6(c);
+    for (j, l) in robot.links.iter().enumerate() {
+        if let Some(v) = l.locked {
+            q[j] = v;
+        }
+    }
+    q
+}
+
 #[test]
-fn fused_path_passes_equal_three_rnea_calls() {
-    use cotopp::robot::dynamics::rnea_path;
-    let g = Vec3::new(0.0, 0.0, -9.81);
-    for robot in [puma560(), puma560_3dof()] {
+fn moving_joint_form_equals_the_full_chain() {
+    // Kinematics, Jacobian, J̇q̇ and the three fused path passes of the reduced chain
+    // against the full DH chain's forward kinematics and three separate RNEA calls.
+    let g = Vec3::new(0.3, -0.2, -9.81);
+    for robot in locked_variants() {
+        let chain = Chain::new(&robot);
         let act = robot.active_joints();
+        assert_eq!(chain.len(), act.len());
         for c in CONFIGS {
-            let f = forward(&robot, &q6(c));
-            let geo = mass_geometry(&robot, &f);
+            let q = at_locks(&robot, c);
+            let full = forward(&robot, &q);
+            let mut fr = ChainFrames::default();
+            chain.forward(&q, &mut fr);
+            assert!((fr.tool_pos - full.tool_pos).norm() < 1e-14 && (fr.tool_rot - full.tool_rot).amax() < 1e-14, "{}", robot.name);
+            let mut jac = cotopp::math::Jacobian::zeros();
+            chain.jacobian(&fr, &mut jac);
+            assert!((jac - jacobian(&robot, &full)).amax() < 1e-14, "{}", robot.name);
             let (mut dq, mut ddq) = (JVec::zeros(), JVec::zeros());
             for &j in act.iter() {
                 dq[j] = 0.3 + 0.2 * j as f64;
                 ddq[j] = -0.7 + 0.5 * j as f64;
             }
+            let (l0, a0) = velocity_product(&full, &dq);
+            let (l1, a1) = chain.velocity_product(&fr, &dq);
+            assert!((l0 - l1).norm() < 1e-13 && (a0 - a1).norm() < 1e-13, "{}", robot.name);
+            let geo = mass_geometry(&robot, &full);
             let z = JVec::zeros();
-            let [a, b, cc] = rnea_path(&robot, &f, &geo, &dq, &ddq, &g);
-            let ea = rnea(&robot, &f, &geo, &z, &dq, &Vec3::zeros());
-            let eb = rnea(&robot, &f, &geo, &dq, &ddq, &Vec3::zeros());
-            let ec = rnea(&robot, &f, &geo, &z, &z, &g);
-            assert!((a - ea).amax() < 1e-12 && (b - eb).amax() < 1e-12 && (cc - ec).amax() < 1e-12);
+            let [a, b, cc] = chain.rnea_path(&fr, &chain.geometry(&fr), &dq, &ddq, &g);
+            let ea = rnea(&robot, &full, &geo, &z, &dq, &Vec3::zeros());
+            let eb = rnea(&robot, &full, &geo, &dq, &ddq, &Vec3::zeros());
+            let ec = rnea(&robot, &full, &geo, &z, &z, &g);
+            for &j in act.iter() {
+                let scale = 1.0 + ea[j].abs() + eb[j].abs() + ec[j].abs();
+                assert!((a[j] - ea[j]).abs() < 1e-12 * scale, "{} joint {}: a {} vs {}", robot.name, j + 1, a[j], ea[j]);
+                assert!((b[j] - eb[j]).abs() < 1e-12 * scale, "{} joint {}: b {} vs {}", robot.name, j + 1, b[j], eb[j]);
+                assert!((cc[j] - ec[j]).abs() < 1e-12 * scale, "{} joint {}: c {} vs {}", robot.name, j + 1, cc[j], ec[j]);
+            }
         }
     }
 }

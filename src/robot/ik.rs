@@ -1,8 +1,8 @@
 //! Inverse kinematics by Newton iteration (damped where ill-conditioned), and the
-//! square task-Jacobian solve that the path derivatives share with it.
+//! square task-Jacobian solve that the path derivatives share with it. Runs on the
+//! moving-joint form of the arm ([`Chain`]).
 
-use super::kinematics::{Frames, forward, jacobian};
-
+use super::chain::{Chain, ChainFrames};
 use super::model::Robot;
 use crate::math::{JVec, Jacobian, Mat3, Mat6, Vec3, Vec6, rotation_vector};
 
@@ -22,13 +22,13 @@ impl Target {
     }
 
     /// Task error (target − tool): position, then the rotation vector of R_target·R_toolᵀ.
-    pub fn error(&self, f: &Frames) -> Vec6 {
+    pub fn error(&self, tool_pos: &Vec3, tool_rot: &Mat3) -> Vec6 {
         let mut e = Vec6::zeros();
         match self {
-            Target::Point(p) => e.fixed_rows_mut::<3>(0).copy_from(&(p - f.tool_pos)),
+            Target::Point(p) => e.fixed_rows_mut::<3>(0).copy_from(&(p - tool_pos)),
             Target::Pose(p, r) => {
-                e.fixed_rows_mut::<3>(0).copy_from(&(p - f.tool_pos));
-                e.fixed_rows_mut::<3>(3).copy_from(&rotation_vector(&(r * f.tool_rot.transpose())));
+                e.fixed_rows_mut::<3>(0).copy_from(&(p - tool_pos));
+                e.fixed_rows_mut::<3>(3).copy_from(&rotation_vector(&(r * tool_rot.transpose())));
             }
         }
         e
@@ -65,8 +65,9 @@ enum Factor {
 pub const SINGULAR_RATIO: f64 = 1e-9;
 
 impl TaskSolve {
-    pub fn new(robot: &Robot, jac: &Jacobian, m: usize) -> Result<Self, IkError> {
-        let act = robot.active_joints();
+    /// Factors the columns `act` (chain indices of the moving joints) of `jac`'s first
+    /// `m` rows (3 or 6, as many as `act`).
+    pub fn new(act: &[usize], jac: &Jacobian, m: usize) -> Result<Self, IkError> {
         if act.len() != m || !(m == 3 || m == 6) {
             return Err(IkError::Dimension { active: act.len(), task: m });
         }
@@ -118,14 +119,6 @@ impl TaskSolve {
     }
 }
 
-/// A converged IK solution with what was computed at it (reused by callers).
-pub struct Solution {
-    pub q: JVec,
-    pub frames: Frames,
-    pub jacobian: Jacobian,
-    pub solve: TaskSolve,
-}
-
 /// Options of the Newton iteration.
 #[derive(Clone, Debug)]
 pub struct IkOptions {
@@ -143,36 +136,46 @@ impl Default for IkOptions {
     }
 }
 
+/// The buffers an IK solve writes (Pinocchio's data); after a successful
+/// [`solve_in`] they hold the frames and the Jacobian at the solution.
+#[derive(Clone, Debug, Default)]
+pub struct IkData {
+    pub frames: ChainFrames,
+    pub jacobian: Jacobian,
+}
+
 /// Solves for the configuration reaching `target`, starting from `start` (full chain).
 /// Newton steps where the Jacobian is well-conditioned, damped least squares elsewhere;
 /// the result is checked against the joint limits.
 pub fn solve(robot: &Robot, target: &Target, start: &JVec, opt: &IkOptions) -> Result<JVec, IkError> {
-    solve_full(robot, target, start, opt).map(|s| s.q)
+    let chain = Chain::new(robot);
+    solve_in(&chain, target, start, opt, &mut IkData::default()).map(|(q, _)| q)
 }
 
-/// [`solve`], returning the frames, Jacobian and factored task Jacobian at the solution.
-pub fn solve_full(robot: &Robot, target: &Target, start: &JVec, opt: &IkOptions) -> Result<Solution, IkError> {
+/// [`solve`] on the chain's moving-joint form, in the buffers of `data`: returns the
+/// configuration (locked entries as in `start`) and the factored task Jacobian there.
+pub fn solve_in(chain: &Chain, target: &Target, start: &JVec, opt: &IkOptions, data: &mut IkData) -> Result<(JVec, TaskSolve), IkError> {
     let m = target.dim();
-    let act = robot.active_joints();
+    let act = chain.joints;
     if act.len() != m {
         return Err(IkError::Dimension { active: act.len(), task: m });
     }
     let mut q = *start;
     let mut residual = f64::INFINITY;
     for _ in 0..opt.max_iterations {
-        let f = forward(robot, &q);
-        let e = target.error(&f);
+        chain.forward(&q, &mut data.frames);
+        let e = target.error(&data.frames.tool_pos, &data.frames.tool_rot);
         residual = e.rows(0, m).norm();
-        let jac = jacobian(robot, &f);
-        let ts = TaskSolve::new(robot, &jac, m);
+        chain.jacobian(&data.frames, &mut data.jacobian);
+        let ts = TaskSolve::new(&act, &data.jacobian, m);
         if residual < opt.tolerance {
-            check_limits(robot, &q)?;
+            check_limits(chain, &q)?;
             // The solution itself must be well-conditioned.
-            return Ok(Solution { q, frames: f, jacobian: jac, solve: ts? });
+            return Ok((q, ts?));
         }
         let dq = match ts {
             Ok(ts) => ts.solve(&e),
-            Err(_) => damped_step(&jac, &act, m, &e),
+            Err(_) => damped_step(&data.jacobian, &act, m, &e),
         };
         let big = dq.amax();
         let scale = if big > opt.max_step { opt.max_step / big } else { 1.0 };
@@ -204,15 +207,11 @@ fn damped_step(jac: &Jacobian, act: &[usize], m: usize, e: &Vec6) -> JVec {
 }
 
 /// Error naming the first moving joint outside its limits.
-pub fn check_limits(robot: &Robot, q: &JVec) -> Result<(), IkError> {
-    for (j, l) in robot.links.iter().enumerate() {
-        if l.locked.is_none() && !(q[j] >= l.q_min && q[j] <= l.q_max) {
-            return Err(IkError::JointLimit {
-                joint: j + 1,
-                value_deg: q[j].to_degrees(),
-                min_deg: l.q_min.to_degrees(),
-                max_deg: l.q_max.to_degrees(),
-            });
+pub fn check_limits(chain: &Chain, q: &JVec) -> Result<(), IkError> {
+    for (k, &j) in chain.joints.iter().enumerate() {
+        let (lo, hi) = chain.limits[k];
+        if !(q[j] >= lo && q[j] <= hi) {
+            return Err(IkError::JointLimit { joint: j + 1, value_deg: q[j].to_degrees(), min_deg: lo.to_degrees(), max_deg: hi.to_degrees() });
         }
     }
     Ok(())

@@ -1,5 +1,6 @@
 //! Serial revolute arms: the model, and one algorithm per file.
 
+pub mod chain;
 pub mod dynamics;
 pub mod ik;
 pub mod kinematics;

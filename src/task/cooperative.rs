@@ -7,8 +7,9 @@ use super::grasp::{Grasp, GraspMap};
 use super::object::Object;
 use super::path::{ObjectPath, PathPoint};
 use crate::math::{JVec, Vec3, Vec6};
-use crate::robot::dynamics::{friction, mass_geometry, rnea, rnea_path};
-use crate::robot::ik::{self, IkError, IkOptions, Target, TaskSolve};
+use crate::robot::chain::Chain;
+use crate::robot::dynamics::{friction, mass_geometry, rnea};
+use crate::robot::ik::{self, IkData, IkError, IkOptions, Target, TaskSolve};
 use crate::robot::kinematics::{forward, jacobian, velocity_product};
 use crate::robot::{ModelError, Robot};
 use crate::topp::Constraints;
@@ -311,6 +312,8 @@ impl Task {
         let mut internal_wrench = Vec::with_capacity(s.len() * na * m_int);
         let mut iw = vec![vec![Vec6::zeros(); na]; m_int];
         let ik_opt = IkOptions::default();
+        let chains: Vec<Chain> = self.arms.iter().map(|a| Chain::new(&a.robot)).collect();
+        let mut ik_data = IkData::default();
         let mut w1 = vec![Vec6::zeros(); na];
         let mut w2 = vec![Vec6::zeros(); na];
         let mut w3 = vec![Vec6::zeros(); na];
@@ -357,8 +360,8 @@ impl Task {
                     let hs = si - s[i - 1];
                     jp.q[i - 1] + jp.dq[i - 1] * hs + jp.ddq[i - 1] * (0.5 * hs * hs)
                 };
-                let sol = ik::solve_full(robot, &tg.target, &start, &ik_opt).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
-                let q = sol.q;
+                let chain = &chains[a];
+                let (q, ts) = ik::solve_in(chain, &tg.target, &start, &ik_opt, &mut ik_data).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
                 if i > 0 {
                     let jump = (q - start).amax();
                     let step = (q - jp.q[i - 1]).amax();
@@ -366,13 +369,13 @@ impl Task {
                         return Err(TaskError::Jump { arm: a + 1, s: si, jump });
                     }
                 }
-                let (fr, jac, ts) = (&sol.frames, &sol.jacobian, &sol.solve);
+                let (fr, jac) = (&ik_data.frames, &ik_data.jacobian);
                 let dq = ts.solve(&tg.dx);
-                let (bl, ba) = velocity_product(fr, &dq);
+                let (bl, ba) = chain.velocity_product(fr, &dq);
                 let ddq = ts.solve(&(tg.ddx - wrench(bl, ba)));
-                let geo = mass_geometry(robot, fr);
-                let [ta, tb, tc] = rnea_path(robot, fr, &geo, &dq, &ddq, &self.gravity);
-                for j in robot.active_joints() {
+                let geo = chain.geometry(fr);
+                let [ta, tb, tc] = chain.rnea_path(fr, &geo, &dq, &ddq, &self.gravity);
+                for &j in chain.joints.iter() {
                     let col = jac.column(j);
                     let idx = i * k + row;
                     cons.a[idx] = ta[j] + col.dot(&w1[a]);
@@ -485,7 +488,7 @@ impl Task {
             let q = ik::solve(robot, &target, &guess[a], &IkOptions::default()).map_err(err)?;
             let fr = forward(robot, &q);
             let jac = jacobian(robot, &fr);
-            let ts = TaskSolve::new(robot, &jac, target.dim()).map_err(err)?;
+            let ts = TaskSolve::new(&robot.active_joints(), &jac, target.dim()).map_err(err)?;
             let qd = ts.solve(&xd);
             let (bl, ba) = velocity_product(&fr, &qd);
             let qdd = ts.solve(&(xdd - wrench(bl, ba)));

@@ -1,0 +1,267 @@
+//! The moving-joint form of a chain (Pinocchio's reduced model). A locked joint is a
+//! rigid connection, so each run of locked joints folds into one fixed transform and
+//! the links it carries into the moving body they ride on. The planner's inner loop
+//! (inverse kinematics, the path Newton–Euler passes) runs on this form: the 3-joint
+//! PUMA 560 becomes three bodies instead of six links. The full DH chain
+//! ([`super::kinematics`], [`super::dynamics`]) stays the reference it is tested against.
+//!
+//! Frames: joint frame J_k has joint k's axis as its z axis through its origin; body
+//! frame B_k = J_k·Rz(q_k + offset_k); J_{k+1} = B_k·X_{k+1}, J_0 = X_0 (base included).
+
+use super::model::{ActiveJoints, Robot};
+use crate::math::{JVec, Jacobian, MAX_JOINTS, Mat3, Vec3};
+
+/// A rigid transform (rotation, then translation): x ↦ R·x + p.
+#[derive(Clone, Copy, Debug)]
+struct Transform {
+    rot: Mat3,
+    pos: Vec3,
+}
+
+impl Transform {
+    const IDENTITY: Self = Self { rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), pos: Vec3::new(0.0, 0.0, 0.0) };
+
+    fn then(&self, next: &Transform) -> Transform {
+        Transform { rot: self.rot * next.rot, pos: self.pos + self.rot * next.pos }
+    }
+}
+
+/// Rz(θ) from its sine and cosine.
+fn rz(s: f64, c: f64) -> Mat3 {
+    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// Mass properties of one body in its own frame B_k.
+#[derive(Clone, Copy, Debug)]
+struct Body {
+    mass: f64,
+    /// Centre of mass [m] (zero for a massless body).
+    com: Vec3,
+    /// Inertia about the centre of mass [kg m²].
+    inertia: Mat3,
+}
+
+/// The constant moving-joint description of a [`Robot`].
+#[derive(Clone, Debug)]
+pub struct Chain {
+    /// Chain index (0-based) of every moving joint, in order.
+    pub joints: ActiveJoints,
+    /// X_k: body k−1's frame (the world for k = 0) to joint frame J_k.
+    fixed: [Transform; MAX_JOINTS],
+    offset: [f64; MAX_JOINTS],
+    bodies: [Body; MAX_JOINTS],
+    /// Reflected motor inertia Jm·G² of every moving joint [kg m²].
+    armature: [f64; MAX_JOINTS],
+    /// Last body's frame to the tool frame.
+    tool: Transform,
+    /// Position limits (min, max) of every moving joint [rad].
+    pub limits: [(f64, f64); MAX_JOINTS],
+}
+
+/// The chain's poses at one configuration (world frame); index k is moving joint k.
+#[derive(Clone, Debug)]
+pub struct ChainFrames {
+    /// Axis of joint k (unit), and its point o_k (origin of J_k).
+    pub axis: [Vec3; MAX_JOINTS],
+    pub org: [Vec3; MAX_JOINTS],
+    /// Rotation of body frame B_k.
+    pub rot: [Mat3; MAX_JOINTS],
+    pub tool_rot: Mat3,
+    pub tool_pos: Vec3,
+}
+
+impl Default for ChainFrames {
+    fn default() -> Self {
+        Self { axis: [Vec3::zeros(); MAX_JOINTS], org: [Vec3::zeros(); MAX_JOINTS], rot: [Mat3::identity(); MAX_JOINTS], tool_rot: Mat3::identity(), tool_pos: Vec3::zeros() }
+    }
+}
+
+/// Every body's mass geometry at one configuration (world frame).
+pub struct BodyGeometry {
+    /// Centre of mass [m].
+    pub com: [Vec3; MAX_JOINTS],
+    /// Inertia about the centre of mass, world axes [kg m²].
+    pub inertia: [Mat3; MAX_JOINTS],
+}
+
+impl Chain {
+    /// Folds the locked joints of `robot` (at their locked values) into fixed
+    /// transforms, and their links' mass into the moving body before them (links
+    /// before the first moving joint belong to the fixed base and drop out).
+    pub fn new(robot: &Robot) -> Self {
+        let joints = robot.active_joints();
+        let mut fixed = [Transform::IDENTITY; MAX_JOINTS];
+        let mut offset = [0.0; MAX_JOINTS];
+        let mut armature = [0.0; MAX_JOINTS];
+        let mut limits = [(0.0, 0.0); MAX_JOINTS];
+        // Per body: mass, first moment Σ m·c and inertia about the body origin.
+        let mut acc = [(0.0, Vec3::zeros(), Mat3::zeros()); MAX_JOINTS];
+        // The latest frame relative to the current reference (the world, then body k).
+        let mut t = Transform { rot: robot.base_rotation, pos: robot.base_position };
+        let mut body: Option<usize> = None;
+        for l in &robot.links {
+            let (sa, ca) = l.twist_sin_cos();
+            let dh = Transform { rot: Mat3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca), pos: Vec3::zeros() };
+            let slide = Transform { rot: Mat3::identity(), pos: Vec3::new(l.a, 0.0, l.d) };
+            // Tz(d)·Tx(a)·Rx(α) = translation (a, 0, d) then Rx(α).
+            let d_j = slide.then(&dh);
+            match l.locked {
+                Some(v) => {
+                    let th = v + l.offset;
+                    let (st, ct) = if th == 0.0 { (0.0, 1.0) } else { th.sin_cos() };
+                    t = t.then(&Transform { rot: rz(st, ct), pos: Vec3::zeros() }).then(&d_j);
+                }
+                None => {
+                    let k = body.map_or(0, |k| k + 1);
+                    fixed[k] = t;
+                    offset[k] = l.offset;
+                    armature[k] = l.armature();
+                    limits[k] = (l.q_min, l.q_max);
+                    body = Some(k);
+                    t = d_j;
+                }
+            }
+            if let Some(k) = body {
+                // This link's frame is t in body k's frame.
+                let c = t.pos + t.rot * l.com;
+                let (m, h, i) = &mut acc[k];
+                *m += l.mass;
+                *h += c * l.mass;
+                *i += t.rot * l.inertia * t.rot.transpose() + (Mat3::identity() * c.norm_squared() - c * c.transpose()) * l.mass;
+            }
+        }
+        let mut bodies = [Body { mass: 0.0, com: Vec3::zeros(), inertia: Mat3::zeros() }; MAX_JOINTS];
+        for (b, (m, h, i)) in bodies.iter_mut().zip(acc) {
+            // A massless body may still have inertia (the PUMA's first link).
+            let c = if m > 0.0 { h / m } else { Vec3::zeros() };
+            *b = Body { mass: m, com: c, inertia: i - (Mat3::identity() * c.norm_squared() - c * c.transpose()) * m };
+        }
+        let tool = t.then(&Transform { rot: robot.tool_rotation, pos: robot.tool_position });
+        Self { joints, fixed, offset, bodies, armature, tool, limits }
+    }
+
+    /// Number of moving joints.
+    pub fn len(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.joints.is_empty()
+    }
+
+    /// Forward kinematics at `q` (full chain vector; locked entries are ignored).
+    pub fn forward(&self, q: &JVec, out: &mut ChainFrames) {
+        let mut r = Mat3::identity();
+        let mut p = Vec3::zeros();
+        for (k, &j) in self.joints.iter().enumerate() {
+            let x = &self.fixed[k];
+            p += r * x.pos;
+            r *= x.rot;
+            out.axis[k] = r.column(2).into_owned();
+            out.org[k] = p;
+            let (s, c) = (q[j] + self.offset[k]).sin_cos();
+            // B_k = J_k·Rz(θ): only the first two columns turn.
+            let (c0, c1) = (r.column(0).into_owned(), r.column(1).into_owned());
+            r.set_column(0, &(c0 * c + c1 * s));
+            r.set_column(1, &(c1 * c - c0 * s));
+            out.rot[k] = r;
+        }
+        out.tool_pos = p + r * self.tool.pos;
+        out.tool_rot = r * self.tool.rot;
+    }
+
+    /// World-frame geometric Jacobian at the tool point, columns at chain indices
+    /// (zero for locked joints): [z_k × (p − o_k); z_k].
+    pub fn jacobian(&self, f: &ChainFrames, jac: &mut Jacobian) {
+        jac.fill(0.0);
+        for (k, &j) in self.joints.iter().enumerate() {
+            let z = f.axis[k];
+            let lin = z.cross(&(f.tool_pos - f.org[k]));
+            jac.fixed_view_mut::<3, 1>(0, j).copy_from(&lin);
+            jac.fixed_view_mut::<3, 1>(3, j).copy_from(&z);
+        }
+    }
+
+    /// J̇(q, q̇)·q̇ at the tool point: its linear and angular acceleration when q̈ = 0.
+    pub fn velocity_product(&self, f: &ChainFrames, qd: &JVec) -> (Vec3, Vec3) {
+        let (mut w, mut wd, mut acc) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+        let n = self.len();
+        for (k, &j) in self.joints.iter().enumerate() {
+            let z = f.axis[k];
+            wd += w.cross(&z) * qd[j];
+            w += z * qd[j];
+            // o_{k+1} (or the tool point) rides on body k.
+            let r = if k + 1 < n { f.org[k + 1] } else { f.tool_pos } - f.org[k];
+            acc += wd.cross(&r) + w.cross(&w.cross(&r));
+        }
+        (acc, wd)
+    }
+
+    /// Every body's centre of mass and inertia in the world at the poses `f`.
+    pub fn geometry(&self, f: &ChainFrames) -> BodyGeometry {
+        let mut g = BodyGeometry { com: [Vec3::zeros(); MAX_JOINTS], inertia: [Mat3::zeros(); MAX_JOINTS] };
+        for k in 0..self.len() {
+            let (r, b) = (&f.rot[k], &self.bodies[k]);
+            g.com[k] = f.org[k] + r * b.com;
+            g.inertia[k] = r * b.inertia * r.transpose();
+        }
+        g
+    }
+
+    /// The three Newton–Euler passes of a parameterised path in one sweep (paper
+    /// eq. 11): with q̇ = q'·ṡ and q̈ = q'·s̈ + q''·ṡ², each moving joint's torque is
+    /// a·s̈ + b·ṡ² + c with
+    ///   a = rnea(q, 0, q', 0),   b = rnea(q, q', q'', 0),   c = rnea(q, 0, 0, g)
+    /// (armature included; `dq`, `ddq` full chain vectors, results at chain indices).
+    pub fn rnea_path(&self, f: &ChainFrames, geo: &BodyGeometry, dq: &JVec, ddq: &JVec, gravity: &Vec3) -> [JVec; 3] {
+        #[derive(Clone, Copy, Default)]
+        struct Kin {
+            w_b: Vec3,
+            wd_a: Vec3,
+            wd_b: Vec3,
+            ac_a: Vec3,
+            ac_b: Vec3,
+        }
+        let n = self.len();
+        let next = |k: usize| if k + 1 < n { f.org[k + 1] - f.org[k] } else { Vec3::zeros() };
+        let mut kin = [Kin::default(); MAX_JOINTS];
+        // Forward: the a and c passes have ω = 0; c's only acceleration is −g at the base.
+        let (mut w_b, mut wd_a, mut wd_b) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+        let (mut o_a, mut o_b) = (Vec3::zeros(), Vec3::zeros());
+        for (k, &j) in self.joints.iter().enumerate() {
+            let z = f.axis[k];
+            wd_b += z * ddq[j] + w_b.cross(&z) * dq[j];
+            wd_a += z * dq[j];
+            w_b += z * dq[j];
+            let rc = geo.com[k] - f.org[k];
+            kin[k] = Kin { w_b, wd_a, wd_b, ac_a: o_a + wd_a.cross(&rc), ac_b: o_b + wd_b.cross(&rc) + w_b.cross(&w_b.cross(&rc)) };
+            let r_next = next(k);
+            o_a += wd_a.cross(&r_next);
+            o_b += wd_b.cross(&r_next) + w_b.cross(&w_b.cross(&r_next));
+        }
+        let ac_c = -gravity;
+        let mut out = [JVec::zeros(), JVec::zeros(), JVec::zeros()];
+        // Backward: force and moment (about o_{k+1}) from the outer bodies, per pass.
+        let mut fo = [Vec3::zeros(); 3];
+        let mut no = [Vec3::zeros(); 3];
+        for k in (0..n).rev() {
+            let (j, m) = (self.joints[k], self.bodies[k].mass);
+            let kk = &kin[k];
+            let i = &geo.inertia[k];
+            let rc = geo.com[k] - f.org[k];
+            let r_next = next(k);
+            let fm = [kk.ac_a * m, kk.ac_b * m, ac_c * m];
+            let own = [i * kk.wd_a, i * kk.wd_b + kk.w_b.cross(&(i * kk.w_b)), Vec3::zeros()];
+            let z = f.axis[k];
+            for p in 0..3 {
+                let nm = own[p] + rc.cross(&fm[p]) + no[p] + r_next.cross(&fo[p]);
+                fo[p] += fm[p];
+                no[p] = nm;
+                out[p][j] = z.dot(&nm);
+            }
+            out[0][j] += self.armature[k] * dq[j];
+            out[1][j] += self.armature[k] * ddq[j];
+        }
+        out
+    }
+}
