@@ -247,13 +247,19 @@ impl Plan {
         if !self.profile.controllable.is_empty() {
             return None;
         }
-        let times = self.trajectory.knot_times();
+        let c = &self.dynamics.constraints;
+        let tr = &self.trajectory;
         let mut worst: Option<(usize, f64, f64)> = None;
-        let mut row = vec![0.0; self.dynamics.constraints.k];
-        for w in times.windows(2) {
+        let mut row = vec![0.0; c.k];
+        // s rises along the motion, so the grid interval only moves on.
+        let mut i = 0;
+        for seg in 0..tr.segment_count() {
             for f in [0.25, 0.5, 0.75] {
-                let smp = self.trajectory.sample(w[0] + f * (w[1] - w[0]));
-                self.torques_into(smp.s, smp.sd, smp.sdd, &mut row);
+                let smp = tr.sample_in(seg, f);
+                while i + 2 < c.nodes() && smp.s > c.s[i + 1] {
+                    i += 1;
+                }
+                self.torques_in(i, smp.s, smp.sd, smp.sdd, &mut row);
                 for (k, v) in row.iter().enumerate() {
                     let ratio = v.abs() / self.dynamics.labels[k].limit;
                     if ratio > 1.0 + VERIFY_TOLERANCE && worst.is_none_or(|w| ratio > w.2) {
@@ -341,8 +347,12 @@ impl Plan {
 
     /// Stage (grid interval) of s and the fraction θ across it.
     fn stage(&self, s: f64) -> (usize, f64) {
+        self.stage_in(self.dynamics.constraints.interval(s), s)
+    }
+
+    /// [`Plan::stage`] with the interval i of s known.
+    fn stage_in(&self, i: usize, s: f64) -> (usize, f64) {
         let c = &self.dynamics.constraints;
-        let i = c.interval(s);
         (i, ((s - c.s[i]) / (c.s[i + 1] - c.s[i])).clamp(0.0, 1.0))
     }
 
@@ -350,10 +360,15 @@ impl Plan {
     /// its share of the object's wrench plus the internal forces, the node
     /// coefficients interpolated like the torques' (cubic Lagrange, O(h⁴)).
     pub fn grasp_wrench(&self, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
+        self.grasp_wrench_in(self.dynamics.constraints.interval(s), a, s, sd, sdd)
+    }
+
+    /// [`Plan::grasp_wrench`] with the interval i of s known.
+    fn grasp_wrench_in(&self, i: usize, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
         let d = &self.dynamics;
         let c = &d.constraints;
-        let (i0, nw, wt) = c.weights(s);
-        let stage = self.stage(s);
+        let (i0, nw, wt) = c.weights_in(i, s);
+        let stage = self.stage_in(i, s);
         let (m, na) = (c.m, self.task.arms.len());
         let mut wr = Vec6::zeros();
         for p in 0..nw {
@@ -377,13 +392,18 @@ impl Plan {
         out
     }
 
-    /// [`Plan::torques`] into `out`; q'(s) (for the Coulomb sign) only where friction acts.
+    /// [`Plan::torques`] into `out`.
     fn torques_into(&self, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
+        self.torques_in(self.dynamics.constraints.interval(s), s, sd, sdd, out);
+    }
+
+    /// [`Plan::torques_into`] with the interval i of s known; q'(s) (for the Coulomb
+    /// sign) only where friction acts.
+    fn torques_in(&self, i: usize, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
         let d = &self.dynamics;
         let c = &d.constraints;
-        let w = c.weights(s);
-        let stage = self.stage(s);
-        let i = c.interval(s);
+        let w = c.weights_in(i, s);
+        let stage = self.stage_in(i, s);
         let h = c.s[i + 1] - c.s[i];
         for (k, o) in out.iter_mut().enumerate() {
             let dq = if d.coulomb[k] == (0.0, 0.0) {
@@ -433,8 +453,8 @@ impl Plan {
         let i = c.interval(s);
         let h = c.s[i + 1] - c.s[i];
         let tau = s - c.s[i];
-        let w = c.weights(s);
-        let stage = self.stage(s);
+        let w = c.weights_in(i, s);
+        let stage = self.stage_in(i, s);
         out[0] = s;
         out[1] = sd;
         out[2] = sdd;
@@ -460,7 +480,7 @@ impl Plan {
         }
         o += 3;
         for a in 0..self.task.arms.len() {
-            let f = self.grasp_wrench(a, s, sd, sdd);
+            let f = self.grasp_wrench_in(i, a, s, sd, sdd);
             out[o..o + 3].copy_from_slice(&[f[0], f[1], f[2]]);
             o += 3;
         }

@@ -141,7 +141,11 @@ impl Constraints {
     /// nearest nodes (O(h⁴)); at a node it returns the node's values exactly.
     /// Bounds are the tighter of the enclosing interval's two nodes (exact at nodes).
     pub fn interpolate(&self, s: f64, out: &mut Point) {
-        let i = self.interval(s);
+        self.interpolate_in(self.interval(s), s, out);
+    }
+
+    /// [`Constraints::interpolate`] with the interval i of s known.
+    pub fn interpolate_in(&self, i: usize, s: f64, out: &mut Point) {
         let k = self.k;
         let at_node = self.s[i] == s || self.s[i + 1] == s;
         let (l, r) = if at_node { let j = if self.s[i] == s { i } else { i + 1 }; (j, j) } else { (i, i + 1) };
@@ -151,41 +155,48 @@ impl Constraints {
             out.lo.push(self.lo[l * k + j].max(self.lo[r * k + j]));
             out.hi.push(self.hi[l * k + j].min(self.hi[r * k + j]));
         }
-        let w = self.weights(s);
+        let w = self.weights_in(i, s);
         for (dst, src) in [(&mut out.a, &self.a), (&mut out.b, &self.b), (&mut out.c, &self.c), (&mut out.d, &self.d)] {
+            dst.resize(k, 0.0);
             self.apply(&w, src, dst);
         }
     }
 
     /// Cubic Lagrange weights at s: (first node, weights over up to 4 nodes).
     pub fn weights(&self, s: f64) -> (usize, usize, [f64; 4]) {
+        self.weights_in(self.interval(s), s)
+    }
+
+    /// [`Constraints::weights`] with the interval i of s known.
+    pub fn weights_in(&self, i: usize, s: f64) -> (usize, usize, [f64; 4]) {
         let n = self.s.len();
-        let i = self.interval(s);
         let i0 = if n < 4 { 0 } else { i.saturating_sub(1).min(n - 4) };
         let m = n.min(4);
         let xs = &self.s[i0..i0 + m];
         let mut w = [0.0; 4];
         for p in 0..m {
-            let mut l = 1.0;
+            let (mut num, mut den) = (1.0, 1.0);
             for q in 0..m {
                 if q != p {
-                    l *= (s - xs[q]) / (xs[p] - xs[q]);
+                    num *= s - xs[q];
+                    den *= xs[p] - xs[q];
                 }
             }
-            w[p] = l;
+            w[p] = num / den;
         }
         (i0, m, w)
     }
 
-    /// Interpolates any node-major K-array with weights from [`Constraints::weights`].
-    pub fn apply(&self, w: &(usize, usize, [f64; 4]), src: &[f64], dst: &mut Vec<f64>) {
+    /// Interpolates any node-major K-array with weights from [`Constraints::weights`]
+    /// into `dst` (K entries).
+    pub fn apply(&self, w: &(usize, usize, [f64; 4]), src: &[f64], dst: &mut [f64]) {
         let (i0, m, w) = w;
-        dst.clear();
-        dst.resize(self.k, 0.0);
-        for p in 0..*m {
-            let row = &src[(i0 + p) * self.k..(i0 + p + 1) * self.k];
-            for j in 0..self.k {
-                dst[j] += w[p] * row[j];
+        let k = self.k;
+        let dst = &mut dst[..k];
+        dst.fill(0.0);
+        for (p, row) in src[i0 * k..(i0 + m) * k].chunks_exact(k).enumerate() {
+            for (d, v) in dst.iter_mut().zip(row) {
+                *d += w[p] * v;
             }
         }
     }

@@ -330,7 +330,7 @@ impl<'a> Solver<'a> {
         let mut mid = Constraints::new(smid.clone(), vec![0.0; c.k], vec![0.0; c.k]);
         let mut p = Point::default();
         for (i, &s) in smid.iter().enumerate() {
-            c.interpolate(s, &mut p);
+            c.interpolate_in(i, s, &mut p);
             let r = i * c.k..(i + 1) * c.k;
             mid.a[r.clone()].copy_from_slice(&p.a);
             mid.b[r.clone()].copy_from_slice(&p.b);
@@ -347,10 +347,15 @@ impl<'a> Solver<'a> {
     }
 
     fn field(&self, kind: CurveKind, v: &View, x: f64) -> f64 {
-        let (beta, alpha) = accel_bounds(v, x.max(0.0));
+        self.field_k(kind, v, x).0
+    }
+
+    /// The field and the constraint that gives it.
+    fn field_k(&self, kind: CurveKind, v: &View, x: f64) -> (f64, usize) {
+        let (beta, kb, alpha, ka) = accel_bounds_active(v, x.max(0.0));
         match kind {
-            CurveKind::Accel => alpha,
-            CurveKind::Decel => beta,
+            CurveKind::Accel => (alpha, ka),
+            CurveKind::Decel => (beta, kb),
             CurveKind::Slide => unreachable!("slides follow the MVC, they are not integrated"),
         }
     }
@@ -362,12 +367,17 @@ impl<'a> Solver<'a> {
 
     /// Field at an arbitrary s (node values exactly at nodes).
     fn field_at(&mut self, kind: CurveKind, s: f64, x: f64) -> f64 {
-        if let Some(i) = self.node_index(s) {
-            return self.field(kind, &self.c.node(i), x);
+        self.field_at_k(kind, s, x, None).0
+    }
+
+    /// [`Solver::field_at`] and the constraint giving it; `node`: s is that node.
+    fn field_at_k(&mut self, kind: CurveKind, s: f64, x: f64, node: Option<usize>) -> (f64, usize) {
+        if let Some(i) = node.or_else(|| self.node_index(s)) {
+            return self.field_k(kind, &self.c.node(i), x);
         }
         let mut p = std::mem::take(&mut self.scratch);
         self.c.interpolate(s, &mut p);
-        let u = self.field(kind, &p.view(), x);
+        let u = self.field_k(kind, &p.view(), x);
         self.scratch = p;
         u
     }
@@ -394,22 +404,6 @@ impl<'a> Solver<'a> {
         (x0 + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), 0.5 * k1)
     }
 
-    /// Index of the constraint giving α (`upper`) or β at (s, x); node values at nodes.
-    fn active_at(&mut self, upper: bool, s: f64, x: f64) -> usize {
-        let pick = |v: &View| {
-            let (_, kb, _, ka) = accel_bounds_active(v, x.max(0.0));
-            if upper { ka } else { kb }
-        };
-        if let Some(i) = self.node_index(s) {
-            return pick(&self.c.node(i));
-        }
-        let mut p = std::mem::take(&mut self.scratch);
-        self.c.interpolate(s, &mut p);
-        let k = pick(&p.view());
-        self.scratch = p;
-        k
-    }
-
     /// RK4 from (s0, x0) to s1 with interpolated coefficients (any s0, s1).
     fn rk4_between(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> f64 {
         if x0 == 0.0 {
@@ -422,13 +416,12 @@ impl<'a> Solver<'a> {
         self.rk4(kind, &p0.view(), &pm.view(), &p1.view(), s1 - s0, x0, None).0
     }
 
-    /// If the active constraint differs at the two ends of the step (s0, x0) → (s1, x1),
-    /// the corner (s_c, x_c, u_c) where the two bounds meet, and x at s1 integrated on
-    /// from it. None if there is no corner, or it cannot be bracketed.
-    fn handover(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64, x1: f64) -> Option<(f64, f64, f64, f64)> {
+    /// If the active constraint differs at the two ends of the step (s0, x0) → s1
+    /// (k0 and k1, from the field evaluations there), the corner (s_c, x_c, u_c) where
+    /// the two bounds meet, and x at s1 integrated on from it. None if there is no
+    /// corner, or it cannot be bracketed.
+    fn handover(&mut self, kind: CurveKind, (s0, x0, k0): (f64, f64, usize), (s1, k1): (f64, usize)) -> Option<(f64, f64, f64, f64)> {
         let upper = kind == CurveKind::Accel;
-        let k0 = self.active_at(upper, s0, x0);
-        let k1 = self.active_at(upper, s1, x1);
         if k0 == k1 || k0 == usize::MAX || k1 == usize::MAX {
             return None;
         }
@@ -467,11 +460,12 @@ impl<'a> Solver<'a> {
     /// Whether a step (s0, x0, u0) → (s1, x1) agrees with the field at its end: the
     /// trapezoid h·(u0 + u1) and the RK4 increment may differ by the step's curvature
     /// (a small fraction), not in sign or size.
-    /// Returns the field at the end if consistent (the next step starts from it).
-    fn consistent(&mut self, kind: CurveKind, s0: f64, x0: f64, u0: f64, s1: f64, x1: f64) -> Option<f64> {
-        let u1 = self.field_at(kind, s1, x1);
+    /// Returns the field at the end and the constraint giving it if consistent (the
+    /// next step starts from it); `node`: s1 is that node.
+    fn consistent(&mut self, kind: CurveKind, s0: f64, x0: f64, u0: f64, s1: f64, x1: f64, node: Option<usize>) -> Option<(f64, usize)> {
+        let (u1, k1) = self.field_at_k(kind, s1, x1, node);
         let (dx, trap) = (x1 - x0, (s1 - s0) * (u0 + u1));
-        (u1.is_finite() && (dx - trap).abs() <= 0.25 * (dx.abs() + trap.abs()) + 1e-9 * (1.0 + x0)).then_some(u1)
+        (u1.is_finite() && (dx - trap).abs() <= 0.25 * (dx.abs() + trap.abs()) + 1e-9 * (1.0 + x0)).then_some((u1, k1))
     }
 
     /// The step (s0, x0) → s1 in 8 consistent substeps, or None.
@@ -482,7 +476,7 @@ impl<'a> Solver<'a> {
             let (a, b) = (s0 + (s1 - s0) * k as f64 / PARTS as f64, s0 + (s1 - s0) * (k + 1) as f64 / PARTS as f64);
             let ua = self.field_at(kind, a, x);
             let xb = self.rk4_between(kind, a, x, b);
-            if !(xb >= 0.0) || self.consistent(kind, a, x, ua, b, xb).is_none() {
+            if !(xb >= 0.0) || self.consistent(kind, a, x, ua, b, xb, None).is_none() {
                 return None;
             }
             x = xb;
@@ -555,8 +549,9 @@ impl<'a> Solver<'a> {
         let mut prev_s = s0;
         let mut prev_node = start_node;
         let mut xc = x0;
-        // The field at (prev_s, xc) when the last step's check computed it already.
-        let mut u_here: Option<f64> = None;
+        // The field at (prev_s, xc) and the constraint giving it, when the last step's
+        // check computed them already.
+        let mut here: Option<(f64, usize)> = None;
         while !at_boundary(next) {
             let s1 = c.s[next];
             let h = s1 - prev_s;
@@ -565,7 +560,7 @@ impl<'a> Solver<'a> {
             // knots where it needs them. (Not with viscous friction: its √s term in x is
             // carried by the timing law's own rest-end model over the whole step.)
             let mut rest_pts: Vec<(f64, f64)> = Vec::new();
-            let (xn, u_prev) = if xc == 0.0 {
+            let (xn, u_prev, k_prev) = if xc == 0.0 {
                 for frac in if self.viscous { &[][..] } else { &[1.0 / 64.0, 1.0 / 16.0, 0.25][..] } {
                     let sf = prev_s + frac * h;
                     let xf = self.rest_step(kind, prev_s, sf);
@@ -573,21 +568,23 @@ impl<'a> Solver<'a> {
                         rest_pts.push((sf, xf));
                     }
                 }
-                (self.rest_step(kind, prev_s, s1), f64::NAN)
+                (self.rest_step(kind, prev_s, s1), f64::NAN, None)
             } else {
                 match prev_node {
-                // Whole interval: node, midpoint, node.
-                Some(p) => {
-                    let m = p.min(next);
-                    self.rk4(kind, &c.node(p), &self.mid.node(m), &c.node(next), h, xc, u_here.take())
-                }
-                None => {
-                    let mut p0 = Point::default();
-                    let mut pm = Point::default();
-                    c.interpolate(prev_s, &mut p0);
-                    c.interpolate(0.5 * (prev_s + s1), &mut pm);
-                    self.rk4(kind, &p0.view(), &pm.view(), &c.node(next), h, xc, None)
-                }
+                    // Whole interval: node, midpoint, node.
+                    Some(p) => {
+                        let (u0, k0) = here.take().unwrap_or_else(|| self.field_k(kind, &c.node(p), xc));
+                        let m = p.min(next);
+                        (self.rk4(kind, &c.node(p), &self.mid.node(m), &c.node(next), h, xc, Some(u0)).0, u0, Some(k0))
+                    }
+                    None => {
+                        let mut p0 = Point::default();
+                        let mut pm = Point::default();
+                        c.interpolate(prev_s, &mut p0);
+                        c.interpolate(0.5 * (prev_s + s1), &mut pm);
+                        let (u0, k0) = self.field_k(kind, &p0.view(), xc);
+                        (self.rk4(kind, &p0.view(), &pm.view(), &c.node(next), h, xc, Some(u0)).0, u0, Some(k0))
+                    }
                 }
             };
             if !(xn >= 0.0) {
@@ -598,14 +595,14 @@ impl<'a> Solver<'a> {
             // nothing (next to a zero-inertia point it even flips sign) and the step's
             // result contradicts its own end slopes. Retry in substeps; if the field
             // stays inconsistent, the curve cannot go on feasibly: it meets the MVC.
-            let xn = if xc == 0.0 {
-                xn
-            } else if let Some(u1) = self.consistent(kind, prev_s, xc, u_prev, s1, xn) {
-                u_here = Some(u1);
-                xn
+            let (xn, k_next) = if xc == 0.0 {
+                (xn, None)
+            } else if let Some((u1, k1)) = self.consistent(kind, prev_s, xc, u_prev, s1, xn, Some(next)) {
+                here = Some((u1, k1));
+                (xn, Some(k1))
             } else {
                 match self.substeps(kind, prev_s, xc, s1) {
-                    Some(v) => v,
+                    Some(v) => (v, None),
                     None => {
                         end = End::HitMvc(next);
                         break;
@@ -616,9 +613,11 @@ impl<'a> Solver<'a> {
             // locate it and integrate to it and on from it, so the curve has a point
             // exactly there (RK4 across a corner loses its order, and interpolants
             // between points would round the corner off).
-            let (xn, u_prev) = match self.handover(kind, prev_s, xc, s1, xn) {
+            let k0 = k_prev.unwrap_or_else(|| self.field_at_k(kind, prev_s, xc, prev_node).1);
+            let k1 = k_next.unwrap_or_else(|| self.field_at_k(kind, s1, xn, Some(next)).1);
+            let (xn, u_prev) = match self.handover(kind, (prev_s, xc, k0), (s1, k1)) {
                 Some((sc, xk, uk, xe)) => {
-                    u_here = None;
+                    here = None;
                     u.push(u_prev);
                     s.push(sc);
                     x.push(xk);

@@ -180,6 +180,17 @@ impl Trajectory {
         smp
     }
 
+    /// Number of segments (knot intervals).
+    pub fn segment_count(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// s, ṡ, s̈ at fraction `f` ∈ [0, 1] of segment `i`'s time.
+    pub fn sample_in(&self, i: usize, f: f64) -> Sample {
+        let seg = &self.segments[i];
+        eval(seg, f * seg.dt)
+    }
+
     /// Knot times (start of every segment, then the duration).
     pub fn knot_times(&self) -> Vec<f64> {
         let mut v: Vec<f64> = self.segments.iter().map(|s| s.t0).collect();
