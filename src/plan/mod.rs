@@ -129,7 +129,7 @@ pub struct Plan {
 pub struct Timing {
     /// Sampling the path dynamics: IK, Newton–Euler, load split [s].
     pub coefficients: f64,
-    /// The time-optimal solve and its timing law [s].
+    /// The time-optimal solve, its timing law and its check between knots [s].
     pub solve: f64,
 }
 
@@ -151,7 +151,7 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let spent = Timing { coefficients: clock.elapsed().as_secs_f64(), solve: 0.0 };
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !task.friction;
     let (why, dynamics, spent, refused) = match solve_on(task, opt, opt.algorithm, dynamics, spent) {
-        Ok(p) => match p.violation() {
+        Ok(mut p) => match p.checked() {
             None => return Ok(p),
             Some((k, s, ratio)) => {
                 let what = p.dynamics.labels[k].to_string();
@@ -244,9 +244,18 @@ impl Plan {
     /// between them does too. (Reachability plans meet them at the grid points only,
     /// by construction.) Returns (row, s, |value|/limit).
     fn violation(&self) -> Option<(usize, f64, f64)> {
-        if !self.profile.controllable.is_empty() {
-            return None;
-        }
+        self.profile.controllable.is_empty().then(|| self.worst_between_knots()).flatten()
+    }
+
+    /// [`Plan::violation`], its time counted into `timing.solve`.
+    fn checked(&mut self) -> Option<(usize, f64, f64)> {
+        let clock = std::time::Instant::now();
+        let v = self.violation();
+        self.timing.solve += clock.elapsed().as_secs_f64();
+        v
+    }
+
+    fn worst_between_knots(&self) -> Option<(usize, f64, f64)> {
         let c = &self.dynamics.constraints;
         let tr = &self.trajectory;
         let mut worst: Option<(usize, f64, f64)> = None;
@@ -305,26 +314,48 @@ impl Plan {
             .collect()
     }
 
-    /// Value of constraint row k (a torque, or a grasp-force component) at (ṡ, s̈)
-    /// from coefficients interpolated with the weights `w` of
-    /// [`Constraints::weights`], plus the internal forces of the plan and Coulomb
-    /// friction of the sign of q̇_j = q'_j(s)·ṡ (`dq` = q'_j(s)). At the instants the
-    /// motion starts or stops (ṡ = 0, s̈ ≠ 0) that is the one-sided limit from inside
-    /// the motion; holding at rest (ṡ = s̈ = 0) carries no Coulomb term.
-    fn row_torque(&self, k: usize, w: &(usize, usize, [f64; 4]), stage: (usize, f64), sd: f64, sdd: f64, dq: f64) -> f64 {
+    /// Constraint rows `rows` (torques, or grasp-force components) at (s, ṡ, s̈), s in
+    /// grid interval i, into `out` (one entry per row): coefficients cubic-interpolated
+    /// between nodes, plus the plan's internal forces, plus Coulomb friction of the sign
+    /// of q̇_j = q'_j(s)·ṡ. At the instants the motion starts or stops (ṡ = 0, s̈ ≠ 0)
+    /// that is the one-sided limit from inside the motion; holding at rest
+    /// (ṡ = s̈ = 0) carries no Coulomb term.
+    fn rows_in(&self, i: usize, s: f64, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let d = &self.dynamics;
         let c = &d.constraints;
-        let (i0, m, wt) = w;
-        let at = |arr: &[f64]| -> f64 { (0..*m).map(|p| wt[p] * arr[(i0 + p) * c.k + k]).sum() };
-        let mut tau = at(&c.a) * sdd + at(&c.b) * sd * sd + at(&d.c_rigid) + at(&c.d) * sd;
-        for j in 0..c.m {
-            let e: f64 = (0..*m).map(|p| wt[p] * c.e[((i0 + p) * c.k + k) * c.m + j]).sum();
-            tau += e * self.internal(stage, j);
+        let k = c.k;
+        let (i0, nw, wt) = c.weights_in(i, s);
+        let x = sd * sd;
+        let out = &mut out[..rows.len()];
+        out.fill(0.0);
+        for (p, w) in wt.iter().enumerate().take(nw) {
+            let r = (i0 + p) * k + rows.start..(i0 + p) * k + rows.end;
+            let coefs = c.a[r.clone()].iter().zip(&c.b[r.clone()]).zip(&d.c_rigid[r.clone()]).zip(&c.d[r]);
+            for (o, (((a, b), cr), dd)) in out.iter_mut().zip(coefs) {
+                *o += w * (a * sdd + b * x + cr + dd * sd);
+            }
+        }
+        if c.m > 0 && !self.profile.internal.is_empty() {
+            let stage = self.stage_in(i, s);
+            for (o, row) in out.iter_mut().zip(rows.clone()) {
+                for j in 0..c.m {
+                    let e: f64 = (0..nw).map(|p| wt[p] * c.e[((i0 + p) * k + row) * c.m + j]).sum();
+                    *o += e * self.internal(stage, j);
+                }
+            }
         }
         if sd > 0.0 || sdd != 0.0 {
-            tau += if dq > 0.0 { d.coulomb[k].0 } else if dq < 0.0 { d.coulomb[k].1 } else { 0.0 };
+            let h = c.s[i + 1] - c.s[i];
+            for (o, row) in out.iter_mut().zip(rows) {
+                let (pos, neg) = d.coulomb[row];
+                if (pos, neg) == (0.0, 0.0) {
+                    continue;
+                }
+                let (jp, j) = (&d.joints[d.labels[row].arm - 1], d.row_joint[row]);
+                let dq = hermite5(h, jp.q[i][j], jp.dq[i][j], jp.ddq[i][j], jp.q[i + 1][j], jp.dq[i + 1][j], jp.ddq[i + 1][j], s - c.s[i]).1;
+                *o += if dq > 0.0 { pos } else if dq < 0.0 { neg } else { 0.0 };
+            }
         }
-        tau
     }
 
     /// Internal force λ_j within stage `(i, θ)` (θ ∈ [0, 1] across it): linear between
@@ -385,7 +416,7 @@ impl Plan {
         wr
     }
 
-    /// Torques of every constraint row at (s, ṡ, s̈) (see [`Plan::row_torque`]).
+    /// Torques of every constraint row at (s, ṡ, s̈) (see [`Plan::rows_in`]).
     pub fn torques(&self, s: f64, sd: f64, sdd: f64) -> Vec<f64> {
         let mut out = vec![0.0; self.dynamics.constraints.k];
         self.torques_into(s, sd, sdd, &mut out);
@@ -397,23 +428,9 @@ impl Plan {
         self.torques_in(self.dynamics.constraints.interval(s), s, sd, sdd, out);
     }
 
-    /// [`Plan::torques_into`] with the interval i of s known; q'(s) (for the Coulomb
-    /// sign) only where friction acts.
+    /// [`Plan::torques_into`] with the interval i of s known.
     fn torques_in(&self, i: usize, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
-        let d = &self.dynamics;
-        let c = &d.constraints;
-        let w = c.weights_in(i, s);
-        let stage = self.stage_in(i, s);
-        let h = c.s[i + 1] - c.s[i];
-        for (k, o) in out.iter_mut().enumerate() {
-            let dq = if d.coulomb[k] == (0.0, 0.0) {
-                0.0
-            } else {
-                let (jp, j) = (&d.joints[d.labels[k].arm - 1], d.row_joint[k]);
-                hermite5(h, jp.q[i][j], jp.dq[i][j], jp.ddq[i][j], jp.q[i + 1][j], jp.dq[i + 1][j], jp.ddq[i + 1][j], s - c.s[i]).1
-            };
-            *o = self.row_torque(k, &w, stage, sd, sdd, dq);
-        }
+        self.rows_in(i, s, sd, sdd, 0..self.dynamics.constraints.k, out);
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
@@ -453,8 +470,6 @@ impl Plan {
         let i = c.interval(s);
         let h = c.s[i + 1] - c.s[i];
         let tau = s - c.s[i];
-        let w = c.weights_in(i, s);
-        let stage = self.stage_in(i, s);
         out[0] = s;
         out[1] = sd;
         out[2] = sdd;
@@ -469,8 +484,8 @@ impl Plan {
                 out[o + jj] = q;
                 out[o + n + jj] = dq * sd;
                 out[o + 2 * n + jj] = dq * sdd + ddq * sd * sd;
-                out[o + 3 * n + jj] = self.row_torque(row + jj, &w, stage, sd, sdd, dq);
             }
+            self.rows_in(i, s, sd, sdd, row..row + n, &mut out[o + 3 * n..o + 4 * n]);
             o += 4 * n;
             row += n;
         }
