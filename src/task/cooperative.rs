@@ -204,6 +204,24 @@ fn apply_coulomb(cons: &mut Constraints, row: usize, f: (f64, f64), dq: impl Fn(
     }
 }
 
+/// The IK start at node i: the Taylor series of q from node i − 1, with q''' and
+/// q'''' from the parabola through the last three nodes' q''. Its error is O(h⁵),
+/// mostly within the IK tolerance, so most nodes need no Newton step.
+fn predict(jp: &JointPath, s: &[f64], i: usize) -> JVec {
+    let h = s[i] - s[i - 1];
+    let mut q = jp.q[i - 1] + jp.dq[i - 1] * h + jp.ddq[i - 1] * (0.5 * h * h);
+    if i >= 3 {
+        // q''(s_{i-1} + t) ≈ q''_{i-1} + B·t + C·t² through nodes i − 2 and i − 3.
+        let (t1, t2) = (s[i - 2] - s[i - 1], s[i - 3] - s[i - 1]);
+        let d1 = (jp.ddq[i - 2] - jp.ddq[i - 1]) / t1;
+        let d2 = (jp.ddq[i - 3] - jp.ddq[i - 1]) / t2;
+        let c = (d1 - d2) / (t1 - t2);
+        let b = d1 - c * t1;
+        q += b * (h * h * h / 6.0) + c * (h * h * h * h / 12.0);
+    }
+    q
+}
+
 fn wrench(lin: Vec3, ang: Vec3) -> Vec6 {
     let mut w = Vec6::zeros();
     w.fixed_rows_mut::<3>(0).copy_from(&lin);
@@ -354,12 +372,7 @@ impl Task {
                 let robot = &arm.robot;
                 let tg = arm_target(&arm.grasp, &p);
                 let jp = &mut joints[a];
-                let start = if i == 0 {
-                    arm.seed
-                } else {
-                    let hs = si - s[i - 1];
-                    jp.q[i - 1] + jp.dq[i - 1] * hs + jp.ddq[i - 1] * (0.5 * hs * hs)
-                };
+                let start = if i == 0 { arm.seed } else { predict(jp, &s, i) };
                 let chain = &chains[a];
                 let (q, ts) = ik::solve_in(chain, &tg.target, &start, &ik_opt, &mut ik_data).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
                 if i > 0 {
