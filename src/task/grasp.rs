@@ -77,17 +77,19 @@ fn null_space(w: &DMatrix<f64>, grasps: &[Grasp]) -> DMatrix<f64> {
 
 /// W in the object frame and its pseudo-inverse. Since r_i = Rot·P_oi,
 /// W(s) = T·W_o·Uᵀ with T, U block-diagonal copies of Rot, hence W⁺(s) = U·W_o⁺·Tᵀ:
-/// one SVD for the whole path.
+/// one pseudo-inverse for the whole path.
 #[derive(Clone, Debug)]
 pub struct GraspMap {
     grasps: Vec<Grasp>,
     w: DMatrix<f64>,
-    w_pinv: DMatrix<f64>,
     /// Orthonormal basis of W's null space in the object frame (columns): the
     /// internal forces, wrenches that squeeze or twist the object and move nothing.
     null: DMatrix<f64>,
     /// Rank of W (5 for two point grasps: no moment about the grasp line).
     pub rank: usize,
+    /// W⁺ (cols × 6) and W (6 × cols) row-major, for the split at every node.
+    w_pinv_rows: Vec<f64>,
+    w_rows: Vec<f64>,
 }
 
 impl GraspMap {
@@ -105,7 +107,9 @@ impl GraspMap {
         }
         let (w_pinv, rank) = pseudo_inverse(&w);
         let null = null_space(&w, grasps);
-        Self { grasps: grasps.to_vec(), w, w_pinv, null, rank }
+        let rows = |m: &DMatrix<f64>| (0..m.nrows()).flat_map(|r| m.row(r).iter().copied().collect::<Vec<_>>()).collect();
+        let (w_pinv_rows, w_rows) = (rows(&w_pinv), rows(&w));
+        Self { grasps: grasps.to_vec(), w, null, rank, w_pinv_rows, w_rows }
     }
 
     /// Number m of independent internal forces (columns of W minus its rank).
@@ -156,12 +160,12 @@ impl GraspMap {
         let mut buf = [0.0; STACK];
         let mut heap = Vec::new();
         let f: &mut [f64] = if cols <= STACK { &mut buf[..cols] } else { heap.resize(cols, 0.0); &mut heap };
-        for (r, fr) in f.iter_mut().enumerate() {
-            *fr = (0..6).map(|c| self.w_pinv[(r, c)] * local[c]).sum();
+        for (fr, row) in f.iter_mut().zip(self.w_pinv_rows.chunks_exact(6)) {
+            *fr = row.iter().zip(local.iter()).map(|(a, b)| a * b).sum();
         }
         let mut back = -local;
-        for r in 0..6 {
-            back[r] += (0..cols).map(|c| self.w[(r, c)] * f[c]).sum::<f64>();
+        for (b, row) in back.iter_mut().zip(self.w_rows.chunks_exact(cols)) {
+            *b += row.iter().zip(f.iter()).map(|(a, b)| a * b).sum::<f64>();
         }
         let mut c = 0;
         for (g, o) in self.grasps.iter().zip(out.iter_mut()) {
