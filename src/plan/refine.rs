@@ -8,22 +8,10 @@
 
 use crate::task::PathDynamics;
 use crate::topp::Profile;
+use crate::topp::lagrange_weights;
 
 /// Estimated torque error per limit above which an interval is refined.
 pub const TOLERANCE: f64 = 2e-6;
-
-/// Cubic Lagrange weights over nodes `i0..i0 + 4` at s.
-fn weights(s: &[f64], i0: usize, at: f64) -> [f64; 4] {
-    let mut w = [1.0; 4];
-    for p in 0..4 {
-        for q in 0..4 {
-            if p != q {
-                w[p] *= (at - s[i0 + q]) / (s[i0 + p] - s[i0 + q]);
-            }
-        }
-    }
-    w
-}
 
 /// Intervals whose estimated midpoint torque error exceeds `tol` of the limit.
 pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usize> {
@@ -35,30 +23,51 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
     }
     let knots = &profile.knots;
     let mut out = Vec::new();
+    let (mut lo, mut hi) = (0, 0);
+    let (mut err, mut gap) = (vec![0.0; c.k], vec![0.0; c.k]);
     for i in 0..n - 1 {
         let mid = 0.5 * (s[i] + s[i + 1]);
         // The stencil the solver uses, and its neighbour.
         let i0 = i.saturating_sub(1).min(n - 4);
         let i1 = if i0 > 0 { i0 - 1 } else { i0 + 1 };
-        let (w0, w1) = (weights(s, i0, mid), weights(s, i1, mid));
-        // The profile over the interval: largest ṡ² and |s̈|.
-        let lo = knots.partition_point(|k| k.s < s[i]);
-        let hi = knots.partition_point(|k| k.s <= s[i + 1]);
+        let (w0, w1) = (lagrange_weights(&s[i0..i0 + 4], mid), lagrange_weights(&s[i1..i1 + 4], mid));
+        // The profile over the interval: largest ṡ² and |s̈| (knots from just before
+        // s_i to the first past s_{i+1}; both ends only move on).
+        while lo < knots.len() && knots[lo].s < s[i] {
+            lo += 1;
+        }
+        while hi < knots.len() && knots[hi].s <= s[i + 1] {
+            hi += 1;
+        }
         let (mut x, mut u) = (0.0f64, 0.0f64);
         for k in &knots[lo.saturating_sub(1)..hi.min(knots.len())] {
             x = x.max(k.x);
             u = u.max(k.u_left.abs()).max(k.u_right.abs());
         }
         let y = x.sqrt();
-        let gap = |arr: &[f64], k: usize| -> f64 {
-            let v0: f64 = (0..4).map(|p| w0[p] * arr[(i0 + p) * c.k + k]).sum();
-            let v1: f64 = (0..4).map(|p| w1[p] * arr[(i1 + p) * c.k + k]).sum();
-            (v0 - v1).abs()
-        };
-        let rough = (0..c.k).any(|k| {
-            let limit = c.hi[i * c.k + k].abs().max(c.lo[i * c.k + k].abs());
-            let err = gap(&c.a, k) * u + gap(&c.b, k) * x + gap(&c.c, k) + gap(&c.d, k) * y;
-            limit.is_finite() && limit > 0.0 && err > tol * limit
+        // The two stencils' difference as one set of weights over five nodes.
+        let j0 = i0.min(i1);
+        let mut delta = [0.0; 5];
+        for p in 0..4 {
+            delta[i0 - j0 + p] += w0[p];
+            delta[i1 - j0 + p] -= w1[p];
+        }
+        err.fill(0.0);
+        for (arr, scale) in [(&c.a, u), (&c.b, x), (&c.c, 1.0), (&c.d, y)] {
+            gap.fill(0.0);
+            for (q, dq) in delta.iter().enumerate() {
+                for (g, v) in gap.iter_mut().zip(&arr[(j0 + q) * c.k..(j0 + q + 1) * c.k]) {
+                    *g += dq * v;
+                }
+            }
+            for (e, g) in err.iter_mut().zip(&gap) {
+                *e += g.abs() * scale;
+            }
+        }
+        let (his, los) = (&c.hi[i * c.k..(i + 1) * c.k], &c.lo[i * c.k..(i + 1) * c.k]);
+        let rough = err.iter().zip(his.iter().zip(los)).any(|(e, (hi, lo))| {
+            let limit = hi.abs().max(lo.abs());
+            limit.is_finite() && limit > 0.0 && *e > tol * limit
         });
         if rough {
             out.push(i);

@@ -13,6 +13,22 @@
 
 use super::ToppError;
 
+/// Lagrange weights at `at` over the nodes `xs` (up to 4; exact 1 and 0 at a node).
+pub fn lagrange_weights(xs: &[f64], at: f64) -> [f64; 4] {
+    let mut w = [0.0; 4];
+    for (p, wp) in w.iter_mut().enumerate().take(xs.len()) {
+        let (mut num, mut den) = (1.0, 1.0);
+        for (q, &xq) in xs.iter().enumerate() {
+            if q != p {
+                num *= at - xq;
+                den *= xs[p] - xq;
+            }
+        }
+        *wp = num / den;
+    }
+    w
+}
+
 /// Constraint coefficients at the grid points `s[0] < s[1] < … < s[N]`.
 /// Coefficient arrays are node-major: `a[i * k + j]` is constraint j at node i.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -62,10 +78,9 @@ impl Point {
 impl Constraints {
     /// Zero coefficients and the same bounds `lo`, `hi` (one per constraint) at every node.
     pub fn new(s: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>) -> Self {
-        let k = lo.len();
-        let n = s.len() * k;
-        let rep = |v: &[f64]| v.iter().copied().cycle().take(n).collect::<Vec<f64>>();
-        Self { k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo: rep(&lo), hi: rep(&hi), s, m: 0, e: Vec::new() }
+        let (k, nodes) = (lo.len(), s.len());
+        let n = nodes * k;
+        Self { k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo: lo.repeat(nodes), hi: hi.repeat(nodes), s, m: 0, e: Vec::new() }
     }
 
     /// Number of grid points N + 1.
@@ -162,6 +177,26 @@ impl Constraints {
         }
     }
 
+    /// The coefficients at every interval's midpoint, as [`Constraints::interpolate`]
+    /// gives them (node i of the result: the middle of [s_i, s_{i+1}]).
+    pub fn midpoints(&self) -> Constraints {
+        let k = self.k;
+        let smid: Vec<f64> = self.s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+        let mut mid = Constraints::new(smid, vec![0.0; k], vec![0.0; k]);
+        for i in 0..self.s.len() - 1 {
+            let w = self.weights_in(i, mid.s[i]);
+            let r = i * k..(i + 1) * k;
+            for (dst, src) in [(&mut mid.a, &self.a), (&mut mid.b, &self.b), (&mut mid.c, &self.c), (&mut mid.d, &self.d)] {
+                self.apply(&w, src, &mut dst[r.clone()]);
+            }
+            for j in 0..k {
+                mid.lo[i * k + j] = self.lo[i * k + j].max(self.lo[(i + 1) * k + j]);
+                mid.hi[i * k + j] = self.hi[i * k + j].min(self.hi[(i + 1) * k + j]);
+            }
+        }
+        mid
+    }
+
     /// Cubic Lagrange weights at s: (first node, weights over up to 4 nodes).
     pub fn weights(&self, s: f64) -> (usize, usize, [f64; 4]) {
         self.weights_in(self.interval(s), s)
@@ -172,19 +207,7 @@ impl Constraints {
         let n = self.s.len();
         let i0 = if n < 4 { 0 } else { i.saturating_sub(1).min(n - 4) };
         let m = n.min(4);
-        let xs = &self.s[i0..i0 + m];
-        let mut w = [0.0; 4];
-        for p in 0..m {
-            let (mut num, mut den) = (1.0, 1.0);
-            for q in 0..m {
-                if q != p {
-                    num *= s - xs[q];
-                    den *= xs[p] - xs[q];
-                }
-            }
-            w[p] = num / den;
-        }
-        (i0, m, w)
+        (i0, m, lagrange_weights(&self.s[i0..i0 + m], s))
     }
 
     /// Interpolates any node-major K-array with weights from [`Constraints::weights`]

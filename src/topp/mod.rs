@@ -9,7 +9,7 @@ pub mod reachability;
 mod trajectory;
 
 pub use bounds::{accel_bounds, max_velocity};
-pub use constraints::{Constraints, Point, View};
+pub use constraints::{Constraints, Point, View, lagrange_weights};
 pub use phase_plane::{Curve, CurveKind, Knot, Options, Profile, SwitchKind, SwitchPoint, solve};
 pub use trajectory::{Sample, Trajectory, eval_quintic, quintic};
 
