@@ -322,7 +322,9 @@ impl Task {
         let k = labels.len();
         let mut cons = Constraints::new(s.clone(), lo, hi);
         let na = self.arms.len();
-        let mut joints = vec![JointPath::default(); na];
+        let nodes = s.len();
+        let mut joints: Vec<JointPath> =
+            (0..na).map(|_| JointPath { q: Vec::with_capacity(nodes), dq: Vec::with_capacity(nodes), ddq: Vec::with_capacity(nodes) }).collect();
         let mut grasp_wrench = vec![Vec::with_capacity(s.len()); na];
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
         let m_int = gmap.internal_dim();

@@ -326,19 +326,7 @@ fn first_valid_node(sv: &Solver, end: End) -> usize {
 impl<'a> Solver<'a> {
     fn new(c: &'a Constraints, opt: &'a Options) -> Result<Self, ToppError> {
         let n = c.nodes();
-        let smid: Vec<f64> = c.s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-        let mut mid = Constraints::new(smid.clone(), vec![0.0; c.k], vec![0.0; c.k]);
-        let mut p = Point::default();
-        for (i, &s) in smid.iter().enumerate() {
-            c.interpolate_in(i, s, &mut p);
-            let r = i * c.k..(i + 1) * c.k;
-            mid.a[r.clone()].copy_from_slice(&p.a);
-            mid.b[r.clone()].copy_from_slice(&p.b);
-            mid.c[r.clone()].copy_from_slice(&p.c);
-            mid.d[r.clone()].copy_from_slice(&p.d);
-            mid.lo[r.clone()].copy_from_slice(&p.lo);
-            mid.hi[r].copy_from_slice(&p.hi);
-        }
+        let mid = c.midpoints();
         let mut mvc = Vec::with_capacity(n);
         for i in 0..n {
             mvc.push(max_velocity(&c.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j })?);
@@ -440,13 +428,42 @@ impl<'a> Solver<'a> {
         if !(g0.is_finite() && g1.is_finite()) || g0 * g1 >= 0.0 {
             return None;
         }
-        // Bisection (2⁻⁴⁰ of the step: below rounding of s for any grid).
-        let (mut lo, mut hi) = (s0, s1);
-        for _ in 0..40 {
-            let m = 0.5 * (lo + hi);
-            if gap(self, m).0 * g0 > 0.0 { lo = m } else { hi = m }
+        // The root of the (smooth) gap to 2⁻⁴⁰ of the step, below rounding of s for
+        // any grid: regula falsi with the Illinois modification (superlinear, and
+        // bracketing like bisection, which it falls back to).
+        let ((mut a, mut fa), (mut b, mut fb)) = ((s0, g0), (s1, g1));
+        let tol = (s1 - s0).abs() * 2f64.powi(-40);
+        let mut kept = 0i8;
+        for _ in 0..100 {
+            if (b - a).abs() <= tol {
+                break;
+            }
+            let secant = (a * fb - b * fa) / (fb - fa);
+            let inside = (secant - a) * (secant - b) < 0.0;
+            let m = if inside { secant } else { 0.5 * (a + b) };
+            let fm = gap(self, m).0;
+            if !fm.is_finite() {
+                return None;
+            }
+            if fm == 0.0 {
+                (a, b) = (m, m);
+                break;
+            }
+            if fm * fa > 0.0 {
+                (a, fa) = (m, fm);
+                if kept == 1 {
+                    fb *= 0.5;
+                }
+                kept = 1;
+            } else {
+                (b, fb) = (m, fm);
+                if kept == -1 {
+                    fa *= 0.5;
+                }
+                kept = -1;
+            }
         }
-        let sc = 0.5 * (lo + hi);
+        let sc = 0.5 * (a + b);
         let eps = 1e-9 * (s1 - s0).abs();
         if (sc - s0).abs() <= eps || (s1 - sc).abs() <= eps {
             return None;
@@ -530,12 +547,15 @@ impl<'a> Solver<'a> {
         let c = self.c;
         let n = c.nodes() - 1;
         let fwd = kind == CurveKind::Accel;
-        let mut s = vec![s0];
-        let mut x = vec![x0];
-        // u at each point, from the step that leaves it (NaN: evaluate afterwards).
-        let mut u: Vec<f64> = Vec::new();
         // Node index of s0, if it is one, and the next node in the direction of travel.
         let i0 = c.interval(s0);
+        // Room for every node ahead, and a few extra points (corners, rest).
+        let room = if fwd { n - i0 } else { i0 + 1 } + 8;
+        let (mut s, mut x) = (Vec::with_capacity(room), Vec::with_capacity(room));
+        s.push(s0);
+        x.push(x0);
+        // u at each point, from the step that leaves it (NaN: evaluate afterwards).
+        let mut u: Vec<f64> = Vec::with_capacity(room);
         let on_node = |i: usize| (c.s[i] - s0).abs() <= 1e-14 * (1.0 + s0.abs());
         let start_node = if on_node(i0) { Some(i0) } else if on_node(i0 + 1) { Some(i0 + 1) } else { None };
         let mut next = match (fwd, start_node) {
