@@ -239,26 +239,31 @@ impl Chain {
             o_a += wd_a.cross(&r_next);
             o_b += wd_b.cross(&r_next) + w_b.cross(&w_b.cross(&r_next));
         }
-        let ac_c = -gravity;
         let mut out = [JVec::zeros(), JVec::zeros(), JVec::zeros()];
-        // Backward: force and moment (about o_{k+1}) from the outer bodies, per pass.
-        let mut fo = [Vec3::zeros(); 3];
-        let mut no = [Vec3::zeros(); 3];
+        // Backward: force and moment (about o_{k+1}) from the outer bodies, a and b
+        // passes. The c pass is statics: every body weighs m·g at its centre of mass,
+        // so its moment about o_k is (Σ m·com − M·o_k) × (−g) over the outer bodies.
+        let mut fo = [Vec3::zeros(); 2];
+        let mut no = [Vec3::zeros(); 2];
+        let (mut mass_out, mut moment_out) = (0.0, Vec3::zeros());
         for k in (0..n).rev() {
             let (j, m) = (self.joints[k], self.bodies[k].mass);
             let kk = &kin[k];
             let i = &geo.inertia[k];
             let rc = geo.com[k] - f.org[k];
             let r_next = next(k);
-            let fm = [kk.ac_a * m, kk.ac_b * m, ac_c * m];
-            let own = [i * kk.wd_a, i * kk.wd_b + kk.w_b.cross(&(i * kk.w_b)), Vec3::zeros()];
+            let fm = [kk.ac_a * m, kk.ac_b * m];
+            let own = [i * kk.wd_a, i * kk.wd_b + kk.w_b.cross(&(i * kk.w_b))];
             let z = f.axis[k];
-            for p in 0..3 {
+            for p in 0..2 {
                 let nm = own[p] + rc.cross(&fm[p]) + no[p] + r_next.cross(&fo[p]);
                 fo[p] += fm[p];
                 no[p] = nm;
                 out[p][j] = z.dot(&nm);
             }
+            mass_out += m;
+            moment_out += geo.com[k] * m;
+            out[2][j] = z.dot(&(moment_out - f.org[k] * mass_out).cross(&-gravity));
             out[0][j] += self.armature[k] * dq[j];
             out[1][j] += self.armature[k] * ddq[j];
         }
