@@ -215,7 +215,9 @@ fn moving_joint_form_equals_the_full_chain() {
             assert!((l0 - l1).norm() < 1e-13 && (a0 - a1).norm() < 1e-13, "{}", robot.name);
             let geo = mass_geometry(&robot, &full);
             let z = JVec::zeros();
-            let [a, b, cc] = chain.rnea_path(&fr, &chain.geometry(&fr), &dq, &ddq, &g);
+            let mut bodies = cotopp::robot::chain::BodyGeometry::default();
+            chain.geometry(&fr, &mut bodies);
+            let [a, b, cc] = chain.rnea_path(&fr, &bodies, &dq, &ddq, &g);
             let ea = rnea(&robot, &full, &geo, &z, &dq, &Vec3::zeros());
             let eb = rnea(&robot, &full, &geo, &dq, &ddq, &Vec3::zeros());
             let ec = rnea(&robot, &full, &geo, &z, &z, &g);

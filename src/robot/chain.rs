@@ -77,6 +77,7 @@ impl Default for ChainFrames {
 }
 
 /// Every body's mass geometry at one configuration (world frame).
+#[derive(Clone, Debug, Default)]
 pub struct BodyGeometry {
     /// Centre of mass [m].
     pub com: [Vec3; MAX_JOINTS],
@@ -197,15 +198,13 @@ impl Chain {
         (acc, wd)
     }
 
-    /// Every body's centre of mass and inertia in the world at the poses `f`.
-    pub fn geometry(&self, f: &ChainFrames) -> BodyGeometry {
-        let mut g = BodyGeometry { com: [Vec3::zeros(); MAX_JOINTS], inertia: [Mat3::zeros(); MAX_JOINTS] };
+    /// Every body's centre of mass and inertia in the world at the poses `f`, into `g`.
+    pub fn geometry(&self, f: &ChainFrames, g: &mut BodyGeometry) {
         for k in 0..self.len() {
             let (r, b) = (&f.rot[k], &self.bodies[k]);
             g.com[k] = f.org[k] + r * b.com;
             g.inertia[k] = r * b.inertia * r.transpose();
         }
-        g
     }
 
     /// The three Newton–Euler passes of a parameterised path in one sweep (paper
@@ -214,7 +213,6 @@ impl Chain {
     ///   a = rnea(q, 0, q', 0),   b = rnea(q, q', q'', 0),   c = rnea(q, 0, 0, g)
     /// (armature included; `dq`, `ddq` full chain vectors, results at chain indices).
     pub fn rnea_path(&self, f: &ChainFrames, geo: &BodyGeometry, dq: &JVec, ddq: &JVec, gravity: &Vec3) -> [JVec; 3] {
-        #[derive(Clone, Copy, Default)]
         struct Kin {
             w_b: Vec3,
             wd_a: Vec3,
@@ -224,7 +222,7 @@ impl Chain {
         }
         let n = self.len();
         let next = |k: usize| if k + 1 < n { f.org[k + 1] - f.org[k] } else { Vec3::zeros() };
-        let mut kin = [Kin::default(); MAX_JOINTS];
+        let mut kin: smallvec::SmallVec<[Kin; MAX_JOINTS]> = smallvec::SmallVec::new();
         // Forward: the a and c passes have ω = 0; c's only acceleration is −g at the base.
         let (mut w_b, mut wd_a, mut wd_b) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
         let (mut o_a, mut o_b) = (Vec3::zeros(), Vec3::zeros());
@@ -234,7 +232,7 @@ impl Chain {
             wd_a += z * dq[j];
             w_b += z * dq[j];
             let rc = geo.com[k] - f.org[k];
-            kin[k] = Kin { w_b, wd_a, wd_b, ac_a: o_a + wd_a.cross(&rc), ac_b: o_b + wd_b.cross(&rc) + w_b.cross(&w_b.cross(&rc)) };
+            kin.push(Kin { w_b, wd_a, wd_b, ac_a: o_a + wd_a.cross(&rc), ac_b: o_b + wd_b.cross(&rc) + w_b.cross(&w_b.cross(&rc)) });
             let r_next = next(k);
             o_a += wd_a.cross(&r_next);
             o_b += wd_b.cross(&r_next) + w_b.cross(&w_b.cross(&r_next));

@@ -64,10 +64,24 @@ enum Factor {
 /// Below this Hadamard ratio |det J| / Π‖columns‖ the Jacobian counts as singular.
 pub const SINGULAR_RATIO: f64 = 1e-9;
 
+impl Default for TaskSolve {
+    /// The identity on three task coordinates (a buffer for [`TaskSolve::factor`]).
+    fn default() -> Self {
+        Self { fact: Factor::Three(nalgebra::Matrix3::identity()), active: [0, 1, 2, 3, 4, 5], m: 3 }
+    }
+}
+
 impl TaskSolve {
     /// Factors the columns `act` (chain indices of the moving joints) of `jac`'s first
     /// `m` rows (3 or 6, as many as `act`).
     pub fn new(act: &[usize], jac: &Jacobian, m: usize) -> Result<Self, IkError> {
+        let mut ts = Self::default();
+        ts.factor(act, jac, m)?;
+        Ok(ts)
+    }
+
+    /// [`TaskSolve::new`] in place; after an error `self` must be factored again before use.
+    pub fn factor(&mut self, act: &[usize], jac: &Jacobian, m: usize) -> Result<(), IkError> {
         if act.len() != m || !(m == 3 || m == 6) {
             return Err(IkError::Dimension { active: act.len(), task: m });
         }
@@ -78,9 +92,12 @@ impl TaskSolve {
             colnorm *= jac.fixed_view::<6, 1>(0, j).rows(0, m).norm();
         }
         let (fact, det) = if m == 3 {
-            let a = nalgebra::Matrix3::from_fn(|r, c| jac[(r, active[c])]);
-            let det = a.determinant();
-            (a.try_inverse().map(Factor::Three), det)
+            // The inverse from the cofactors, which give the determinant too.
+            let (c0, c1, c2) = (jac.fixed_view::<3, 1>(0, active[0]), jac.fixed_view::<3, 1>(0, active[1]), jac.fixed_view::<3, 1>(0, active[2]));
+            let (r0, r1, r2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
+            let det = c0.dot(&r0);
+            let inv = (det != 0.0).then(|| nalgebra::Matrix3::from_rows(&[r0.transpose(), r1.transpose(), r2.transpose()]) / det);
+            (inv.map(Factor::Three), det)
         } else {
             let a = Mat6::from_fn(|r, c| jac[(r, active[c])]);
             let lu = a.lu();
@@ -89,7 +106,10 @@ impl TaskSolve {
         };
         let ratio = if colnorm > 0.0 { det.abs() / colnorm } else { 0.0 };
         match fact {
-            Some(fact) if ratio > SINGULAR_RATIO => Ok(Self { fact, active, m }),
+            Some(fact) if ratio > SINGULAR_RATIO => {
+                *self = Self { fact, active, m };
+                Ok(())
+            }
             _ => Err(IkError::Singular { conditioning: ratio }),
         }
     }
@@ -137,11 +157,12 @@ impl Default for IkOptions {
 }
 
 /// The buffers an IK solve writes (Pinocchio's data); after a successful
-/// [`solve_in`] they hold the frames and the Jacobian at the solution.
-#[derive(Clone, Debug, Default)]
+/// [`solve_in`] they hold the frames, the Jacobian and its factors at the solution.
+#[derive(Default)]
 pub struct IkData {
     pub frames: ChainFrames,
     pub jacobian: Jacobian,
+    pub solve: TaskSolve,
 }
 
 /// Solves for the configuration reaching `target`, starting from `start` (full chain).
@@ -149,12 +170,12 @@ pub struct IkData {
 /// the result is checked against the joint limits.
 pub fn solve(robot: &Robot, target: &Target, start: &JVec, opt: &IkOptions) -> Result<JVec, IkError> {
     let chain = Chain::new(robot);
-    solve_in(&chain, target, start, opt, &mut IkData::default()).map(|(q, _)| q)
+    solve_in(&chain, target, start, opt, &mut IkData::default())
 }
 
 /// [`solve`] on the chain's moving-joint form, in the buffers of `data`: returns the
-/// configuration (locked entries as in `start`) and the factored task Jacobian there.
-pub fn solve_in(chain: &Chain, target: &Target, start: &JVec, opt: &IkOptions, data: &mut IkData) -> Result<(JVec, TaskSolve), IkError> {
+/// configuration (locked entries as in `start`).
+pub fn solve_in(chain: &Chain, target: &Target, start: &JVec, opt: &IkOptions, data: &mut IkData) -> Result<JVec, IkError> {
     let m = target.dim();
     let act = chain.joints;
     if act.len() != m {
@@ -167,14 +188,14 @@ pub fn solve_in(chain: &Chain, target: &Target, start: &JVec, opt: &IkOptions, d
         let e = target.error(&data.frames.tool_pos, &data.frames.tool_rot);
         residual = e.rows(0, m).norm();
         chain.jacobian(&data.frames, &mut data.jacobian);
-        let ts = TaskSolve::new(&act, &data.jacobian, m);
+        let ts = data.solve.factor(&act, &data.jacobian, m);
         if residual < opt.tolerance {
             check_limits(chain, &q)?;
             // The solution itself must be well-conditioned.
-            return Ok((q, ts?));
+            return ts.map(|()| q);
         }
         let dq = match ts {
-            Ok(ts) => ts.solve(&e),
+            Ok(()) => data.solve.solve(&e),
             Err(_) => damped_step(&data.jacobian, &act, m, &e),
         };
         let big = dq.amax();

@@ -7,7 +7,7 @@ use super::grasp::{Grasp, GraspMap};
 use super::object::Object;
 use super::path::{ObjectPath, PathPoint};
 use crate::math::{JVec, Vec3, Vec6};
-use crate::robot::chain::Chain;
+use crate::robot::chain::{BodyGeometry, Chain};
 use crate::robot::dynamics::{friction, mass_geometry, rnea};
 use crate::robot::ik::{self, IkData, IkError, IkOptions, Target, TaskSolve};
 use crate::robot::kinematics::{forward, jacobian, velocity_product};
@@ -213,9 +213,9 @@ fn predict(jp: &JointPath, s: &[f64], i: usize) -> JVec {
     if i >= 3 {
         // q''(s_{i-1} + t) ≈ q''_{i-1} + B·t + C·t² through nodes i − 2 and i − 3.
         let (t1, t2) = (s[i - 2] - s[i - 1], s[i - 3] - s[i - 1]);
-        let d1 = (jp.ddq[i - 2] - jp.ddq[i - 1]) / t1;
-        let d2 = (jp.ddq[i - 3] - jp.ddq[i - 1]) / t2;
-        let c = (d1 - d2) / (t1 - t2);
+        let d1 = (jp.ddq[i - 2] - jp.ddq[i - 1]) * (1.0 / t1);
+        let d2 = (jp.ddq[i - 3] - jp.ddq[i - 1]) * (1.0 / t2);
+        let c = (d1 - d2) * (1.0 / (t1 - t2));
         let b = d1 - c * t1;
         q += b * (h * h * h / 6.0) + c * (h * h * h * h / 12.0);
     }
@@ -325,7 +325,7 @@ impl Task {
         let nodes = s.len();
         let mut joints: Vec<JointPath> =
             (0..na).map(|_| JointPath { q: Vec::with_capacity(nodes), dq: Vec::with_capacity(nodes), ddq: Vec::with_capacity(nodes) }).collect();
-        let mut grasp_wrench = vec![Vec::with_capacity(s.len()); na];
+        let mut grasp_wrench: Vec<Vec<[Vec6; 3]>> = (0..na).map(|_| Vec::with_capacity(nodes)).collect();
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
         let m_int = gmap.internal_dim();
         let mut internal_rows = vec![0.0; s.len() * k * m_int];
@@ -334,6 +334,7 @@ impl Task {
         let ik_opt = IkOptions::default();
         let chains: Vec<Chain> = self.arms.iter().map(|a| Chain::new(&a.robot)).collect();
         let mut ik_data = IkData::default();
+        let mut geo = BodyGeometry::default();
         let mut w1 = vec![Vec6::zeros(); na];
         let mut w2 = vec![Vec6::zeros(); na];
         let mut w3 = vec![Vec6::zeros(); na];
@@ -376,7 +377,7 @@ impl Task {
                 let jp = &mut joints[a];
                 let start = if i == 0 { arm.seed } else { predict(jp, &s, i) };
                 let chain = &chains[a];
-                let (q, ts) = ik::solve_in(chain, &tg.target, &start, &ik_opt, &mut ik_data).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
+                let q = ik::solve_in(chain, &tg.target, &start, &ik_opt, &mut ik_data).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
                 if i > 0 {
                     let jump = (q - start).amax();
                     let step = (q - jp.q[i - 1]).amax();
@@ -384,11 +385,11 @@ impl Task {
                         return Err(TaskError::Jump { arm: a + 1, s: si, jump });
                     }
                 }
-                let (fr, jac) = (&ik_data.frames, &ik_data.jacobian);
+                let (fr, jac, ts) = (&ik_data.frames, &ik_data.jacobian, &ik_data.solve);
                 let dq = ts.solve(&tg.dx);
                 let (bl, ba) = chain.velocity_product(fr, &dq);
                 let ddq = ts.solve(&(tg.ddx - wrench(bl, ba)));
-                let geo = chain.geometry(fr);
+                chain.geometry(fr, &mut geo);
                 let [ta, tb, tc] = chain.rnea_path(fr, &geo, &dq, &ddq, &self.gravity);
                 for &j in chain.joints.iter() {
                     let col = jac.column(j);

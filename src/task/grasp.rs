@@ -151,18 +151,12 @@ impl GraspMap {
     /// mass) into one wrench per arm (force, then moment; moment zero for point grasps),
     /// and the part of f_o the grasps cannot produce (zero when W·W⁺·f_o = f_o).
     pub fn distribute(&self, rot: &Mat3, f_o: &Vec6, out: &mut [Vec6]) -> Vec6 {
-        const STACK: usize = 48;
         let rt = rot.transpose();
         let mut local = Vec6::zeros();
         local.fixed_rows_mut::<3>(0).copy_from(&(rt * f_o.fixed_rows::<3>(0)));
         local.fixed_rows_mut::<3>(3).copy_from(&(rt * f_o.fixed_rows::<3>(3)));
         let cols = self.w.ncols();
-        let mut buf = [0.0; STACK];
-        let mut heap = Vec::new();
-        let f: &mut [f64] = if cols <= STACK { &mut buf[..cols] } else { heap.resize(cols, 0.0); &mut heap };
-        for (fr, row) in f.iter_mut().zip(self.w_pinv_rows.chunks_exact(6)) {
-            *fr = row.iter().zip(local.iter()).map(|(a, b)| a * b).sum();
-        }
+        let f: smallvec::SmallVec<[f64; 12]> = self.w_pinv_rows.chunks_exact(6).map(|row| row.iter().zip(local.iter()).map(|(a, b)| a * b).sum()).collect();
         let mut back = -local;
         for (b, row) in back.iter_mut().zip(self.w_rows.chunks_exact(cols)) {
             *b += row.iter().zip(f.iter()).map(|(a, b)| a * b).sum::<f64>();

@@ -26,7 +26,11 @@ pub trait ObjectPath: Send + Sync {
     /// The path at many s (once each); on failure, the s that failed and why.
     /// Scripted paths override this to evaluate the grid in a few script runs.
     fn eval_many(&self, s: &[f64]) -> Result<Vec<PathPoint>, (f64, String)> {
-        s.iter().map(|&v| self.eval(v).map_err(|e| (v, e))).collect()
+        let mut out = Vec::with_capacity(s.len());
+        for &v in s {
+            out.push(self.eval(v).map_err(|e| (v, e))?);
+        }
+        Ok(out)
     }
 }
 

@@ -107,12 +107,9 @@ pub fn max_velocity(v: &View) -> Result<f64, usize> {
 /// every side divided by |a| (exact at a = 0 in the limit; a = 0 itself is handled
 /// apart), pair (p up, q down) reads (B⁺_p + B⁻_q)·x + (C⁺_p + C⁻_q) ≤ 0.
 fn max_velocity_linear(v: &View) -> Result<f64, usize> {
-    const STACK: usize = 48;
     let k = v.a.len();
     // Sides divided by |a|: (B, C) of the upper side with A > 0 and of the lower with A < 0.
-    let mut buf = [(0.0, 0.0, 0.0, 0.0); STACK];
-    let mut heap = Vec::new();
-    let sides: &mut [(f64, f64, f64, f64)] = if k <= STACK { &mut buf[..k] } else { heap.resize(k, (0.0, 0.0, 0.0, 0.0)); &mut heap };
+    let mut sides: smallvec::SmallVec<[(f64, f64, f64, f64); 16]> = smallvec::smallvec![(0.0, 0.0, 0.0, 0.0); k];
     let mut x_max = f64::INFINITY;
     for p in 0..k {
         let (a, b, c) = (v.a[p], v.b[p], v.c[p]);
