@@ -95,6 +95,10 @@ fn cases() -> BTreeMap<&'static str, String> {
     add("reversed-range", run("reversed-range", &task_with(&format!("{PAPER_PATH}t.s_start = 1.0; t.s_end = 0.0;\n")), d(), &[]));
     add("zero-length", run("zero-length", &task_with("t.path = compose([line([0.3, 0.3, 0.22], [0.3, 0.3, 0.22])]);\n"), d(), &[]));
     add("cusp", run("cusp", &task_with("t.path = |s| #{ position: [0.3 + 0.1 * (s - 0.5) * (s - 0.5), 0.3, 0.22] };\n"), d(), &[]));
+    add(
+        "turn-about-grasp-line",
+        run("turn-about-grasp-line", &task_with("t.path = |s| #{ position: [0.3, 0.3 + 0.05 * s, 0.22], rotation: rot_y(0.5 * s) };\n"), d(), &[]),
+    );
     add("fast-end", run("fast-end", &task_with(&format!("{PAPER_PATH}t.sd_end = 100.0;\n")), d(), &[]));
     add(
         "friction-reachability",

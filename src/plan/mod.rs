@@ -330,9 +330,15 @@ impl Plan {
         out.fill(0.0);
         for (p, w) in wt.iter().enumerate().take(nw) {
             let r = (i0 + p) * k + rows.start..(i0 + p) * k + rows.end;
-            let coefs = c.a[r.clone()].iter().zip(&c.b[r.clone()]).zip(&d.c_rigid[r.clone()]).zip(&c.d[r]);
-            for (o, (((a, b), cr), dd)) in out.iter_mut().zip(coefs) {
-                *o += w * (a * sdd + b * x + cr + dd * sd);
+            let coefs = c.a[r.clone()].iter().zip(&c.b[r.clone()]).zip(&d.c_rigid[r.clone()]);
+            for (o, ((a, b), cr)) in out.iter_mut().zip(coefs) {
+                *o += w * (a * sdd + b * x + cr);
+            }
+            // The viscous terms exist only with friction.
+            if self.task.friction {
+                for (o, dd) in out.iter_mut().zip(&c.d[r]) {
+                    *o += w * dd * sd;
+                }
             }
         }
         if c.m > 0 && !self.profile.internal.is_empty() {

@@ -25,6 +25,8 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
     let mut out = Vec::new();
     let (mut lo, mut hi) = (0, 0);
     let (mut err, mut gap) = (vec![0.0; c.k], vec![0.0; c.k]);
+    // Without viscous terms d is zero and needs no estimate.
+    let viscous = c.d.iter().any(|&v| v != 0.0);
     for i in 0..n - 1 {
         let mid = 0.5 * (s[i] + s[i + 1]);
         // The stencil the solver uses, and its neighbour.
@@ -53,7 +55,7 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
             delta[i1 - j0 + p] -= w1[p];
         }
         err.fill(0.0);
-        for (arr, scale) in [(&c.a, u), (&c.b, x), (&c.c, 1.0), (&c.d, y)] {
+        for (arr, scale) in [(&c.a, u), (&c.b, x), (&c.c, 1.0), (&c.d, y)].into_iter().take(if viscous { 4 } else { 3 }) {
             gap.fill(0.0);
             for (q, dq) in delta.iter().enumerate() {
                 for (g, v) in gap.iter_mut().zip(&arr[(j0 + q) * c.k..(j0 + q + 1) * c.k]) {

@@ -357,10 +357,9 @@ impl Task {
             let f1 = wrench(p.dpos * m, d_w * p.omega);
             let f2 = wrench(p.ddpos * m, d_w * p.domega + p.omega.cross(&(d_w * p.omega)));
             let f3 = wrench(-self.gravity * m, Vec3::zeros());
-            for (f, w) in [(&f1, &mut w1), (&f2, &mut w2), (&f3, &mut w3)] {
-                let miss = gmap.distribute(&p.rot, f, w);
-                let scale = 1.0 + f.norm();
-                if miss.norm() > 1e-9 * scale {
+            let misses = gmap.distribute_each(&p.rot, [&f1, &f2, &f3], [&mut w1, &mut w2, &mut w3]);
+            for (f, miss) in [&f1, &f2, &f3].into_iter().zip(misses) {
+                if miss.norm() > 1e-9 * (1.0 + f.norm()) {
                     return Err(TaskError::Ungraspable { s: si, residual: miss.norm() });
                 }
             }

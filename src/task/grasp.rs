@@ -34,9 +34,10 @@ impl Grasp {
 
 /// Moore–Penrose pseudo-inverse of a wide matrix as W⁺ = Wᵀ·(W·Wᵀ)⁺, the 6×6 Gram
 /// matrix inverted through its symmetric eigendecomposition (eigenvalues below
-/// 1e-12 of the largest count as zero). Returns W⁺ and the rank of W.
+/// 1e-12 of the largest count as zero). Returns W⁺, the rank of W and an orthonormal
+/// basis (columns) of the object wrenches W cannot make (the eigenvectors dropped).
 /// (A general SVD of W loses ~1e-6 here: W's singular values come in equal pairs.)
-fn pseudo_inverse(w: &DMatrix<f64>) -> (DMatrix<f64>, usize) {
+fn pseudo_inverse(w: &DMatrix<f64>) -> (DMatrix<f64>, usize, DMatrix<f64>) {
     let gram = w * w.transpose();
     let eig = gram.symmetric_eigen();
     let top = eig.eigenvalues.max().max(f64::MIN_POSITIVE);
@@ -52,7 +53,9 @@ fn pseudo_inverse(w: &DMatrix<f64>) -> (DMatrix<f64>, usize) {
     }
     let q = &eig.eigenvectors;
     let gram_pinv = q * DMatrix::from_diagonal(&inv_vals) * q.transpose();
-    (w.transpose() * gram_pinv, rank)
+    let dropped: Vec<_> = (0..q.ncols()).filter(|&i| inv_vals[i] == 0.0).map(|i| q.column(i).into_owned()).collect();
+    let unreachable = if dropped.is_empty() { DMatrix::zeros(q.nrows(), 0) } else { DMatrix::from_columns(&dropped) };
+    (w.transpose() * gram_pinv, rank, unreachable)
 }
 
 /// Orthonormal null space of W (eigenvectors of WᵀW with zero eigenvalue). With one
@@ -87,9 +90,12 @@ pub struct GraspMap {
     null: DMatrix<f64>,
     /// Rank of W (5 for two point grasps: no moment about the grasp line).
     pub rank: usize,
-    /// W⁺ (cols × 6) and W (6 × cols) row-major, for the split at every node.
+    /// W⁺ (cols × 6) row-major, for the split at every node.
     w_pinv_rows: Vec<f64>,
-    w_rows: Vec<f64>,
+    /// Orthonormal directions (rows of 6, object frame) of the wrenches W cannot make:
+    /// W·W⁺ − I = −Σ n·nᵀ over them (none for rigid grasps; the moment about the
+    /// grasp line for two point grasps).
+    unreachable_rows: Vec<f64>,
 }
 
 impl GraspMap {
@@ -105,11 +111,11 @@ impl GraspMap {
             }
             c += g.dim();
         }
-        let (w_pinv, rank) = pseudo_inverse(&w);
+        let (w_pinv, rank, unreachable) = pseudo_inverse(&w);
         let null = null_space(&w, grasps);
         let rows = |m: &DMatrix<f64>| (0..m.nrows()).flat_map(|r| m.row(r).iter().copied().collect::<Vec<_>>()).collect();
-        let (w_pinv_rows, w_rows) = (rows(&w_pinv), rows(&w));
-        Self { grasps: grasps.to_vec(), w, null, rank, w_pinv_rows, w_rows }
+        let (w_pinv_rows, unreachable_rows) = (rows(&w_pinv), rows(&unreachable.transpose()));
+        Self { grasps: grasps.to_vec(), w, null, rank, w_pinv_rows, unreachable_rows }
     }
 
     /// Number m of independent internal forces (columns of W minus its rank).
@@ -151,30 +157,48 @@ impl GraspMap {
     /// mass) into one wrench per arm (force, then moment; moment zero for point grasps),
     /// and the part of f_o the grasps cannot produce (zero when W·W⁺·f_o = f_o).
     pub fn distribute(&self, rot: &Mat3, f_o: &Vec6, out: &mut [Vec6]) -> Vec6 {
+        let [miss] = self.distribute_each(rot, [f_o], [out]);
+        miss
+    }
+
+    /// [`GraspMap::distribute`] of several wrenches at one orientation (one pass over W⁺).
+    pub fn distribute_each<const N: usize>(&self, rot: &Mat3, f_o: [&Vec6; N], out: [&mut [Vec6]; N]) -> [Vec6; N] {
         let rt = rot.transpose();
-        let mut local = Vec6::zeros();
-        local.fixed_rows_mut::<3>(0).copy_from(&(rt * f_o.fixed_rows::<3>(0)));
-        local.fixed_rows_mut::<3>(3).copy_from(&(rt * f_o.fixed_rows::<3>(3)));
+        let turn = |r: &Mat3, v: &Vec6| {
+            let mut w = Vec6::zeros();
+            w.fixed_rows_mut::<3>(0).copy_from(&(r * v.fixed_rows::<3>(0)));
+            w.fixed_rows_mut::<3>(3).copy_from(&(r * v.fixed_rows::<3>(3)));
+            w
+        };
+        let local = f_o.map(|f| turn(&rt, f));
         let cols = self.w.ncols();
-        let f: smallvec::SmallVec<[f64; 12]> = self.w_pinv_rows.chunks_exact(6).map(|row| row.iter().zip(local.iter()).map(|(a, b)| a * b).sum()).collect();
-        let mut back = -local;
-        for (b, row) in back.iter_mut().zip(self.w_rows.chunks_exact(cols)) {
-            *b += row.iter().zip(f.iter()).map(|(a, b)| a * b).sum::<f64>();
-        }
-        let mut c = 0;
-        for (g, o) in self.grasps.iter().zip(out.iter_mut()) {
-            *o = Vec6::zeros();
-            let force = rot * Vec3::new(f[c], f[c + 1], f[c + 2]);
-            o.fixed_rows_mut::<3>(0).copy_from(&force);
-            if g.dim() == 6 {
-                let m = rot * Vec3::new(f[c + 3], f[c + 4], f[c + 5]);
-                o.fixed_rows_mut::<3>(3).copy_from(&m);
+        // f = W⁺·local (object frame), one column per wrench.
+        let mut f: smallvec::SmallVec<[[f64; N]; 12]> = smallvec::smallvec![[0.0; N]; cols];
+        for (fr, row) in f.iter_mut().zip(self.w_pinv_rows.chunks_exact(6)) {
+            for (v, l) in fr.iter_mut().zip(&local) {
+                *v = row.iter().zip(l.iter()).map(|(a, b)| a * b).sum();
             }
-            c += g.dim();
         }
-        let mut miss = Vec6::zeros();
-        miss.fixed_rows_mut::<3>(0).copy_from(&(rot * back.fixed_rows::<3>(0)));
-        miss.fixed_rows_mut::<3>(3).copy_from(&(rot * back.fixed_rows::<3>(3)));
+        let mut miss = [Vec6::zeros(); N];
+        for (n, (o, l)) in out.into_iter().zip(&local).enumerate() {
+            let mut back = Vec6::zeros();
+            for dir in self.unreachable_rows.chunks_exact(6) {
+                let along: f64 = dir.iter().zip(l.iter()).map(|(a, b)| a * b).sum();
+                for (b, d) in back.iter_mut().zip(dir) {
+                    *b -= along * d;
+                }
+            }
+            miss[n] = turn(rot, &back);
+            let mut c = 0;
+            for (g, w) in self.grasps.iter().zip(o.iter_mut()) {
+                *w = Vec6::zeros();
+                w.fixed_rows_mut::<3>(0).copy_from(&(rot * Vec3::new(f[c][n], f[c + 1][n], f[c + 2][n])));
+                if g.dim() == 6 {
+                    w.fixed_rows_mut::<3>(3).copy_from(&(rot * Vec3::new(f[c + 3][n], f[c + 4][n], f[c + 5][n])));
+                }
+                c += g.dim();
+            }
+        }
         miss
     }
 }
