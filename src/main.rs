@@ -131,6 +131,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 let again = plan(&task, &opt)?;
                 p.timing.coefficients = p.timing.coefficients.min(again.timing.coefficients);
                 p.timing.solve = p.timing.solve.min(again.timing.solve);
+                p.timing.total = p.timing.total.min(again.timing.total);
             }
             report(&p, &opt);
             if let Some(path) = &args.export_constraints {
@@ -209,7 +210,8 @@ fn report(p: &Plan, opt: &PlanOptions) {
         let _ = writeln!(out, "note: {why}");
     }
     let _ = writeln!(out, "T = {:.9} s", p.duration());
-    let _ = writeln!(out, "timing: coefficients {:.3} ms, solve {:.3} ms", p.timing.coefficients * 1e3, p.timing.solve * 1e3);
+    let t = &p.timing;
+    let _ = writeln!(out, "timing: {:.3} ms in all (coefficients {:.3} ms, solve {:.3} ms)", t.total * 1e3, t.coefficients * 1e3, t.solve * 1e3);
     let _ = writeln!(out, "switching points:");
     for sw in p.switches() {
         let _ = writeln!(out, "  s = {:.6}  ṡ = {:.6} 1/s  ({})", sw.s, sw.sd, sw.kind);

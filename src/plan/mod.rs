@@ -131,6 +131,8 @@ pub struct Timing {
     pub coefficients: f64,
     /// The time-optimal solve, its timing law and its check between knots [s].
     pub solve: f64,
+    /// All of [`plan`], end to end [s].
+    pub total: f64,
 }
 
 /// Plans `task`: samples its path dynamics, solves with the solver asked for, refines
@@ -138,6 +140,13 @@ pub struct Timing {
 /// finds no profile, or its plan breaks a limit between knots, the reachability
 /// solver stands in on the same samples (when it can: no viscous friction).
 pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
+    let start = std::time::Instant::now();
+    let mut p = plan_untimed(task, opt)?;
+    p.timing.total = start.elapsed().as_secs_f64();
+    Ok(p)
+}
+
+fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
         return Err(PlanError::Option(format!("torque scale must be > 0, got {}", opt.torque_scale)));
     }
@@ -148,7 +157,7 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     }
     let clock = std::time::Instant::now();
     let dynamics = task.sample(opt.grid, opt.torque_scale)?;
-    let spent = Timing { coefficients: clock.elapsed().as_secs_f64(), solve: 0.0 };
+    let spent = Timing { coefficients: clock.elapsed().as_secs_f64(), ..Timing::default() };
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !task.friction;
     let (why, dynamics, spent, refused) = match solve_on(task, opt, opt.algorithm, dynamics, spent) {
         Ok(mut p) => match p.checked() {

@@ -47,18 +47,15 @@ pub enum IkError {
     Dimension { active: usize, task: usize },
 }
 
-/// The square task Jacobian (task rows × moving joints), factored once.
+/// The square task Jacobian (task rows × moving joints), factored once. Both factor
+/// buffers live side by side so refactoring writes only the one in use.
 pub struct TaskSolve {
-    fact: Factor,
+    /// Point grasps (m = 3): the 3×3 inverse.
+    three: nalgebra::Matrix3<f64>,
+    /// Rigid grasps (m = 6): LU of the 6×6.
+    six: nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>,
     active: [usize; 6],
     m: usize,
-}
-
-enum Factor {
-    /// Point grasps: the 3×3 inverse.
-    Three(nalgebra::Matrix3<f64>),
-    /// Rigid grasps: LU of the 6×6.
-    Six(nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>),
 }
 
 /// Below this Hadamard ratio |det J| / Π‖columns‖ the Jacobian counts as singular.
@@ -67,7 +64,7 @@ pub const SINGULAR_RATIO: f64 = 1e-9;
 impl Default for TaskSolve {
     /// The identity on three task coordinates (a buffer for [`TaskSolve::factor`]).
     fn default() -> Self {
-        Self { fact: Factor::Three(nalgebra::Matrix3::identity()), active: [0, 1, 2, 3, 4, 5], m: 3 }
+        Self { three: nalgebra::Matrix3::identity(), six: Mat6::identity().lu(), active: [0, 1, 2, 3, 4, 5], m: 3 }
     }
 }
 
@@ -85,50 +82,42 @@ impl TaskSolve {
         if act.len() != m || !(m == 3 || m == 6) {
             return Err(IkError::Dimension { active: act.len(), task: m });
         }
-        let mut active = [0; 6];
-        let mut colnorm = 1.0;
+        let mut colnorm2 = 1.0;
         for (c, &j) in act.iter().enumerate() {
-            active[c] = j;
-            colnorm *= jac.fixed_view::<6, 1>(0, j).rows(0, m).norm();
+            self.active[c] = j;
+            colnorm2 *= jac.fixed_view::<6, 1>(0, j).rows(0, m).norm_squared();
         }
-        let (fact, det) = if m == 3 {
+        self.m = m;
+        let active = &self.active;
+        let det = if m == 3 {
             // The inverse from the cofactors, which give the determinant too.
             let (c0, c1, c2) = (jac.fixed_view::<3, 1>(0, active[0]), jac.fixed_view::<3, 1>(0, active[1]), jac.fixed_view::<3, 1>(0, active[2]));
             let (r0, r1, r2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
             let det = c0.dot(&r0);
-            let inv = (det != 0.0).then(|| nalgebra::Matrix3::from_rows(&[r0.transpose(), r1.transpose(), r2.transpose()]) / det);
-            (inv.map(Factor::Three), det)
-        } else {
-            let a = Mat6::from_fn(|r, c| jac[(r, active[c])]);
-            let lu = a.lu();
-            let det = lu.determinant();
-            (Some(Factor::Six(lu)), det)
-        };
-        let ratio = if colnorm > 0.0 { det.abs() / colnorm } else { 0.0 };
-        match fact {
-            Some(fact) if ratio > SINGULAR_RATIO => {
-                *self = Self { fact, active, m };
-                Ok(())
+            if det != 0.0 {
+                self.three = nalgebra::Matrix3::from_rows(&[r0.transpose(), r1.transpose(), r2.transpose()]) / det;
             }
-            _ => Err(IkError::Singular { conditioning: ratio }),
-        }
+            det
+        } else {
+            self.six = Mat6::from_fn(|r, c| jac[(r, active[c])]).lu();
+            self.six.determinant()
+        };
+        let ratio = if colnorm2 > 0.0 { det.abs() / colnorm2.sqrt() } else { 0.0 };
+        if ratio > SINGULAR_RATIO { Ok(()) } else { Err(IkError::Singular { conditioning: ratio }) }
     }
 
     /// Joint vector x (full chain, zeros at locked joints) with J_task·x = rhs.
     pub fn solve(&self, rhs: &Vec6) -> JVec {
         let mut q = JVec::zeros();
-        match &self.fact {
-            Factor::Three(inv) => {
-                let x = inv * rhs.fixed_rows::<3>(0);
-                for c in 0..3 {
-                    q[self.active[c]] = x[c];
-                }
+        if self.m == 3 {
+            let x = self.three * rhs.fixed_rows::<3>(0);
+            for c in 0..3 {
+                q[self.active[c]] = x[c];
             }
-            Factor::Six(lu) => {
-                let x = lu.solve(rhs).expect("checked non-singular");
-                for c in 0..6 {
-                    q[self.active[c]] = x[c];
-                }
+        } else if let Some(x) = self.six.solve(rhs) {
+            // (A factor that passed the conditioning check has no zero pivot.)
+            for c in 0..6 {
+                q[self.active[c]] = x[c];
             }
         }
         q

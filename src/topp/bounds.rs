@@ -23,7 +23,8 @@ pub fn accel_bounds_active(v: &View, x: f64) -> (f64, usize, f64, usize) {
             continue;
         }
         let rest = v.b[j] * x + v.d[j] * y + v.c[j];
-        let (p, q) = ((hi[j] - rest) / a, (lo[j] - rest) / a);
+        let inv = 1.0 / a;
+        let (p, q) = ((hi[j] - rest) * inv, (lo[j] - rest) * inv);
         let (up, low) = if a > 0.0 { (p, q) } else { (q, p) };
         if up < alpha {
             alpha = up;

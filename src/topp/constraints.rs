@@ -126,6 +126,12 @@ impl Constraints {
                 return Err(ToppError::BadInput(format!("grid is not strictly increasing at s = {}", w[0])));
             }
         }
+        // One pass over the arrays; the node-by-node search only to name a bad entry.
+        let finite = |a: &[f64]| a.iter().all(|x| x.is_finite());
+        let ordered = self.lo.iter().zip(&self.hi).all(|(lo, hi)| lo <= hi);
+        if ordered && finite(&self.a) && finite(&self.b) && finite(&self.c) && finite(&self.d) {
+            return Ok(());
+        }
         for i in 0..n {
             let v = self.node(i);
             for j in 0..self.k {
@@ -183,10 +189,12 @@ impl Constraints {
         let k = self.k;
         let smid: Vec<f64> = self.s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
         let mut mid = Constraints::new(smid, vec![0.0; k], vec![0.0; k]);
+        // Without viscous terms d stays zero.
+        let arrays = if self.d.iter().any(|&v| v != 0.0) { 4 } else { 3 };
         for i in 0..self.s.len() - 1 {
             let w = self.weights_in(i, mid.s[i]);
             let r = i * k..(i + 1) * k;
-            for (dst, src) in [(&mut mid.a, &self.a), (&mut mid.b, &self.b), (&mut mid.c, &self.c), (&mut mid.d, &self.d)] {
+            for (dst, src) in [(&mut mid.a, &self.a), (&mut mid.b, &self.b), (&mut mid.c, &self.c), (&mut mid.d, &self.d)].into_iter().take(arrays) {
                 self.apply(&w, src, &mut dst[r.clone()]);
             }
             for j in 0..k {
