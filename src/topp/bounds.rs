@@ -131,6 +131,9 @@ fn max_velocity_linear(v: &View) -> Result<f64, usize> {
         let (up, dn) = if a > 0.0 { ((b, c - v.hi[p]), (-b, v.lo[p] - c)) } else { ((-b, v.lo[p] - c), (b, c - v.hi[p])) };
         sides[p] = (up.0 * inv, up.1 * inv, dn.0 * inv, dn.1 * inv);
     }
+    // The smallest crossing −q0/q2 over the pairs, kept as a fraction (num, den) and
+    // compared by cross-multiplication: one division at the end, not one per pair.
+    let (mut num, mut den) = (1.0, 0.0);
     for p in 0..k {
         if v.a[p] == 0.0 {
             continue;
@@ -145,13 +148,14 @@ fn max_velocity_linear(v: &View) -> Result<f64, usize> {
             if q0 > 1e-12 * (cp.abs() + cq.abs()) {
                 return Err(p);
             }
-            if q2 > 0.0 {
-                let x = -q0.min(0.0) / q2;
-                if x < x_max {
-                    x_max = x;
-                }
+            let n = -q0.min(0.0);
+            if q2 > 0.0 && n * den < num * q2 {
+                (num, den) = (n, q2);
             }
         }
+    }
+    if den > 0.0 {
+        x_max = x_max.min(num / den);
     }
     Ok(x_max)
 }
