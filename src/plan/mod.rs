@@ -269,6 +269,7 @@ impl Plan {
         let tr = &self.trajectory;
         let mut worst: Option<(usize, f64, f64)> = None;
         let mut row = vec![0.0; c.k];
+        let allowed: Vec<f64> = self.dynamics.labels.iter().map(|l| l.limit * (1.0 + VERIFY_TOLERANCE)).collect();
         // s rises along the motion, so the grid interval only moves on.
         let mut i = 0;
         for seg in 0..tr.segment_count() {
@@ -278,10 +279,12 @@ impl Plan {
                     i += 1;
                 }
                 self.torques_in(i, smp.s, smp.sd, smp.sdd, &mut row);
-                for (k, v) in row.iter().enumerate() {
-                    let ratio = v.abs() / self.dynamics.labels[k].limit;
-                    if ratio > 1.0 + VERIFY_TOLERANCE && worst.is_none_or(|w| ratio > w.2) {
-                        worst = Some((k, smp.s, ratio));
+                for (k, (v, lim)) in row.iter().zip(&allowed).enumerate() {
+                    if v.abs() > *lim {
+                        let ratio = v.abs() / self.dynamics.labels[k].limit;
+                        if worst.is_none_or(|w| ratio > w.2) {
+                            worst = Some((k, smp.s, ratio));
+                        }
                     }
                 }
             }
