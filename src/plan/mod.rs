@@ -235,6 +235,9 @@ fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
             "{} cannot hold the motion even at rest at s = {s:.6}: the static torque (gravity) exceeds its limit of {} N m",
             labels[*constraint], labels[*constraint].limit
         ),
+        ToppError::LinearInSpeed { s, constraint } => {
+            format!("{} has viscous friction (a torque term linear in ṡ) at s = {s:.6}: {}", labels[*constraint], topp::REACHABILITY_FORM)
+        }
         other => other.to_string(),
     }
 }

@@ -60,4 +60,9 @@ pub enum ToppError {
     FinalVelocity { s: f64, sd: f64 },
     #[error("no switching point found on the maximum velocity curve for s in [{from}, {to}]")]
     NoSwitchPoint { from: f64, to: f64 },
+    #[error("constraint {constraint} has a term linear in ṡ (viscous friction) at s = {s}: {REACHABILITY_FORM}")]
+    LinearInSpeed { s: f64, constraint: usize },
 }
+
+/// Why the reachability solver refuses viscous terms.
+pub const REACHABILITY_FORM: &str = "the reachability solver's constraints are linear in (s̈, ṡ²); use the phase-plane solver";

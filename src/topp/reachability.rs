@@ -44,12 +44,7 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
         return Err(ToppError::BadInput(format!("boundary velocities must be finite (x = {x_start}, {x_end})")));
     }
     if let Some(p) = c.d.iter().position(|&d| d != 0.0) {
-        return Err(ToppError::BadInput(format!(
-            "constraint {} has a term linear in ṡ (viscous friction) at s = {}: the reachability solver's \
-             constraints are linear in (s̈, ṡ²); use the phase-plane solver",
-            p % c.k,
-            c.s[p / c.k]
-        )));
+        return Err(ToppError::LinearInSpeed { s: c.s[p / c.k], constraint: p % c.k });
     }
     let sets = NodeSets::new(c, !general_lp);
     let n = c.nodes() - 1;
