@@ -9,6 +9,30 @@
 //! - [`plan`]: the solved task as a trajectory that can be sampled at any t;
 //! - [`plot`]: figures and an animated page of a plan.
 
+/// `FromStr` and `Display` of an option enum from one table of its kebab-case names,
+/// so the CLI, the FMU's String parameters and the error that lists the choices agree.
+macro_rules! option_names {
+    ($ty:ty, $what:literal, { $($variant:ident => $name:literal),+ $(,)? }) => {
+        impl std::str::FromStr for $ty {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                match s {
+                    $($name => Ok(Self::$variant),)+
+                    other => Err(format!("unknown {} \"{other}\" (expected {})", $what, [$($name),+].join(" or "))),
+                }
+            }
+        }
+
+        impl std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(match self {
+                    $(Self::$variant => $name,)+
+                })
+            }
+        }
+    };
+}
+
 pub mod fmi;
 pub mod math;
 pub mod plan;

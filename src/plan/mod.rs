@@ -19,25 +19,7 @@ pub enum LoadSharing {
     Optimal,
 }
 
-impl std::str::FromStr for LoadSharing {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "min-norm" => Ok(Self::MinNorm),
-            "optimal" => Ok(Self::Optimal),
-            other => Err(format!("unknown load sharing \"{other}\" (expected min-norm or optimal)")),
-        }
-    }
-}
-
-impl std::fmt::Display for LoadSharing {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::MinNorm => "min-norm",
-            Self::Optimal => "optimal",
-        })
-    }
-}
+option_names!(LoadSharing, "load sharing", { MinNorm => "min-norm", Optimal => "optimal" });
 
 /// Planning settings.
 #[derive(Clone, Debug)]

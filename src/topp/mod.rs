@@ -25,25 +25,7 @@ pub enum Solver {
     Reachability,
 }
 
-impl std::str::FromStr for Solver {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "phase-plane" => Ok(Self::PhasePlane),
-            "reachability" => Ok(Self::Reachability),
-            other => Err(format!("unknown solver \"{other}\" (expected phase-plane or reachability)")),
-        }
-    }
-}
-
-impl std::fmt::Display for Solver {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::PhasePlane => "phase-plane",
-            Self::Reachability => "reachability",
-        })
-    }
-}
+option_names!(Solver, "solver", { PhasePlane => "phase-plane", Reachability => "reachability" });
 
 /// Why no time-optimal profile could be produced.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
