@@ -419,7 +419,8 @@ impl Plan {
         wr
     }
 
-    /// Torques of every constraint row at (s, ṡ, s̈) (see [`Plan::rows_in`]).
+    /// Torques of every constraint row at (s, ṡ, s̈): interpolated coefficients, internal
+    /// forces and Coulomb friction of the sign of q̇.
     pub fn torques(&self, s: f64, sd: f64, sdd: f64) -> Vec<f64> {
         let mut out = vec![0.0; self.dynamics.constraints.k];
         self.torques_into(s, sd, sdd, &mut out);
