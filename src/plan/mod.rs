@@ -60,6 +60,13 @@ pub const VERIFY_TOLERANCE: f64 = 1e-3;
 /// Relative closeness to a torque limit that counts as "at the limit".
 pub const ACTIVE_TOLERANCE: f64 = 1e-6;
 
+/// A value of s on the grid: its interval i and the cubic weights `w` there.
+struct GridPoint {
+    i: usize,
+    s: f64,
+    w: (usize, usize, [f64; 4]),
+}
+
 /// One arm at one instant; vectors over the arm's moving joints.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ArmSample {
@@ -311,17 +318,17 @@ impl Plan {
             .collect()
     }
 
-    /// Constraint rows `rows` (torques, or grasp-force components) at (s, ṡ, s̈), s in
-    /// grid interval i, into `out` (one entry per row): coefficients cubic-interpolated
+    /// Constraint rows `rows` (torques, or grasp-force components) at (s, ṡ, s̈), s at
+    /// grid point `g`, into `out` (one entry per row): coefficients cubic-interpolated
     /// between nodes, plus the plan's internal forces, plus Coulomb friction of the sign
     /// of q̇_j = q'_j(s)·ṡ. At the instants the motion starts or stops (ṡ = 0, s̈ ≠ 0)
     /// that is the one-sided limit from inside the motion; holding at rest
     /// (ṡ = s̈ = 0) carries no Coulomb term.
-    fn rows_in(&self, i: usize, s: f64, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
+    fn rows_in(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let d = &self.dynamics;
         let c = &d.constraints;
         let k = c.k;
-        let (i0, nw, wt) = c.weights_in(i, s);
+        let &GridPoint { i, s, w: (i0, nw, wt) } = g;
         let x = sd * sd;
         let out = &mut out[..rows.len()];
         out.fill(0.0);
@@ -379,6 +386,12 @@ impl Plan {
         (0..self.dynamics.constraints.m).map(|j| self.internal(stage, j)).collect()
     }
 
+    /// s with its grid interval i and the interpolation weights there (computed once
+    /// for every row and wrench evaluated at s).
+    fn grid_point(&self, i: usize, s: f64) -> GridPoint {
+        GridPoint { i, s, w: self.dynamics.constraints.weights_in(i, s) }
+    }
+
     /// Stage (grid interval) of s and the fraction θ across it.
     fn stage(&self, s: f64) -> (usize, f64) {
         self.stage_in(self.dynamics.constraints.interval(s), s)
@@ -394,14 +407,14 @@ impl Plan {
     /// its share of the object's wrench plus the internal forces, the node
     /// coefficients interpolated like the torques' (cubic Lagrange, O(h⁴)).
     pub fn grasp_wrench(&self, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
-        self.grasp_wrench_in(self.dynamics.constraints.interval(s), a, s, sd, sdd)
+        self.grasp_wrench_in(&self.grid_point(self.dynamics.constraints.interval(s), s), a, sd, sdd)
     }
 
-    /// [`Plan::grasp_wrench`] with the interval i of s known.
-    fn grasp_wrench_in(&self, i: usize, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
+    /// [`Plan::grasp_wrench`] at a [`GridPoint`].
+    fn grasp_wrench_in(&self, g: &GridPoint, a: usize, sd: f64, sdd: f64) -> Vec6 {
         let d = &self.dynamics;
         let c = &d.constraints;
-        let (i0, nw, wt) = c.weights_in(i, s);
+        let &GridPoint { i, s, w: (i0, nw, wt) } = g;
         let stage = self.stage_in(i, s);
         let (m, na) = (c.m, self.task.arms.len());
         let mut wr = Vec6::zeros();
@@ -434,7 +447,7 @@ impl Plan {
 
     /// [`Plan::torques_into`] with the interval i of s known.
     fn torques_in(&self, i: usize, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
-        self.rows_in(i, s, sd, sdd, 0..self.dynamics.constraints.k, out);
+        self.rows_in(&self.grid_point(i, s), sd, sdd, 0..self.dynamics.constraints.k, out);
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
@@ -474,6 +487,7 @@ impl Plan {
         let i = c.interval(s);
         let h = c.s[i + 1] - c.s[i];
         let tau = s - c.s[i];
+        let g = self.grid_point(i, s);
         out[0] = s;
         out[1] = sd;
         out[2] = sdd;
@@ -489,7 +503,7 @@ impl Plan {
                 out[o + n + jj] = dq * sd;
                 out[o + 2 * n + jj] = dq * sdd + ddq * sd * sd;
             }
-            self.rows_in(i, s, sd, sdd, row..row + n, &mut out[o + 3 * n..o + 4 * n]);
+            self.rows_in(&g, sd, sdd, row..row + n, &mut out[o + 3 * n..o + 4 * n]);
             o += 4 * n;
             row += n;
         }
@@ -499,7 +513,7 @@ impl Plan {
         }
         o += 3;
         for a in 0..self.task.arms.len() {
-            let f = self.grasp_wrench_in(i, a, s, sd, sdd);
+            let f = self.grasp_wrench_in(&g, a, sd, sdd);
             out[o..o + 3].copy_from_slice(&[f[0], f[1], f[2]]);
             o += 3;
         }
