@@ -29,10 +29,10 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
     let viscous = c.d.iter().any(|&v| v != 0.0);
     for i in 0..n - 1 {
         let mid = 0.5 * (s[i] + s[i + 1]);
-        // The stencil the solver uses, and its neighbour.
-        let i0 = i.saturating_sub(1).min(n - 4);
+        // The stencil the solver uses (four nodes, as n ≥ 6), and its neighbour.
+        let (i0, _, w0) = c.weights_in(i, mid);
         let i1 = if i0 > 0 { i0 - 1 } else { i0 + 1 };
-        let (w0, w1) = (lagrange_weights(&s[i0..i0 + 4], mid), lagrange_weights(&s[i1..i1 + 4], mid));
+        let w1 = lagrange_weights(&s[i1..i1 + 4], mid);
         // The profile over the interval: largest ṡ² and |s̈| (knots from just before
         // s_i to the first past s_{i+1}; both ends only move on).
         while lo < knots.len() && knots[lo].s < s[i] {
