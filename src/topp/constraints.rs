@@ -167,18 +167,24 @@ impl Constraints {
 
     /// [`Constraints::interpolate`] with the interval i of s known.
     pub fn interpolate_in(&self, i: usize, s: f64, out: &mut Point) {
+        for v in [&mut out.a, &mut out.b, &mut out.c, &mut out.d, &mut out.lo, &mut out.hi] {
+            v.resize(self.k, 0.0);
+        }
+        self.interpolate_into(i, s, true, [&mut out.a, &mut out.b, &mut out.c, &mut out.d, &mut out.lo, &mut out.hi]);
+    }
+
+    /// The core of [`Constraints::interpolate_in`]: a, b, c, d, lo, hi at s (in
+    /// interval i) into K-entry slices; d only if `viscous` (else left as it is).
+    fn interpolate_into(&self, i: usize, s: f64, viscous: bool, [a, b, c, d, lo, hi]: [&mut [f64]; 6]) {
         let k = self.k;
         let at_node = self.s[i] == s || self.s[i + 1] == s;
         let (l, r) = if at_node { let j = if self.s[i] == s { i } else { i + 1 }; (j, j) } else { (i, i + 1) };
-        out.lo.clear();
-        out.hi.clear();
         for j in 0..k {
-            out.lo.push(self.lo[l * k + j].max(self.lo[r * k + j]));
-            out.hi.push(self.hi[l * k + j].min(self.hi[r * k + j]));
+            lo[j] = self.lo[l * k + j].max(self.lo[r * k + j]);
+            hi[j] = self.hi[l * k + j].min(self.hi[r * k + j]);
         }
         let w = self.weights_in(i, s);
-        for (dst, src) in [(&mut out.a, &self.a), (&mut out.b, &self.b), (&mut out.c, &self.c), (&mut out.d, &self.d)] {
-            dst.resize(k, 0.0);
+        for (dst, src) in [(a, &self.a), (b, &self.b), (c, &self.c), (d, &self.d)].into_iter().take(if viscous { 4 } else { 3 }) {
             self.apply(&w, src, dst);
         }
     }
@@ -190,17 +196,12 @@ impl Constraints {
         let smid: Vec<f64> = self.s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
         let mut mid = Constraints::new(smid, vec![0.0; k], vec![0.0; k]);
         // Without viscous terms d stays zero.
-        let arrays = if self.d.iter().any(|&v| v != 0.0) { 4 } else { 3 };
+        let viscous = self.d.iter().any(|&v| v != 0.0);
         for i in 0..self.s.len() - 1 {
-            let w = self.weights_in(i, mid.s[i]);
             let r = i * k..(i + 1) * k;
-            for (dst, src) in [(&mut mid.a, &self.a), (&mut mid.b, &self.b), (&mut mid.c, &self.c), (&mut mid.d, &self.d)].into_iter().take(arrays) {
-                self.apply(&w, src, &mut dst[r.clone()]);
-            }
-            for j in 0..k {
-                mid.lo[i * k + j] = self.lo[i * k + j].max(self.lo[(i + 1) * k + j]);
-                mid.hi[i * k + j] = self.hi[i * k + j].min(self.hi[(i + 1) * k + j]);
-            }
+            let Constraints { s, a, b, c, d, lo, hi, .. } = &mut mid;
+            let slices = [&mut a[r.clone()], &mut b[r.clone()], &mut c[r.clone()], &mut d[r.clone()], &mut lo[r.clone()], &mut hi[r]];
+            self.interpolate_into(i, s[i], viscous, slices);
         }
         mid
     }
