@@ -42,11 +42,7 @@ fn logged(needle: &str) -> bool {
 /// An unpacked FMU folder: resources/ with the reference script and its layout.
 fn resources(tag: &str) -> (PathBuf, cotopp::fmi::Layout) {
     let dir = std::env::temp_dir().join(format!("cotopp-fmu-{tag}-{}", std::process::id())).join("resources with space");
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("paper1989.rhai"), cotopp::fmi::package::REFERENCE_SCRIPT).unwrap();
-    let task = cotopp::script::load(&dir.join("paper1989.rhai")).unwrap();
-    let layout = cotopp::fmi::package::layout_for(&task, "paper1989.rhai");
-    std::fs::write(dir.join(cotopp::fmi::package::LAYOUT_FILE), serde_json::to_string(&layout).unwrap()).unwrap();
+    let layout = cotopp::fmi::package::write_reference_resources(&dir).unwrap();
     (dir, layout)
 }
 

@@ -13,11 +13,7 @@ fn resources() -> &'static (CString, CString) {
     static R: OnceLock<(CString, CString)> = OnceLock::new();
     R.get_or_init(|| {
         let dir = std::env::temp_dir().join(format!("cotopp-fuzz-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("paper1989.rhai"), cotopp::fmi::package::REFERENCE_SCRIPT).unwrap();
-        let task = cotopp::script::load(&dir.join("paper1989.rhai")).unwrap();
-        let layout = cotopp::fmi::package::layout_for(&task, "paper1989.rhai");
-        std::fs::write(dir.join(cotopp::fmi::package::LAYOUT_FILE), serde_json::to_string(&layout).unwrap()).unwrap();
+        let layout = cotopp::fmi::package::write_reference_resources(&dir).unwrap();
         (CString::new(layout.guid).unwrap(), CString::new(format!("file://{}", dir.display())).unwrap())
     })
 }

@@ -65,6 +65,24 @@ pub fn layout_for(task: &Task, default_task: &str) -> Layout {
     Layout { guid: Layout::guid_for(&arms), task: default_task.into(), model_name: format!("cotopp: {}", task.name), arms }
 }
 
+/// What an FMU of the reference task carries in resources/ (the script and the
+/// layout), written into `dir`: an unpacked FMU for importers that load the library
+/// directly (tests, benches, fuzzing). Returns the layout.
+pub fn write_reference_resources(dir: &Path) -> Result<Layout, PackageError> {
+    let task = crate::script::load_str(REFERENCE_SCRIPT, REFERENCE_NAME, None)?;
+    let layout = layout_for(&task, REFERENCE_NAME);
+    std::fs::create_dir_all(dir).map_err(|e| PackageError::Write(dir.to_path_buf(), e.to_string()))?;
+    for (name, text) in [(REFERENCE_NAME, REFERENCE_SCRIPT.to_string()), (LAYOUT_FILE, layout_json(&layout))] {
+        std::fs::write(dir.join(name), text).map_err(|e| PackageError::Write(dir.join(name), e.to_string()))?;
+    }
+    Ok(layout)
+}
+
+/// The layout file's text.
+fn layout_json(layout: &Layout) -> String {
+    serde_json::to_string_pretty(layout).expect("serialisable")
+}
+
 /// Packages `script` (None: the reference task) with the shared library `lib` into `out`.
 pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged, PackageError> {
     let platform = platform()?;
@@ -110,7 +128,7 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
     for (rel, bytes) in &resources {
         add(&format!("resources/{}", rel.to_string_lossy().replace('\\', "/")), bytes)?;
     }
-    add(&format!("resources/{LAYOUT_FILE}"), serde_json::to_string_pretty(&layout).expect("serialisable").as_bytes())?;
+    add(&format!("resources/{LAYOUT_FILE}"), layout_json(&layout).as_bytes())?;
     add("documentation/index.html", documentation(&layout, duration).as_bytes())?;
     zip.finish().map_err(|e| werr(&e))?;
     Ok(Packaged { path: out.to_path_buf(), layout, duration })
