@@ -38,6 +38,37 @@ pub fn rot_y(angle: f64) -> Mat3 {
     Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 
+/// A number as a person writes it in a message: up to 6 significant digits, no
+/// trailing zeros, an exponent outside [1e-3, 1e7) (`1e300`, `9.76e-5`, `0.02`, `NaN`).
+pub fn human(x: f64) -> String {
+    if x.is_nan() {
+        return "NaN".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if (1e-3..1e7).contains(&a) {
+        // Six significant digits, then drop the zeros they padded.
+        let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{x:.decimals$}");
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+        return s;
+    }
+    let s = format!("{x:.5e}");
+    let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+    let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+    format!("{m}e{e}")
+}
+
+/// A vector as `[a, b, c]` with [`human`] numbers.
+pub fn human_vec(v: &[f64]) -> String {
+    format!("[{}]", v.iter().map(|x| human(*x)).collect::<Vec<_>>().join(", "))
+}
+
 /// Rotation vector (axis × angle, angle in [0, π]) of a rotation matrix.
 /// Uses atan2 of the skew part and the trace, so it stays finite when rounding puts
 /// the trace just above 3 (where an `acos` form returns NaN), and it is exact near π.
@@ -65,6 +96,13 @@ pub fn rotation_vector(r: &Mat3) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_read_as_a_person_writes_them() {
+        for (x, s) in [(1e300, "1e300"), (9.759999999999999e-5, "9.76e-5"), (0.02, "0.02"), (0.1 + 0.2, "0.3"), (186.4, "186.4"), (-2.5e-12, "-2.5e-12"), (12345678.0, "1.23457e7"), (f64::NAN, "NaN"), (0.0, "0"), (1.0, "1"), (-160.0224, "-160.022")] {
+            assert_eq!(human(x), s, "{x:e}");
+        }
+    }
 
     #[test]
     fn rotation_vector_round_trips_from_zero_to_pi() {

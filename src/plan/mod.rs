@@ -49,6 +49,8 @@ pub enum PlanError {
     Topp(String, #[source] ToppError),
     #[error("invalid option: {0}")]
     Option(String),
+    #[error("arm {arm} near s = {s:.6}: the joint path's derivatives grow faster than any grid can follow (|dq/ds| reaches {} rad per unit s, Jacobian conditioning {}): the arm is at or too near a singular configuration there; keep the path away from it", crate::math::human(*dq), crate::math::human(*conditioning))]
+    Singular { arm: usize, s: f64, dq: f64, conditioning: f64 },
     #[error("the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer --grid")]
     Unverified { what: String, s: f64, ratio: f64 },
 }
@@ -145,7 +147,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
         ));
     }
     let clock = std::time::Instant::now();
-    let dynamics = task.sample(opt.grid, opt.torque_scale)?;
+    let dynamics = refine::resolve_joint_paths(task, task.sample(opt.grid, opt.torque_scale)?, opt.torque_scale)?;
     let spent = Timing { coefficients: clock.elapsed().as_secs_f64(), ..Timing::default() };
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !task.friction;
     let (why, dynamics, spent, refused) = match solve_on(task, opt, opt.algorithm, dynamics, spent) {

@@ -6,12 +6,70 @@
 //! profile's ṡ² and |s̈| there; intervals above the tolerance are halved and the
 //! task is sampled again.
 
-use crate::task::PathDynamics;
+use super::PlanError;
+use crate::task::path_check::joint_path_worst;
+use crate::task::{PathDynamics, Task};
 use crate::topp::Profile;
 use crate::topp::lagrange_weights;
 
 /// Estimated torque error per limit above which an interval is refined.
 pub const TOLERANCE: f64 = 2e-6;
+
+/// Joint paths: badness (the Taylor residual of q between two nodes over
+/// [`crate::task::path_check::TOLERANCE`] of the motion its jets predict) above which
+/// an interval is halved, and above which, after [`JOINT_ROUNDS`], the plan is refused.
+/// Smooth tasks sit below 1 at N = 1000; where a line meets an arc (q'' jumps inside
+/// an interval) it shrinks with every halving; next to a singular configuration
+/// (|q'| → ∞) it does not.
+pub const JOINT_REFINE: f64 = 100.0;
+pub const JOINT_REFUSE: f64 = 1000.0;
+pub const JOINT_ROUNDS: usize = 12;
+
+/// Worst joint-path interval of every arm: (arm index, interval, badness).
+fn joint_worst(d: &PathDynamics) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+    d.joints.iter().enumerate().map(|(a, jp)| {
+        let (i, bad) = joint_path_worst(&d.s, &jp.q, &jp.dq, &jp.ddq);
+        (a, i, bad)
+    })
+}
+
+/// Intervals where some arm's joint path is not resolved (badness above `limit`).
+fn unresolved(d: &PathDynamics, limit: f64) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
+    for jp in &d.joints {
+        for i in 0..d.s.len() - 1 {
+            let (_, bad) = joint_path_worst(&d.s[i..i + 2], &jp.q[i..i + 2], &jp.dq[i..i + 2], &jp.ddq[i..i + 2]);
+            if bad > limit {
+                out.push(i);
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// Halves the intervals where a joint path changes faster than the grid follows
+/// (locally, up to [`JOINT_ROUNDS`] times), then refuses a path that still does:
+/// its derivatives grow without bound (a singular configuration).
+pub fn resolve_joint_paths(task: &Task, mut d: PathDynamics, torque_scale: f64) -> Result<PathDynamics, PlanError> {
+    for _ in 0..JOINT_ROUNDS {
+        if joint_worst(&d).all(|(_, _, bad)| bad <= JOINT_REFINE) {
+            return Ok(d);
+        }
+        let rough = unresolved(&d, JOINT_REFINE);
+        d = task.sample_at(refined_grid(&d.s, &rough), torque_scale)?;
+    }
+    match joint_worst(&d).filter(|w| w.2 > JOINT_REFUSE).max_by(|x, y| x.2.total_cmp(&y.2)) {
+        None => Ok(d),
+        Some((a, i, _)) => {
+            let jp = &d.joints[a];
+            // The end of the interval nearer the trouble: the larger |q'|.
+            let k = if jp.dq[i + 1].amax() > jp.dq[i].amax() { i + 1 } else { i };
+            Err(PlanError::Singular { arm: a + 1, s: d.s[k], dq: jp.dq[k].amax(), conditioning: jp.conditioning[k] })
+        }
+    }
+}
 
 /// Intervals whose estimated midpoint torque error exceeds `tol` of the limit.
 pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usize> {

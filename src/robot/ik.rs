@@ -56,6 +56,9 @@ pub struct TaskSolve {
     six: nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>,
     active: [usize; 6],
     m: usize,
+    /// The Hadamard ratio |det J| / Π‖columns‖ of the last factor (1: orthogonal
+    /// columns, 0: singular).
+    pub ratio: f64,
 }
 
 /// Below this Hadamard ratio |det J| / Π‖columns‖ the Jacobian counts as singular.
@@ -64,7 +67,7 @@ pub const SINGULAR_RATIO: f64 = 1e-9;
 impl Default for TaskSolve {
     /// The identity on three task coordinates (a buffer for [`TaskSolve::factor`]).
     fn default() -> Self {
-        Self { three: nalgebra::Matrix3::identity(), six: Mat6::identity().lu(), active: [0, 1, 2, 3, 4, 5], m: 3 }
+        Self { three: nalgebra::Matrix3::identity(), six: Mat6::identity().lu(), active: [0, 1, 2, 3, 4, 5], m: 3, ratio: 1.0 }
     }
 }
 
@@ -103,6 +106,7 @@ impl TaskSolve {
             self.six.determinant()
         };
         let ratio = if colnorm2 > 0.0 { det.abs() / colnorm2.sqrt() } else { 0.0 };
+        self.ratio = ratio;
         if ratio > SINGULAR_RATIO { Ok(()) } else { Err(IkError::Singular { conditioning: ratio }) }
     }
 

@@ -63,6 +63,16 @@ pub enum TaskError {
     BadPath { s: f64 },
     #[error("the path failed at s = {s}: {msg}")]
     PathFailed { s: f64, msg: String },
+    #[error("the path jumps at s = {s:.6}: its {part} changes by {} {unit} at once (a discontinuity the object cannot follow); make the path continuous there", crate::math::human(*size))]
+    PathJump { s: f64, part: &'static str, unit: &'static str, size: f64 },
+    #[error("the path has a corner at s = {s:.6}: its {part} derivative jumps from {} to {} (a tangent break: the object would have to stop there); round the corner, or plan [s_start, {s:.6}] and [{s:.6}, s_end] as two tasks that stop there", crate::math::human_vec(before), crate::math::human_vec(after))]
+    PathCorner { s: f64, part: &'static str, before: [f64; 3], after: [f64; 3] },
+    #[error("the path's derivatives do not match its values at s = {s:.6}: its {part} changes at {} {unit} per unit s, but its jets say {} (is the path built from `s.value`, or from a function that drops derivatives?)", crate::math::human_vec(values), crate::math::human_vec(jets))]
+    PathJets { s: f64, part: &'static str, unit: &'static str, jets: [f64; 3], values: [f64; 3] },
+    #[error("the path varies faster than its check can resolve after s = {s:.6} (its derivatives disagree with its values on a finer and finer grid); smooth it or give a finer grid")]
+    PathUnresolved { s: f64 },
+    #[error("s = {} is outside the path, which runs over [0, {}]: set s_start and s_end inside it", crate::math::human(*s), crate::math::human(*length))]
+    OutsidePath { s: f64, length: f64 },
     #[error("the s range [{start}, {end}] is empty")]
     EmptyRange { start: f64, end: f64 },
     #[error("invalid task: {0}")]
@@ -106,6 +116,8 @@ pub struct JointPath {
     /// dq/ds, d²q/ds².
     pub dq: Vec<JVec>,
     pub ddq: Vec<JVec>,
+    /// The Jacobian's Hadamard ratio at each node (1: orthogonal columns, 0: singular).
+    pub conditioning: Vec<f64>,
 }
 
 /// The task sampled on the grid: what the solver needs and what the plan reports.
@@ -204,6 +216,9 @@ fn apply_coulomb(cons: &mut Constraints, row: usize, f: (f64, f64), dq: impl Fn(
     }
 }
 
+/// Sub-steps of the IK continuation between two nodes ([`Task::follow_ik`]).
+const FOLLOW_STEPS: usize = 16;
+
 /// The IK start at node i: the Taylor series of q from node i − 1, with q''' and
 /// q'''' from the parabola through the last three nodes' q''. Its error is O(h⁵),
 /// mostly within the IK tolerance, so most nodes need no Newton step.
@@ -237,6 +252,16 @@ impl Task {
         }
         if !(self.s_end > self.s_start) {
             return Err(TaskError::EmptyRange { start: self.s_start, end: self.s_end });
+        }
+        if let Some((lo, hi)) = self.path.domain() {
+            // Past its ends a native path would be extrapolated (the position held, a
+            // slerp still turning): no path the user drew.
+            let slack = 1e-12 * (1.0 + hi.abs());
+            for s in [self.s_start, self.s_end] {
+                if s < lo - slack || s > hi + slack {
+                    return Err(TaskError::OutsidePath { s, length: hi });
+                }
+            }
         }
         if !(self.object.mass >= 0.0 && self.object.mass.is_finite()) {
             return Err(TaskError::Invalid(format!("object mass {} must be finite and ≥ 0", self.object.mass)));
@@ -324,7 +349,7 @@ impl Task {
         let na = self.arms.len();
         let nodes = s.len();
         let mut joints: Vec<JointPath> =
-            (0..na).map(|_| JointPath { q: Vec::with_capacity(nodes), dq: Vec::with_capacity(nodes), ddq: Vec::with_capacity(nodes) }).collect();
+            (0..na).map(|_| JointPath { q: Vec::with_capacity(nodes), dq: Vec::with_capacity(nodes), ddq: Vec::with_capacity(nodes), conditioning: Vec::with_capacity(nodes) }).collect();
         let mut grasp_wrench: Vec<Vec<[Vec6; 3]>> = (0..na).map(|_| Vec::with_capacity(nodes)).collect();
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
         let m_int = gmap.internal_dim();
@@ -341,13 +366,12 @@ impl Task {
         let m = self.object.mass;
         let mut object = Vec::with_capacity(s.len());
         let points = self.path.eval_many(&s).map_err(|(s, msg)| TaskError::PathFailed { s, msg })?;
+        if let Some(i) = points.iter().position(|p| !super::path_check::finite(p)) {
+            return Err(TaskError::BadPath { s: s[i] });
+        }
+        super::path_check::check(&*self.path, &s, &points)?;
         for (i, &si) in s.iter().enumerate() {
             let p = points[i];
-            let finite = [p.pos, p.dpos, p.ddpos, p.omega, p.domega].iter().all(|v| v.iter().all(|x| x.is_finite()))
-                && p.rot.iter().all(|x| x.is_finite());
-            if !finite {
-                return Err(TaskError::BadPath { s: si });
-            }
             if (p.rot.transpose() * p.rot - crate::math::Mat3::identity()).abs().max() > 1e-9 || p.rot.determinant() < 0.0 {
                 return Err(TaskError::PathFailed { s: si, msg: "the orientation is not a rotation matrix (RᵀR ≠ I or det R < 0)".into() });
             }
@@ -376,14 +400,23 @@ impl Task {
                 let jp = &mut joints[a];
                 let start = if i == 0 { arm.seed } else { predict(jp, &s, i) };
                 let chain = &chains[a];
-                let q = ik::solve_in(chain, &tg.target, &start, &ik_opt, &mut ik_data).map_err(|source| TaskError::Ik { arm: a + 1, s: si, source })?;
-                if i > 0 {
-                    let jump = (q - start).amax();
-                    let step = (q - jp.q[i - 1]).amax();
-                    if jump > 0.05 + 0.5 * step {
-                        return Err(TaskError::Jump { arm: a + 1, s: si, jump });
+                let ik_err = |source| TaskError::Ik { arm: a + 1, s: si, source };
+                let q = match ik::solve_in(chain, &tg.target, &start, &ik_opt, &mut ik_data) {
+                    Ok(q) if i == 0 => q,
+                    Ok(q) => {
+                        let jump = (q - start).amax();
+                        let step = (q - jp.q[i - 1]).amax();
+                        if jump > 0.05 + 0.5 * step {
+                            // The prediction landed on another IK branch: follow the arm instead.
+                            self.follow_ik(a, chain, jp, s[i - 1], si, &tg.target, &mut ik_data).ok_or(TaskError::Jump { arm: a + 1, s: si, jump })?
+                        } else {
+                            q
+                        }
                     }
-                }
+                    Err(e) if i == 0 => return Err(ik_err(e)),
+                    // A coarse grid step may be too long for the prediction: walk there.
+                    Err(e) => self.follow_ik(a, chain, jp, s[i - 1], si, &tg.target, &mut ik_data).ok_or_else(|| ik_err(e))?,
+                };
                 let (fr, jac, ts) = (&ik_data.frames, &ik_data.jacobian, &ik_data.solve);
                 let dq = ts.solve(&tg.dx);
                 let (bl, ba) = chain.velocity_product(fr, &dq);
@@ -408,6 +441,7 @@ impl Task {
                 jp.q.push(q);
                 jp.dq.push(dq);
                 jp.ddq.push(ddq);
+                jp.conditioning.push(ts.ratio);
                 grasp_wrench[a].push([w1[a], w2[a], w3[a]]);
             }
             // Grasp-force rows: the force's components along the object axes.
@@ -461,6 +495,32 @@ impl Task {
             internal_wrench,
             torque_rows,
         })
+    }
+
+    /// Inverse kinematics at `s1` by continuation from the arm's last node at `s0`:
+    /// [`FOLLOW_STEPS`] sub-steps along the path, each started from the one before
+    /// (with its first-order prediction), so the arm stays on the branch it is on.
+    /// Leaves `data` factored at the target; None if a sub-step fails.
+    #[allow(clippy::too_many_arguments)]
+    fn follow_ik(&self, a: usize, chain: &Chain, jp: &JointPath, s0: f64, s1: f64, target: &Target, data: &mut IkData) -> Option<JVec> {
+        let arm = &self.arms[a];
+        let (mut q, mut dq) = (*jp.q.last()?, *jp.dq.last()?);
+        let mut prev = s0;
+        for k in 1..=FOLLOW_STEPS {
+            let sk = if k == FOLLOW_STEPS { s1 } else { s0 + (s1 - s0) * k as f64 / FOLLOW_STEPS as f64 };
+            let tk = if k == FOLLOW_STEPS { *target } else { arm_target(&arm.grasp, &self.path.eval(sk).ok()?).target };
+            let guess = q + dq * (sk - prev);
+            let next = ik::solve_in(chain, &tk, &guess, &IkOptions::default(), data).ok()?;
+            if (next - guess).amax() > 0.05 + 0.5 * (next - q).amax() {
+                return None;
+            }
+            // The tangent there, for the next prediction.
+            if k < FOLLOW_STEPS {
+                dq = data.solve.solve(&arm_target(&arm.grasp, &self.path.eval(sk).ok()?).dx);
+            }
+            (q, prev) = (next, sk);
+        }
+        Some(q)
     }
 
     /// Re-evaluates every arm's motion and torque at (s, ṡ, s̈) from first principles:

@@ -53,8 +53,17 @@ impl Jet {
     pub fn ln(self) -> Self {
         self.chain(self.v.ln(), 1.0 / self.v, -1.0 / (self.v * self.v))
     }
+    /// self^p. A derivative whose coefficient is zero is exactly zero (s¹ has s'' = 0,
+    /// s⁰ is the constant 1, also at s = 0 where 0·0⁻¹ would be NaN), and integer
+    /// powers use `powi`, exact for negative bases.
     pub fn powf(self, p: f64) -> Self {
-        self.chain(self.v.powf(p), p * self.v.powf(p - 1.0), p * (p - 1.0) * self.v.powf(p - 2.0))
+        if p == 0.0 {
+            return Self::constant(1.0);
+        }
+        let int = p.fract() == 0.0 && p.abs() <= i32::MAX as f64;
+        let pw = |e: f64| if int { self.v.powi(e as i32) } else { self.v.powf(e) };
+        let f2 = if p == 1.0 { 0.0 } else { p * (p - 1.0) * pw(p - 2.0) };
+        self.chain(pw(p), p * pw(p - 1.0), f2)
     }
     pub fn pow(self, p: Jet) -> Self {
         if p.d == 0.0 && p.dd == 0.0 {
@@ -267,6 +276,19 @@ mod tests {
         // Exact analytic case: d²/ds² sin(2s) = −4 sin(2s).
         let y = (x * 2.0).sin();
         assert!((y.d - 2.0 * (2.0 * s).cos()).abs() < 1e-15 && (y.dd + 4.0 * (2.0 * s).sin()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn integer_and_small_powers_are_exact_at_zero() {
+        let s = Jet::var(0.0);
+        assert_eq!(s.powf(1.0), s);
+        assert_eq!(s.powf(0.0), Jet::constant(1.0));
+        assert_eq!(s.powf(2.0), Jet { v: 0.0, d: 0.0, dd: 2.0 });
+        assert_eq!(s.pow(Jet::constant(3.0)), Jet { v: 0.0, d: 0.0, dd: 0.0 });
+        let m = Jet::var(-2.0).powf(3.0);
+        assert_eq!((m.v, m.d, m.dd), (-8.0, 12.0, -12.0));
+        // A genuinely infinite slope stays so: √s at 0.
+        assert!(!s.powf(0.5).d.is_finite());
     }
 
     #[test]

@@ -6,6 +6,7 @@ pub mod grasp;
 pub mod jet;
 mod object;
 pub mod path;
+pub(crate) mod path_check;
 pub mod reference;
 pub mod segments;
 

@@ -23,6 +23,12 @@ pub struct PathPoint {
 pub trait ObjectPath: Send + Sync {
     fn eval(&self, s: f64) -> Result<PathPoint, String>;
 
+    /// The s interval the path is defined on, if it has one (native paths: [0, length]);
+    /// a task's s range must lie inside it. None: any s the function accepts.
+    fn domain(&self) -> Option<(f64, f64)> {
+        None
+    }
+
     /// The path at many s (once each); on failure, the s that failed and why.
     /// Scripted paths override this to evaluate the grid in a few script runs.
     fn eval_many(&self, s: &[f64]) -> Result<Vec<PathPoint>, (f64, String)> {

@@ -246,6 +246,10 @@ impl NativePath {
 }
 
 impl ObjectPath for NativePath {
+    fn domain(&self) -> Option<(f64, f64)> {
+        Some((0.0, self.length))
+    }
+
     fn eval(&self, s: f64) -> Result<PathPoint, String> {
         let k = self.segments.partition_point(|(o, _)| *o <= s).saturating_sub(1);
         let (o, seg) = &self.segments[k];
