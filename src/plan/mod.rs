@@ -1,7 +1,10 @@
 //! A solved task: the time-optimal trajectory, sampled at any t with every arm's
 //! q, q̇, q̈, τ and the object's position.
 
+mod audit;
 mod refine;
+
+pub use audit::TOLERANCE as AUDIT_TOLERANCE;
 
 use crate::math::{JVec, Vec6};
 use crate::task::{ConstraintLabel, PathDynamics, RowKind, Task, TaskError};
@@ -51,7 +54,9 @@ pub enum PlanError {
     Option(String),
     #[error("arm {arm} near s = {s:.6}: the joint path's derivatives grow faster than any grid can follow (|dq/ds| reaches {} rad per unit s, Jacobian conditioning {}): the arm is at or too near a singular configuration there; keep the path away from it", crate::math::human(*dq), crate::math::human(*conditioning))]
     Singular { arm: usize, s: f64, dq: f64, conditioning: f64 },
-    #[error("the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer --grid")]
+    #[error("the plan fails its final audit at t = {} s (s = {s:.6}): {what}; no plan is reported (the grid may not resolve the task there)", crate::math::human(*t))]
+    Audit { t: f64, s: f64, what: String },
+    #[error("the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer grid")]
     Unverified { what: String, s: f64, ratio: f64 },
 }
 
@@ -152,7 +157,10 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !task.friction;
     let (why, dynamics, spent, refused) = match solve_on(task, opt, opt.algorithm, dynamics, spent) {
         Ok(mut p) => match p.checked() {
-            None => return Ok(p),
+            None => match p.audited() {
+                Ok(()) => return Ok(p),
+                Err(e) => (format!("the phase-plane plan failed its audit: {e}"), p.dynamics, p.timing, e),
+            },
             Some((k, s, ratio)) => {
                 let what = p.dynamics.labels[k].to_string();
                 let why = format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}");
@@ -169,6 +177,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     }
     let mut p = solve_on(task, opt, Solver::Reachability, dynamics, spent).map_err(|(e, ..)| e)?;
     p.fallback = Some(format!("{why}; planned with the reachability solver instead"));
+    p.audited()?;
     Ok(p)
 }
 
@@ -248,6 +257,14 @@ impl Plan {
     /// by construction.) Returns (row, s, |value|/limit).
     fn violation(&self) -> Option<(usize, f64, f64)> {
         self.profile.controllable.is_empty().then(|| self.worst_between_knots()).flatten()
+    }
+
+    /// [`Plan::audit`], its time counted into `timing.solve`.
+    fn audited(&mut self) -> Result<(), PlanError> {
+        let clock = std::time::Instant::now();
+        let r = self.audit();
+        self.timing.solve += clock.elapsed().as_secs_f64();
+        r
     }
 
     /// [`Plan::violation`], its time counted into `timing.solve`.
