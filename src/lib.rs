@@ -33,8 +33,10 @@ macro_rules! option_names {
     };
 }
 
+pub mod alloc;
 pub mod fmi;
 pub mod math;
+pub mod output;
 pub mod plan;
 pub mod plot;
 pub mod robot;

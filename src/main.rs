@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 
 #[global_allocator]
-static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static ALLOC: cotopp::alloc::Counting<mimalloc::MiMalloc> = cotopp::alloc::Counting(mimalloc::MiMalloc);
 use cotopp::plan::{Plan, PlanOptions, plan};
 use cotopp::task::{Task, reference};
 use std::path::PathBuf;
@@ -105,20 +105,32 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
         Command::Plan(args) => {
-            let mut task: Task = match &args.task {
+            if !(args.dt > 0.0 && args.dt.is_finite()) {
+                return Err(format!("--dt must be a number > 0, got {}", cotopp::math::human(args.dt)).into());
+            }
+            let (mut task, sources): (Task, Vec<PathBuf>) = match &args.task {
                 Some(path) => {
                     if args.six_joint {
                         return Err("--six-joint selects a built-in task; a script defines its own arms".into());
                     }
-                    cotopp::script::load(path)?
+                    let l = cotopp::script::load_with(path, &Default::default())?;
+                    (l.task, l.sources)
                 }
-                None if args.six_joint => reference::paper1989_6dof(),
-                None => reference::paper1989(),
+                None if args.six_joint => (reference::paper1989_6dof(), Vec::new()),
+                None => (reference::paper1989(), Vec::new()),
             };
-            task.friction |= args.friction;
-            if !(args.dt > 0.0 && args.dt.is_finite()) {
-                return Err(format!("--dt must be > 0, got {}", args.dt).into());
+            let mut outputs: Vec<(&str, PathBuf)> = Vec::new();
+            for (flag, path) in [("--csv", &args.csv), ("--json", &args.json), ("--export-constraints", &args.export_constraints)] {
+                if let Some(p) = path {
+                    outputs.push((flag, p.clone()));
+                }
             }
+            if let Some(dir) = &args.plot {
+                outputs.extend(cotopp::plot::FIGURES.iter().chain(&["index.html"]).map(|f| ("--plot", dir.join(f))));
+            }
+            let inputs: Vec<(&str, PathBuf)> = sources.iter().enumerate().map(|(k, p)| (if k == 0 { "the task script" } else { "the imported script" }, p.clone())).collect();
+            cotopp::output::distinct(&outputs, &inputs)?;
+            task.friction |= args.friction;
             let opt = PlanOptions {
                 grid: args.grid,
                 torque_scale: args.torque_scale,
@@ -133,18 +145,20 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 p.timing.solve = p.timing.solve.min(again.timing.solve);
                 p.timing.total = p.timing.total.min(again.timing.total);
             }
+            // The rows every file gets, audited before anything is written or reported.
+            let times = if args.csv.is_some() || args.json.is_some() { p.sample_times(args.dt)? } else { Vec::new() };
+            p.audit_samples(&times, AUDITED_ROWS)?;
             report(&p, &opt);
             if let Some(path) = &args.export_constraints {
-                let f = std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-                serde_json::to_writer(std::io::BufWriter::new(f), &p.dynamics.constraints)?;
+                cotopp::output::write_atomic(path, |w| serde_json::to_writer(w, &p.dynamics.constraints).map_err(std::io::Error::other))?;
                 eprintln!("wrote {}", path.display());
             }
             if let Some(path) = &args.csv {
-                write_csv(&p, path, args.dt)?;
+                write_csv(&p, path, &times)?;
                 eprintln!("wrote {}", path.display());
             }
             if let Some(path) = &args.json {
-                write_json(&p, path, args.dt)?;
+                write_json(&p, path, &times)?;
                 eprintln!("wrote {}", path.display());
             }
             if let Some(dir) = &args.plot {
@@ -158,6 +172,15 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let dir = exe.parent().ok_or("cannot locate the cotopp executable's folder")?;
             let lib = lib.unwrap_or_else(|| dir.join("libcotopp_fmu.so"));
             let out = output.unwrap_or_else(|| default_fmu_path(dir));
+            let mut inputs = vec![("the FMU library", lib.clone())];
+            if let Some(t) = &task {
+                inputs.push(("the task script", t.clone()));
+                let folder = t.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+                if out.extension().is_some_and(|x| x == "rhai") && cotopp::output::identity(&out).starts_with(cotopp::output::identity(folder)) {
+                    return Err(format!("-o {} is a script in the task's folder, which the FMU packages", out.display()).into());
+                }
+            }
+            cotopp::output::distinct(&[("-o", out.clone())], &inputs)?;
             let p = cotopp::fmi::package::package(task.as_deref(), &lib, &out)?;
             println!("wrote {} ({}, GUID {})", p.path.display(), p.layout.model_name, p.layout.guid);
             if let Some(t) = p.duration {
@@ -228,17 +251,22 @@ fn report(p: &Plan, opt: &PlanOptions) {
     let _ = std::io::stdout().write_all(out.as_bytes());
 }
 
-fn write_csv(p: &Plan, path: &PathBuf, dt: f64) -> Result<(), Box<dyn std::error::Error>> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    w.write_record(p.column_names())?;
-    for t in p.sample_times(dt) {
-        let row = p.row(&p.sample(t));
-        w.write_record(row.iter().map(|v| format!("{v:.17e}")))?;
-    }
-    w.flush()?;
+/// Rows of a file re-evaluated from first principles before it is written (all of
+/// them are checked for consistency).
+const AUDITED_ROWS: usize = 2000;
+
+fn write_csv(p: &Plan, path: &std::path::Path, times: &[f64]) -> Result<(), Box<dyn std::error::Error>> {
+    cotopp::output::write_atomic(path, |w| {
+        let mut w = csv::Writer::from_writer(w);
+        w.write_record(p.column_names())?;
+        for &t in times {
+            let row = p.row(&p.sample(t));
+            w.write_record(row.iter().map(|v| format!("{v:.17e}")))?;
+        }
+        w.flush()
+    })?;
     Ok(())
 }
-
 #[derive(serde::Serialize)]
 struct JsonPlan<'a> {
     task: &'a str,
@@ -250,7 +278,7 @@ struct JsonPlan<'a> {
     samples: Vec<cotopp::plan::PlanSample>,
 }
 
-fn write_json(p: &Plan, path: &PathBuf, dt: f64) -> Result<(), Box<dyn std::error::Error>> {
+fn write_json(p: &Plan, path: &std::path::Path, times: &[f64]) -> Result<(), Box<dyn std::error::Error>> {
     let doc = JsonPlan {
         task: &p.task.name,
         duration: p.duration(),
@@ -258,9 +286,8 @@ fn write_json(p: &Plan, path: &PathBuf, dt: f64) -> Result<(), Box<dyn std::erro
         switches: p.switches(),
         saturations: p.saturations(),
         columns: p.column_names(),
-        samples: p.sample_times(dt).into_iter().map(|t| p.sample(t)).collect(),
+        samples: times.iter().map(|&t| p.sample(t)).collect(),
     };
-    let f = std::fs::File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    serde_json::to_writer(std::io::BufWriter::new(f), &doc)?;
+    cotopp::output::write_atomic(path, |w| serde_json::to_writer(w, &doc).map_err(std::io::Error::other))?;
     Ok(())
 }

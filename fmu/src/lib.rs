@@ -3,7 +3,11 @@
 //! of the step. See `ffi` for the C ABI and `instance` for the state machine.
 
 // The system allocator on purpose: mimalloc's initial-exec TLS fails when a master
-// dlopens several extracted copies of the FMU into one process.
+// dlopens several extracted copies of the FMU into one process. Counted, so that a
+// task script is stopped at its memory budget instead of aborting the host.
+#[global_allocator]
+static ALLOC: cotopp::alloc::Counting<std::alloc::System> = cotopp::alloc::Counting(std::alloc::System);
+
 pub mod ffi;
 pub mod instance;
 pub mod types;

@@ -41,17 +41,27 @@ fn platform() -> Result<&'static str, PackageError> {
     if cfg!(all(target_os = "linux", target_pointer_width = "64")) { Ok("linux64") } else { Err(PackageError::Platform) }
 }
 
-/// Every `.rhai` file below `dir`, as (relative path, absolute path).
+/// Every `.rhai` file below `dir` that an import from the task could load, as
+/// (relative path, absolute path): regular files whose real path (symlinks
+/// followed) stays inside `dir`, as the import confinement requires. Anything else
+/// — a symlink out of the folder, a device, a pipe — is not packaged.
 fn scripts_below(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, PackageError> {
+    let base = dir.canonicalize().map_err(|e| PackageError::Read(dir.to_path_buf(), e))?;
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d).map_err(|e| PackageError::Read(d.clone(), e))? {
             let p = e.map_err(|e| PackageError::Read(d.clone(), e))?.path();
-            if p.is_dir() {
+            let Ok(real) = p.canonicalize() else { continue };
+            if !real.starts_with(&base) {
+                continue;
+            }
+            let Ok(meta) = std::fs::metadata(&real) else { continue };
+            // Real folders only (a symlinked folder inside is reached by its own name).
+            if meta.is_dir() && !p.symlink_metadata().is_ok_and(|m| m.file_type().is_symlink()) {
                 stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "rhai") {
-                out.push((p.strip_prefix(dir).unwrap().to_path_buf(), p));
+            } else if meta.is_file() && p.extension().is_some_and(|x| x == "rhai") {
+                out.push((p.strip_prefix(dir).unwrap().to_path_buf(), real));
             }
         }
     }
@@ -101,7 +111,7 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
             let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
             let mut files = Vec::new();
             for (rel, abs) in scripts_below(dir)? {
-                files.push((rel, std::fs::read(&abs).map_err(|e| PackageError::Read(abs.clone(), e))?));
+                files.push((rel, crate::script::engine::read_script(&abs)?.into_bytes()));
             }
             let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
             (task, name, files)
@@ -116,8 +126,8 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
         std::fs::create_dir_all(parent).map_err(|e| PackageError::Write(parent.to_path_buf(), e.to_string()))?;
     }
     let werr = |e: &dyn std::fmt::Display| PackageError::Write(out.to_path_buf(), e.to_string());
-    let file = std::fs::File::create(out).map_err(|e| werr(&e))?;
-    let mut zip = zip::ZipWriter::new(file);
+    // Zipped in memory, then written whole: no half-written .fmu that looks valid.
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let mut add = |name: &str, bytes: &[u8]| -> Result<(), PackageError> {
         zip.start_file(name, opts).map_err(|e| werr(&e))?;
@@ -130,7 +140,8 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
     }
     add(&format!("resources/{LAYOUT_FILE}"), layout_json(&layout).as_bytes())?;
     add("documentation/index.html", documentation(&layout, duration).as_bytes())?;
-    zip.finish().map_err(|e| werr(&e))?;
+    let bytes = zip.finish().map_err(|e| werr(&e))?.into_inner();
+    crate::output::write_bytes(out, &bytes).map_err(|e| werr(&e.source))?;
     Ok(Packaged { path: out.to_path_buf(), layout, duration })
 }
 

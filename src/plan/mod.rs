@@ -60,6 +60,15 @@ pub enum PlanError {
     Unverified { what: String, s: f64, ratio: f64 },
 }
 
+/// Largest grid accepted [intervals].
+pub const MAX_GRID: usize = 2_000_000;
+
+/// Memory a plan may take: its grid (refinement included) is sized to fit [bytes].
+pub const MEMORY_BUDGET: usize = 4 << 30;
+
+/// Most instants a plan is sampled at for one output file.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
 /// How far the plan's own torques between its knots may exceed a limit before the
 /// plan is refused (the phase plane meets the limits at its knots exactly).
 pub const VERIFY_TOLERANCE: f64 = 1e-3;
@@ -151,6 +160,17 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             "optimal load sharing needs the reachability solver (CLI --solver reachability, FMU parameter solver = \"reachability\")".into(),
         ));
     }
+    task.path.begin_plan();
+    let per_node = task.bytes_per_node();
+    if opt.grid > MAX_GRID || (opt.grid + 1).saturating_mul(per_node) > MEMORY_BUDGET {
+        let most = (MEMORY_BUDGET / per_node).saturating_sub(1).min(MAX_GRID);
+        return Err(PlanError::Option(format!(
+            "a grid of {} intervals is more than this task can plan within its memory budget of {} GiB (about {} KB per node): at most {most}",
+            opt.grid,
+            MEMORY_BUDGET >> 30,
+            per_node.div_ceil(1024)
+        )));
+    }
     let clock = std::time::Instant::now();
     let dynamics = refine::resolve_joint_paths(task, task.sample(opt.grid, opt.torque_scale)?, opt.torque_scale)?;
     let spent = Timing { coefficients: clock.elapsed().as_secs_f64(), ..Timing::default() };
@@ -206,7 +226,8 @@ fn solve_on(task: &Task, opt: &PlanOptions, algorithm: Solver, mut dynamics: Pat
         };
         // Refine where the coefficients curve too fast for the grid (a few rounds,
         // at most 8× the nodes), then plan again on the finer grid.
-        let rough = if round == 3 || dynamics.s.len() > 8 * (opt.grid + 1) { Vec::new() } else { refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE) };
+        let cap = (8 * (opt.grid + 1)).min(MEMORY_BUDGET / task.bytes_per_node());
+        let rough = if round == 3 || dynamics.s.len() > cap { Vec::new() } else { refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE) };
         timed(&mut timing.solve, clock);
         if rough.is_empty() {
             break profile;
@@ -539,13 +560,26 @@ impl Plan {
         t >= self.duration()
     }
 
-    /// Times 0, dt, 2dt, … and always T itself.
-    pub fn sample_times(&self, dt: f64) -> Vec<f64> {
+    /// Times 0, dt, 2dt, … and always T itself; at most [`MAX_SAMPLES`].
+    pub fn sample_times(&self, dt: f64) -> Result<Vec<f64>, PlanError> {
         let t_end = self.duration();
-        let n = (t_end / dt).floor() as usize;
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(PlanError::Option(format!("the sample interval must be > 0 and finite, got {}", crate::math::human(dt))));
+        }
+        let count = t_end / dt;
+        if !(count < MAX_SAMPLES as f64) {
+            return Err(PlanError::Option(format!(
+                "a sample interval of {} s gives {} samples of this {} s plan, more than {MAX_SAMPLES}: at least {} s",
+                crate::math::human(dt),
+                crate::math::human(count.floor() + 2.0),
+                crate::math::human(t_end),
+                crate::math::human(t_end / (MAX_SAMPLES - 2) as f64)
+            )));
+        }
+        let n = count.floor() as usize;
         let mut v: Vec<f64> = (0..=n).map(|i| i as f64 * dt).filter(|&t| t < t_end - 1e-12).collect();
         v.push(t_end);
-        v
+        Ok(v)
     }
 
     /// Where each joint is at its torque limit, from the profile's knots.

@@ -33,13 +33,18 @@ type DrawResult = Result<(), Box<dyn std::error::Error>>;
 /// The figure files, in the order the page shows them.
 pub const FIGURES: [&str; 5] = ["mvc.svg", "phase-plane.svg", "torques.svg", "joints.svg", "motion.svg"];
 
-/// Writes every figure and `index.html` into `dir` (created if needed); returns the paths.
+/// Writes every figure and `index.html` into `dir` (created if needed); returns the
+/// paths. Each file is drawn in memory, then written whole ([`crate::output`]).
 pub fn write(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
-    std::fs::create_dir_all(dir).map_err(|e| PlotError::Io { path: dir.to_path_buf(), msg: e.to_string() })?;
-    let samples: Vec<PlanSample> = plan.sample_times(plan.duration() / 600.0).into_iter().map(|t| plan.sample(t)).collect();
-    let mut files = Vec::new();
+    let io = |path: &Path, msg: String| PlotError::Io { path: path.to_path_buf(), msg };
+    if dir.exists() && !dir.is_dir() {
+        return Err(io(dir, "it is a file, not a folder for the figures".into()));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e.to_string()))?;
+    let times = plan.sample_times(plan.duration() / 600.0).map_err(|e| io(dir, e.to_string()))?;
+    let samples: Vec<PlanSample> = times.into_iter().map(|t| plan.sample(t)).collect();
+    let mut svgs = Vec::new();
     for name in FIGURES {
-        let path = dir.join(name);
         let draw = |root: DrawingArea<SVGBackend, plotters::coord::Shift>| -> DrawResult {
             root.fill(&WHITE)?;
             match name {
@@ -57,17 +62,17 @@ pub fn write(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
             "motion.svg" => (1000, 520),
             _ => (820, 480),
         };
-        draw(SVGBackend::new(&path, size).into_drawing_area()).map_err(|e| PlotError::Draw { figure: name.into(), msg: e.to_string() })?;
+        let mut text = String::new();
+        draw(SVGBackend::with_string(&mut text, size).into_drawing_area()).map_err(|e| PlotError::Draw { figure: name.into(), msg: e.to_string() })?;
+        svgs.push((name.to_string(), text));
+    }
+    let page = html::page(plan, &svgs);
+    let mut files = Vec::new();
+    for (name, text) in svgs.iter().map(|(n, t)| (n.as_str(), t.as_str())).chain([("index.html", page.as_str())]) {
+        let path = dir.join(name);
+        crate::output::write_bytes(&path, text.as_bytes()).map_err(|e| io(&path, e.source.to_string()))?;
         files.push(path);
     }
-    let page = dir.join("index.html");
-    let svgs: Vec<(String, String)> = files
-        .iter()
-        .map(|f| std::fs::read_to_string(f).map(|s| (f.file_name().unwrap().to_string_lossy().into_owned(), s)))
-        .collect::<Result<_, _>>()
-        .map_err(|e| PlotError::Io { path: dir.to_path_buf(), msg: e.to_string() })?;
-    std::fs::write(&page, html::page(plan, &svgs)).map_err(|e| PlotError::Io { path: page.clone(), msg: e.to_string() })?;
-    files.push(page);
     Ok(files)
 }
 

@@ -225,7 +225,7 @@ pub fn register(e: &mut Engine) {
         let mut ls = Vec::new();
         for (k, l) in links.into_iter().enumerate() {
             let Some(m) = l.try_cast::<Map>() else { return err(format!("link {} must be a map #{{ d: .., a: .., alpha: .., … }}", k + 1)) };
-            ls.push(link(m).map_err(|e| format!("link {}: {}", k + 1, super::describe(&e)))?);
+            ls.push(link(m).map_err(|e| format!("link {}: {}", k + 1, super::describe_plain(&e)))?);
         }
         let r = Robot {
             name: name.into(),
@@ -328,7 +328,7 @@ pub fn register(e: &mut Engine) {
     // The task.
     e.register_fn("task", |name: &str| TaskBuilder { name: name.into(), ..Default::default() });
     e.register_fn("add_arm", |t: &mut TaskBuilder, m: Map| -> Res<()> {
-        t.arms.push(arm(m).map_err(|e| format!("arm {}: {}", t.arms.len() + 1, super::describe(&e)))?);
+        t.arms.push(arm(m).map_err(|e| format!("arm {}: {}", t.arms.len() + 1, super::describe_plain(&e)))?);
         Ok(())
     });
     e.register_set("object", |t: &mut TaskBuilder, o: Object| t.object = Some(o));

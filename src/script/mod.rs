@@ -22,8 +22,19 @@ pub enum ScriptError {
     File { file: String, msg: String },
 }
 
-/// A Rhai error's message without Rhai's own "(line …, position …)" suffix.
-pub(crate) fn describe(e: &EvalAltResult) -> String {
+/// A Rhai error's message without Rhai's own "(line …, position …)" suffix; a run
+/// the engine's hooks stopped says why (`budget`).
+pub(crate) fn describe(e: &EvalAltResult, budget: &engine::Budget) -> String {
+    if let EvalAltResult::ErrorTerminated(..) = innermost(e) {
+        if let Some(why) = budget.reason() {
+            return why;
+        }
+    }
+    describe_plain(e)
+}
+
+/// [`describe`] of an error no hook stopped (thrown by a registered function).
+pub(crate) fn describe_plain(e: &EvalAltResult) -> String {
     let s = e.to_string();
     let s = match s.rfind(" (line ") {
         Some(i) if s.ends_with(')') => s[..i].to_string(),
@@ -34,44 +45,88 @@ pub(crate) fn describe(e: &EvalAltResult) -> String {
     s.replace("Runtime error: ", "")
 }
 
-fn located(file: &str, e: &EvalAltResult) -> ScriptError {
+/// The error inside Rhai's wrappers for errors in functions and modules.
+fn innermost(e: &EvalAltResult) -> &EvalAltResult {
+    match e {
+        EvalAltResult::ErrorInFunctionCall(_, _, inner, _) | EvalAltResult::ErrorInModule(_, inner, _) => innermost(inner),
+        other => other,
+    }
+}
+
+fn located(file: &str, e: &EvalAltResult, budget: &engine::Budget) -> ScriptError {
     // The innermost position inside this file is where the user must look.
     let pos = e.position();
     match (pos.line(), pos.position()) {
-        (Some(line), col) => ScriptError::At { file: file.into(), line, col: col.unwrap_or(0), msg: describe(e) },
-        _ => ScriptError::File { file: file.into(), msg: describe(e) },
+        (Some(line), col) => ScriptError::At { file: file.into(), line, col: col.unwrap_or(0), msg: describe(e, budget) },
+        _ => ScriptError::File { file: file.into(), msg: describe(e, budget) },
     }
+}
+
+/// How a script is loaded: where its `print` goes.
+#[derive(Clone)]
+pub struct LoadOptions {
+    pub print: engine::PrintSink,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self { print: engine::stderr_sink() }
+    }
+}
+
+/// A loaded task and the files it was read from (the script first, then every
+/// imported file, canonical): outputs must not overwrite them.
+pub struct Loaded {
+    pub task: Task,
+    pub sources: Vec<PathBuf>,
 }
 
 /// Loads a task from a script file; imports resolve inside its folder.
 pub fn load(path: &Path) -> Result<Task, ScriptError> {
+    load_with(path, &LoadOptions::default()).map(|l| l.task)
+}
+
+/// [`load`] with options, returning the files read too.
+pub fn load_with(path: &Path, opt: &LoadOptions) -> Result<Loaded, ScriptError> {
     let file = path.display().to_string();
-    let src = std::fs::read_to_string(path).map_err(|e| ScriptError::File { file: file.clone(), msg: format!("cannot read: {e}") })?;
+    let src = engine::read_script(path)?;
     let dir: PathBuf = path.parent().map(Path::to_path_buf).unwrap_or_else(|| ".".into());
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
-    load_str(&src, &file, Some(&dir))
+    let seen = Arc::new(std::sync::Mutex::new(Vec::new()));
+    let task = guarded(&file, || load_inner(&src, &file, Some(&dir), opt, seen.clone()))?;
+    let mut sources = vec![path.canonicalize().unwrap_or_else(|_| path.to_path_buf())];
+    sources.extend(seen.lock().map(|s| s.clone()).unwrap_or_default());
+    Ok(Loaded { task, sources })
 }
 
 /// Loads a task from script text. `file` names it in errors; `base_dir` is where
 /// `import` may look (None: imports refused).
 pub fn load_str(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, ScriptError> {
-    // Nothing a script does may take the host down: a panic in a registered function
-    // becomes an error too.
-    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load_inner(src, file, base_dir)));
+    let src = engine::strip_bom(src.to_string());
+    engine::check_text(&src).map_err(|msg| ScriptError::File { file: file.into(), msg })?;
+    guarded(file, || load_inner(&src, file, base_dir, &LoadOptions::default(), Arc::default()))
+}
+
+/// Nothing a script does may take the host down: a panic in a registered function
+/// becomes an error too.
+fn guarded(file: &str, f: impl FnOnce() -> Result<Task, ScriptError>) -> Result<Task, ScriptError> {
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
     run.unwrap_or_else(|p| {
         let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
         Err(ScriptError::File { file: file.into(), msg: format!("internal error while running the script: {msg}") })
     })
 }
 
-fn load_inner(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, ScriptError> {
-    let engine = engine::sandboxed(base_dir);
+fn load_inner(src: &str, file: &str, base_dir: Option<&Path>, opt: &LoadOptions, seen: Arc<std::sync::Mutex<Vec<PathBuf>>>) -> Result<Task, ScriptError> {
+    let budget = Arc::new(engine::Budget::default());
+    let engine = engine::sandboxed(base_dir, budget.clone(), opt.print.clone(), seen);
     let mut ast = engine.compile(src).map_err(|e| {
         let pos = e.position();
         ScriptError::At { file: file.into(), line: pos.line().unwrap_or(0), col: pos.position().unwrap_or(0), msg: e.0.to_string() }
     })?;
     ast.set_source(file);
-    let out: rhai::Dynamic = engine.eval_ast(&ast).map_err(|e| located(file, &e))?;
+    budget.begin_run();
+    let out: rhai::Dynamic = engine.eval_ast(&ast).map_err(|e| located(file, &e, &budget))?;
     let ty = out.type_name().to_string();
     let Some(b) = out.try_cast::<TaskBuilder>() else {
         return Err(ScriptError::File { file: file.into(), msg: format!("the script must end with the task it builds (e.g. `let t = task(\"name\"); …; t`), not a {ty}") });
@@ -87,7 +142,7 @@ fn load_inner(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, Sc
             let l = n.length();
             (Arc::new(n), l)
         }
-        Some(PathSpec::Script(f)) => (Arc::new(ScriptPath { engine: Arc::new(engine), ast: Arc::new(ast), f }), 1.0),
+        Some(PathSpec::Script(f)) => (Arc::new(ScriptPath { engine: Arc::new(engine), ast: Arc::new(ast), f, budget }), 1.0),
     };
     let task = Task {
         name: if b.name.is_empty() { file.into() } else { b.name },

@@ -11,6 +11,8 @@ pub struct ScriptPath {
     pub engine: Arc<Engine>,
     pub ast: Arc<AST>,
     pub f: FnPtr,
+    /// The task's allowance of operations, memory and output (the engine's hooks spend it).
+    pub budget: Arc<super::engine::Budget>,
 }
 
 /// A number or jet from a script value.
@@ -62,8 +64,13 @@ pub fn to_point(v: Dynamic) -> Result<PathPoint, String> {
 const CHUNK: usize = 64;
 
 impl ObjectPath for ScriptPath {
+    fn begin_plan(&self) {
+        self.budget.begin_plan();
+    }
+
     fn eval(&self, s: f64) -> Result<PathPoint, String> {
-        let out: Dynamic = self.f.call(&self.engine, &self.ast, (Jet::var(s),)).map_err(|e| super::describe(&e))?;
+        self.budget.begin_run();
+        let out: Dynamic = self.f.call(&self.engine, &self.ast, (Jet::var(s),)).map_err(|e| super::describe(&e, &self.budget))?;
         to_point(out)
     }
 
@@ -76,6 +83,7 @@ impl ObjectPath for ScriptPath {
             scope.push_constant("__cotopp_path", self.f.clone());
             let xs: rhai::Array = chunk.iter().map(|&v| Dynamic::from(Jet::var(v))).collect();
             scope.push_constant("__cotopp_s", xs);
+            self.budget.begin_run();
             let res: Result<rhai::Array, _> =
                 self.engine.eval_with_scope(&mut scope, "let out = []; for s in __cotopp_s { out.push(__cotopp_path.call(s)); } out");
             match res {
@@ -84,6 +92,9 @@ impl ObjectPath for ScriptPath {
                         out.push(to_point(v).map_err(|e| (sv, e))?);
                     }
                 }
+                // A stopped run (budget spent) is final: re-running point by point
+                // would only spend more.
+                Err(e) if matches!(*e, rhai::EvalAltResult::ErrorTerminated(..)) => return Err((chunk[0], super::describe(&e, &self.budget))),
                 // Find which s failed, with the function's own message.
                 Err(_) => {
                     for &sv in chunk {

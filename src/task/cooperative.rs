@@ -316,6 +316,17 @@ impl Task {
         v
     }
 
+    /// Bytes one grid node of [`Task::sample`] takes, with the solver's and the plan's
+    /// per-node data (an upper estimate: measured 1.8 KB for the reference task,
+    /// 3.4 KB with rigid grasps).
+    pub fn bytes_per_node(&self) -> usize {
+        let k = self.labels().len();
+        let m = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>()).internal_dim();
+        let na = self.arms.len();
+        let floats = 1 + 7 * k + 2 * k * m + na * (4 * crate::math::MAX_JOINTS + 18 + 6 * m) + 33;
+        (8 * floats + 256) * 3 / 2
+    }
+
     /// Samples the path dynamics at `intervals + 1` equally spaced s, with every
     /// torque limit multiplied by `torque_scale`.
     pub fn sample(&self, intervals: usize, torque_scale: f64) -> Result<PathDynamics, TaskError> {

@@ -29,6 +29,9 @@ pub trait ObjectPath: Send + Sync {
         None
     }
 
+    /// A plan begins: a scripted path's budget of operations is full again.
+    fn begin_plan(&self) {}
+
     /// The path at many s (once each); on failure, the s that failed and why.
     /// Scripted paths override this to evaluate the grid in a few script runs.
     fn eval_many(&self, s: &[f64]) -> Result<Vec<PathPoint>, (f64, String)> {
