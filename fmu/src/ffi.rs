@@ -6,34 +6,66 @@
 
 use crate::instance::{Instance, Phase, Snapshot};
 use crate::types::*;
-use std::collections::{HashMap, HashSet};
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::{Mutex, RwLock};
+use std::sync::{Arc, Mutex, RwLock};
 
-/// Live instances and FMU states, by address.
-static INSTANCES: RwLock<Option<HashSet<usize>>> = RwLock::new(None);
-/// Live FMU states and the instance that made each: fmi2FreeInstance frees the
-/// states its instance made (the standard: it frees everything the FMU allocated).
+/// Live instances by the address handed to the master. The registry is locked only
+/// to look an instance up, add or remove it; each call then holds that instance's
+/// own lock, so planning in one instance never blocks another's calls.
+static INSTANCES: RwLock<Option<HashMap<usize, Arc<Cell>>>> = RwLock::new(None);
+/// Live FMU states and the instance that made each: only that instance may use or
+/// free one, and fmi2FreeInstance frees the states its instance made (the standard:
+/// it frees everything the FMU allocated).
 static STATES: Mutex<Option<HashMap<usize, usize>>> = Mutex::new(None);
 
 type Cell = Mutex<Instance>;
 
+thread_local! {
+    /// Instances this thread is inside a call of: a logger callback that calls back
+    /// into one of them is refused instead of deadlocking on its lock.
+    static IN_CALL: RefCell<Vec<usize>> = const { RefCell::new(Vec::new()) };
+}
+
+fn lookup(c: Component) -> Option<Arc<Cell>> {
+    INSTANCES.read().ok()?.as_ref()?.get(&(c as usize)).cloned()
+}
+
 fn registered(c: Component) -> bool {
-    INSTANCES.read().map(|g| g.as_ref().is_some_and(|s| s.contains(&(c as usize)))).unwrap_or(false)
+    lookup(c).is_some()
+}
+
+/// Leaves the thread's in-call list when dropped (also on unwinding).
+struct Entered(usize);
+
+impl Drop for Entered {
+    fn drop(&mut self) {
+        IN_CALL.with(|v| {
+            let mut v = v.borrow_mut();
+            if let Some(k) = v.iter().rposition(|&x| x == self.0) {
+                v.remove(k);
+            }
+        });
+    }
 }
 
 /// Runs `f` on the instance behind `c`, turning errors into logged fmi2Error and
-/// panics into fmi2Fatal. The registry's read lock is held for the call, so
-/// fmi2FreeInstance cannot pull the instance away mid-call.
+/// panics into fmi2Fatal. The call owns a reference to the instance, so
+/// fmi2FreeInstance (from another thread, or from the logger) cannot pull it away
+/// mid-call: it is dropped when the last call on it returns.
 fn call(c: Component, what: &str, f: impl FnOnce(&mut Instance) -> Result<Status, String>) -> Status {
-    let Ok(guard) = INSTANCES.read() else { return Status::Fatal };
-    if !guard.as_ref().is_some_and(|s| s.contains(&(c as usize))) {
+    let Some(cell) = lookup(c) else {
         return Status::Error; // not ours (or already freed): nothing to log to
+    };
+    let key = c as usize;
+    if IN_CALL.with(|v| v.borrow().contains(&key)) {
+        // Re-entered from this instance's own logger: its state is mid-change.
+        return Status::Error;
     }
-    // SAFETY: registered pointers come from Box::into_raw in fmi2Instantiate and stay
-    // valid until fmi2FreeInstance removes them under the write lock.
-    let cell: &Cell = unsafe { &*(c as *const Cell) };
+    IN_CALL.with(|v| v.borrow_mut().push(key));
+    let _entered = Entered(key);
     let mut inst = match cell.lock() {
         Ok(g) => g,
         Err(p) => {
@@ -141,11 +173,15 @@ pub unsafe extern "C" fn fmi2Instantiate(
         };
         match Instance::new(&name, &guid, &res, cb, logging != 0) {
             Ok(inst) => {
-                let p = Box::into_raw(Box::new(Mutex::new(inst)));
-                if let Ok(mut g) = INSTANCES.write() {
-                    g.get_or_insert_with(HashSet::new).insert(p as usize);
+                let cell = Arc::new(Mutex::new(inst));
+                let p = Arc::as_ptr(&cell);
+                match INSTANCES.write() {
+                    Ok(mut g) => {
+                        g.get_or_insert_with(HashMap::new).insert(p as usize, cell);
+                        p as *const _
+                    }
+                    Err(_) => std::ptr::null(),
                 }
-                p as *const _
             }
             Err(e) => fail(&e),
         }
@@ -155,12 +191,13 @@ pub unsafe extern "C" fn fmi2Instantiate(
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2FreeInstance(c: Component) {
     let _ = catch_unwind(|| {
-        let Ok(mut g) = INSTANCES.write() else { return };
-        if g.as_mut().is_some_and(|s| s.remove(&(c as usize))) {
-            // SAFETY: it was registered, hence came from Box::into_raw, and is now unregistered.
-            drop(unsafe { Box::from_raw(c as *mut Cell) });
+        // Removed under the registry lock, dropped after it: a call still running on
+        // the instance keeps it alive until it returns.
+        let removed = INSTANCES.write().ok().and_then(|mut g| g.as_mut()?.remove(&(c as usize)));
+        if removed.is_some() {
             free_states_of(c);
         }
+        drop(removed);
     });
 }
 
@@ -285,18 +322,20 @@ fn free_states_of(owner: Component) {
     }
 }
 
-/// The snapshot behind a registered FMU state pointer.
-fn state_ptr(s: FmuState) -> Result<*mut Snapshot, String> {
-    let live = STATES.lock().map(|g| g.as_ref().is_some_and(|h| h.contains_key(&(s as usize)))).unwrap_or(false);
-    if !live {
-        return Err("not an FMU state of this FMU (or already freed)".into());
+/// The snapshot behind a registered FMU state pointer that instance `c` made.
+fn state_ptr(c: Component, s: FmuState) -> Result<*mut Snapshot, String> {
+    let owner = STATES.lock().ok().and_then(|g| g.as_ref()?.get(&(s as usize)).copied());
+    match owner {
+        None => Err("not an FMU state of this FMU (or already freed)".into()),
+        Some(o) if o != c as usize => Err("this FMU state belongs to another instance".into()),
+        Some(_) => Ok(s as *mut Snapshot),
     }
-    Ok(s as *mut Snapshot)
 }
 
-fn state_ref<'a>(s: FmuState) -> Result<&'a Snapshot, String> {
-    // SAFETY: registered states come from Box::into_raw in new_state.
-    state_ptr(s).map(|p| unsafe { &*p })
+fn state_ref<'a>(c: Component, s: FmuState) -> Result<&'a Snapshot, String> {
+    // SAFETY: registered states come from Box::into_raw in new_state; only their
+    // owner's calls (serialised by its lock) reach them.
+    state_ptr(c, s).map(|p| unsafe { &*p })
 }
 
 /// # Safety
@@ -307,7 +346,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> 
         let out = unsafe { state.as_mut() }.ok_or("NULL state pointer")?;
         if !out.is_null() {
             // Overwrite an existing state in place, as the standard allows.
-            let old = state_ptr(*out)?;
+            let old = state_ptr(c, *out)?;
             // SAFETY: a live snapshot from Box::into_raw; the master owns no reference into it.
             unsafe { *old = i.snapshot() };
         } else {
@@ -320,7 +359,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Component, state: *mut FmuState) -> 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2SetFMUstate(c: Component, state: FmuState) -> Status {
     call(c, "fmi2SetFMUstate", |i| {
-        let s = state_ref(state)?.clone();
+        let s = state_ref(c, state)?.clone();
         i.restore(&s).map(|_| Status::Ok)
     })
 }
@@ -334,6 +373,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) ->
         if slot.is_null() {
             return Ok(Status::Ok);
         }
+        state_ptr(c, *slot)?;
         let removed = STATES.lock().map(|mut g| g.as_mut().is_some_and(|h| h.remove(&(*slot as usize)).is_some())).unwrap_or(false);
         if !removed {
             return Err("not an FMU state of this FMU (or already freed)".into());
@@ -350,7 +390,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) ->
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Component, state: FmuState, size: *mut usize) -> Status {
     call(c, "fmi2SerializedFMUstateSize", |_| {
-        let n = state_ref(state)?.serialize().len();
+        let n = state_ref(c, state)?.serialize().len();
         *unsafe { size.as_mut() }.ok_or("NULL size pointer")? = n;
         Ok(Status::Ok)
     })
@@ -361,7 +401,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Component, state: FmuStat
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Component, state: FmuState, bytes: *mut Byte, size: usize) -> Status {
     call(c, "fmi2SerializeFMUstate", |_| {
-        let data = state_ref(state)?.serialize();
+        let data = state_ref(c, state)?.serialize();
         if size < data.len() {
             return Err(format!("buffer of {size} bytes is too small for {} bytes", data.len()));
         }

@@ -5,7 +5,7 @@ use crate::types::{CallbackFunctions, ComponentEnvironment, Logger, Status};
 use cotopp::fmi::package::LAYOUT_FILE;
 use cotopp::fmi::variables::{DEFAULT_GRID, vr};
 use cotopp::fmi::{Kind, Layout};
-use cotopp::plan::{LoadSharing, Plan, PlanOptions, plan};
+use cotopp::plan::{LoadSharing, MAX_GRID, Plan, PlanOptions, plan};
 use cotopp::topp::Solver;
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
@@ -55,6 +55,7 @@ pub struct Log {
 }
 // The master's environment pointer is only handed back to the master's logger.
 unsafe impl Send for Log {}
+unsafe impl Sync for Log {}
 
 pub struct Instance {
     pub name: CString,
@@ -76,6 +77,25 @@ pub struct Instance {
 }
 
 type Res<T> = Result<T, String>;
+
+/// One message to the master's logger, if it gave one.
+fn log_to(log: Log, name: &CString, status: Status, category: &str, msg: &str) {
+    if let Some(logger) = log.logger {
+        let cat = CString::new(category).unwrap_or_default();
+        let text = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+        // SAFETY: the master gave this logger; "%s" consumes exactly one C string.
+        unsafe { logger(log.env, name.as_ptr(), status, cat.as_ptr(), c"%s".as_ptr(), text.as_ptr()) };
+    }
+}
+
+/// gridPoints the FMU accepts: the planner's own bound (its memory budget may refuse
+/// a large grid for a large task at planning time, with an error).
+fn check_grid(v: i32) -> Res<()> {
+    if !(2..=MAX_GRID as i64).contains(&(v as i64)) {
+        return Err(format!("gridPoints must be in 2..={MAX_GRID}, got {v}"));
+    }
+    Ok(())
+}
 
 /// Parses an FMI resource location (`file:///…`, `file:/…`, percent-encoded) or a plain path.
 pub fn resource_dir(uri: &str) -> Res<PathBuf> {
@@ -124,12 +144,7 @@ impl Instance {
         if status != Status::Error && status != Status::Fatal && !self.logging {
             return;
         }
-        if let Some(logger) = self.log.logger {
-            let cat = CString::new(category).unwrap_or_default();
-            let text = CString::new(msg.replace('\0', " ")).unwrap_or_default();
-            // SAFETY: the master gave this logger; "%s" consumes exactly one C string.
-            unsafe { logger(self.log.env, self.name.as_ptr(), status, cat.as_ptr(), c"%s".as_ptr(), text.as_ptr()) };
-        }
+        log_to(self.log, &self.name, status, category, msg);
     }
 
     fn sync_params(&mut self) {
@@ -149,9 +164,12 @@ impl Instance {
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Res<()> {
         self.require(&[Phase::Instantiated], "fmi2SetupExperiment")?;
         if !start.is_finite() {
-            return Err(format!("start time {start} is not finite"));
+            return Err(format!("start time {start} is not a finite number"));
         }
         if let Some(s) = stop {
+            if s.is_nan() {
+                return Err("stop time is NaN, not a number".into());
+            }
             if !(s >= start) {
                 return Err(format!("stop time {s} is before the start time {start}"));
             }
@@ -181,20 +199,51 @@ impl Instance {
         Ok(())
     }
 
-    fn script_path(&self) -> PathBuf {
-        let p = Path::new(&self.params.task);
-        if p.is_absolute() { p.to_path_buf() } else { self.resources.join(p) }
+    /// The task script: an absolute path as given, or a name inside resources/ (after
+    /// symlinks); never a file outside it by `..`, never one that is not a `.rhai`
+    /// script (a script error would quote the file's first words).
+    fn script_path(&self, task: &str) -> Res<PathBuf> {
+        let p = Path::new(task);
+        if p.extension().is_none_or(|x| x != "rhai") {
+            return Err(format!("task '{task}' must name a .rhai script"));
+        }
+        if p.is_absolute() {
+            return Ok(p.to_path_buf());
+        }
+        let outside = || format!("task '{task}' is outside the FMU's resources (a relative name must stay inside resources/)");
+        if p.components().any(|c| !matches!(c, std::path::Component::Normal(_) | std::path::Component::CurDir)) {
+            return Err(outside());
+        }
+        let path = self.resources.join(p);
+        match (path.canonicalize(), self.resources.canonicalize()) {
+            (Ok(real), Ok(base)) if !real.starts_with(&base) => Err(outside()),
+            _ => Ok(path),
+        }
     }
 
-    /// Plans with the current parameters unless a plan for them exists.
+    /// Plans with the current parameters unless a plan for them exists; the duration
+    /// output follows the plan either way.
     fn ensure_plan(&mut self) -> Res<Arc<Plan>> {
+        let p = self.plan_for(&self.params)?;
+        let n = self.layout.real_outputs();
+        self.outputs[n] = p.duration();
+        self.plan = Some((self.params.clone(), p.clone()));
+        Ok(p)
+    }
+
+    /// The plan for `params`: the one kept if it was made with them, else a new one.
+    /// Changes nothing in the instance (logging aside).
+    fn plan_for(&self, params: &Params) -> Res<Arc<Plan>> {
         if let Some((p, plan)) = &self.plan {
-            if *p == self.params {
+            if p == params {
                 return Ok(plan.clone());
             }
         }
-        let path = self.script_path();
-        let task = cotopp::script::load(&path).map_err(|e| format!("task script: {e}"))?;
+        let path = self.script_path(&params.task)?;
+        let (log, name) = (self.log, self.name.clone());
+        // A script's print goes to the master's logger (capped by the sandbox).
+        let print: cotopp::script::engine::PrintSink = Arc::new(move |s: &str| log_to(log, &name, Status::Ok, "logAll", &format!("[script] {s}")));
+        let task = cotopp::script::load_with(&path, &cotopp::script::LoadOptions { print }).map_err(|e| format!("task script: {e}"))?.task;
         let arms: Vec<Vec<usize>> = task.arms.iter().map(|a| a.robot.active_joints().iter().map(|j| j + 1).collect()).collect();
         if arms != self.layout.arms {
             return Err(format!(
@@ -204,14 +253,12 @@ impl Instance {
                 path.display()
             ));
         }
-        if self.params.grid < 2 {
-            return Err(format!("gridPoints must be ≥ 2, got {}", self.params.grid));
-        }
+        check_grid(params.grid)?;
         let opt = PlanOptions {
-            grid: self.params.grid as usize,
-            torque_scale: self.params.torque_scale,
-            algorithm: self.params.solver,
-            load_sharing: self.params.load_sharing,
+            grid: params.grid as usize,
+            torque_scale: params.torque_scale,
+            algorithm: params.solver,
+            load_sharing: params.load_sharing,
             ..Default::default()
         };
         let p = Arc::new(plan(&task, &opt).map_err(|e| format!("planning failed: {e}"))?);
@@ -219,9 +266,6 @@ impl Instance {
             self.log(Status::Warning, "logStatusWarning", &format!("'{}': {why}", task.name));
         }
         self.log(Status::Ok, "logStatusOk", &format!("planned '{}': T = {} s", task.name, p.duration()));
-        let n = self.layout.real_outputs();
-        self.outputs[n] = p.duration();
-        self.plan = Some((self.params.clone(), p.clone()));
         Ok(p)
     }
 
@@ -347,9 +391,7 @@ impl Instance {
             return Err(format!("unknown Integer value reference {r}"));
         }
         self.settable("gridPoints")?;
-        if !(2..=10_000_000).contains(&v) {
-            return Err(format!("gridPoints must be in 2..=10000000, got {v}"));
-        }
+        check_grid(v)?;
         self.params.grid = v;
         Ok(())
     }
@@ -377,9 +419,7 @@ impl Instance {
             _ => return Err(format!("unknown String value reference {r}")),
         }
         self.settable("task")?;
-        if v.is_empty() {
-            return Err("task must name a script".into());
-        }
+        self.script_path(v)?;
         self.params.task = v.into();
         Ok(())
     }
@@ -392,28 +432,38 @@ impl Instance {
         Snapshot { params: self.params.clone(), t_start: self.t_start, time: self.time, phase: self.phase, plan: self.plan.clone() }
     }
 
+    /// Applies a saved state all or nothing: it is checked, and its plan made (or
+    /// the kept one reused), before anything of the instance changes.
     pub fn restore(&mut self, s: &Snapshot) -> Res<()> {
         if s.phase == Phase::Error {
             return Err("cannot restore a state saved in the error state".into());
         }
+        s.validate()?;
+        self.script_path(&s.params.task)?;
+        let plan = match &s.plan {
+            Some(p) => Some(p.clone()),
+            // A deserialised state carries no plan: make (or reuse) it.
+            None if matches!(s.phase, Phase::StepComplete | Phase::Terminated) => Some((s.params.clone(), self.plan_for(&s.params)?)),
+            None => self.plan.clone(),
+        };
         self.params = s.params.clone();
         self.t_start = s.t_start;
         self.time = s.time;
         self.phase = s.phase;
-        if let Some(p) = &s.plan {
-            self.plan = Some(p.clone());
-        }
+        self.plan = plan;
         self.sync_params();
-        if matches!(self.phase, Phase::StepComplete | Phase::Terminated) {
-            // A deserialised state carries no plan: make (or reuse) it.
-            self.ensure_plan()?;
+        let n = self.layout.real_outputs();
+        match &self.plan {
+            Some((p, plan)) if *p == self.params => self.outputs[n] = plan.duration(),
+            _ => self.outputs.iter_mut().take(n + 1).for_each(|v| *v = 0.0),
         }
         self.update_outputs();
         Ok(())
     }
 }
 
-const MAGIC: &[u8; 8] = b"COTOPP02";
+/// The state format and its version: a state of another version is refused.
+const MAGIC: &[u8; 8] = b"COTOPP03";
 
 impl Snapshot {
     pub fn serialize(&self) -> Vec<u8> {
@@ -455,11 +505,34 @@ impl Snapshot {
             _ => return Err(bad()),
         };
         let len = u64::from_le_bytes(b[47..55].try_into().unwrap()) as usize;
-        if b.len() != 55 + len {
+        if Some(b.len()) != len.checked_add(55) {
             return Err(bad());
         }
         let task = String::from_utf8(b[55..].to_vec()).map_err(|_| bad())?;
         let params = Params { task, grid, torque_scale: f(12), start_time: f(20), solver, load_sharing };
-        Ok(Snapshot { params, t_start: f(28), time: f(36), phase, plan: None })
+        let snap = Snapshot { params, t_start: f(28), time: f(36), phase, plan: None };
+        snap.validate()?;
+        Ok(snap)
+    }
+
+    /// What every state must satisfy to be applied (a deserialised one may be junk).
+    fn validate(&self) -> Res<()> {
+        let p = &self.params;
+        check_grid(p.grid).map_err(|e| format!("the state is invalid: {e}"))?;
+        if !(p.torque_scale > 0.0 && p.torque_scale.is_finite()) {
+            return Err(format!("the state is invalid: torqueScale {} must be finite and > 0", p.torque_scale));
+        }
+        for (what, v) in [("startTime", p.start_time), ("its start time", self.t_start), ("its time", self.time)] {
+            if !v.is_finite() {
+                return Err(format!("the state is invalid: {what} is {v}, not a finite number"));
+            }
+        }
+        if self.time < self.t_start {
+            return Err(format!("the state is invalid: its time {} is before its start time {}", self.time, self.t_start));
+        }
+        if p.task.is_empty() || p.task.contains('\0') {
+            return Err("the state is invalid: it names no task script".into());
+        }
+        Ok(())
     }
 }
