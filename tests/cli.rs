@@ -59,3 +59,69 @@ fn bad_options_fail_with_a_message() {
         assert!(err.starts_with("error: ") && !err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+fn scratch(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("cotopp-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = cotopp(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains(needle) && !err.contains("panicked"), "{args:?}: {err}");
+}
+
+#[test]
+fn outputs_never_overwrite_an_input_or_each_other_and_failures_keep_old_files() {
+    let dir = scratch("files");
+    let script = dir.join("t.rhai");
+    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/paper1989.rhai"), &script).unwrap();
+    let (s, f) = (script.to_str().unwrap(), dir.join("f"));
+    fails_with(&["plan", s, "--csv", s], "would overwrite the task script");
+    fails_with(&["plan", "--csv", f.to_str().unwrap(), "--json", f.to_str().unwrap()], "are the same file");
+    fails_with(&["fmu", s, "-o", s], "the task");
+    assert!(std::fs::read_to_string(&script).unwrap().contains("paper1989"), "the script was touched");
+    // A plan whose samples cannot be written leaves an existing good file as it was.
+    let good = dir.join("good.csv");
+    std::fs::write(&good, "old").unwrap();
+    fails_with(&["plan", "--dt", "1e-12", "--csv", good.to_str().unwrap()], "more than 1000000");
+    assert_eq!(std::fs::read_to_string(&good).unwrap(), "old");
+    fails_with(&["plan", "--plot", good.to_str().unwrap()], "it is a file, not a folder");
+    fails_with(&["plan", "--csv", "/dev/full"], "cannot write /dev/full");
+    fails_with(&["plan", "--grid", "18446744073709551615"], "memory budget");
+    // No temporaries left behind.
+    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+}
+
+#[test]
+fn concurrent_plans_into_one_file_leave_one_whole_plan() {
+    let dir = scratch("race");
+    let csv = dir.join("same.csv");
+    let kids: Vec<_> = ["0.5", "0.7", "0.9", "1.1"]
+        .iter()
+        .map(|k| Command::new(env!("CARGO_BIN_EXE_cotopp")).args(["plan", "--torque-scale", k, "--csv", csv.to_str().unwrap()]).stdout(std::process::Stdio::null()).spawn().unwrap())
+        .collect();
+    for k in kids {
+        assert!(k.wait_with_output().unwrap().status.success());
+    }
+    let mut rd = csv::Reader::from_path(&csv).unwrap();
+    let rows: Vec<Vec<f64>> = rd.records().map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect()).collect();
+    assert!((rows.last().unwrap()[1] - 1.0).abs() < 1e-12, "a whole plan ends at s = 1");
+}
+
+#[test]
+fn a_script_cannot_exhaust_memory_or_flood_the_output() {
+    let dir = scratch("sandbox");
+    let mem = dir.join("mem.rhai");
+    std::fs::write(&mem, "let m = #{}; let b = []; b.pad(99999, 1.0); for i in 0..9999 { m[\"k\" + i] = b; }\nm\n").unwrap();
+    fails_with(&["plan", mem.to_str().unwrap()], "memory budget of 1024 MiB");
+    let flood = dir.join("flood.rhai");
+    std::fs::write(&flood, "for i in 0..100000000 { print(\"x\" + i); }\n").unwrap();
+    let out = cotopp(&["plan", flood.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.len() < 300_000 && err.contains("further output dropped"), "{} bytes", err.len());
+}

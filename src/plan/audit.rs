@@ -14,8 +14,8 @@ use crate::task::{RowKind, Task};
 
 /// Excess over a limit, and gap between written and re-evaluated torque, allowed
 /// per limit (the phase plane meets its limits to ~1e-8, the first-order
-/// reachability solver at its grid points, ~1e-4 between them).
-pub const TOLERANCE: f64 = 1e-3;
+/// reachability solver at its grid points, ≤ 1e-4 between them).
+pub const TOLERANCE: f64 = 2e-4;
 
 /// Instants checked for self-consistency (cheap), and re-evaluated (≈ 10 µs each).
 pub const CONSISTENCY_INSTANTS: usize = 1024;

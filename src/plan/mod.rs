@@ -226,8 +226,9 @@ fn solve_on(task: &Task, opt: &PlanOptions, algorithm: Solver, mut dynamics: Pat
         };
         // Refine where the coefficients curve too fast for the grid (a few rounds,
         // at most 8× the nodes), then plan again on the finer grid.
-        let cap = (8 * (opt.grid + 1)).min(MEMORY_BUDGET / task.bytes_per_node());
-        let rough = if round == 3 || dynamics.s.len() > cap { Vec::new() } else { refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE) };
+        // At most 8× the nodes asked for (256 for coarse grids), within the memory budget.
+        let cap = (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / task.bytes_per_node());
+        let rough = if round == refine::ROUNDS || dynamics.s.len() > cap { Vec::new() } else { refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE) };
         timed(&mut timing.solve, clock);
         if rough.is_empty() {
             break profile;

@@ -15,6 +15,9 @@ use crate::topp::lagrange_weights;
 /// Estimated torque error per limit above which an interval is refined.
 pub const TOLERANCE: f64 = 2e-6;
 
+/// Most rounds of refinement by the torque error estimate.
+pub const ROUNDS: usize = 6;
+
 /// Joint paths: badness (the Taylor residual of q between two nodes over
 /// [`crate::task::path_check::TOLERANCE`] of the motion its jets predict) above which
 /// an interval is halved, and above which, after [`JOINT_ROUNDS`], the plan is refused.
@@ -77,7 +80,8 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
     let s = &c.s;
     let n = s.len();
     if n < 6 {
-        return Vec::new();
+        // Too few nodes for the solver's stencil to mean anything: refine throughout.
+        return (0..n - 1).collect();
     }
     let knots = &profile.knots;
     let mut out = Vec::new();
