@@ -8,8 +8,9 @@ cargo build --release --workspace
 exe=$(cargo test --release -p cotopp-fmu --test importer --no-run 2>&1 | sed -n 's/.*Executable .*(\(.*\))/\1/p' | tail -1)
 vg=(valgrind --error-exitcode=1 --errors-for-leak-kinds=none --leak-check=no --track-origins=yes --quiet)
 echo "== memcheck: FMU importer tests ($exe)"
-# The memory-growth tests (thousands of plans) are for RSS, not for memcheck.
-"${vg[@]}" "$exe" --test-threads=1 --skip ten_thousand --skip freeing_an_instance 2>&1 | tail -3
+# The memory-growth tests (thousands of plans) are for RSS, and the concurrency test
+# for timing (valgrind serialises threads), not for memcheck.
+"${vg[@]}" "$exe" --test-threads=1 --skip ten_thousand --skip freeing_an_instance --skip planning_in_one_instance 2>&1 | tail -3
 target/release/cotopp fmu -o target/fmu/memcheck.fmu
 echo "== memcheck: fmpy simulation of the FMU"
 # pymalloc hides allocations from valgrind; only the FMU's library matters here.

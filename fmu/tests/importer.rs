@@ -626,3 +626,94 @@ fn freeing_an_instance_frees_the_states_it_made() {
     assert!(logged("not an FMU state of this FMU"));
     fmu.free(c);
 }
+
+#[test]
+fn reset_states_task_names_and_grid_are_safe_for_the_host() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("host");
+    let n = layout.real_outputs() as Vr; // the `duration` value reference
+    let c = fmu.instantiate("h", &layout.guid, &file_uri(&dir));
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    let t = fmu.get_real(c, &[n]).1[0];
+    assert!((t - 0.2692934).abs() < 1e-6, "{t}");
+    // Reset, initialise again with the same parameters: the same duration.
+    assert_eq!(fmu.status0("fmi2Reset", c), Status::Ok);
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    assert_eq!(fmu.get_real(c, &[n]).1[0], t);
+    let other = fmu.instantiate("h2", &layout.guid, &file_uri(&dir));
+    // Task names outside resources/ or not scripts are refused before reading them.
+    for bad in ["../../../../etc/passwd", "../outside.rhai", "/etc/passwd"] {
+        assert_eq!(fmu.set_string(other, 0, bad), Status::Error, "{bad}");
+    }
+    let set_int: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status> = fmu.sym("fmi2SetInteger");
+    assert_eq!(unsafe { set_int(other, &0, 1, &10_000_000) }, Status::Error);
+    // States: one instance's state is refused by another; junk with time NaN is refused.
+    let get: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = fmu.sym("fmi2GetFMUstate");
+    let set: Symbol<unsafe extern "C" fn(Component, *mut c_void) -> Status> = fmu.sym("fmi2SetFMUstate");
+    let ser: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> Status> = fmu.sym("fmi2SerializeFMUstate");
+    let size: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> Status> = fmu.sym("fmi2SerializedFMUstateSize");
+    let de: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> = fmu.sym("fmi2DeSerializeFMUstate");
+    let mut st: *mut c_void = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(get(c, &mut st), Status::Ok);
+        assert_eq!(set(other, st), Status::Error);
+        assert!(logged("belongs to another instance"));
+        let mut len = 0;
+        assert_eq!(size(c, st, &mut len), Status::Ok);
+        let mut buf = vec![0 as c_char; len];
+        assert_eq!(ser(c, st, buf.as_mut_ptr(), len), Status::Ok);
+        let mut bad = buf.clone();
+        for (k, b) in f64::NAN.to_le_bytes().iter().enumerate() {
+            bad[36 + k] = *b as c_char;
+        }
+        let mut st2: *mut c_void = std::ptr::null_mut();
+        assert_eq!(de(c, bad.as_ptr(), len, &mut st2), Status::Error);
+        // A state whose task cannot be planned is refused whole: the instance keeps
+        // stepping its own plan from its own time.
+        assert_eq!(fmu.step(c, 0.0, 0.05), Status::Ok);
+        let before = fmu.get_real(c, &[0]).1;
+        let mut other_task = buf.clone();
+        let tail = other_task.len() - 1;
+        other_task[tail] = b'x' as c_char; // "paper1989.rhax"
+        assert_eq!(de(c, other_task.as_ptr(), len, &mut st2), Status::Ok);
+        assert_eq!(set(c, st2), Status::Error);
+        assert_eq!(fmu.get_real(c, &[0]).1, before);
+        assert_eq!(fmu.step(c, 0.05, 0.05), Status::Ok);
+    }
+    fmu.free(other);
+    fmu.free(c);
+}
+
+#[test]
+fn planning_in_one_instance_does_not_hold_up_another() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("block");
+    let uri = file_uri(&dir);
+    let planning_done = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            let c = fmu.instantiate("slow", &layout.guid, &uri);
+            let set_int: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status> = fmu.sym("fmi2SetInteger");
+            assert_eq!(unsafe { set_int(c, &0, 1, &300_000) }, Status::Ok);
+            assert_eq!(fmu.init(c, 0.0), Status::Ok);
+            planning_done.store(true, Ordering::SeqCst);
+            fmu.free(c);
+        });
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        // Meanwhile: instantiate, plan, step and free others.
+        let clock = std::time::Instant::now();
+        for k in 0..4 {
+            let c = fmu.instantiate(&format!("fast{k}"), &layout.guid, &uri);
+            assert_eq!(fmu.init(c, 0.0), Status::Ok);
+            for i in 0..10 {
+                assert_eq!(fmu.step(c, i as f64 * 0.01, 0.01), Status::Ok);
+            }
+            fmu.free(c);
+        }
+        let others = clock.elapsed();
+        let still_planning = !planning_done.load(Ordering::SeqCst);
+        eprintln!("4 other instances: {:.1} ms, the slow plan still running: {still_planning}", others.as_secs_f64() * 1e3);
+        assert!(still_planning, "the other instances finished only after the slow plan ({others:?}): they were held up");
+    });
+}
