@@ -138,11 +138,8 @@ impl Plan {
         if (obj - p.pos).norm() > 1e-6 * (1.0 + p.pos.norm()) {
             return Err(self.fail(t, s, format!("the object is written at {:?} m, off its path at {:?} m", smp.object, [p.pos.x, p.pos.y, p.pos.z])));
         }
-        let (acc, w) = (p.dpos * sdd + p.ddpos * sd * sd, p.omega * sd);
-        let wd = p.omega * sdd + p.domega * sd * sd;
-        let d_w = p.rot * task.object.inertia * p.rot.transpose();
-        let need_f = (acc - task.gravity) * task.object.mass;
-        let need_n = d_w * wd + w.cross(&(d_w * w));
+        let need = task.object_wrench(&p, sd, sdd);
+        let (need_f, need_n) = (need.fixed_rows::<3>(0).into_owned(), need.fixed_rows::<3>(3).into_owned());
         let (mut f, mut n) = (Vec3::zeros(), Vec3::zeros());
         for (a, arm) in task.arms.iter().enumerate() {
             let wr = &smp.arms[a].wrench;

@@ -534,6 +534,17 @@ impl Task {
         Some(q)
     }
 
+    /// The wrench the grasps must apply to the object at path point `p` moving at
+    /// (ṡ, s̈), from the path alone (Newton–Euler of the object, inertia in world axes;
+    /// world frame, force then moment about the object's origin):
+    /// m(a − g), D·ω̇ + ω × D·ω.
+    pub fn object_wrench(&self, p: &PathPoint, sd: f64, sdd: f64) -> Vec6 {
+        let d_w = p.rot * self.object.inertia * p.rot.transpose();
+        let acc = p.dpos * sdd + p.ddpos * sd * sd;
+        let (w, wd) = (p.omega * sd, p.omega * sdd + p.domega * sd * sd);
+        wrench((acc - self.gravity) * self.object.mass, d_w * wd + w.cross(&(d_w * w)))
+    }
+
     /// Re-evaluates every arm's motion and torque at (s, ṡ, s̈) from first principles:
     /// inverse kinematics (started from `guess`), joint rates through the Jacobian,
     /// one full Newton–Euler pass with the actual velocities, friction with the actual
@@ -543,11 +554,10 @@ impl Task {
     pub fn evaluate(&self, s: f64, sd: f64, sdd: f64, guess: &[JVec], internal: &[f64]) -> Result<Vec<ArmState>, TaskError> {
         let p = self.path.eval(s).map_err(|msg| TaskError::PathFailed { s, msg })?;
         let r = p.rot;
-        let d_w = r * self.object.inertia * r.transpose();
         let acc_o = p.dpos * sdd + p.ddpos * sd * sd;
         let w = p.omega * sd;
         let wd = p.omega * sdd + p.domega * sd * sd;
-        let f_o = wrench((acc_o - self.gravity) * self.object.mass, d_w * wd + w.cross(&(d_w * w)));
+        let f_o = self.object_wrench(&p, sd, sdd);
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
         let mut shares = vec![Vec6::zeros(); self.arms.len()];
         gmap.distribute(&r, &f_o, &mut shares);
