@@ -207,6 +207,9 @@ fn solve_on(task: &Task, opt: &PlanOptions, algorithm: Solver, mut dynamics: Pat
     let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let mut round = 0;
+    // Refinement: at most 8× the nodes asked for (256 for coarse grids), within the
+    // memory budget.
+    let cap = (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / task.bytes_per_node());
     let profile = loop {
         if opt.load_sharing == LoadSharing::Optimal {
             dynamics.constraints.m = dynamics.internal_dim;
@@ -226,8 +229,6 @@ fn solve_on(task: &Task, opt: &PlanOptions, algorithm: Solver, mut dynamics: Pat
         };
         // Refine where the coefficients curve too fast for the grid (a few rounds,
         // at most 8× the nodes), then plan again on the finer grid.
-        // At most 8× the nodes asked for (256 for coarse grids), within the memory budget.
-        let cap = (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / task.bytes_per_node());
         let rough = if round == refine::ROUNDS || dynamics.s.len() > cap { Vec::new() } else { refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE) };
         timed(&mut timing.solve, clock);
         if rough.is_empty() {

@@ -7,7 +7,7 @@
 //! task is sampled again.
 
 use super::PlanError;
-use crate::task::path_check::joint_path_worst;
+use crate::task::path_check::joint_badness;
 use crate::task::{PathDynamics, Task};
 use crate::topp::Profile;
 use crate::topp::lagrange_weights;
@@ -28,27 +28,19 @@ pub const JOINT_REFINE: f64 = 100.0;
 pub const JOINT_REFUSE: f64 = 1000.0;
 pub const JOINT_ROUNDS: usize = 12;
 
-/// Worst joint-path interval of every arm: (arm index, interval, badness).
-fn joint_worst(d: &PathDynamics) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
-    d.joints.iter().enumerate().map(|(a, jp)| {
-        let (i, bad) = joint_path_worst(&d.s, &jp.q, &jp.dq, &jp.ddq);
-        (a, i, bad)
-    })
-}
-
-/// Intervals where some arm's joint path is not resolved (badness above `limit`).
-fn unresolved(d: &PathDynamics, limit: f64) -> Vec<usize> {
-    let mut out: Vec<usize> = Vec::new();
-    for jp in &d.joints {
+/// Every interval where an arm's joint path is not resolved: (arm index, interval,
+/// badness above `limit`).
+fn unresolved(d: &PathDynamics, limit: f64) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    for (a, jp) in d.joints.iter().enumerate() {
         for i in 0..d.s.len() - 1 {
-            let (_, bad) = joint_path_worst(&d.s[i..i + 2], &jp.q[i..i + 2], &jp.dq[i..i + 2], &jp.ddq[i..i + 2]);
+            let node = |k: usize| (&jp.q[k], &jp.dq[k], &jp.ddq[k]);
+            let bad = joint_badness(d.s[i + 1] - d.s[i], node(i), node(i + 1));
             if bad > limit {
-                out.push(i);
+                out.push((a, i, bad));
             }
         }
     }
-    out.sort_unstable();
-    out.dedup();
     out
 }
 
@@ -57,13 +49,14 @@ fn unresolved(d: &PathDynamics, limit: f64) -> Vec<usize> {
 /// its derivatives grow without bound (a singular configuration).
 pub fn resolve_joint_paths(task: &Task, mut d: PathDynamics, torque_scale: f64) -> Result<PathDynamics, PlanError> {
     for _ in 0..JOINT_ROUNDS {
-        if joint_worst(&d).all(|(_, _, bad)| bad <= JOINT_REFINE) {
+        let rough = unresolved(&d, JOINT_REFINE);
+        if rough.is_empty() {
             return Ok(d);
         }
-        let rough = unresolved(&d, JOINT_REFINE);
-        d = task.sample_at(refined_grid(&d.s, &rough), torque_scale)?;
+        let intervals: Vec<usize> = rough.iter().map(|r| r.1).collect();
+        d = task.sample_at(refined_grid(&d.s, &intervals), torque_scale)?;
     }
-    match joint_worst(&d).filter(|w| w.2 > JOINT_REFUSE).max_by(|x, y| x.2.total_cmp(&y.2)) {
+    match unresolved(&d, JOINT_REFUSE).into_iter().max_by(|x, y| x.2.total_cmp(&y.2)) {
         None => Ok(d),
         Some((a, i, _)) => {
             let jp = &d.joints[a];

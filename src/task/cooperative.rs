@@ -519,15 +519,20 @@ impl Task {
         let mut prev = s0;
         for k in 1..=FOLLOW_STEPS {
             let sk = if k == FOLLOW_STEPS { s1 } else { s0 + (s1 - s0) * k as f64 / FOLLOW_STEPS as f64 };
-            let tk = if k == FOLLOW_STEPS { *target } else { arm_target(&arm.grasp, &self.path.eval(sk).ok()?).target };
+            // The sub-step's target, and its tangent for the next prediction.
+            let (tk, dx) = if k == FOLLOW_STEPS {
+                (*target, None)
+            } else {
+                let at = arm_target(&arm.grasp, &self.path.eval(sk).ok()?);
+                (at.target, Some(at.dx))
+            };
             let guess = q + dq * (sk - prev);
             let next = ik::solve_in(chain, &tk, &guess, &IkOptions::default(), data).ok()?;
             if (next - guess).amax() > 0.05 + 0.5 * (next - q).amax() {
                 return None;
             }
-            // The tangent there, for the next prediction.
-            if k < FOLLOW_STEPS {
-                dq = data.solve.solve(&arm_target(&arm.grasp, &self.path.eval(sk).ok()?).dx);
+            if let Some(dx) = dx {
+                dq = data.solve.solve(&dx);
             }
             (q, prev) = (next, sk);
         }

@@ -89,17 +89,10 @@ fn residuals(a: &PathPoint, b: &PathPoint, h: f64) -> [Residual; 2] {
     [pos, rot]
 }
 
-/// The worst interval of a joint path (q, q', q'' at the nodes `s`) by the same
-/// Taylor relations: (interval, badness), badness ≤ 1 where the grid resolves it.
-pub fn joint_path_worst(s: &[f64], q: &[JVec], dq: &[JVec], ddq: &[JVec]) -> (usize, f64) {
-    let mut worst = (0, 0.0);
-    for i in 0..s.len().saturating_sub(1) {
-        let r = residual(s[i + 1] - s[i], q[i + 1] - q[i], (dq[i], dq[i + 1]), (ddq[i], ddq[i + 1]), JVec::zeros(), q[i].amax().max(q[i + 1].amax()));
-        if r.bad > worst.1 {
-            worst = (i, r.bad);
-        }
-    }
-    worst
+/// A joint path's badness over one interval of width `h` by the same Taylor
+/// relations, from (q, q', q'') at its two ends: ≤ 1 where the grid resolves it.
+pub fn joint_badness(h: f64, a: (&JVec, &JVec, &JVec), b: (&JVec, &JVec, &JVec)) -> f64 {
+    residual(h, b.0 - a.0, (*a.1, *b.1), (*a.2, *b.2), JVec::zeros(), a.0.amax().max(b.0.amax())).bad
 }
 
 fn worst(r: &[Residual; 2]) -> (Part, Residual) {
