@@ -172,15 +172,6 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let dir = exe.parent().ok_or("cannot locate the cotopp executable's folder")?;
             let lib = lib.unwrap_or_else(|| dir.join("libcotopp_fmu.so"));
             let out = output.unwrap_or_else(|| default_fmu_path(dir));
-            let mut inputs = vec![("the FMU library", lib.clone())];
-            if let Some(t) = &task {
-                inputs.push(("the task script", t.clone()));
-                let folder = t.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-                if out.extension().is_some_and(|x| x == "rhai") && cotopp::output::identity(&out).starts_with(cotopp::output::identity(folder)) {
-                    return Err(format!("-o {} is a script in the task's folder, which the FMU packages", out.display()).into());
-                }
-            }
-            cotopp::output::distinct(&[("-o", out.clone())], &inputs)?;
             let p = cotopp::fmi::package::package(task.as_deref(), &lib, &out)?;
             println!("wrote {} ({}, GUID {})", p.path.display(), p.layout.model_name, p.layout.guid);
             if let Some(t) = p.duration {

@@ -81,7 +81,16 @@ fn outputs_never_overwrite_an_input_or_each_other_and_failures_keep_old_files() 
     let (s, f) = (script.to_str().unwrap(), dir.join("f"));
     fails_with(&["plan", s, "--csv", s], "would overwrite the task script");
     fails_with(&["plan", "--csv", f.to_str().unwrap(), "--json", f.to_str().unwrap()], "are the same file");
-    fails_with(&["fmu", s, "-o", s], "the task");
+    fails_with(&["fmu", s, "-o", s], "would overwrite the task script");
+    // Nor another script the FMU packages, nor its library.
+    let other = dir.join("lib.rhai");
+    std::fs::write(&other, "let x = 1;\n").unwrap();
+    fails_with(&["fmu", s, "-o", other.to_str().unwrap()], "would overwrite the packaged script");
+    assert_eq!(std::fs::read_to_string(&other).unwrap(), "let x = 1;\n");
+    let lib = std::path::Path::new(env!("CARGO_BIN_EXE_cotopp")).with_file_name("libcotopp_fmu.so");
+    if lib.exists() {
+        fails_with(&["fmu", s, "-o", lib.to_str().unwrap()], "would overwrite the FMU library");
+    }
     assert!(std::fs::read_to_string(&script).unwrap().contains("paper1989"), "the script was touched");
     // A plan whose samples cannot be written leaves an existing good file as it was.
     let good = dir.join("good.csv");

@@ -24,6 +24,8 @@ pub enum PackageError {
     Write(PathBuf, String),
     #[error("the FMU library {0} does not exist; build it with `cargo build --release --workspace` (or pass --lib)")]
     NoLibrary(PathBuf),
+    #[error("{0}")]
+    Overwrite(String),
     #[error("packaging for this platform is not supported (only linux64)")]
     Platform,
 }
@@ -99,6 +101,8 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
     if !lib.is_file() {
         return Err(PackageError::NoLibrary(lib.to_path_buf()));
     }
+    // Every file read must survive the write.
+    let mut inputs = vec![("the FMU library", lib.to_path_buf())];
     // The task (to know its variables) and the files of resources/.
     let (task, default_task, resources): (Task, String, Vec<(PathBuf, Vec<u8>)>) = match script {
         None => (
@@ -108,15 +112,18 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
         ),
         Some(path) => {
             let task = crate::script::load(path)?;
+            inputs.push(("the task script", path.to_path_buf()));
             let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
             let mut files = Vec::new();
             for (rel, abs) in scripts_below(dir)? {
                 files.push((rel, crate::script::engine::read_script(&abs)?.into_bytes()));
+                inputs.push(("the packaged script", abs));
             }
             let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
             (task, name, files)
         }
     };
+    crate::output::distinct(&[("the FMU", out.to_path_buf())], &inputs).map_err(PackageError::Overwrite)?;
     let layout = layout_for(&task, &default_task);
     let duration = plan(&task, &PlanOptions::default()).ok().map(|p| p.duration());
     let xml = model_description(&layout, duration);
