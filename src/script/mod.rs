@@ -46,7 +46,7 @@ pub(crate) fn describe_plain(e: &EvalAltResult) -> String {
 }
 
 /// The error inside Rhai's wrappers for errors in functions and modules.
-fn innermost(e: &EvalAltResult) -> &EvalAltResult {
+pub(crate) fn innermost(e: &EvalAltResult) -> &EvalAltResult {
     match e {
         EvalAltResult::ErrorInFunctionCall(_, _, inner, _) | EvalAltResult::ErrorInModule(_, inner, _) => innermost(inner),
         other => other,

@@ -94,7 +94,7 @@ impl ObjectPath for ScriptPath {
                 }
                 // A stopped run (budget spent) is final: re-running point by point
                 // would only spend more.
-                Err(e) if matches!(*e, rhai::EvalAltResult::ErrorTerminated(..)) => return Err((chunk[0], super::describe(&e, &self.budget))),
+                Err(e) if matches!(super::innermost(&e), rhai::EvalAltResult::ErrorTerminated(..)) => return Err((chunk[0], super::describe(&e, &self.budget))),
                 // Find which s failed, with the function's own message.
                 Err(_) => {
                     for &sv in chunk {
