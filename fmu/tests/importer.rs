@@ -106,6 +106,36 @@ impl Fmu {
         let s = unsafe { f(c, &vr, 1, &mut v) };
         (s, v != 0)
     }
+    fn set_integer(&self, c: Component, vr: Vr, v: c_int) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status> = self.sym("fmi2SetInteger");
+        unsafe { f(c, &vr, 1, &v) }
+    }
+    fn get_state(&self, c: Component, st: &mut *mut c_void) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = self.sym("fmi2GetFMUstate");
+        unsafe { f(c, st) }
+    }
+    fn set_state(&self, c: Component, st: *mut c_void) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, *mut c_void) -> Status> = self.sym("fmi2SetFMUstate");
+        unsafe { f(c, st) }
+    }
+    fn free_state(&self, c: Component, st: &mut *mut c_void) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = self.sym("fmi2FreeFMUstate");
+        unsafe { f(c, st) }
+    }
+    /// fmi2SerializedFMUstateSize, then fmi2SerializeFMUstate into a buffer of that size.
+    fn serialize(&self, c: Component, st: *mut c_void) -> Vec<c_char> {
+        let size: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> Status> = self.sym("fmi2SerializedFMUstateSize");
+        let ser: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> Status> = self.sym("fmi2SerializeFMUstate");
+        let mut n = 0;
+        assert_eq!(unsafe { size(c, st, &mut n) }, Status::Ok);
+        let mut buf = vec![0 as c_char; n];
+        assert_eq!(unsafe { ser(c, st, buf.as_mut_ptr(), n) }, Status::Ok);
+        buf
+    }
+    fn deserialize(&self, c: Component, bytes: &[c_char], st: &mut *mut c_void) -> Status {
+        let f: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> = self.sym("fmi2DeSerializeFMUstate");
+        unsafe { f(c, bytes.as_ptr(), bytes.len(), st) }
+    }
     fn step(&self, c: Component, t: f64, h: f64) -> Status {
         let f: Symbol<unsafe extern "C" fn(Component, f64, f64, c_int) -> Status> = self.sym("fmi2DoStep");
         unsafe { f(c, t, h, 1) }
@@ -325,42 +355,31 @@ fn fmu_state_round_trips_including_serialisation() {
     assert!(!c.is_null(), "file:/ form");
     assert_eq!(fmu.init(c, 0.0), Status::Ok);
     assert_eq!(fmu.step(c, 0.0, 0.1), Status::Ok);
-    let get: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = fmu.sym("fmi2GetFMUstate");
-    let set: Symbol<unsafe extern "C" fn(Component, *mut c_void) -> Status> = fmu.sym("fmi2SetFMUstate");
-    let free: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = fmu.sym("fmi2FreeFMUstate");
-    let size: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> Status> = fmu.sym("fmi2SerializedFMUstateSize");
-    let ser: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> Status> = fmu.sym("fmi2SerializeFMUstate");
-    let de: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> = fmu.sym("fmi2DeSerializeFMUstate");
     let outs = all_outputs(&layout);
     let mut st: *mut c_void = std::ptr::null_mut();
-    unsafe {
-        assert_eq!(get(c, &mut st), Status::Ok);
-        let at_01 = fmu.get_real(c, &outs).1;
-        assert_eq!(fmu.step(c, 0.1, 0.05), Status::Ok);
-        let at_015 = fmu.get_real(c, &outs).1;
-        assert_eq!(set(c, st), Status::Ok);
-        assert_eq!(fmu.get_real(c, &outs).1, at_01);
-        assert_eq!(fmu.step(c, 0.1, 0.05), Status::Ok);
-        assert_eq!(fmu.get_real(c, &outs).1, at_015);
-        // Serialised into a fresh instance.
-        let mut n = 0;
-        assert_eq!(size(c, st, &mut n), Status::Ok);
-        let mut buf = vec![0 as c_char; n];
-        assert_eq!(ser(c, st, buf.as_mut_ptr(), n), Status::Ok);
-        let c2 = fmu.instantiate("s2", &layout.guid, &file_uri(&dir));
-        assert_eq!(fmu.init(c2, 0.0), Status::Ok);
-        let mut st2: *mut c_void = std::ptr::null_mut();
-        assert_eq!(de(c2, buf.as_ptr(), n, &mut st2), Status::Ok);
-        assert_eq!(set(c2, st2), Status::Ok);
-        assert_eq!(fmu.get_real(c2, &outs).1, at_01);
-        assert_eq!(de(c2, buf.as_ptr(), n - 1, &mut st2), Status::Error);
-        assert_eq!(free(c, &mut st), Status::Ok);
-        assert!(st.is_null());
-        let mut gone = st2;
-        assert_eq!(free(c2, &mut gone), Status::Ok);
-        assert_eq!(set(c2, st2), Status::Error); // freed state is refused
-        fmu.free(c2);
-    }
+    assert_eq!(fmu.get_state(c, &mut st), Status::Ok);
+    let at_01 = fmu.get_real(c, &outs).1;
+    assert_eq!(fmu.step(c, 0.1, 0.05), Status::Ok);
+    let at_015 = fmu.get_real(c, &outs).1;
+    assert_eq!(fmu.set_state(c, st), Status::Ok);
+    assert_eq!(fmu.get_real(c, &outs).1, at_01);
+    assert_eq!(fmu.step(c, 0.1, 0.05), Status::Ok);
+    assert_eq!(fmu.get_real(c, &outs).1, at_015);
+    // Serialised into a fresh instance.
+    let buf = fmu.serialize(c, st);
+    let c2 = fmu.instantiate("s2", &layout.guid, &file_uri(&dir));
+    assert_eq!(fmu.init(c2, 0.0), Status::Ok);
+    let mut st2: *mut c_void = std::ptr::null_mut();
+    assert_eq!(fmu.deserialize(c2, &buf, &mut st2), Status::Ok);
+    assert_eq!(fmu.set_state(c2, st2), Status::Ok);
+    assert_eq!(fmu.get_real(c2, &outs).1, at_01);
+    assert_eq!(fmu.deserialize(c2, &buf[..buf.len() - 1], &mut st2), Status::Error);
+    assert_eq!(fmu.free_state(c, &mut st), Status::Ok);
+    assert!(st.is_null());
+    let mut gone = st2;
+    assert_eq!(fmu.free_state(c2, &mut gone), Status::Ok);
+    assert_eq!(fmu.set_state(c2, st2), Status::Error); // freed state is refused
+    fmu.free(c2);
     fmu.free(c);
 }
 
@@ -576,10 +595,8 @@ fn fmi_rows_of_the_catalogue_hold() {
             }
             "fmi-bad-state-bytes" => {
                 let c = fmu.instantiate("d", &layout.guid, &uri);
-                let f: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> = fmu.sym("fmi2DeSerializeFMUstate");
-                let junk = [0x41 as c_char; 20];
                 let mut st = std::ptr::null_mut();
-                status = unsafe { f(c, junk.as_ptr(), junk.len(), &mut st) };
+                status = fmu.deserialize(c, &[0x41 as c_char; 20], &mut st);
                 assert!(st.is_null());
                 fmu.free(c);
             }
@@ -599,13 +616,11 @@ fn freeing_an_instance_frees_the_states_it_made() {
     let fmu = Fmu::load();
     let (dir, layout) = resources("states-free");
     let uri = file_uri(&dir);
-    let get: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = fmu.sym("fmi2GetFMUstate");
-    let set: Symbol<unsafe extern "C" fn(Component, *mut c_void) -> Status> = fmu.sym("fmi2SetFMUstate");
     let cycle = |k: usize| -> *mut c_void {
         let c = fmu.instantiate(&format!("s{k}"), &layout.guid, &uri);
         assert_eq!(fmu.init(c, 0.0), Status::Ok);
         let mut st = std::ptr::null_mut();
-        assert_eq!(unsafe { get(c, &mut st) }, Status::Ok);
+        assert_eq!(fmu.get_state(c, &mut st), Status::Ok);
         // The master forgets fmi2FreeFMUstate; fmi2FreeInstance must release it.
         fmu.free(c);
         st
@@ -622,7 +637,7 @@ fn freeing_an_instance_frees_the_states_it_made() {
     assert!(after < before + 4 * 1024 * 1024, "memory grew by {} KiB over 200 forgotten states", (after - before) / 1024);
     // A state freed with its instance is refused, not dereferenced.
     let c = fmu.instantiate("late", &layout.guid, &uri);
-    assert_eq!(unsafe { set(c, stale) }, Status::Error);
+    assert_eq!(fmu.set_state(c, stale), Status::Error);
     assert!(logged("not an FMU state of this FMU"));
     fmu.free(c);
 }
@@ -645,41 +660,30 @@ fn reset_states_task_names_and_grid_are_safe_for_the_host() {
     for bad in ["../../../../etc/passwd", "../outside.rhai", "/etc/passwd"] {
         assert_eq!(fmu.set_string(other, 0, bad), Status::Error, "{bad}");
     }
-    let set_int: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status> = fmu.sym("fmi2SetInteger");
-    assert_eq!(unsafe { set_int(other, &0, 1, &10_000_000) }, Status::Error);
+    assert_eq!(fmu.set_integer(other, 0, 10_000_000), Status::Error);
     // States: one instance's state is refused by another; junk with time NaN is refused.
-    let get: Symbol<unsafe extern "C" fn(Component, *mut *mut c_void) -> Status> = fmu.sym("fmi2GetFMUstate");
-    let set: Symbol<unsafe extern "C" fn(Component, *mut c_void) -> Status> = fmu.sym("fmi2SetFMUstate");
-    let ser: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> Status> = fmu.sym("fmi2SerializeFMUstate");
-    let size: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> Status> = fmu.sym("fmi2SerializedFMUstateSize");
-    let de: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> = fmu.sym("fmi2DeSerializeFMUstate");
     let mut st: *mut c_void = std::ptr::null_mut();
-    unsafe {
-        assert_eq!(get(c, &mut st), Status::Ok);
-        assert_eq!(set(other, st), Status::Error);
-        assert!(logged("belongs to another instance"));
-        let mut len = 0;
-        assert_eq!(size(c, st, &mut len), Status::Ok);
-        let mut buf = vec![0 as c_char; len];
-        assert_eq!(ser(c, st, buf.as_mut_ptr(), len), Status::Ok);
-        let mut bad = buf.clone();
-        for (k, b) in f64::NAN.to_le_bytes().iter().enumerate() {
-            bad[36 + k] = *b as c_char;
-        }
-        let mut st2: *mut c_void = std::ptr::null_mut();
-        assert_eq!(de(c, bad.as_ptr(), len, &mut st2), Status::Error);
-        // A state whose task cannot be planned is refused whole: the instance keeps
-        // stepping its own plan from its own time.
-        assert_eq!(fmu.step(c, 0.0, 0.05), Status::Ok);
-        let before = fmu.get_real(c, &[0]).1;
-        let mut other_task = buf.clone();
-        let tail = other_task.len() - 1;
-        other_task[tail] = b'x' as c_char; // "paper1989.rhax"
-        assert_eq!(de(c, other_task.as_ptr(), len, &mut st2), Status::Ok);
-        assert_eq!(set(c, st2), Status::Error);
-        assert_eq!(fmu.get_real(c, &[0]).1, before);
-        assert_eq!(fmu.step(c, 0.05, 0.05), Status::Ok);
+    assert_eq!(fmu.get_state(c, &mut st), Status::Ok);
+    assert_eq!(fmu.set_state(other, st), Status::Error);
+    assert!(logged("belongs to another instance"));
+    let buf = fmu.serialize(c, st);
+    let mut bad = buf.clone();
+    for (k, b) in f64::NAN.to_le_bytes().iter().enumerate() {
+        bad[36 + k] = *b as c_char;
     }
+    let mut st2: *mut c_void = std::ptr::null_mut();
+    assert_eq!(fmu.deserialize(c, &bad, &mut st2), Status::Error);
+    // A state whose task cannot be planned is refused whole: the instance keeps
+    // stepping its own plan from its own time.
+    assert_eq!(fmu.step(c, 0.0, 0.05), Status::Ok);
+    let before = fmu.get_real(c, &[0]).1;
+    let mut other_task = buf;
+    let tail = other_task.len() - 1;
+    other_task[tail] = b'x' as c_char; // "paper1989.rhax"
+    assert_eq!(fmu.deserialize(c, &other_task, &mut st2), Status::Ok);
+    assert_eq!(fmu.set_state(c, st2), Status::Error);
+    assert_eq!(fmu.get_real(c, &[0]).1, before);
+    assert_eq!(fmu.step(c, 0.05, 0.05), Status::Ok);
     fmu.free(other);
     fmu.free(c);
 }
@@ -694,8 +698,7 @@ fn planning_in_one_instance_does_not_hold_up_another() {
     std::thread::scope(|s| {
         s.spawn(|| {
             let c = fmu.instantiate("slow", &layout.guid, &uri);
-            let set_int: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status> = fmu.sym("fmi2SetInteger");
-            assert_eq!(unsafe { set_int(c, &0, 1, &300_000) }, Status::Ok);
+            assert_eq!(fmu.set_integer(c, 0, 300_000), Status::Ok);
             assert_eq!(fmu.init(c, 0.0), Status::Ok);
             planning_done.store(true, Ordering::SeqCst);
             fmu.free(c);
