@@ -129,6 +129,7 @@ fn cases() -> BTreeMap<&'static str, String> {
     add("past-native-end", run("past-native-end", &native("t.s_end = 0.2;"), d(), &[]));
     add("before-native-start", run("before-native-start", &native("t.s_start = -0.1;"), d(), &[]));
     add("coarse-grid", run("coarse-grid", &task_with(PAPER_PATH), PlanOptions { grid: 2, ..d() }, &[]));
+    add("absurd-inertia", run("absurd-inertia", &with_object("object(1.0, [[1e300, 0.0, 0.0], [0.0, 1e300, 0.0], [0.0, 0.0, 1e300]])"), d(), &[]));
     add("huge-grid", run("huge-grid", &task_with(PAPER_PATH), PlanOptions { grid: usize::MAX, ..d() }, &[]));
     // Scripts that would crash, hang or flood the host.
     add("import-self", run("import-self", "import \"import-self\" as me;\n1\n", d(), &[]));

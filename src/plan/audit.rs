@@ -51,7 +51,7 @@ impl Plan {
     }
 
     fn fail(&self, t: f64, s: f64, what: String) -> PlanError {
-        PlanError::Audit { t, s, what }
+        PlanError::Audit { t, s, what, hint: "the grid may not resolve the task there" }
     }
 
     /// Outputs finite, and each arm's q, q̇, q̈ consistent between consecutive instants:
@@ -62,7 +62,8 @@ impl Plan {
         for (row, &t) in rows.iter_mut().zip(times) {
             self.write_outputs(t, row);
             if let Some(k) = row.iter().position(|v| !v.is_finite()) {
-                return Err(self.fail(t, row[0], format!("{} is {}", self.output_names()[k], human(row[k]))));
+                let what = format!("{} is {}", self.output_names()[k], human(row[k]));
+                return Err(PlanError::Audit { t, s: row[0], what, hint: "numbers beyond floating-point range: is a mass, inertia or limit far out of any physical scale?" });
             }
         }
         let mut o = 3;

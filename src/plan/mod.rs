@@ -54,8 +54,8 @@ pub enum PlanError {
     Option(String),
     #[error("arm {arm} near s = {s:.6}: the joint path's derivatives grow faster than any grid can follow (|dq/ds| reaches {} rad per unit s, Jacobian conditioning {}): the arm is at or too near a singular configuration there; keep the path away from it", crate::math::human(*dq), crate::math::human(*conditioning))]
     Singular { arm: usize, s: f64, dq: f64, conditioning: f64 },
-    #[error("the plan fails its final audit at t = {} s (s = {s:.6}): {what}; no plan is reported (the grid may not resolve the task there)", crate::math::human(*t))]
-    Audit { t: f64, s: f64, what: String },
+    #[error("the plan fails its final audit at t = {} s (s = {s:.6}): {what}; no plan is reported ({hint})", crate::math::human(*t))]
+    Audit { t: f64, s: f64, what: String, hint: &'static str },
     #[error("the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer grid")]
     Unverified { what: String, s: f64, ratio: f64 },
 }
