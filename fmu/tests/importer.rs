@@ -720,3 +720,69 @@ fn planning_in_one_instance_does_not_hold_up_another() {
         assert!(still_planning, "the other instances finished only after the slow plan ({others:?}): they were held up");
     });
 }
+
+/// What the re-entering logger below calls back into, through the component
+/// environment the master passes at instantiation.
+struct Reentry {
+    lib: Library,
+    guid: CString,
+    uri: CString,
+    target: std::sync::atomic::AtomicPtr<c_void>,
+    /// Statuses of the calls the logger made: (fmi2GetReal on the instance, fmi2Instantiate of another).
+    seen: Mutex<Vec<(Status, bool)>>,
+}
+
+/// A logger that, while the FMU is logging an error of `target`, calls into the FMU
+/// again: fmi2GetReal on the same instance, fmi2Instantiate (and frees that one),
+/// then fmi2FreeInstance of the instance whose call is still running.
+extern "C" fn reentering_logger(env: *mut c_void, _name: *const c_char, _status: c_int, _cat: *const c_char, _fmt: *const c_char, _msg: *const c_char) {
+    let r = unsafe { &*(env as *const Reentry) };
+    let c = r.target.swap(std::ptr::null_mut(), std::sync::atomic::Ordering::SeqCst);
+    if c.is_null() {
+        return;
+    }
+    unsafe {
+        let get: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status> = r.lib.get(b"fmi2GetReal").unwrap();
+        let mut v = 0.0;
+        let same = get(c as Component, &0, 1, &mut v);
+        let inst: Symbol<unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component> = r.lib.get(b"fmi2Instantiate").unwrap();
+        let cb = callbacks();
+        let other = inst(c"re".as_ptr(), 1, r.guid.as_ptr(), r.uri.as_ptr(), &cb, 0, 0);
+        let free: Symbol<unsafe extern "C" fn(Component)> = r.lib.get(b"fmi2FreeInstance").unwrap();
+        free(other);
+        r.seen.lock().unwrap().push((same, !other.is_null()));
+        free(c as Component);
+    }
+}
+
+#[test]
+fn a_logger_that_calls_back_into_the_fmu_neither_deadlocks_nor_crashes() {
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("reenter");
+    let r = Box::new(Reentry {
+        lib: unsafe { Library::new(library_path()).unwrap() },
+        guid: CString::new(layout.guid.clone()).unwrap(),
+        uri: CString::new(file_uri(&dir)).unwrap(),
+        target: std::sync::atomic::AtomicPtr::new(std::ptr::null_mut()),
+        seen: Mutex::new(Vec::new()),
+    });
+    let cb = CallbackFunctions {
+        // SAFETY: as for `logger`.
+        logger: Some(unsafe { std::mem::transmute::<*const (), _>(reentering_logger as *const ()) }),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: &*r as *const Reentry as *mut c_void,
+    };
+    let inst: Symbol<unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component> = fmu.sym("fmi2Instantiate");
+    let c = unsafe { inst(c"host".as_ptr(), 1, r.guid.as_ptr(), r.uri.as_ptr(), &cb, 0, 0) };
+    assert!(!c.is_null());
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    r.target.store(c as *mut c_void, std::sync::atomic::Ordering::SeqCst);
+    // An unknown value reference: the FMU logs an error, and the logger calls back.
+    assert_eq!(fmu.get_real(c, &[9999]).0, Status::Error);
+    let seen = r.seen.lock().unwrap().clone();
+    assert_eq!(seen, vec![(Status::Error, true)], "re-entry on the same instance refused, another instance made");
+    // The logger freed the instance mid-call: it is gone now, and refused.
+    assert_eq!(fmu.step(c, 0.0, 0.01), Status::Error);
+}
