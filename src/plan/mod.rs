@@ -236,7 +236,7 @@ fn solve_on(task: &Task, opt: &PlanOptions, algorithm: Solver, mut dynamics: Pat
         }
         round += 1;
         let clock = std::time::Instant::now();
-        match task.sample_at(refine::refined_grid(&dynamics.s, &rough), opt.torque_scale) {
+        match task.resample(refine::refined_grid(&dynamics.s, &rough, &dynamics.constraints.breaks), &dynamics.break_brackets(), opt.torque_scale) {
             Ok(d) => dynamics = d,
             Err(e) => return Err((e.into(), dynamics, timing)),
         }

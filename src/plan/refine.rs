@@ -54,7 +54,7 @@ pub fn resolve_joint_paths(task: &Task, mut d: PathDynamics, torque_scale: f64) 
             return Ok(d);
         }
         let intervals: Vec<usize> = rough.iter().map(|r| r.1).collect();
-        d = task.sample_at(refined_grid(&d.s, &intervals), torque_scale)?;
+        d = task.resample(refined_grid(&d.s, &intervals, &d.constraints.breaks), &d.break_brackets(), torque_scale)?;
     }
     match unresolved(&d, JOINT_REFUSE).into_iter().max_by(|x, y| x.2.total_cmp(&y.2)) {
         None => Ok(d),
@@ -84,9 +84,18 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
     let viscous = c.d.iter().any(|&v| v != 0.0);
     for i in 0..n - 1 {
         let mid = 0.5 * (s[i] + s[i + 1]);
-        // The stencil the solver uses (four nodes, as n ≥ 6), and its neighbour.
-        let (i0, _, w0) = c.weights_in(i, mid);
-        let i1 = if i0 > 0 { i0 - 1 } else { i0 + 1 };
+        // The stencil the solver uses, and its neighbour within the same smooth segment
+        // (between curvature breaks). A segment of fewer than five nodes has no
+        // neighbour to compare with: refine it, unless it is a break's own bracket.
+        let (lo_node, hi_node) = c.segment(i);
+        let (i0, m, w0) = c.weights_in(i, mid);
+        let i1 = if i0 > lo_node { i0 - 1 } else { i0 + 1 };
+        if m < 4 || i1 + 3 > hi_node {
+            if hi_node - lo_node > 1 {
+                out.push(i);
+            }
+            continue;
+        }
         let w1 = lagrange_weights(&s[i1..i1 + 4], mid);
         // The profile over the interval: largest ṡ² and |s̈| (knots from just before
         // s_i to the first past s_{i+1}; both ends only move on).
@@ -133,13 +142,17 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
     out
 }
 
-/// The grid with every flagged interval, and its neighbours, halved.
-pub fn refined_grid(s: &[f64], flagged: &[usize]) -> Vec<f64> {
+/// The grid with every flagged interval, and its neighbours, halved; never the
+/// intervals in `breaks` (a curvature break's bracket: the jump stays whatever its width).
+pub fn refined_grid(s: &[f64], flagged: &[usize], breaks: &[usize]) -> Vec<f64> {
     let mut halve = vec![false; s.len() - 1];
     for &i in flagged {
         for j in i.saturating_sub(1)..=(i + 1).min(s.len() - 2) {
             halve[j] = true;
         }
+    }
+    for &b in breaks {
+        halve[b] = false;
     }
     let mut out = Vec::with_capacity(s.len() + 3 * flagged.len());
     for i in 0..s.len() - 1 {

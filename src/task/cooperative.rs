@@ -153,6 +153,14 @@ pub struct PathDynamics {
     pub torque_rows: usize,
 }
 
+impl PathDynamics {
+    /// The intervals (s_i, s_{i+1}) that bracket a curvature break of the path, for
+    /// [`Task::resample`] on a refined grid.
+    pub fn break_brackets(&self) -> Vec<(f64, f64)> {
+        self.constraints.breaks.iter().map(|&i| (self.s[i], self.s[i + 1])).collect()
+    }
+}
+
 /// Motion and torque of one arm at one instant (full chain vectors).
 #[derive(Clone, Debug)]
 pub struct ArmState {
@@ -340,6 +348,12 @@ impl Task {
 
     /// [`Task::sample`] on any grid from s_start to s_end, strictly increasing.
     pub fn sample_at(&self, s: Vec<f64>, torque_scale: f64) -> Result<PathDynamics, TaskError> {
+        self.resample(s, &[], torque_scale)
+    }
+
+    /// [`Task::sample_at`] on a grid refined from an earlier sampling, whose curvature
+    /// breaks (`known`, from [`PathDynamics::break_brackets`]) are nodes of `s`.
+    pub fn resample(&self, s: Vec<f64>, known: &[(f64, f64)], torque_scale: f64) -> Result<PathDynamics, TaskError> {
         self.validate()?;
         let ok = s.len() >= 3 && s[0] == self.s_start && *s.last().unwrap() == self.s_end && s.windows(2).all(|w| w[1] > w[0]);
         if !ok {
@@ -356,7 +370,9 @@ impl Task {
         let hi: Vec<f64> = labels.iter().map(|l| l.limit).collect();
         let lo: Vec<f64> = hi.iter().map(|v| -v).collect();
         let k = labels.len();
+        let (s, points, breaks) = self.checked_path(s, known)?;
         let mut cons = Constraints::new(s.clone(), lo, hi);
+        cons.breaks = breaks;
         let na = self.arms.len();
         let nodes = s.len();
         let mut joints: Vec<JointPath> =
@@ -376,11 +392,6 @@ impl Task {
         let mut w3 = vec![Vec6::zeros(); na];
         let m = self.object.mass;
         let mut object = Vec::with_capacity(s.len());
-        let points = self.path.eval_many(&s).map_err(|(s, msg)| TaskError::PathFailed { s, msg })?;
-        if let Some(i) = points.iter().position(|p| !super::path_check::finite(p)) {
-            return Err(TaskError::BadPath { s: s[i] });
-        }
-        super::path_check::check(&*self.path, &s, &points)?;
         for (i, &si) in s.iter().enumerate() {
             let p = points[i];
             if (p.rot.transpose() * p.rot - crate::math::Mat3::identity()).abs().max() > 1e-9 || p.rot.determinant() < 0.0 {
@@ -537,6 +548,42 @@ impl Task {
             (q, prev) = (next, sk);
         }
         Some(q)
+    }
+
+    /// The path at the grid nodes `s`, checked ([`super::path_check`]). Curvature
+    /// breaks it locates become nodes; returns the grid, the path there, and the
+    /// intervals that bracket a break (these and the `known` ones).
+    fn checked_path(&self, mut s: Vec<f64>, known: &[(f64, f64)]) -> Result<(Vec<f64>, Vec<PathPoint>, Vec<usize>), TaskError> {
+        let mut brackets = known.to_vec();
+        let mut first = true;
+        loop {
+            let points = self.path.eval_many(&s).map_err(|(s, msg)| TaskError::PathFailed { s, msg })?;
+            if let Some(i) = points.iter().position(|p| !super::path_check::finite(p)) {
+                return Err(TaskError::BadPath { s: s[i] });
+            }
+            let found = super::path_check::check(&*self.path, &s, &points)?;
+            if found.is_empty() {
+                let mut breaks: Vec<usize> = brackets
+                    .iter()
+                    .filter_map(|&(l, r)| {
+                        let i = s.partition_point(|&x| x < l);
+                        (i + 1 < s.len() && s[i] == l && s[i + 1] == r).then_some(i)
+                    })
+                    .collect();
+                breaks.sort_unstable();
+                breaks.dedup();
+                return Ok((s, points, breaks));
+            }
+            if !first {
+                // The brackets are nodes now; a second find means the check cannot settle.
+                return Err(TaskError::PathUnresolved { s: found[0].0 });
+            }
+            s.extend(found.iter().flat_map(|&(l, r)| [l, r]));
+            s.sort_by(f64::total_cmp);
+            s.dedup();
+            brackets.extend(found);
+            first = false;
+        }
     }
 
     /// The wrench the grasps must apply to the object at path point `p` moving at

@@ -113,42 +113,153 @@ fn eval(path: &dyn ObjectPath, s: f64) -> Result<PathPoint, TaskError> {
 }
 
 /// Checks the path's jets at the grid nodes `s` (values `pts`) against each other,
-/// refining the intervals that fail; refuses the first break it finds.
-pub fn check(path: &dyn ObjectPath, s: &[f64], pts: &[PathPoint]) -> Result<(), TaskError> {
+/// refining the intervals that fail; refuses the first break it finds. Returns the
+/// curvature breaks it located, each as a bracket (l, r) of width ≤ [`BRACKET`] of
+/// its grid interval, for the caller to make grid nodes: interpolating the dynamics
+/// across a jump in P'' would misstate the torques over a whole grid interval.
+pub fn check(path: &dyn ObjectPath, s: &[f64], pts: &[PathPoint]) -> Result<Vec<(f64, f64)>, TaskError> {
     let mut budget = BUDGET;
+    let mut breaks = Vec::new();
     for i in 0..s.len().saturating_sub(1) {
         let r = residuals(&pts[i], &pts[i + 1], s[i + 1] - s[i]);
         if worst(&r).1.bad > 1.0 {
-            follow(path, (s[i], pts[i]), (s[i + 1], pts[i + 1]), &mut budget)?;
+            follow(path, (s[i], pts[i]), (s[i + 1], pts[i + 1]), &mut budget, &mut breaks)?;
         }
+    }
+    Ok(breaks)
+}
+
+/// An interval on its way down: its ends, depth, its parent's residuals and
+/// P''-jump, how many halvings in a row showed each signature, and whether a
+/// curvature break was already looked for in it.
+struct Probe {
+    a: (f64, PathPoint),
+    b: (f64, PathPoint),
+    depth: usize,
+    parent: Option<([Residual; 2], f64)>,
+    first_order: usize,
+    curvature: usize,
+    looked: bool,
+}
+
+/// Halves a failing interval until every part passes; a failure that survives
+/// [`DEPTH`] halvings is a break, classified by how its residuals shrank. A jump of
+/// P'' is followed past the point where the residuals pass (they can vanish by
+/// symmetry when the jump sits mid-interval) and located.
+fn follow(path: &dyn ObjectPath, a: (f64, PathPoint), b: (f64, PathPoint), budget: &mut usize, breaks: &mut Vec<(f64, f64)>) -> Result<(), TaskError> {
+    // Brackets are as wide as BRACKET of the grid interval, and a few ulps at least.
+    let width = ((b.0 - a.0) * BRACKET).max(8.0 * f64::EPSILON * a.0.abs().max(b.0.abs()));
+    // Depth-first, left half first: the first break in s is the one reported.
+    let mut stack = vec![Probe { a, b, depth: 0, parent: None, first_order: 0, curvature: 0, looked: false }];
+    while let Some(Probe { a, b, depth, parent, first_order: fo, curvature: cv, mut looked }) = stack.pop() {
+        let h = b.0 - a.0;
+        let r = residuals(&a.1, &b.1, h);
+        let fails = worst(&r).1.bad > 1.0;
+        let dd = curvature_jump(&a.1, &b.1);
+        // A jump in P'' stays whole in the half that holds it; smooth P'' halves.
+        let cv = if parent.is_some_and(|(_, pd)| dd > 0.75 * pd) { cv + 1 } else { 0 };
+        if cv >= 2 && !looked {
+            looked = true;
+            if let Some(bracket) = locate_curvature_break(path, a, b, width, budget)? {
+                breaks.push(bracket);
+                continue;
+            }
+        }
+        // A passing interval is only followed while its P'' jump persists.
+        if !fails && (cv == 0 || looked || depth >= DEPTH) {
+            continue;
+        }
+        let fo = if fails && parent.is_some_and(|(p, _)| first_order(&r, &p)) { fo + 1 } else { 0 };
+        if fo >= STREAK {
+            return Err(jets_error(a, b, worst(&r).0));
+        }
+        let mid = 0.5 * (a.0 + b.0);
+        if depth >= DEPTH || mid <= a.0 || mid >= b.0 {
+            return Err(classify(a, b, &r, parent.as_ref().map(|(p, _)| p)));
+        }
+        let m = (mid, spend(path, mid, budget, a.0)?);
+        let parent = Some((r, dd));
+        stack.push(Probe { a: m, b, depth: depth + 1, parent, first_order: fo, curvature: cv, looked });
+        stack.push(Probe { a, b: m, depth: depth + 1, parent, first_order: fo, curvature: cv, looked });
     }
     Ok(())
 }
 
-/// Halves a failing interval until every part passes; a failure that survives
-/// [`DEPTH`] halvings is a break, classified by how its residuals shrank.
-fn follow(path: &dyn ObjectPath, a: (f64, PathPoint), b: (f64, PathPoint), budget: &mut usize) -> Result<(), TaskError> {
-    // Depth-first, left half first: the first break in s is the one reported.
-    let mut stack = vec![(a, b, 0usize, None::<[Residual; 2]>)];
-    while let Some((a, b, depth, parent)) = stack.pop() {
-        let h = b.0 - a.0;
-        let r = residuals(&a.1, &b.1, h);
-        if worst(&r).1.bad <= 1.0 {
-            continue;
-        }
-        let mid = 0.5 * (a.0 + b.0);
-        if depth >= DEPTH || mid <= a.0 || mid >= b.0 {
-            return Err(classify(a, b, &r, parent.as_ref()));
-        }
-        if *budget == 0 {
-            return Err(TaskError::PathUnresolved { s: a.0 });
-        }
-        *budget -= 1;
-        let m = (mid, eval(path, mid)?);
-        stack.push((m, b, depth + 1, Some(r)));
-        stack.push((a, m, depth + 1, Some(r)));
+/// One more evaluation of the path for the refinement, within the budget.
+fn spend(path: &dyn ObjectPath, s: f64, budget: &mut usize, from: f64) -> Result<PathPoint, TaskError> {
+    if *budget == 0 {
+        return Err(TaskError::PathUnresolved { s: from });
     }
-    Ok(())
+    *budget -= 1;
+    eval(path, s)
+}
+
+/// Width of a located curvature break's bracket, relative to the interval it was
+/// found in: small enough that no output sample of the plan falls inside in practice,
+/// wide enough that the solvers see an ordinary (if short) interval.
+const BRACKET: f64 = 1e-6;
+
+/// The largest jump of P'' (or of dω'/ds) across [a, b].
+fn curvature_jump(a: &PathPoint, b: &PathPoint) -> f64 {
+    (b.ddpos - a.ddpos).norm().max((b.domega - a.domega).norm())
+}
+
+/// Follows the jump of P'' in [a, b] down to a bracket of `width` by keeping the half
+/// with the larger jump. If the value and the tangent are continuous across the
+/// bracket and P'' still jumps there, it is a curvature break the motion can take;
+/// otherwise (`None`) it is something worse, left to the classification, or nothing.
+fn locate_curvature_break(path: &dyn ObjectPath, mut a: (f64, PathPoint), mut b: (f64, PathPoint), width: f64, budget: &mut usize) -> Result<Option<(f64, f64)>, TaskError> {
+    let jump = curvature_jump(&a.1, &b.1);
+    while b.0 - a.0 > width {
+        let mid = 0.5 * (a.0 + b.0);
+        if mid <= a.0 || mid >= b.0 {
+            break;
+        }
+        let m = (mid, spend(path, mid, budget, a.0)?);
+        if curvature_jump(&a.1, &m.1) >= curvature_jump(&m.1, &b.1) {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    // Smooth P'' shrinks to nothing over the bracket; a break keeps its jump.
+    let r = residuals(&a.1, &b.1, b.0 - a.0);
+    Ok((worst(&r).1.bad <= 1.0 && curvature_jump(&a.1, &b.1) > 0.5 * jump).then_some((a.0, b.0)))
+}
+
+/// Consecutive halvings with the signature of [`first_order`] after which the jets
+/// are refused as disagreeing with the values.
+const STREAK: usize = 4;
+
+/// Does the failing part's residual shrink like jets that are off by a fixed factor
+/// (value residual halving with the width, tangent residual at least halving)? A
+/// smooth path the grid under-resolves shrinks by 32 and 8, a jump not at all, a
+/// corner by 2 and 1, a curvature break by 4 and 2. This is the signature to catch
+/// early: its residual falls below the rounding floor only ~20 halvings down, and
+/// by then the refinement would have evaluated ~2²⁰ points of every grid interval.
+fn first_order(r: &[Residual; 2], parent: &[Residual; 2]) -> bool {
+    let (part, res) = worst(r);
+    let prev = parent[part as usize];
+    let ratio = |now: f64, before: f64| if before > 0.0 { now / before } else { 0.0 };
+    (0.35..=0.75).contains(&ratio(res.e0, prev.e0)) && ratio(res.e1, prev.e1) <= 0.75
+}
+
+/// The jets of `part` disagree with its values over [a, b] (named by a: where the
+/// disagreement is first seen).
+fn jets_error(a: (f64, PathPoint), b: (f64, PathPoint), part: Part) -> TaskError {
+    let (va, vb, da, db) = match part {
+        Part::Position => (a.1.pos, b.1.pos, a.1.dpos, b.1.dpos),
+        Part::Orientation => (Vec3::zeros(), rotation_vector(&(b.1.rot * a.1.rot.transpose())), a.1.omega, b.1.omega),
+    };
+    let from_values = (vb - va) / (b.0 - a.0);
+    let jets = (da + db) * 0.5;
+    TaskError::PathJets {
+        s: a.0,
+        part: part.name(),
+        unit: part.unit(),
+        jets: [jets.x, jets.y, jets.z],
+        values: [from_values.x, from_values.y, from_values.z],
+    }
 }
 
 /// Names the break in [a, b] (width ~2⁻DEPTH of a grid interval) from its residuals
@@ -163,17 +274,19 @@ fn classify(a: (f64, PathPoint), b: (f64, PathPoint), r: &[Residual; 2], parent:
         Part::Orientation => (Vec3::zeros(), rotation_vector(&(b.1.rot * a.1.rot.transpose())), a.1.omega, b.1.omega),
     };
     // A jump leaves the value residual as it was on the parent (twice as wide); a
-    // tangent break halves it but keeps the tangent residual; anything else is a
-    // derivative that disagrees with the values around it.
-    if res.e0 > 0.75 * prev.e0 {
+    // tangent break keeps the tangent residual (its value residual depends on where
+    // in the interval the corner lies, so it is no evidence either way); anything
+    // else is a derivative that disagrees with the values around it.
+    let h = b.0 - a.0;
+    let kink = (db - da).norm();
+    let corner = res.e1 > 0.75 * prev.e1 && kink > 1e3 * TOLERANCE * da.norm().max(db.norm());
+    // A corner alone leaves a value residual of at most h/2 times the kink.
+    if res.e0 > 0.75 * prev.e0 && (!corner || res.e0 > h * kink) {
         TaskError::PathJump { s, part: part.name(), unit: part.unit(), size: (vb - va).norm() }
-    } else if res.e1 > 0.75 * prev.e1 && (db - da).norm() > 1e3 * TOLERANCE * da.norm().max(db.norm()) {
+    } else if corner {
         TaskError::PathCorner { s, part: part.name(), before: [da.x, da.y, da.z], after: [db.x, db.y, db.z] }
     } else {
-        let h = b.0 - a.0;
-        let from_values = (vb - va) / h;
-        let jets = (da + db) * 0.5;
-        TaskError::PathJets { s, part: part.name(), unit: part.unit(), jets: [jets.x, jets.y, jets.z], values: [from_values.x, from_values.y, from_values.z] }
+        jets_error(a, b, part)
     }
 }
 
@@ -190,7 +303,7 @@ mod tests {
     fn run(path: &dyn ObjectPath, n: usize) -> Result<(), TaskError> {
         let s = grid(n);
         let pts: Vec<PathPoint> = s.iter().map(|&v| path.eval(v).unwrap()).collect();
-        check(path, &s, &pts)
+        check(path, &s, &pts).map(|_| ())
     }
 
     /// A smooth path with a turning axis (ω × ω' ≠ 0) for the Magnus term.
@@ -285,7 +398,21 @@ mod tests {
             let (x, dx, ddx) = if s < 0.5 { (s - 0.25, 1.0, 0.0) } else { (s * s, 2.0 * s, 2.0) };
             PathPoint { pos: Vec3::new(x, 0.0, 0.0), dpos: Vec3::new(dx, 0.0, 0.0), ddpos: Vec3::new(ddx, 0.0, 0.0), rot: Mat3::identity(), omega: Vec3::zeros(), domega: Vec3::zeros() }
         });
-        run(&p, 999).unwrap();
-        run(&p, 1000).unwrap();
+        // It is located to a bracket, between nodes (N = 999) and at a node (N = 1000).
+        for n in [999, 1000] {
+            let s = grid(n);
+            let pts: Vec<PathPoint> = s.iter().map(|&v| p.eval(v).unwrap()).collect();
+            let breaks = check(&p, &s, &pts).unwrap();
+            assert_eq!(breaks.len(), 1, "N = {n}: {breaks:?}");
+            let (l, r) = breaks[0];
+            assert!(l < 0.5 + 1e-15 && r >= 0.5 && r - l <= BRACKET / n as f64 * 1.0001, "N = {n}: {l} {r}");
+            // Once the bracket is in the grid, there is nothing more to find.
+            let mut s2 = s.clone();
+            s2.extend([l, r]);
+            s2.sort_by(f64::total_cmp);
+            s2.dedup();
+            let pts2: Vec<PathPoint> = s2.iter().map(|&v| p.eval(v).unwrap()).collect();
+            assert!(check(&p, &s2, &pts2).unwrap().is_empty(), "N = {n}");
+        }
     }
 }

@@ -45,6 +45,10 @@ pub struct Constraints {
     pub m: usize,
     /// Their coefficients, `e[(i * k + j) * m + l]` for node i, constraint j, variable l.
     pub e: Vec<f64>,
+    /// Intervals [s_i, s_{i+1}] (increasing i) across which the coefficients jump: the
+    /// brackets of the path's curvature breaks. Interpolation never reaches across
+    /// one; inside one it is linear.
+    pub breaks: Vec<usize>,
 }
 
 /// Coefficients of all K constraints at one value of s.
@@ -80,7 +84,7 @@ impl Constraints {
     pub fn new(s: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>) -> Self {
         let (k, nodes) = (lo.len(), s.len());
         let n = nodes * k;
-        Self { k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo: lo.repeat(nodes), hi: hi.repeat(nodes), s, m: 0, e: Vec::new() }
+        Self { k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo: lo.repeat(nodes), hi: hi.repeat(nodes), s, m: 0, e: Vec::new(), breaks: Vec::new() }
     }
 
     /// Number of grid points N + 1.
@@ -211,12 +215,31 @@ impl Constraints {
         self.weights_in(self.interval(s), s)
     }
 
-    /// [`Constraints::weights`] with the interval i of s known.
+    /// [`Constraints::weights`] with the interval i of s known: the stencil of up to
+    /// four nodes around interval i, within its smooth segment.
     pub fn weights_in(&self, i: usize, s: f64) -> (usize, usize, [f64; 4]) {
-        let n = self.s.len();
-        let i0 = if n < 4 { 0 } else { i.saturating_sub(1).min(n - 4) };
+        let (lo, hi) = self.segment(i);
+        let n = hi - lo + 1;
+        let i0 = if n < 4 { lo } else { i.saturating_sub(1).clamp(lo, hi - 3) };
         let m = n.min(4);
         (i0, m, lagrange_weights(&self.s[i0..i0 + m], s))
+    }
+
+    /// First and last node of the smooth segment that holds interval i (between the
+    /// breaks around it; a break interval is a segment of its own two nodes).
+    pub fn segment(&self, i: usize) -> (usize, usize) {
+        let last = self.s.len() - 1;
+        if self.breaks.is_empty() {
+            return (0, last);
+        }
+        // First break at or after i.
+        let at = self.breaks.partition_point(|&b| b < i);
+        if self.breaks.get(at) == Some(&i) {
+            return (i, i + 1);
+        }
+        let lo = if at == 0 { 0 } else { self.breaks[at - 1] + 1 };
+        let hi = self.breaks.get(at).copied().unwrap_or(last);
+        (lo, hi)
     }
 
     /// Interpolates any node-major K-array with weights from [`Constraints::weights`]
