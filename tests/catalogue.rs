@@ -119,6 +119,7 @@ fn cases() -> BTreeMap<&'static str, String> {
         "corner",
         run("corner", &task_with("t.path = |s| if s.value < 0.5 { #{ position: [0.3 + 0.1 * s, 0.3, 0.22] } } else { #{ position: [0.35, 0.3 + 0.1 * (s - 0.5), 0.22] } };\n"), d(), &[]),
     );
+    add("curvature-break", run("curvature-break", &paper_with("0.11 * s + 0.22 + (if s.value < 0.5 { 0.0 } else { 0.05 * (s - 0.5) * (s - 0.5) })", "PI() * s / 6.0"), d(), &[]));
     add("powers", run("powers", &paper_with("0.11 * s ** 1 + 0.22 + 0.0 * pow(s, 1.0) + 0.0 * s ** 0", "PI() * s / 6.0"), d(), &[]));
     let single = |k: &str| {
         format!("let t = task(\"one\");\nt.object = sphere(1.0, 0.15);\nt.add_arm(#{{ robot: puma560_3dof(), seed: deg([69, -9, -196]), grasp: point_grasp([0.0, 0.0, 0.0]) }});\nt.path = |s| [0.22 + {k} * s, 0.22 + {k} * s, 0.22];\nt\n")
