@@ -20,6 +20,12 @@ pub fn skew(r: &Vec3) -> Mat3 {
     Mat3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
 }
 
+/// Whether `r` is a finite proper rotation matrix (RᵀR = I to 1e-9, det R > 0):
+/// every rotation a task takes from its user passes this one test.
+pub fn is_rotation(r: &Mat3) -> bool {
+    r.iter().all(|v| v.is_finite()) && (r.transpose() * r - Mat3::identity()).abs().max() <= 1e-9 && r.determinant() > 0.0
+}
+
 /// Rotation about z by `angle` (rad).
 pub fn rot_z(angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();

@@ -79,6 +79,7 @@ fn cases() -> BTreeMap<&'static str, String> {
     add("huge-array", run("huge-array", "let a = []; a.pad(50000000, 0); a\n", d(), &[]));
     add("nan-mass", run("nan-mass", &with_object("sphere(0.0 / 0.0, 0.15)"), d(), &[]));
     add("infinite-base", run("infinite-base", &task_with(PAPER_PATH).replace("base: [0.0, 1.0, 0.0]", "base: [0.0, 1.0 / 0.0, 0.0]"), d(), &[]));
+    add("nan-base-rotation", run("nan-base-rotation", &task_with(PAPER_PATH).replace("base: [0.0, 1.0, 0.0]", "base: [0.0, 1.0, 0.0], base_rotation: rot_z(0.0 / 0.0)"), d(), &[]));
     add("short-base", run("short-base", &task_with(PAPER_PATH).replace("base: [0.0, 1.0, 0.0]", "base: [0.0, 1.0]"), d(), &[]));
     add("negative-mass", run("negative-mass", &with_object("sphere(-1.0, 0.15)"), d(), &[]));
     add("impossible-inertia", run("impossible-inertia", &with_object("object(1.0, [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]])"), d(), &[]));

@@ -139,10 +139,10 @@ fn a_path_that_fails_at_some_s_names_it() {
 #[test]
 fn sandbox_stops_runaway_and_hostile_scripts() {
     for (src, needle) in [
-        ("loop { }", "Too many operations"),
-        ("fn f(x) { f(x + 1) } f(0)", "Stack overflow"),
-        ("let a = []; loop { a.push(1) }", "Size of array"),
-        ("let s = \"x\"; loop { s += s }", "Length of string"),
+        ("loop { }", "the script ran more than 5 million operations at once (an endless loop?)"),
+        ("fn f(x) { f(x + 1) } f(0)", "calls nest deeper than 48 levels (endless recursion?)"),
+        ("let a = []; loop { a.push(1) }", "an array grows past the script's limit of 100000 elements"),
+        ("let s = \"x\"; loop { s += s }", "a string grows past the script's limit of 100000 characters"),
         ("eval(\"1\")", "eval"),
         ("import \"../../etc/passwd\" as p;", ""),
         ("open_file(\"/etc/passwd\")", "open_file"),
@@ -156,7 +156,7 @@ fn sandbox_stops_runaway_and_hostile_scripts() {
     // A runaway path function stops too, at the first grid point.
     let task = load_str(&format!("let t = task(\"x\"); {ARM} t.path = |s| {{ loop {{ }} }}; t"), "x.rhai", None).unwrap();
     let e = plan(&task, &PlanOptions { grid: 10, ..Default::default() }).err().unwrap().to_string();
-    assert!(e.contains("Too many operations") && e.contains("s = 0"), "{e}");
+    assert!(e.contains("more than 5 million operations") && e.contains("s = 0"), "{e}");
 }
 
 #[test]

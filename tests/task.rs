@@ -148,3 +148,33 @@ fn the_object_wrench_is_carried_by_both_arms() {
     assert!((r1.cross(&f1) + r2.cross(&f2)).norm() < 1e-12);
     assert!((f1.z - 9.81 * 0.09 / 0.15).abs() < 1e-12 && (f2.z - 9.81 * 0.06 / 0.15).abs() < 1e-12, "{f1} {f2}");
 }
+
+/// Frames a Rust user sets by hand are checked like the script's: a NaN base or tool
+/// rotation, a non-rotation grasp frame or a NaN seed is refused naming the arm.
+#[test]
+fn non_finite_frames_are_refused_by_validate() {
+    use cotopp::math::Mat3;
+    let refuse = |t: &Task, words: &str| {
+        let e = t.validate().expect_err("refused").to_string();
+        assert!(e.contains("arm 2") && e.contains(words), "{e}");
+    };
+    let mut t = paper1989();
+    t.arms[1].robot.base_rotation[(0, 1)] = f64::NAN;
+    refuse(&t, "its base is not finite or not a rotation");
+    let mut t = paper1989();
+    t.arms[1].robot.tool_rotation = Mat3::identity() * 2.0;
+    refuse(&t, "its tool frame is not finite or not a rotation");
+    let mut t = paper1989();
+    t.arms[1].robot.base_position.y = f64::INFINITY;
+    refuse(&t, "its base is not finite");
+    let mut t = paper1989();
+    t.arms[1].grasp = Grasp::Rigid(cotopp::math::Vec3::zeros(), -Mat3::identity());
+    refuse(&t, "the grasp is not finite or its orientation is not a rotation");
+    let mut t = paper1989();
+    t.arms[1].seed[0] = f64::NAN;
+    refuse(&t, "the IK seed is not finite");
+    let mut t = paper1989();
+    t.arms[1].grasp_force_limit = Some(0.0);
+    refuse(&t, "grasp force limit");
+    paper1989().validate().unwrap();
+}

@@ -123,6 +123,13 @@ pub enum ModelError {
     TooManyJoints { name: String, n: usize },
     #[error("robot '{name}', joint {joint}: {what}")]
     BadJoint { name: String, joint: usize, what: String },
+    #[error("robot '{name}': its {frame} is not finite or not a rotation (RᵀR ≠ I or det R < 0)")]
+    BadFrame { name: String, frame: &'static str },
+}
+
+/// A finite position and a finite proper rotation.
+fn is_frame(p: &Vec3, r: &Mat3) -> bool {
+    p.iter().all(|v| v.is_finite()) && crate::math::is_rotation(r)
 }
 
 impl Robot {
@@ -170,6 +177,11 @@ impl Robot {
         }
         if self.active_joints().is_empty() {
             return Err(bad_all(&self.name));
+        }
+        for (frame, p, r) in [("base", &self.base_position, &self.base_rotation), ("tool frame", &self.tool_position, &self.tool_rotation)] {
+            if !is_frame(p, r) {
+                return Err(ModelError::BadFrame { name: self.name.clone(), frame });
+            }
         }
         Ok(())
     }

@@ -90,8 +90,8 @@ fn mat3(d: &Dynamic, what: &str) -> Res<Mat3> {
 }
 
 fn check_rotation(m: Mat3, what: &str) -> Res<Rotation> {
-    if (m.transpose() * m - Mat3::identity()).abs().max() > 1e-9 || m.determinant() < 0.0 {
-        return err(format!("{what} is not a rotation matrix (RᵀR ≠ I or det R < 0)"));
+    if !crate::math::is_rotation(&m) {
+        return err(format!("{what} is not a finite rotation matrix (RᵀR ≠ I, det R ≤ 0, or NaN)"));
     }
     Ok(Rotation(m))
 }
@@ -427,7 +427,12 @@ fn register_rotations(e: &mut Engine) {
         ("rot_y", rot_y, JetRot::rot_y),
         ("rot_z", rot_z, JetRot::rot_z),
     ] {
-        e.register_fn(name, move |a: f64| Rotation(f(a)));
+        e.register_fn(name, move |a: f64| -> Res<Rotation> {
+            if !a.is_finite() {
+                return err(format!("{name}: the angle must be a finite number, got {}", crate::math::human(a)));
+            }
+            Ok(Rotation(f(a)))
+        });
         e.register_fn(name, move |a: i64| Rotation(f(a as f64)));
         e.register_fn(name, move |a: Jet| jf(a));
     }
@@ -438,7 +443,10 @@ fn register_rotations(e: &mut Engine) {
         let (Some(jr), Some(jp), Some(jy)) = (jr, jp, jy) else { return err("rpy(roll, pitch, yaw) takes numbers or functions of s") };
         let any_jet = [&r, &p, &y].iter().any(|d| d.is::<Jet>());
         let m = JetRot::rot_z(jy) * JetRot::rot_y(jp) * JetRot::rot_x(jr);
-        Ok(if any_jet { Dynamic::from(m) } else { Dynamic::from(Rotation(m.split().0)) })
+        if any_jet {
+            return Ok(Dynamic::from(m));
+        }
+        check_rotation(m.split().0, "rpy(roll, pitch, yaw) with these angles").map(Dynamic::from)
     });
     e.register_fn("axis_angle", |axis: Array, angle: Dynamic| -> Res<Dynamic> {
         let ax = vec3(&Dynamic::from(axis), "axis")?;
@@ -448,7 +456,10 @@ fn register_rotations(e: &mut Engine) {
         let ax = ax.normalize();
         let Some(a) = jet_or(&angle) else { return err("the angle must be a number or a function of s") };
         let m = JetRot::exp(&[a * ax.x, a * ax.y, a * ax.z]);
-        Ok(if angle.is::<Jet>() { Dynamic::from(m) } else { Dynamic::from(Rotation(m.split().0)) })
+        if angle.is::<Jet>() {
+            return Ok(Dynamic::from(m));
+        }
+        check_rotation(m.split().0, "axis_angle(axis, angle) with these numbers").map(Dynamic::from)
     });
     e.register_fn("matrix", |rows: Array| -> Res<Rotation> { check_rotation(mat3(&Dynamic::from(rows), "rotation matrix")?, "the matrix") });
     e.register_fn("*", |a: Rotation, b: Rotation| Rotation(a.0 * b.0))

@@ -89,8 +89,8 @@ impl Budget {
         let ops = self.operations.fetch_add(1, Ordering::Relaxed) + 1;
         if ops > limits::PLAN_OPERATIONS {
             return self.stop(format!(
-                "the task's scripts used up their budget of {} operations for one plan (path evaluations included); make the path function cheaper",
-                limits::PLAN_OPERATIONS
+                "the task's scripts used up their budget of {} million operations for one plan (path evaluations included); make the path function cheaper",
+                limits::PLAN_OPERATIONS / 1_000_000
             ));
         }
         // Memory: every 64 operations is enough (one operation allocates at most one

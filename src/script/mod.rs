@@ -33,8 +33,29 @@ pub(crate) fn describe(e: &EvalAltResult, budget: &engine::Budget) -> String {
     describe_plain(e)
 }
 
-/// [`describe`] of an error no hook stopped (thrown by a registered function).
+/// [`describe`] of an error no hook stopped (thrown by a registered function). The
+/// engine's own limits are named with their size and the likely cause.
 pub(crate) fn describe_plain(e: &EvalAltResult) -> String {
+    use engine::limits;
+    match innermost(e) {
+        EvalAltResult::ErrorTooManyOperations(..) => {
+            return format!("the script ran more than {} million operations at once (an endless loop?)", limits::OPERATIONS / 1_000_000);
+        }
+        EvalAltResult::ErrorStackOverflow(..) => return format!("calls nest deeper than {} levels (endless recursion?)", limits::CALL_LEVELS),
+        EvalAltResult::ErrorDataTooLarge(what, ..) => {
+            // Rhai names the kind: "Size of array/BLOB", "Size of object map", "Length of string".
+            let (kind, most, unit) = if what.contains("map") {
+                ("a map", limits::MAP_SIZE, "entries")
+            } else if what.contains("string") {
+                ("a string", limits::STRING_SIZE, "characters")
+            } else {
+                ("an array", limits::ARRAY_SIZE, "elements")
+            };
+            return format!("{kind} grows past the script's limit of {most} {unit}");
+        }
+        EvalAltResult::ErrorTooManyModules(..) => return format!("more than {} modules imported", limits::MODULES),
+        _ => {}
+    }
     let s = e.to_string();
     let s = match s.rfind(" (line ") {
         Some(i) if s.ends_with(')') => s[..i].to_string(),

@@ -288,6 +288,20 @@ impl Task {
         }
         for (k, arm) in self.arms.iter().enumerate() {
             arm.robot.validate().map_err(|source| TaskError::Model { arm: k + 1, source })?;
+            let bad = |what: &str| Err(TaskError::Arm { arm: k + 1, what: what.into() });
+            if !arm.seed.iter().all(|v| v.is_finite()) {
+                return bad("the IK seed is not finite");
+            }
+            let turned = match arm.grasp {
+                Grasp::Point(_) => true,
+                Grasp::Rigid(_, r) => crate::math::is_rotation(&r),
+            };
+            if !(arm.grasp.position().iter().all(|v| v.is_finite()) && turned) {
+                return bad("the grasp is not finite or its orientation is not a rotation");
+            }
+            if arm.grasp_force_limit.is_some_and(|f| !(f > 0.0 && f.is_finite())) {
+                return bad("the grasp force limit must be finite and > 0");
+            }
             let active = arm.robot.active_joints().len();
             if active != arm.grasp.dim() {
                 return Err(TaskError::Arm {
@@ -394,7 +408,7 @@ impl Task {
         let mut object = Vec::with_capacity(s.len());
         for (i, &si) in s.iter().enumerate() {
             let p = points[i];
-            if (p.rot.transpose() * p.rot - crate::math::Mat3::identity()).abs().max() > 1e-9 || p.rot.determinant() < 0.0 {
+            if !crate::math::is_rotation(&p.rot) {
                 return Err(TaskError::PathFailed { s: si, msg: "the orientation is not a rotation matrix (RᵀR ≠ I or det R < 0)".into() });
             }
             object.push([p.pos, p.dpos, p.ddpos]);
