@@ -1,4 +1,4 @@
-// The six-joint variant of PROBLEM.md (the paper's theory): all six PUMA 560 joints
+// The six-joint variant of the reference task (docs/reference-task.md) (the paper's theory): all six PUMA 560 joints
 // move and each arm holds the sphere rigidly, applying a force and a moment.
 
 import "lib/paper" as paper;

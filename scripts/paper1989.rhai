@@ -1,4 +1,4 @@
-// The reference task of PROBLEM.md (Cho & Jeon 1989, eqs. 27–29): two three-joint
+// The reference task of docs/reference-task.md (Cho & Jeon 1989, eqs. 27–29): two three-joint
 // PUMA 560 arms, 1.0 m apart, carry a 1 kg sphere of 0.15 m diameter along the
 // paper's path, holding it at two points. `cotopp plan scripts/paper1989.rhai`.
 

@@ -18,7 +18,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Plan a task (default: the reference task of PROBLEM.md) and print T,
+    /// Plan a task (default: the reference task, docs/reference-task.md) and print T,
     /// the switching points and the saturated joints.
     Plan(PlanArgs),
     /// Package a task as an FMI 2.0 co-simulation FMU (default: the reference task,

@@ -1,4 +1,4 @@
-//! The reference task of PROBLEM.md end to end: the plan is honest (its torques,
+//! The reference task (docs/reference-task.md) end to end: the plan is honest (its torques,
 //! re-evaluated from first principles, stay within the limits), bang-bang, and
 //! converged in the grid; bad tasks fail with errors that name arm and s.
 

@@ -1,5 +1,6 @@
 //! Task scripts: any text loads or fails with an error; a task that loads plans or
-//! fails with an error. Never a panic, never NaN in a plan.
+//! fails with an error. Never a panic, never NaN in a plan, and every plan passes
+//! its own final audit again.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -14,5 +15,6 @@ fuzz_target!(|data: &[u8]| {
             p.write_outputs(p.duration() * k as f64 / 8.0, &mut out);
             assert!(out.iter().all(|v| v.is_finite()), "NaN in a plan");
         }
+        p.audit().expect("a reported plan passes its audit");
     }
 });

@@ -1,4 +1,4 @@
-//! The PUMA 560 of PROBLEM.md (Armstrong, Khatib & Burdick 1986; Corke & Armstrong-Hélouvry 1994).
+//! The PUMA 560 of the reference task (docs/reference-task.md) (Armstrong, Khatib & Burdick 1986; Corke & Armstrong-Hélouvry 1994).
 
 use super::model::{Link, Robot};
 use crate::math::{Mat3, Vec3};

@@ -1,4 +1,4 @@
-//! Grasps and the grasp map W (paper eqs. 13–15, corrected in PROBLEM.md).
+//! Grasps and the grasp map W (paper eqs. 13–15, corrected as in docs/reference-task.md).
 //!
 //! F_o = W·F with F = [f_1; (n_1); f_2; (n_2); …] the wrenches the arms apply at their
 //! grasp points and W's block for arm i = [I; S(r_i)] (force) and [0; I] (moment, rigid

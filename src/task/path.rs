@@ -43,7 +43,7 @@ pub trait ObjectPath: Send + Sync {
     }
 }
 
-/// Paper eq. 28 as fixed by PROBLEM.md:
+/// Paper eq. 28 as docs/reference-task.md reads it:
 /// P_o(s) = (0.11 s + 0.22, 0.33 sin(πs/3) + 0.22, 0.22), Rot(s) = Rz(πs/6).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PaperPath;

@@ -1,4 +1,4 @@
-//! The reference task of PROBLEM.md: two PUMA 560 arms carry a 1 kg sphere along
+//! The reference task (docs/reference-task.md): two PUMA 560 arms carry a 1 kg sphere along
 //! the paper's path (eqs. 27–29), in its three-joint (point grasp) and six-joint
 //! (rigid grasp) forms.
 

@@ -46,7 +46,7 @@ def cli_duration(*args):
 
 
 def test_optimal_load_sharing_squeezes_and_obeys_newton(reference_fmu):
-    # The object (1 kg) follows PROBLEM.md's path: P(s) = (0.11 s + 0.22, 0.33 sin(πs/3) + 0.22, 0.22).
+    # The object (1 kg) follows the reference path (docs/reference-task.md): P(s) = (0.11 s + 0.22, 0.33 sin(πs/3) + 0.22, 0.22).
     start = {"solver": "reachability", "loadSharing": "optimal"}
     md = read_model_description(str(reference_fmu))
     record = [v.name for v in md.modelVariables if v.causality == "output"] + ["duration"]
