@@ -17,7 +17,9 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("reference");
     g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     for n in [100usize, 1_000, 10_000] {
-        g.bench_with_input(BenchmarkId::new("coefficients", n), &n, |b, &n| b.iter(|| black_box(task.sample(n, 1.0).unwrap())));
+        g.bench_with_input(BenchmarkId::new("coefficients", n), &n, |b, &n| {
+            b.iter(|| black_box(task.sample(n, 1.0).unwrap()))
+        });
         let pd = task.sample(n, 1.0).unwrap();
         g.bench_with_input(BenchmarkId::new("solve", n), &n, |b, _| {
             b.iter(|| {
@@ -26,7 +28,11 @@ fn bench(c: &mut Criterion) {
             })
         });
         g.bench_with_input(BenchmarkId::new("total", n), &n, |b, &n| {
-            b.iter(|| black_box(cotopp::plan::plan(&task, &cotopp::plan::PlanOptions { grid: n, ..Default::default() }).unwrap()))
+            b.iter(|| {
+                black_box(
+                    cotopp::plan::plan(&task, &cotopp::plan::PlanOptions { grid: n, ..Default::default() }).unwrap(),
+                )
+            })
         });
     }
     g.finish();
@@ -56,13 +62,17 @@ fn reachability(c: &mut Criterion) {
         let p = topp::reachability::solve(cons, 0.0, 0.0).unwrap();
         black_box(Trajectory::from_profile(&p).unwrap())
     };
-    for (name, task, n) in [("reference", paper1989(), 1000usize), ("six-joint", cotopp::task::reference::paper1989_6dof(), 200)] {
+    for (name, task, n) in
+        [("reference", paper1989(), 1000usize), ("six-joint", cotopp::task::reference::paper1989_6dof(), 200)]
+    {
         let pd = task.sample(n, 1.0).unwrap();
         let mut shared = pd.constraints.clone();
         shared.m = pd.internal_dim;
         shared.e = pd.internal_rows.clone();
         if name == "reference" {
-            g.bench_function(BenchmarkId::new("min-norm", format!("{name}/{n}")), |b| b.iter(|| solve(&pd.constraints)));
+            g.bench_function(BenchmarkId::new("min-norm", format!("{name}/{n}")), |b| {
+                b.iter(|| solve(&pd.constraints))
+            });
         }
         g.sample_size(10);
         g.bench_function(BenchmarkId::new("optimal", format!("{name}/{n}")), |b| b.iter(|| solve(&shared)));

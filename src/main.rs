@@ -120,7 +120,9 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 None => (reference::paper1989(), Vec::new()),
             };
             let mut outputs: Vec<(&str, PathBuf)> = Vec::new();
-            for (flag, path) in [("--csv", &args.csv), ("--json", &args.json), ("--export-constraints", &args.export_constraints)] {
+            for (flag, path) in
+                [("--csv", &args.csv), ("--json", &args.json), ("--export-constraints", &args.export_constraints)]
+            {
                 if let Some(p) = path {
                     outputs.push((flag, p.clone()));
                 }
@@ -128,7 +130,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             if let Some(dir) = &args.plot {
                 outputs.extend(cotopp::plot::FIGURES.iter().chain(&["index.html"]).map(|f| ("--plot", dir.join(f))));
             }
-            let inputs: Vec<(&str, PathBuf)> = sources.iter().enumerate().map(|(k, p)| (if k == 0 { "the task script" } else { "the imported script" }, p.clone())).collect();
+            let inputs: Vec<(&str, PathBuf)> = sources
+                .iter()
+                .enumerate()
+                .map(|(k, p)| (if k == 0 { "the task script" } else { "the imported script" }, p.clone()))
+                .collect();
             cotopp::output::distinct(&outputs, &inputs)?;
             task.friction |= args.friction;
             let opt = PlanOptions {
@@ -150,7 +156,9 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             p.audit_samples(&times, AUDITED_ROWS)?;
             report(&p, &opt);
             if let Some(path) = &args.export_constraints {
-                cotopp::output::write_atomic(path, |w| serde_json::to_writer(w, &p.dynamics.constraints).map_err(std::io::Error::other))?;
+                cotopp::output::write_atomic(path, |w| {
+                    serde_json::to_writer(w, &p.dynamics.constraints).map_err(std::io::Error::other)
+                })?;
                 eprintln!("wrote {}", path.display());
             }
             if let Some(path) = &args.csv {
@@ -163,7 +171,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             if let Some(dir) = &args.plot {
                 let files = cotopp::plot::write(&p, dir)?;
-                eprintln!("wrote {} files into {} (open {})", files.len(), dir.display(), dir.join("index.html").display());
+                eprintln!(
+                    "wrote {} files into {} (open {})",
+                    files.len(),
+                    dir.display(),
+                    dir.join("index.html").display()
+                );
             }
             Ok(())
         }
@@ -225,7 +238,13 @@ fn report(p: &Plan, opt: &PlanOptions) {
     }
     let _ = writeln!(out, "T = {:.9} s", p.duration());
     let t = &p.timing;
-    let _ = writeln!(out, "timing: {:.3} ms in all (coefficients {:.3} ms, solve {:.3} ms)", t.total * 1e3, t.coefficients * 1e3, t.solve * 1e3);
+    let _ = writeln!(
+        out,
+        "timing: {:.3} ms in all (coefficients {:.3} ms, solve {:.3} ms)",
+        t.total * 1e3,
+        t.coefficients * 1e3,
+        t.solve * 1e3
+    );
     let _ = writeln!(out, "switching points:");
     for sw in p.switches() {
         let _ = writeln!(out, "  s = {:.6}  ṡ = {:.6} 1/s  ({})", sw.s, sw.sd, sw.kind);

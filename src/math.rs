@@ -23,7 +23,9 @@ pub fn skew(r: &Vec3) -> Mat3 {
 /// Whether `r` is a finite proper rotation matrix (RᵀR = I to 1e-9, det R > 0):
 /// every rotation a task takes from its user passes this one test.
 pub fn is_rotation(r: &Mat3) -> bool {
-    r.iter().all(|v| v.is_finite()) && (r.transpose() * r - Mat3::identity()).abs().max() <= 1e-9 && r.determinant() > 0.0
+    r.iter().all(|v| v.is_finite())
+        && (r.transpose() * r - Mat3::identity()).abs().max() <= 1e-9
+        && r.determinant() > 0.0
 }
 
 /// Rotation about z by `angle` (rad).
@@ -105,7 +107,19 @@ mod tests {
 
     #[test]
     fn numbers_read_as_a_person_writes_them() {
-        for (x, s) in [(1e300, "1e300"), (9.759999999999999e-5, "9.76e-5"), (0.02, "0.02"), (0.1 + 0.2, "0.3"), (186.4, "186.4"), (-2.5e-12, "-2.5e-12"), (12345678.0, "1.23457e7"), (f64::NAN, "NaN"), (0.0, "0"), (1.0, "1"), (-160.0224, "-160.022")] {
+        for (x, s) in [
+            (1e300, "1e300"),
+            (9.759999999999999e-5, "9.76e-5"),
+            (0.02, "0.02"),
+            (0.1 + 0.2, "0.3"),
+            (186.4, "186.4"),
+            (-2.5e-12, "-2.5e-12"),
+            (12345678.0, "1.23457e7"),
+            (f64::NAN, "NaN"),
+            (0.0, "0"),
+            (1.0, "1"),
+            (-160.0224, "-160.022"),
+        ] {
             assert_eq!(human(x), s, "{x:e}");
         }
     }

@@ -39,7 +39,12 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> io::Result
         _ => Path::new("."),
     };
     let name = path.file_name().ok_or_else(|| err(io::Error::new(io::ErrorKind::InvalidInput, "not a file name")))?;
-    let tmp = dir.join(format!(".{}.{}-{}.tmp", name.to_string_lossy(), std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed)));
+    let tmp = dir.join(format!(
+        ".{}.{}-{}.tmp",
+        name.to_string_lossy(),
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
     let result = (|| {
         let f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
         let mut w = io::BufWriter::new(f);
@@ -82,7 +87,11 @@ pub fn distinct(outputs: &[(&str, PathBuf)], inputs: &[(&str, PathBuf)]) -> Resu
     for (k, ((what, p), id)) in outputs.iter().zip(&ids).enumerate() {
         for ((other, q), oid) in outputs.iter().zip(&ids).take(k) {
             if id == oid {
-                return Err(format!("{what} {} and {other} {} are the same file: each output needs its own", p.display(), q.display()));
+                return Err(format!(
+                    "{what} {} and {other} {} are the same file: each output needs its own",
+                    p.display(),
+                    q.display()
+                ));
             }
         }
         for (input, q) in inputs {

@@ -119,7 +119,14 @@ impl Smooth {
         let hi = Vec3::new(0.45, 0.55, 0.40);
         let corner = |rng: &mut Rng| lo + (hi - lo).component_mul(&Vec3::new(rng.next(), rng.next(), rng.next()));
         let (p0, p1) = (corner(rng), corner(rng));
-        Smooth { p0, p1, a: rng.vec(-0.08, 0.08), b: rng.vec(-0.04, 0.04), th0: rng.range(-0.3, 0.3), th1: rng.range(-0.6, 0.6) }
+        Smooth {
+            p0,
+            p1,
+            a: rng.vec(-0.08, 0.08),
+            b: rng.vec(-0.04, 0.04),
+            th0: rng.range(-0.3, 0.3),
+            th1: rng.range(-0.6, 0.6),
+        }
     }
     fn point(&self, s: f64) -> PathPoint {
         let (s1, c1) = (PI * s).sin_cos();
@@ -136,7 +143,13 @@ impl Smooth {
 }
 
 /// One case: the smooth path with `defect` at `at`, of size `size` along `dir`.
-fn broken(base: Smooth, defect: Defect, at: f64, size: f64, dir: Vec3) -> impl Fn(f64) -> PathPoint + Send + Sync + 'static {
+fn broken(
+    base: Smooth,
+    defect: Defect,
+    at: f64,
+    size: f64,
+    dir: Vec3,
+) -> impl Fn(f64) -> PathPoint + Send + Sync + 'static {
     move |s: f64| {
         let after = s >= at;
         let d = s - at;
@@ -234,7 +247,11 @@ fn broken_paths_are_refused_where_they_break_or_plan_honestly() {
         let base = Smooth::new(&mut rng);
         let defect = Defect::ALL[k % Defect::ALL.len()];
         // Half of the located defects sit exactly on a grid node, half between nodes.
-        let at = if rng.next() < 0.5 { (rng.range(0.05, 0.95) * GRID as f64).round() / GRID as f64 } else { rng.range(0.05, 0.95) };
+        let at = if rng.next() < 0.5 {
+            (rng.range(0.05, 0.95) * GRID as f64).round() / GRID as f64
+        } else {
+            rng.range(0.05, 0.95)
+        };
         let size = match defect {
             Defect::PositionJump => rng.log(1e-6, 3e-2),
             Defect::RotationJump => rng.log(1e-5, 0.3),
@@ -249,12 +266,18 @@ fn broken_paths_are_refused_where_they_break_or_plan_honestly() {
         task.path = Arc::new(FnPath(broken(base, defect, at, size, dir)));
         let solver = if k % 5 == 4 { Solver::Reachability } else { Solver::PhasePlane };
         let what = format!("case {k} ({defect:?} at s = {at}, size {size:e}, {solver})");
-        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| plan(&task, &PlanOptions { grid: GRID, algorithm: solver, ..Default::default() })))
-            .unwrap_or_else(|_| panic!("{what}: the planner panicked"));
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            plan(&task, &PlanOptions { grid: GRID, algorithm: solver, ..Default::default() })
+        }))
+        .unwrap_or_else(|_| panic!("{what}: the planner panicked"));
         let t = tally.entry(defect).or_default();
         match result {
             Ok(p) => {
-                assert!(!defect.must_refuse(), "{what}: planned T = {} s through a defect the motion cannot take", p.duration());
+                assert!(
+                    !defect.must_refuse(),
+                    "{what}: planned T = {} s through a defect the motion cannot take",
+                    p.duration()
+                );
                 p.audit().unwrap_or_else(|e| panic!("{what}: a reported plan fails its own audit: {e}"));
                 let a = common::audit::audit(&p, 200);
 
@@ -277,7 +300,12 @@ fn broken_paths_are_refused_where_they_break_or_plan_honestly() {
                 if matches!(defect, Defect::ScaledJets | Defect::ValueOnly) {
                     assert!(msg.contains("do not match its values"), "{what}: {msg}");
                 }
-                let key: String = msg.split_once(": ").map_or(msg.as_str(), |(_, w)| w).chars().take_while(|c| !c.is_ascii_digit()).collect();
+                let key: String = msg
+                    .split_once(": ")
+                    .map_or(msg.as_str(), |(_, w)| w)
+                    .chars()
+                    .take_while(|c| !c.is_ascii_digit())
+                    .collect();
                 *reasons.entry(format!("{defect:?}: {}", key.trim())).or_default() += 1;
                 t.refused += 1;
             }
@@ -322,8 +350,10 @@ fn arms_towards_onto_and_past_full_stretch_are_refused_or_plan_honestly() {
         std::fs::write(&path, singular_arm(reach)).unwrap();
         let task = cotopp::script::load(&path).unwrap_or_else(|e| panic!("k = {reach}: {e}"));
         let what = format!("reach {reach:?} (gap {gap:e})");
-        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| plan(&task, &PlanOptions { grid: 1000, ..Default::default() })))
-            .unwrap_or_else(|_| panic!("{what}: the planner panicked"));
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            plan(&task, &PlanOptions { grid: 1000, ..Default::default() })
+        }))
+        .unwrap_or_else(|_| panic!("{what}: the planner panicked"));
         match result {
             Ok(p) => {
                 p.audit().unwrap_or_else(|e| panic!("{what}: a reported plan fails its own audit: {e}"));
@@ -333,7 +363,10 @@ fn arms_towards_onto_and_past_full_stretch_are_refused_or_plan_honestly() {
             }
             Err(e) => {
                 let msg = e.to_string();
-                assert!(msg.contains("arm 1") && named_s(&msg).is_some(), "{what}: the error names no arm and s: {msg}");
+                assert!(
+                    msg.contains("arm 1") && named_s(&msg).is_some(),
+                    "{what}: the error names no arm and s: {msg}"
+                );
                 // The path reaches full stretch at s = k*/k (past its end when k < k*):
                 // the error must name s there, not earlier.
                 let stretch = (STRETCH / reach).min(1.0);

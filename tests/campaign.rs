@@ -97,8 +97,10 @@ fn random_paths_plan_honestly_or_fail_clearly() {
         task.name = format!("random-{k}");
         task.path = Arc::new(FnPath(random_path(&mut rng)));
         let run = |algorithm| {
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| plan(&task, &PlanOptions { grid: GRID, algorithm, ..Default::default() })))
-                .unwrap_or_else(|_| panic!("path {k}: the planner panicked ({algorithm})"))
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                plan(&task, &PlanOptions { grid: GRID, algorithm, ..Default::default() })
+            }))
+            .unwrap_or_else(|_| panic!("path {k}: the planner panicked ({algorithm})"))
         };
         match (run(Solver::PhasePlane), run(Solver::Reachability)) {
             (Ok(pp), Ok(ra)) => {
@@ -109,11 +111,21 @@ fn random_paths_plan_honestly_or_fail_clearly() {
                 if a.worst > 1.0 + PP_TOL || b.worst > 1.0 + RA_TOL {
                     n.over.push((k, a.worst, b.worst));
                 }
-                assert!(a.newton < 1e-6 && b.newton < 1e-6, "path {k}: Newton–Euler residual {} {}", a.newton, b.newton);
+                assert!(
+                    a.newton < 1e-6 && b.newton < 1e-6,
+                    "path {k}: Newton–Euler residual {} {}",
+                    a.newton,
+                    b.newton
+                );
                 n.worst_newton = n.worst_newton.max(a.newton).max(b.newton);
                 let gap = (ra.duration() - pp.duration()) / pp.duration();
                 // Reachability is first order and conservative: a little slower, never faster.
-                assert!(gap > -1e-6 && gap < 0.03, "path {k}: T phase plane {} vs reachability {}", pp.duration(), ra.duration());
+                assert!(
+                    gap > -1e-6 && gap < 0.03,
+                    "path {k}: T phase plane {} vs reachability {}",
+                    pp.duration(),
+                    ra.duration()
+                );
                 n.worst_pp = n.worst_pp.max(a.worst - 1.0);
                 n.worst_ra = n.worst_ra.max(b.worst - 1.0);
                 n.worst_gap = n.worst_gap.max(gap);
@@ -141,7 +153,10 @@ fn random_paths_plan_honestly_or_fail_clearly() {
         "{PATHS} random paths: {} planned ({} of them by the reachability solver standing in for the phase plane), {} failed with a clear error, {} disagreed",
         n.planned, n.fallbacks, n.failed, n.disagreed
     );
-    eprintln!("worst re-evaluated |τ|/τmax − 1: phase plane {:.2e}, reachability {:.2e}; worst T gap {:.2e}; worst Newton–Euler residual {:.1e} N", n.worst_pp, n.worst_ra, n.worst_gap, n.worst_newton);
+    eprintln!(
+        "worst re-evaluated |τ|/τmax − 1: phase plane {:.2e}, reachability {:.2e}; worst T gap {:.2e}; worst Newton–Euler residual {:.1e} N",
+        n.worst_pp, n.worst_ra, n.worst_gap, n.worst_newton
+    );
     for (r, c) in &reasons {
         eprintln!("  {c:4} × {r}");
     }

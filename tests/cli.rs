@@ -11,11 +11,25 @@ fn plan_prints_t_switches_and_saturations_and_writes_csv_and_json() {
     let dir = std::env::temp_dir().join(format!("cotopp-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (csv, json) = (dir.join("plan.csv"), dir.join("plan.json"));
-    let out = cotopp(&["plan", "--grid", "400", "--csv", csv.to_str().unwrap(), "--json", json.to_str().unwrap(), "--dt", "0.002"]);
+    let out = cotopp(&[
+        "plan",
+        "--grid",
+        "400",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--dt",
+        "0.002",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("T = ") && text.contains("switching points:") && text.contains("saturated joints:"), "{text}");
-    let t_printed: f64 = text.lines().find_map(|l| l.strip_prefix("T = ")).unwrap().trim_end_matches(" s").parse().unwrap();
+    assert!(
+        text.contains("T = ") && text.contains("switching points:") && text.contains("saturated joints:"),
+        "{text}"
+    );
+    let t_printed: f64 =
+        text.lines().find_map(|l| l.strip_prefix("T = ")).unwrap().trim_end_matches(" s").parse().unwrap();
 
     let mut rd = csv::Reader::from_path(&csv).unwrap();
     let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
@@ -52,7 +66,12 @@ fn plan_prints_t_switches_and_saturations_and_writes_csv_and_json() {
 
 #[test]
 fn bad_options_fail_with_a_message() {
-    for args in [vec!["plan", "--grid", "1"], vec!["plan", "--dt", "0"], vec!["plan", "--torque-scale", "-1"], vec!["plan", "--torque-scale", "0.05"]] {
+    for args in [
+        vec!["plan", "--grid", "1"],
+        vec!["plan", "--dt", "0"],
+        vec!["plan", "--torque-scale", "-1"],
+        vec!["plan", "--torque-scale", "0.05"],
+    ] {
         let out = cotopp(&args);
         assert!(!out.status.success(), "{args:?} succeeded");
         let err = String::from_utf8_lossy(&out.stderr);
@@ -101,7 +120,8 @@ fn outputs_never_overwrite_an_input_or_each_other_and_failures_keep_old_files() 
     fails_with(&["plan", "--csv", "/dev/full"], "cannot write /dev/full");
     fails_with(&["plan", "--grid", "18446744073709551615"], "memory budget");
     // No temporaries left behind.
-    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names: Vec<_> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
 }
 
@@ -111,7 +131,13 @@ fn concurrent_plans_into_one_file_leave_one_whole_plan() {
     let csv = dir.join("same.csv");
     let kids: Vec<_> = ["0.5", "0.7", "0.9", "1.1"]
         .iter()
-        .map(|k| Command::new(env!("CARGO_BIN_EXE_cotopp")).args(["plan", "--torque-scale", k, "--csv", csv.to_str().unwrap()]).stdout(std::process::Stdio::null()).spawn().unwrap())
+        .map(|k| {
+            Command::new(env!("CARGO_BIN_EXE_cotopp"))
+                .args(["plan", "--torque-scale", k, "--csv", csv.to_str().unwrap()])
+                .stdout(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
         .collect();
     for k in kids {
         assert!(k.wait_with_output().unwrap().status.success());
@@ -125,7 +151,8 @@ fn concurrent_plans_into_one_file_leave_one_whole_plan() {
 fn a_script_cannot_exhaust_memory_or_flood_the_output() {
     let dir = scratch("sandbox");
     let mem = dir.join("mem.rhai");
-    std::fs::write(&mem, "let m = #{}; let b = []; b.pad(99999, 1.0); for i in 0..9999 { m[\"k\" + i] = b; }\nm\n").unwrap();
+    std::fs::write(&mem, "let m = #{}; let b = []; b.pad(99999, 1.0); for i in 0..9999 { m[\"k\" + i] = b; }\nm\n")
+        .unwrap();
     fails_with(&["plan", mem.to_str().unwrap()], "memory budget of 1024 MiB");
     let flood = dir.join("flood.rhai");
     std::fs::write(&flood, "for i in 0..100000000 { print(\"x\" + i); }\n").unwrap();

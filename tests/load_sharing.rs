@@ -19,7 +19,8 @@ use cotopp::topp::{Solver, Trajectory, reachability};
 const RA_TORQUE_TOL: f64 = 1e-3;
 
 fn make(task: &Task, n: usize, algorithm: Solver, load_sharing: LoadSharing) -> Plan {
-    plan(task, &PlanOptions { grid: n, algorithm, load_sharing, ..Default::default() }).unwrap_or_else(|e| panic!("{} ({algorithm}, {load_sharing}): {e}", task.name))
+    plan(task, &PlanOptions { grid: n, algorithm, load_sharing, ..Default::default() })
+        .unwrap_or_else(|e| panic!("{} ({algorithm}, {load_sharing}): {e}", task.name))
 }
 
 fn script(name: &str) -> Task {
@@ -30,8 +31,14 @@ fn script(name: &str) -> Task {
 fn reachability_agrees_with_the_phase_plane_on_tasks() {
     for task in [paper1989(), paper1989_6dof(), script("straight-carry.rhai"), script("lift-and-turn.rhai")] {
         let pp = make(&task, 4000, Solver::PhasePlane, LoadSharing::MinNorm).duration();
-        let gaps: Vec<f64> = [250, 1000, 4000].iter().map(|&n| (make(&task, n, Solver::Reachability, LoadSharing::MinNorm).duration() - pp) / pp).collect();
-        eprintln!("{}: T = {pp:.9} s; reachability − phase plane at N = 250/1000/4000: {:.2e} {:.2e} {:.2e}", task.name, gaps[0], gaps[1], gaps[2]);
+        let gaps: Vec<f64> = [250, 1000, 4000]
+            .iter()
+            .map(|&n| (make(&task, n, Solver::Reachability, LoadSharing::MinNorm).duration() - pp) / pp)
+            .collect();
+        eprintln!(
+            "{}: T = {pp:.9} s; reachability − phase plane at N = 250/1000/4000: {:.2e} {:.2e} {:.2e}",
+            task.name, gaps[0], gaps[1], gaps[2]
+        );
         // Reachability is first order and conservative (slower); the gap halves per doubling.
         assert!(gaps.iter().all(|&g| g > -1e-9), "{}: {gaps:?}", task.name);
         assert!(gaps[2] < 0.5 * gaps[1] && gaps[1] < 0.5 * gaps[0], "{}: {gaps:?}", task.name);
@@ -41,7 +48,12 @@ fn reachability_agrees_with_the_phase_plane_on_tasks() {
 
 fn check(p: &Plan, what: &str) {
     let a = audit(p, 8000);
-    eprintln!("{what}: T = {:.9} s, worst re-evaluated |τ|/τmax − 1 = {:.2e}, Newton–Euler residual {:.1e}", p.duration(), a.worst - 1.0, a.newton);
+    eprintln!(
+        "{what}: T = {:.9} s, worst re-evaluated |τ|/τmax − 1 = {:.2e}, Newton–Euler residual {:.1e}",
+        p.duration(),
+        a.worst - 1.0,
+        a.newton
+    );
     assert!(a.worst <= 1.0 + RA_TORQUE_TOL, "{what}: worst |τ|/τmax = {}", a.worst);
     // The plan's torque interpolates the node coefficients (O(h⁴)); measured 2.4e-6 at N = 200.
     assert!(a.gap < 1e-5, "{what}: plan torque vs re-evaluation {}", a.gap);
@@ -85,7 +97,11 @@ fn projection_matches_the_general_lp_on_the_reference_task() {
     d.constraints.m = d.internal_dim;
     d.constraints.e = d.internal_rows.clone();
     assert_eq!(d.constraints.m, 1);
-    let t = |general| Trajectory::from_profile(&reachability::solve_with(&d.constraints, 0.0, 0.0, general).unwrap()).unwrap().duration;
+    let t = |general| {
+        Trajectory::from_profile(&reachability::solve_with(&d.constraints, 0.0, 0.0, general).unwrap())
+            .unwrap()
+            .duration
+    };
     let (fm, lp) = (t(false), t(true));
     assert!((fm - lp).abs() < 1e-6 * lp, "Fourier–Motzkin {fm} vs microlp {lp}");
 }
@@ -105,7 +121,11 @@ fn peak_grasp_force(p: &Plan) -> f64 {
 
 #[test]
 fn grasp_force_limits_hold_and_cost_time() {
-    for (algorithm, sharing) in [(Solver::Reachability, LoadSharing::Optimal), (Solver::Reachability, LoadSharing::MinNorm), (Solver::PhasePlane, LoadSharing::MinNorm)] {
+    for (algorithm, sharing) in [
+        (Solver::Reachability, LoadSharing::Optimal),
+        (Solver::Reachability, LoadSharing::MinNorm),
+        (Solver::PhasePlane, LoadSharing::MinNorm),
+    ] {
         let free = make(&paper1989(), 500, algorithm, sharing);
         // Limit every grasp to 70 % of the largest force the unlimited plan uses.
         let limit = 0.7 * peak_grasp_force(&free);
@@ -115,7 +135,12 @@ fn grasp_force_limits_hold_and_cost_time() {
         }
         let p = make(&task, 500, algorithm, sharing);
         let a = audit(&p, 4000);
-        eprintln!("{algorithm}, {sharing}: grasp limit {limit:.1} N: T = {:.6} s (unlimited {:.6} s), worst |f|/limit = {:.6}", p.duration(), free.duration(), a.grasp);
+        eprintln!(
+            "{algorithm}, {sharing}: grasp limit {limit:.1} N: T = {:.6} s (unlimited {:.6} s), worst |f|/limit = {:.6}",
+            p.duration(),
+            free.duration(),
+            a.grasp
+        );
         let tol = if algorithm == Solver::PhasePlane { 1e-5 } else { RA_TORQUE_TOL };
         assert!(a.grasp <= 1.0 + tol, "{sharing}: grasp force {} of its limit", a.grasp);
         assert!(a.grasp > 0.99, "{sharing}: the grasp limit is never reached ({})", a.grasp);
@@ -126,7 +151,10 @@ fn grasp_force_limits_hold_and_cost_time() {
 
 #[test]
 fn optimal_sharing_needs_the_reachability_solver() {
-    let e = plan(&paper1989(), &PlanOptions { load_sharing: LoadSharing::Optimal, ..Default::default() }).err().unwrap().to_string();
+    let e = plan(&paper1989(), &PlanOptions { load_sharing: LoadSharing::Optimal, ..Default::default() })
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("reachability"), "{e}");
     let mut t = paper1989();
     t.friction = true;

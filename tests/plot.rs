@@ -63,8 +63,10 @@ fn check(p: &Plan, tag: &str) -> usize {
     // One 2-px curve per joint in the torque figure (limits are dashed, saturation
     // 6 px; legend samples are 2-point lines).
     let torques = elements(&read("torques.svg"), &dir.join("torques.svg"));
-    let long = |e: &(String, Vec<(String, String)>)| attr(e, "points").is_some_and(|p| p.split_whitespace().count() > 2);
-    let curves = torques.iter().filter(|e| e.0 == "polyline" && attr(e, "stroke-width") == Some("2") && long(e)).count();
+    let long =
+        |e: &(String, Vec<(String, String)>)| attr(e, "points").is_some_and(|p| p.split_whitespace().count() > 2);
+    let curves =
+        torques.iter().filter(|e| e.0 == "polyline" && attr(e, "stroke-width") == Some("2") && long(e)).count();
     let joints: usize = p.task.arms.iter().map(|a| a.robot.active_joints().len()).sum();
     assert_eq!(curves, joints, "{tag}: torque curves");
     // The page: every figure inline, and animation frames from the plan.
@@ -72,7 +74,8 @@ fn check(p: &Plan, tag: &str) -> usize {
     let page = elements(&html, &dir.join("index.html"));
     assert_eq!(page.iter().filter(|e| e.0 == "svg").count(), 5);
     assert!(page.iter().any(|e| e.0 == "input" && attr(e, "type") == Some("range")), "no time slider");
-    let json = html.split("<script type=\"application/json\" id=\"data\">").nth(1).unwrap().split("</script>").next().unwrap();
+    let json =
+        html.split("<script type=\"application/json\" id=\"data\">").nth(1).unwrap().split("</script>").next().unwrap();
     let data: serde_json::Value = serde_json::from_str(json).unwrap();
     let frames = data["frames"].as_array().unwrap();
     assert_eq!(data["duration"].as_f64().unwrap(), p.duration());
@@ -84,7 +87,8 @@ fn check(p: &Plan, tag: &str) -> usize {
         for (a, arm) in f["arms"].as_array().unwrap().iter().enumerate() {
             let tool = arm.as_array().unwrap().last().unwrap().as_array().unwrap();
             let g = grasps[a].as_array().unwrap();
-            let d: f64 = (0..3).map(|i| (tool[i].as_f64().unwrap() - g[i].as_f64().unwrap()).powi(2)).sum::<f64>().sqrt();
+            let d: f64 =
+                (0..3).map(|i| (tool[i].as_f64().unwrap() - g[i].as_f64().unwrap()).powi(2)).sum::<f64>().sqrt();
             assert!(d < 1e-6, "{tag}: arm {} misses its grasp by {d} m at t = {}", a + 1, f["t"]);
         }
     }
@@ -97,13 +101,18 @@ fn figures_and_page_show_the_plan() {
     let reference = plan(&paper1989(), &PlanOptions { grid: 300, ..Default::default() }).unwrap();
     let mut n = check(&reference, "reference");
     // A tight corner dips the MVC: several switching points of two kinds.
-    let corner = cotopp::script::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/round-the-corner.rhai")).unwrap();
+    let corner =
+        cotopp::script::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/round-the-corner.rhai")).unwrap();
     let corner = plan(&corner, &PlanOptions { grid: 400, ..Default::default() }).unwrap();
     n = n.max(check(&corner, "corner"));
     assert!(n >= 2, "no case with several switching points");
     // Six joints per arm, through the CLI.
     let dir = out_dir("cli");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_cotopp")).args(["plan", "--six-joint", "--grid", "200", "--plot"]).arg(&dir).output().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_cotopp"))
+        .args(["plan", "--six-joint", "--grid", "200", "--plot"])
+        .arg(&dir)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(dir.join("index.html").is_file() && dir.join("motion.svg").is_file());
     std::fs::remove_dir_all(&dir).unwrap();

@@ -39,8 +39,18 @@ fn suite() -> Vec<(&'static str, Box<dyn Fn(f64) -> Coeffs>, Vec<f64>, Vec<f64>)
             vec![-12.0],
             vec![12.0],
         ),
-        ("velocity dip", Box::new(|s: f64| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0 / (0.3 + 4.0 * (s - 0.5) * (s - 0.5)), 0.0, 0.0]]), vec![-1.0, -1.0], vec![1.0, 1.0]),
-        ("zero inertia", Box::new(|s: f64| vec![[s - 0.5, 1.0, 0.2, 0.0], [1.0, 0.3 * (3.0 * s).sin(), 0.0, 0.0]]), vec![-1.0, -1.5], vec![1.0, 1.5]),
+        (
+            "velocity dip",
+            Box::new(|s: f64| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0 / (0.3 + 4.0 * (s - 0.5) * (s - 0.5)), 0.0, 0.0]]),
+            vec![-1.0, -1.0],
+            vec![1.0, 1.0],
+        ),
+        (
+            "zero inertia",
+            Box::new(|s: f64| vec![[s - 0.5, 1.0, 0.2, 0.0], [1.0, 0.3 * (3.0 * s).sin(), 0.0, 0.0]]),
+            vec![-1.0, -1.5],
+            vec![1.0, 1.5],
+        ),
         (
             "tangent",
             Box::new(|s: f64| {
@@ -52,7 +62,9 @@ fn suite() -> Vec<(&'static str, Box<dyn Fn(f64) -> Coeffs>, Vec<f64>, Vec<f64>)
         ),
         (
             "mix",
-            Box::new(|s: f64| vec![[1.0 + 0.5 * (2.0 * s).sin(), 0.4 * s.cos(), 0.3 * s, 0.0], [0.2 * s - 0.1, 1.0, 0.0, 0.0]]),
+            Box::new(|s: f64| {
+                vec![[1.0 + 0.5 * (2.0 * s).sin(), 0.4 * s.cos(), 0.3 * s, 0.0], [0.2 * s - 0.1, 1.0, 0.0, 0.0]]
+            }),
             vec![-1.0, -0.8],
             vec![1.2, 0.8],
         ),
@@ -63,8 +75,14 @@ fn suite() -> Vec<(&'static str, Box<dyn Fn(f64) -> Coeffs>, Vec<f64>, Vec<f64>)
 fn agrees_with_the_phase_plane_and_the_gap_closes() {
     for (name, co, lo, hi) in suite() {
         let pp = cotopp_time(&constraints(&*co, &lo, &hi, 0.0, 1.0, 4000), 0.0, 0.0);
-        let gaps: Vec<f64> = [250, 1000, 4000].iter().map(|&n| (ra_time(&constraints(&*co, &lo, &hi, 0.0, 1.0, n), 0.0, 0.0) - pp).abs() / pp).collect();
-        eprintln!("{name}: phase plane T = {pp:.9}, reachability relative gaps at N = 250/1000/4000: {:.2e} {:.2e} {:.2e}", gaps[0], gaps[1], gaps[2]);
+        let gaps: Vec<f64> = [250, 1000, 4000]
+            .iter()
+            .map(|&n| (ra_time(&constraints(&*co, &lo, &hi, 0.0, 1.0, n), 0.0, 0.0) - pp).abs() / pp)
+            .collect();
+        eprintln!(
+            "{name}: phase plane T = {pp:.9}, reachability relative gaps at N = 250/1000/4000: {:.2e} {:.2e} {:.2e}",
+            gaps[0], gaps[1], gaps[2]
+        );
         assert!(gaps[2] < 2e-3, "{name}: {gaps:?}");
         // First order: 4× the grid, about ¼ of the gap (allow ½).
         assert!(gaps[2] < 0.5 * gaps[1] || gaps[2] < 1e-7, "{name}: {gaps:?}");
@@ -110,12 +128,20 @@ fn the_stage_constraints_hold_at_both_ends() {
 #[test]
 fn free_variables_are_projected_exactly() {
     let n = 200;
-    let mut c = constraints(&|s: f64| vec![[1.0, 0.0, 0.0, 0.0], [1.0, 0.5 + 0.2 * s, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]], &[-1.0, -1.0, -1.0], &[1.0, 1.0, 4.0], 0.0, 1.0, n);
+    let mut c = constraints(
+        &|s: f64| vec![[1.0, 0.0, 0.0, 0.0], [1.0, 0.5 + 0.2 * s, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
+        &[-1.0, -1.0, -1.0],
+        &[1.0, 1.0, 4.0],
+        0.0,
+        1.0,
+        n,
+    );
     c.m = 1;
     c.e = (0..c.nodes()).flat_map(|_| [1.0, -1.0, 0.0]).collect();
     let planar = reachability::solve(&c, 0.0, 0.0).unwrap();
     let general = reachability::solve_with(&c, 0.0, 0.0, true).unwrap();
-    let (tp, tg) = (Trajectory::from_profile(&planar).unwrap().duration, Trajectory::from_profile(&general).unwrap().duration);
+    let (tp, tg) =
+        (Trajectory::from_profile(&planar).unwrap().duration, Trajectory::from_profile(&general).unwrap().duration);
     assert!(rel(tp, tg) < 1e-6, "projected {tp} vs general LP {tg}");
     // Without λ the rows bound u by 1 − …; with it the arms help each other: faster.
     let mut fixed = c.clone();
@@ -141,13 +167,21 @@ fn bad_input_is_an_error() {
     let e = reachability::solve(&c, 0.0, 0.0).unwrap_err().to_string();
     assert!(e.contains("viscous") && e.contains("phase-plane"), "{e}");
     // Gravity beyond the limit: infeasible at rest, named.
-    let c = constraints(&|s: f64| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, if s > 0.5 { 2.0 } else { 0.0 }, 0.0]], &[-1.0, -1.0], &[1.0, 1.0], 0.0, 1.0, 50);
+    let c = constraints(
+        &|s: f64| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, if s > 0.5 { 2.0 } else { 0.0 }, 0.0]],
+        &[-1.0, -1.0],
+        &[1.0, 1.0],
+        0.0,
+        1.0,
+        50,
+    );
     match reachability::solve(&c, 0.0, 0.0) {
         Err(ToppError::InfeasibleAtRest { s, constraint: 1 }) => assert!(s > 0.5, "{s}"),
         other => panic!("{other:?}"),
     }
     // Too fast at the end.
-    let c = constraints(&|_| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]], &[-1.0, -1.0], &[1.0, 1.0], 0.0, 1.0, 50);
+    let c =
+        constraints(&|_| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]], &[-1.0, -1.0], &[1.0, 1.0], 0.0, 1.0, 50);
     assert!(matches!(reachability::solve(&c, 0.0, 4.0), Err(ToppError::BoundaryVelocity { .. })));
     let mut nan = constraints(&|_| vec![[1.0, 0.0, 0.0, 0.0]], &[-1.0], &[1.0], 0.0, 1.0, 50);
     nan.b[7] = f64::NAN;

@@ -102,7 +102,8 @@ fn err_of(task: &Task) -> String {
 #[test]
 fn unreachable_path_names_the_arm_and_s() {
     let mut task = paper1989();
-    task.path = Arc::new(path::line(Vec3::new(0.22, 0.22, 0.22), Vec3::new(2.2, 0.22, 0.22), nalgebra::Matrix3::identity()));
+    task.path =
+        Arc::new(path::line(Vec3::new(0.22, 0.22, 0.22), Vec3::new(2.2, 0.22, 0.22), nalgebra::Matrix3::identity()));
     // The object drifts away from both bases; arm 2 (1 m further along y) loses it first.
     let e = err_of(&task);
     assert!(e.contains("arm 2") && e.contains("at s = ") && e.contains("out of reach"), "{e}");
@@ -114,13 +115,17 @@ fn joint_limit_violation_names_the_joint_and_s() {
     // Arm 2 joint 1 moves from about −60° upwards; cap it at −58°.
     task.arms[1].robot.links[0].q_max = (-58f64).to_radians();
     let e = err_of(&task);
-    assert!(e.contains("arm 2") && e.contains("joint 1") && e.contains("outside its limits") && e.contains("at s = "), "{e}");
+    assert!(
+        e.contains("arm 2") && e.contains("joint 1") && e.contains("outside its limits") && e.contains("at s = "),
+        "{e}"
+    );
 }
 
 #[test]
 fn gravity_beyond_the_torque_limits_is_infeasible_at_rest() {
     let task = paper1989();
-    let e = plan(&task, &PlanOptions { grid: 200, torque_scale: 0.05, ..Default::default() }).err().unwrap().to_string();
+    let e =
+        plan(&task, &PlanOptions { grid: 200, torque_scale: 0.05, ..Default::default() }).err().unwrap().to_string();
     assert!(e.contains("even at rest") && e.contains("arm") && e.contains("joint") && e.contains("s = "), "{e}");
 }
 
@@ -128,7 +133,11 @@ fn gravity_beyond_the_torque_limits_is_infeasible_at_rest() {
 fn singular_or_degenerate_tasks_are_errors_not_nan() {
     // Straight up through the shoulder axis of arm 1: the Jacobian degenerates there.
     let mut task = paper1989();
-    task.path = Arc::new(path::line(Vec3::new(0.0, 0.06 + 0.15005, 0.3), Vec3::new(0.0, 0.06 + 0.15005, 1.6), nalgebra::Matrix3::identity()));
+    task.path = Arc::new(path::line(
+        Vec3::new(0.0, 0.06 + 0.15005, 0.3),
+        Vec3::new(0.0, 0.06 + 0.15005, 1.6),
+        nalgebra::Matrix3::identity(),
+    ));
     let e = err_of(&task);
     assert!(e.contains("arm") && e.contains("s = "), "{e}");
     // Empty s range.
@@ -150,8 +159,6 @@ fn singular_or_degenerate_tasks_are_errors_not_nan() {
     task.arms[0].grasp = cotopp::task::Grasp::Rigid(Vec3::zeros(), nalgebra::Matrix3::identity());
     assert!(err_of(&task).contains("rigid grasp"));
 }
-
-
 
 /// The FMU's allocation-free outputs are the CSV row after `time`, and `done` flips at T.
 /// (`Plan::sample` is built on them; the torques' physics is checked by `audit`.)

@@ -1,10 +1,10 @@
 //! Kinematics and dynamics of the arm model, checked against independent computations.
 
 use cotopp::math::{JVec, Vec3};
+use cotopp::robot::chain::{Chain, ChainFrames};
 use cotopp::robot::dynamics::{mass_geometry, mass_matrix, rnea};
 use cotopp::robot::ik::{self, IkOptions, Target};
 use cotopp::robot::kinematics::{forward, jacobian, velocity_product};
-use cotopp::robot::chain::{Chain, ChainFrames};
 use cotopp::robot::{Robot, puma560, puma560_3dof};
 
 fn q6(v: [f64; 6]) -> JVec {
@@ -15,7 +15,8 @@ fn q6(v: [f64; 6]) -> JVec {
     q
 }
 
-const CONFIGS: [[f64; 6]; 3] = [[0.3, -0.4, 0.9, 0.2, -0.7, 1.1], [1.2, -0.16, -3.4, 0.9, 1.0, -2.6], [-1.0, 0.7, -1.5, -0.5, 0.4, 0.3]];
+const CONFIGS: [[f64; 6]; 3] =
+    [[0.3, -0.4, 0.9, 0.2, -0.7, 1.1], [1.2, -0.16, -3.4, 0.9, 1.0, -2.6], [-1.0, 0.7, -1.5, -0.5, 0.4, 0.3]];
 
 #[test]
 fn jacobian_matches_finite_differences_of_forward_kinematics() {
@@ -201,7 +202,11 @@ fn moving_joint_form_equals_the_full_chain() {
             let full = forward(&robot, &q);
             let mut fr = ChainFrames::default();
             chain.forward(&q, &mut fr);
-            assert!((fr.tool_pos - full.tool_pos).norm() < 1e-14 && (fr.tool_rot - full.tool_rot).amax() < 1e-14, "{}", robot.name);
+            assert!(
+                (fr.tool_pos - full.tool_pos).norm() < 1e-14 && (fr.tool_rot - full.tool_rot).amax() < 1e-14,
+                "{}",
+                robot.name
+            );
             let mut jac = cotopp::math::Jacobian::zeros();
             chain.jacobian(&fr, &mut jac);
             assert!((jac - jacobian(&robot, &full)).amax() < 1e-14, "{}", robot.name);
@@ -223,9 +228,30 @@ fn moving_joint_form_equals_the_full_chain() {
             let ec = rnea(&robot, &full, &geo, &z, &z, &g);
             for &j in act.iter() {
                 let scale = 1.0 + ea[j].abs() + eb[j].abs() + ec[j].abs();
-                assert!((a[j] - ea[j]).abs() < 1e-12 * scale, "{} joint {}: a {} vs {}", robot.name, j + 1, a[j], ea[j]);
-                assert!((b[j] - eb[j]).abs() < 1e-12 * scale, "{} joint {}: b {} vs {}", robot.name, j + 1, b[j], eb[j]);
-                assert!((cc[j] - ec[j]).abs() < 1e-12 * scale, "{} joint {}: c {} vs {}", robot.name, j + 1, cc[j], ec[j]);
+                assert!(
+                    (a[j] - ea[j]).abs() < 1e-12 * scale,
+                    "{} joint {}: a {} vs {}",
+                    robot.name,
+                    j + 1,
+                    a[j],
+                    ea[j]
+                );
+                assert!(
+                    (b[j] - eb[j]).abs() < 1e-12 * scale,
+                    "{} joint {}: b {} vs {}",
+                    robot.name,
+                    j + 1,
+                    b[j],
+                    eb[j]
+                );
+                assert!(
+                    (cc[j] - ec[j]).abs() < 1e-12 * scale,
+                    "{} joint {}: c {} vs {}",
+                    robot.name,
+                    j + 1,
+                    cc[j],
+                    ec[j]
+                );
             }
         }
     }

@@ -16,7 +16,12 @@ fn paper_scripts_give_exactly_the_builtin_plans() {
         let task = load(&script(file)).unwrap_or_else(|e| panic!("{e}"));
         let opt = PlanOptions { grid: 500, ..Default::default() };
         let (a, b) = (plan(&task, &opt).unwrap(), plan(&builtin, &opt).unwrap());
-        assert!((a.duration() - b.duration()).abs() < 1e-12 * b.duration(), "{file}: {} vs {}", a.duration(), b.duration());
+        assert!(
+            (a.duration() - b.duration()).abs() < 1e-12 * b.duration(),
+            "{file}: {} vs {}",
+            a.duration(),
+            b.duration()
+        );
         // Interior instants: at t = T the torque steps from the last deceleration to
         // holding, and the two durations may differ in the last bit.
         for k in 0..20 {
@@ -31,7 +36,8 @@ fn paper_scripts_give_exactly_the_builtin_plans() {
     }
 }
 
-const ARM: &str = "t.object = sphere(1.0, 0.1); t.add_arm(#{ robot: puma560_3dof(), grasp: point_grasp([0.0, 0.0, 0.0]) });";
+const ARM: &str =
+    "t.object = sphere(1.0, 0.1); t.add_arm(#{ robot: puma560_3dof(), grasp: point_grasp([0.0, 0.0, 0.0]) });";
 
 #[test]
 fn jet_paths_have_exact_derivatives() {
@@ -54,7 +60,12 @@ fn jet_paths_have_exact_derivatives() {
         let dd = [-4.0 * (2.0 * s).sin(), e * (s * s + 4.0 * s + 2.0), f2];
         for k in 0..3 {
             assert!((p.dpos[k] - d[k]).abs() < 1e-12, "s={s} d{k}");
-            assert!((p.ddpos[k] - dd[k]).abs() < if k == 2 { 1e-6 } else { 1e-12 }, "s={s} dd{k}: {} vs {}", p.ddpos[k], dd[k]);
+            assert!(
+                (p.ddpos[k] - dd[k]).abs() < if k == 2 { 1e-6 } else { 1e-12 },
+                "s={s} dd{k}: {} vs {}",
+                p.ddpos[k],
+                dd[k]
+            );
         }
         // Angular velocity of Rz(s²)·Ry(2s)·Rx(s) against finite differences of the rotation.
         let (a, b) = (task.path.eval(s - h).unwrap(), task.path.eval(s + h).unwrap());
@@ -71,7 +82,8 @@ fn every_example_script_checks_and_plans() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "rhai") {
             let task = load(&path).unwrap_or_else(|e| panic!("{e}"));
-            let p = plan(&task, &PlanOptions { grid: 400, ..Default::default() }).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let p = plan(&task, &PlanOptions { grid: 400, ..Default::default() })
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert!(p.duration().is_finite() && p.duration() > 0.0);
             // Torques re-evaluated at 200 instants stay within the limits.
             for k in 0..=200 {
@@ -82,7 +94,12 @@ fn every_example_script_checks_and_plans() {
                 for (a, arm) in p.task.arms.iter().enumerate() {
                     for j in arm.robot.active_joints() {
                         let lim = p.labels()[row].limit;
-                        assert!(st[a].tau[j].abs() <= lim * 1.002, "{}: |τ| = {} > {lim}", path.display(), st[a].tau[j].abs());
+                        assert!(
+                            st[a].tau[j].abs() <= lim * 1.002,
+                            "{}: |τ| = {} > {lim}",
+                            path.display(),
+                            st[a].tau[j].abs()
+                        );
                         row += 1;
                     }
                 }
@@ -115,15 +132,27 @@ fn at_line(e: &ScriptError, want: usize, needle: &str) {
 fn errors_name_file_line_and_what_is_wrong() {
     at_line(&script_err("let t = task(\"x\");\nlet = 3;"), 2, "");
     at_line(&script_err("let t = task(\"x\");\nt.object = sphere(-1.0, 0.1);"), 2, "mass must be > 0");
-    at_line(&script_err("let t = task(\"x\");\n\nt.add_arm(#{ robot: puma560_3dof(), base: [0.0, 1.0], grasp: point_grasp([0.0, 0.0, 0.0]) });"), 3, "base needs 3 numbers");
+    at_line(
+        &script_err(
+            "let t = task(\"x\");\n\nt.add_arm(#{ robot: puma560_3dof(), base: [0.0, 1.0], grasp: point_grasp([0.0, 0.0, 0.0]) });",
+        ),
+        3,
+        "base needs 3 numbers",
+    );
     at_line(&script_err("let r = preset(\"abb-irb\");"), 1, "unknown robot preset 'abb-irb'");
-    at_line(&script_err("let r = robot(\"x\", [#{ d: 0.1, a: 0.0, alpha: 0.0, mas: 2.0 }]);"), 1, "unknown link key 'mas'");
+    at_line(
+        &script_err("let r = robot(\"x\", [#{ d: 0.1, a: 0.0, alpha: 0.0, mas: 2.0 }]);"),
+        1,
+        "unknown link key 'mas'",
+    );
     at_line(&script_err("let t = task(\"x\");\nt.path = 3;"), 2, "task.path must be a function");
     at_line(&script_err("let x = undefined_variable + 1;"), 1, "undefined_variable");
     // Semantic errors about the whole task name the file.
     let e = script_err(&format!("let t = task(\"x\"); {ARM} t"));
     assert!(matches!(&e, ScriptError::File { msg, .. } if msg.contains("no path")), "{e}");
-    let e = script_err("let t = task(\"x\"); t.object = sphere(1.0, 0.1); t.add_arm(#{ robot: puma560_3dof(), grasp: rigid_grasp([0.0, 0.0, 0.0], identity()) }); t.path = |s| [s, 0.0, 0.0]; t");
+    let e = script_err(
+        "let t = task(\"x\"); t.object = sphere(1.0, 0.1); t.add_arm(#{ robot: puma560_3dof(), grasp: rigid_grasp([0.0, 0.0, 0.0], identity()) }); t.path = |s| [s, 0.0, 0.0]; t",
+    );
     assert!(e.to_string().contains("rigid grasp"), "{e}");
     let e = script_err("42");
     assert!(e.to_string().contains("must end with the task"), "{e}");
@@ -154,7 +183,8 @@ fn sandbox_stops_runaway_and_hostile_scripts() {
         assert!(t0.elapsed().as_secs() < 30, "{src} ran {:?}", t0.elapsed());
     }
     // A runaway path function stops too, at the first grid point.
-    let task = load_str(&format!("let t = task(\"x\"); {ARM} t.path = |s| {{ loop {{ }} }}; t"), "x.rhai", None).unwrap();
+    let task =
+        load_str(&format!("let t = task(\"x\"); {ARM} t.path = |s| {{ loop {{ }} }}; t"), "x.rhai", None).unwrap();
     let e = plan(&task, &PlanOptions { grid: 10, ..Default::default() }).err().unwrap().to_string();
     assert!(e.contains("more than 5 million operations") && e.contains("s = 0"), "{e}");
 }

@@ -27,7 +27,12 @@ fn point_mass_with_bounded_force_takes_2_sqrt_l_over_a() {
         let tt = t.duration * i as f64 / 20.0;
         let smp = t.sample(tt);
         let a = f / m;
-        let (s_ex, v_ex) = if tt <= exact / 2.0 { (0.5 * a * tt * tt, a * tt) } else { let r = exact - tt; (l - 0.5 * a * r * r, a * r) };
+        let (s_ex, v_ex) = if tt <= exact / 2.0 {
+            (0.5 * a * tt * tt, a * tt)
+        } else {
+            let r = exact - tt;
+            (l - 0.5 * a * r * r, a * r)
+        };
         assert!((smp.s - s_ex).abs() < 1e-10 && (smp.sd - v_ex).abs() < 1e-9, "t={tt}: {smp:?}");
     }
 }
@@ -187,7 +192,9 @@ fn infeasible_at_rest_names_s() {
 fn bad_coefficients_are_rejected_not_propagated() {
     let co = |s: f64| vec![[1.0, 0.0, if s > 0.5 { f64::NAN } else { 0.0 }, 0.0]];
     let c = constraints(&co, &[-1.0], &[1.0], 0.0, 1.0, 10);
-    assert!(matches!(topp::solve(&c, 0.0, 0.0, &Default::default()), Err(ToppError::BadInput(m)) if m.contains("s = 0.6")));
+    assert!(
+        matches!(topp::solve(&c, 0.0, 0.0, &Default::default()), Err(ToppError::BadInput(m)) if m.contains("s = 0.6"))
+    );
     let co = |_s: f64| vec![[1.0, 0.0, 0.0, 0.0]];
     let c = constraints(&co, &[1.0], &[-1.0], 0.0, 1.0, 10);
     assert!(matches!(topp::solve(&c, 0.0, 0.0, &Default::default()), Err(ToppError::BadInput(_))));

@@ -80,7 +80,12 @@ fn joint_paths_reach_the_grasps_and_their_derivatives_match_finite_differences()
                 }
                 let fd1 = (jp.q[i + 1] - jp.q[i - 1]) / (2.0 * h);
                 let fd2 = (jp.q[i + 1] - jp.q[i] * 2.0 + jp.q[i - 1]) / (h * h);
-                assert!((fd1 - jp.dq[i]).amax() < 1e-5 * (1.0 + jp.dq[i].amax()), "arm {a} s={}: {fd1:?} vs {:?}", pd.s[i], jp.dq[i]);
+                assert!(
+                    (fd1 - jp.dq[i]).amax() < 1e-5 * (1.0 + jp.dq[i].amax()),
+                    "arm {a} s={}: {fd1:?} vs {:?}",
+                    pd.s[i],
+                    jp.dq[i]
+                );
                 assert!((fd2 - jp.ddq[i]).amax() < 1e-4 * (1.0 + jp.ddq[i].amax()), "arm {a} s={}", pd.s[i]);
                 // Continuity: consecutive solutions are close (no branch jumps).
                 assert!((jp.q[i + 1] - jp.q[i]).amax() < 10.0 * h * (1.0 + jp.dq[i].amax()));
@@ -117,10 +122,16 @@ fn torque_coefficients_equal_a_direct_evaluation() {
                                 assert!((c.hi[idx] - (pd.labels[row].limit - pd.coulomb[row].0)).abs() < 1e-12);
                                 assert!((c.lo[idx] - (-pd.labels[row].limit - pd.coulomb[row].1)).abs() < 1e-12);
                             } else {
-                                assert!((c.c[idx] - (pd.c_rigid[idx] + if friction { coul } else { 0.0 })).abs() < 1e-12);
+                                assert!(
+                                    (c.c[idx] - (pd.c_rigid[idx] + if friction { coul } else { 0.0 })).abs() < 1e-12
+                                );
                             }
                             let direct = states[a].tau[j];
-                            assert!((tau - direct).abs() < 1e-9 * (1.0 + direct.abs()), "{} friction={friction} arm {a} joint {j}: {tau} vs {direct}", task.name);
+                            assert!(
+                                (tau - direct).abs() < 1e-9 * (1.0 + direct.abs()),
+                                "{} friction={friction} arm {a} joint {j}: {tau} vs {direct}",
+                                task.name
+                            );
                             row += 1;
                         }
                     }

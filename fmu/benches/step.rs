@@ -15,7 +15,13 @@ fn setup() -> (CString, CString, cotopp::fmi::Layout) {
 }
 
 fn start(guid: &CString, uri: &CString) -> Component {
-    let cb = CallbackFunctions { logger: None, allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() };
+    let cb = CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
     unsafe {
         let c = fmi2Instantiate(c"bench".as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &cb, 0, 0);
         fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0);

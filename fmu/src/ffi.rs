@@ -82,7 +82,11 @@ fn call(c: Component, what: &str, f: impl FnOnce(&mut Instance) -> Result<Status
             Status::Error
         }
         Err(p) => {
-            let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+            let msg = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
             inst.phase = Phase::Error;
             inst.log(Status::Fatal, "logStatusFatal", &format!("{what}: internal error: {msg}"));
             Status::Fatal
@@ -139,9 +143,21 @@ pub extern "C" fn fmi2SetDebugLogging(c: Component, on: Boolean, _n: usize, _cat
 /// Logs through the master's callbacks before an instance exists.
 fn log_early(cb: Option<&CallbackFunctions>, name: &str, msg: &str) {
     if let Some(logger) = cb.and_then(|c| c.logger) {
-        let (n, m) = (CString::new(name.replace('\0', "")).unwrap_or_default(), CString::new(msg.replace('\0', " ")).unwrap_or_default());
+        let (n, m) = (
+            CString::new(name.replace('\0', "")).unwrap_or_default(),
+            CString::new(msg.replace('\0', " ")).unwrap_or_default(),
+        );
         // SAFETY: the master's logger, "%s" with one C string.
-        unsafe { logger(cb.unwrap().component_environment, n.as_ptr(), Status::Error, c"logStatusError".as_ptr(), c"%s".as_ptr(), m.as_ptr()) };
+        unsafe {
+            logger(
+                cb.unwrap().component_environment,
+                n.as_ptr(),
+                Status::Error,
+                c"logStatusError".as_ptr(),
+                c"%s".as_ptr(),
+                m.as_ptr(),
+            )
+        };
     }
 }
 
@@ -202,9 +218,18 @@ pub extern "C" fn fmi2FreeInstance(c: Component) {
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetupExperiment(c: Component, tol_defined: Boolean, _tol: Real, start: Real, stop_defined: Boolean, stop: Real) -> Status {
+pub extern "C" fn fmi2SetupExperiment(
+    c: Component,
+    tol_defined: Boolean,
+    _tol: Real,
+    start: Real,
+    stop_defined: Boolean,
+    stop: Real,
+) -> Status {
     let _ = tol_defined;
-    call(c, "fmi2SetupExperiment", |i| i.setup_experiment(start, (stop_defined != 0).then_some(stop)).map(|_| Status::Ok))
+    call(c, "fmi2SetupExperiment", |i| {
+        i.setup_experiment(start, (stop_defined != 0).then_some(stop)).map(|_| Status::Ok)
+    })
 }
 
 #[unsafe(no_mangle)]
@@ -253,7 +278,12 @@ getter!(fmi2GetBoolean, Boolean, get_boolean, |v: bool| v as Boolean);
 /// # Safety
 /// `vr` and `value` must point to `n` elements (or be NULL with n = 0).
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetString(c: Component, vr: *const ValueReference, n: usize, value: *mut FmiString) -> Status {
+pub unsafe extern "C" fn fmi2GetString(
+    c: Component,
+    vr: *const ValueReference,
+    n: usize,
+    value: *mut FmiString,
+) -> Status {
     call(c, "fmi2GetString", |i| {
         let (vr, out) = unsafe { (slice(vr, n)?, slice_mut(value, n)?) };
         i.strings.clear();
@@ -291,7 +321,12 @@ setter!(fmi2SetBoolean, Boolean, set_boolean, |v: Boolean| v != 0);
 /// # Safety
 /// `vr` and `value` must point to `n` elements; each string NUL-terminated.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetString(c: Component, vr: *const ValueReference, n: usize, value: *const FmiString) -> Status {
+pub unsafe extern "C" fn fmi2SetString(
+    c: Component,
+    vr: *const ValueReference,
+    n: usize,
+    value: *const FmiString,
+) -> Status {
     call(c, "fmi2SetString", |i| {
         let (vr, vals) = unsafe { (slice(vr, n)?, slice(value, n)?) };
         for (r, v) in vr.iter().zip(vals) {
@@ -374,7 +409,10 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Component, state: *mut FmuState) ->
             return Ok(Status::Ok);
         }
         state_ptr(c, *slot)?;
-        let removed = STATES.lock().map(|mut g| g.as_mut().is_some_and(|h| h.remove(&(*slot as usize)).is_some())).unwrap_or(false);
+        let removed = STATES
+            .lock()
+            .map(|mut g| g.as_mut().is_some_and(|h| h.remove(&(*slot as usize)).is_some()))
+            .unwrap_or(false);
         if !removed {
             return Err("not an FMU state of this FMU (or already freed)".into());
         }
@@ -414,7 +452,12 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Component, state: FmuState, by
 /// # Safety
 /// `bytes` must point to `size` readable bytes; `state` to an fmi2FMUstate variable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: Component, bytes: *const Byte, size: usize, state: *mut FmuState) -> Status {
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: Component,
+    bytes: *const Byte,
+    size: usize,
+    state: *mut FmuState,
+) -> Status {
     call(c, "fmi2DeSerializeFMUstate", |_| {
         let data = unsafe { slice(bytes as *const u8, size)? };
         let snap = Snapshot::deserialize(data)?;
@@ -429,17 +472,41 @@ fn unsupported(c: Component, what: &str, why: &str) -> Status {
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetDirectionalDerivative(c: Component, _u: *const ValueReference, _nu: usize, _k: *const ValueReference, _nk: usize, _dk: *const Real, _du: *mut Real) -> Status {
-    unsupported(c, "fmi2GetDirectionalDerivative", "not provided (providesDirectionalDerivative=false; the FMU has no inputs)")
+pub extern "C" fn fmi2GetDirectionalDerivative(
+    c: Component,
+    _u: *const ValueReference,
+    _nu: usize,
+    _k: *const ValueReference,
+    _nk: usize,
+    _dk: *const Real,
+    _du: *mut Real,
+) -> Status {
+    unsupported(
+        c,
+        "fmi2GetDirectionalDerivative",
+        "not provided (providesDirectionalDerivative=false; the FMU has no inputs)",
+    )
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetRealInputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _o: *const Integer, _v: *const Real) -> Status {
+pub extern "C" fn fmi2SetRealInputDerivatives(
+    c: Component,
+    _vr: *const ValueReference,
+    _n: usize,
+    _o: *const Integer,
+    _v: *const Real,
+) -> Status {
     unsupported(c, "fmi2SetRealInputDerivatives", "the FMU has no inputs")
 }
 
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetRealOutputDerivatives(c: Component, _vr: *const ValueReference, _n: usize, _o: *const Integer, _v: *mut Real) -> Status {
+pub extern "C" fn fmi2GetRealOutputDerivatives(
+    c: Component,
+    _vr: *const ValueReference,
+    _n: usize,
+    _o: *const Integer,
+    _v: *mut Real,
+) -> Status {
     unsupported(c, "fmi2GetRealOutputDerivatives", "not provided (maxOutputDerivativeOrder=0)")
 }
 

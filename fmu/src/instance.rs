@@ -33,7 +33,14 @@ pub struct Params {
 
 impl Params {
     fn defaults(task: &str) -> Self {
-        Self { task: task.into(), grid: DEFAULT_GRID, torque_scale: 1.0, start_time: 0.0, solver: Solver::PhasePlane, load_sharing: LoadSharing::MinNorm }
+        Self {
+            task: task.into(),
+            grid: DEFAULT_GRID,
+            torque_scale: 1.0,
+            start_time: 0.0,
+            solver: Solver::PhasePlane,
+            load_sharing: LoadSharing::MinNorm,
+        }
     }
 }
 
@@ -113,7 +120,8 @@ impl Instance {
     pub fn new(name: &str, guid: &str, resource_uri: &str, cb: &CallbackFunctions, logging: bool) -> Res<Self> {
         let resources = resource_dir(resource_uri)?;
         let lf = resources.join(LAYOUT_FILE);
-        let text = std::fs::read_to_string(&lf).map_err(|e| format!("cannot read {}: {e} (is the resource location right?)", lf.display()))?;
+        let text = std::fs::read_to_string(&lf)
+            .map_err(|e| format!("cannot read {}: {e} (is the resource location right?)", lf.display()))?;
         let layout: Layout = serde_json::from_str(&text).map_err(|e| format!("{} is damaged: {e}", lf.display()))?;
         if layout.guid != guid {
             return Err(format!("GUID mismatch: the master passed {guid}, this FMU is {}", layout.guid));
@@ -210,7 +218,8 @@ impl Instance {
         if p.is_absolute() {
             return Ok(p.to_path_buf());
         }
-        let outside = || format!("task '{task}' is outside the FMU's resources (a relative name must stay inside resources/)");
+        let outside =
+            || format!("task '{task}' is outside the FMU's resources (a relative name must stay inside resources/)");
         if p.components().any(|c| !matches!(c, std::path::Component::Normal(_) | std::path::Component::CurDir)) {
             return Err(outside());
         }
@@ -242,9 +251,13 @@ impl Instance {
         let path = self.script_path(&params.task)?;
         let (log, name) = (self.log, self.name.clone());
         // A script's print goes to the master's logger (capped by the sandbox).
-        let print: cotopp::script::engine::PrintSink = Arc::new(move |s: &str| log_to(log, &name, Status::Ok, "logAll", &format!("[script] {s}")));
-        let task = cotopp::script::load_with(&path, &cotopp::script::LoadOptions { print }).map_err(|e| format!("task script: {e}"))?.task;
-        let arms: Vec<Vec<usize>> = task.arms.iter().map(|a| a.robot.active_joints().iter().map(|j| j + 1).collect()).collect();
+        let print: cotopp::script::engine::PrintSink =
+            Arc::new(move |s: &str| log_to(log, &name, Status::Ok, "logAll", &format!("[script] {s}")));
+        let task = cotopp::script::load_with(&path, &cotopp::script::LoadOptions { print })
+            .map_err(|e| format!("task script: {e}"))?
+            .task;
+        let arms: Vec<Vec<usize>> =
+            task.arms.iter().map(|a| a.robot.active_joints().iter().map(|j| j + 1).collect()).collect();
         if arms != self.layout.arms {
             return Err(format!(
                 "the task '{}' has moving joints {arms:?} per arm, but this FMU was built for {:?}; package an FMU for it with `cotopp fmu {}`",
@@ -283,7 +296,10 @@ impl Instance {
         }
         let tol = 1e-9 * (1.0 + self.time.abs());
         if !((current - self.time).abs() <= tol) {
-            return Err(format!("currentCommunicationPoint {current} does not match the FMU's time {} (steps must continue where the last one ended)", self.time));
+            return Err(format!(
+                "currentCommunicationPoint {current} does not match the FMU's time {} (steps must continue where the last one ended)",
+                self.time
+            ));
         }
         self.time = current + step;
         self.update_outputs();
@@ -429,7 +445,13 @@ impl Instance {
     }
 
     pub fn snapshot(&self) -> Snapshot {
-        Snapshot { params: self.params.clone(), t_start: self.t_start, time: self.time, phase: self.phase, plan: self.plan.clone() }
+        Snapshot {
+            params: self.params.clone(),
+            t_start: self.t_start,
+            time: self.time,
+            phase: self.phase,
+            plan: self.plan.clone(),
+        }
     }
 
     /// Applies a saved state all or nothing: it is checked, and its plan made (or
@@ -443,7 +465,9 @@ impl Instance {
         let plan = match &s.plan {
             Some(p) => Some(p.clone()),
             // A deserialised state carries no plan: make (or reuse) it.
-            None if matches!(s.phase, Phase::StepComplete | Phase::Terminated) => Some((s.params.clone(), self.plan_for(&s.params)?)),
+            None if matches!(s.phase, Phase::StepComplete | Phase::Terminated) => {
+                Some((s.params.clone(), self.plan_for(&s.params)?))
+            }
             None => self.plan.clone(),
         };
         self.params = s.params.clone();
@@ -528,7 +552,10 @@ impl Snapshot {
             }
         }
         if self.time < self.t_start {
-            return Err(format!("the state is invalid: its time {} is before its start time {}", self.time, self.t_start));
+            return Err(format!(
+                "the state is invalid: its time {} is before its start time {}",
+                self.time, self.t_start
+            ));
         }
         if p.task.is_empty() || p.task.contains('\0') {
             return Err("the state is invalid: it names no task script".into());

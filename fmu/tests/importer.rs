@@ -19,7 +19,14 @@ static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
 
 /// The logger is variadic in C; with the "%s" format cotopp always uses, the
 /// message is the sixth argument, which the x86-64 SysV ABI passes like a fixed one.
-extern "C" fn logger(_env: *mut c_void, _name: *const c_char, _status: c_int, _cat: *const c_char, _fmt: *const c_char, msg: *const c_char) {
+extern "C" fn logger(
+    _env: *mut c_void,
+    _name: *const c_char,
+    _status: c_int,
+    _cat: *const c_char,
+    _fmt: *const c_char,
+    msg: *const c_char,
+) {
     let m = unsafe { CStr::from_ptr(msg) }.to_string_lossy().into_owned();
     LOG.lock().unwrap().push(m);
 }
@@ -41,7 +48,8 @@ fn logged(needle: &str) -> bool {
 
 /// An unpacked FMU folder: resources/ with the reference script and its layout.
 fn resources(tag: &str) -> (PathBuf, cotopp::fmi::Layout) {
-    let dir = std::env::temp_dir().join(format!("cotopp-fmu-{tag}-{}", std::process::id())).join("resources with space");
+    let dir =
+        std::env::temp_dir().join(format!("cotopp-fmu-{tag}-{}", std::process::id())).join("resources with space");
     let layout = cotopp::fmi::package::write_reference_resources(&dir).unwrap();
     (dir, layout)
 }
@@ -66,7 +74,17 @@ impl Fmu {
         unsafe { self.lib.get(name.as_bytes()).unwrap_or_else(|e| panic!("{name}: {e}")) }
     }
     fn instantiate(&self, name: &str, guid: &str, uri: &str) -> Component {
-        let f: Symbol<unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component> = self.sym("fmi2Instantiate");
+        let f: Symbol<
+            unsafe extern "C" fn(
+                *const c_char,
+                c_int,
+                *const c_char,
+                *const c_char,
+                *const CallbackFunctions,
+                c_int,
+                c_int,
+            ) -> Component,
+        > = self.sym("fmi2Instantiate");
         let (n, g, u) = (CString::new(name).unwrap(), CString::new(guid).unwrap(), CString::new(uri).unwrap());
         let cb = callbacks();
         unsafe { f(n.as_ptr(), 1, g.as_ptr(), u.as_ptr(), &cb, 0, 0) }
@@ -76,7 +94,8 @@ impl Fmu {
         unsafe { f(c) }
     }
     fn setup(&self, c: Component, t0: f64) -> Status {
-        let f: Symbol<unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> Status> = self.sym("fmi2SetupExperiment");
+        let f: Symbol<unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> Status> =
+            self.sym("fmi2SetupExperiment");
         unsafe { f(c, 0, 0.0, t0, 0, 0.0) }
     }
     fn init(&self, c: Component, t0: f64) -> Status {
@@ -91,23 +110,27 @@ impl Fmu {
         (s, v)
     }
     fn set_real(&self, c: Component, vr: Vr, v: f64) -> Status {
-        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> Status> = self.sym("fmi2SetReal");
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> Status> =
+            self.sym("fmi2SetReal");
         unsafe { f(c, &vr, 1, &v) }
     }
     fn set_string(&self, c: Component, vr: Vr, v: &str) -> Status {
-        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const *const c_char) -> Status> = self.sym("fmi2SetString");
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const *const c_char) -> Status> =
+            self.sym("fmi2SetString");
         let s = CString::new(v).unwrap();
         let p = s.as_ptr();
         unsafe { f(c, &vr, 1, &p) }
     }
     fn get_bool(&self, c: Component, vr: Vr) -> (Status, bool) {
-        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> Status> = self.sym("fmi2GetBoolean");
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> Status> =
+            self.sym("fmi2GetBoolean");
         let mut v = 0;
         let s = unsafe { f(c, &vr, 1, &mut v) };
         (s, v != 0)
     }
     fn set_integer(&self, c: Component, vr: Vr, v: c_int) -> Status {
-        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status> = self.sym("fmi2SetInteger");
+        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status> =
+            self.sym("fmi2SetInteger");
         unsafe { f(c, &vr, 1, &v) }
     }
     fn get_state(&self, c: Component, st: &mut *mut c_void) -> Status {
@@ -124,8 +147,10 @@ impl Fmu {
     }
     /// fmi2SerializedFMUstateSize, then fmi2SerializeFMUstate into a buffer of that size.
     fn serialize(&self, c: Component, st: *mut c_void) -> Vec<c_char> {
-        let size: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> Status> = self.sym("fmi2SerializedFMUstateSize");
-        let ser: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> Status> = self.sym("fmi2SerializeFMUstate");
+        let size: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut usize) -> Status> =
+            self.sym("fmi2SerializedFMUstateSize");
+        let ser: Symbol<unsafe extern "C" fn(Component, *mut c_void, *mut c_char, usize) -> Status> =
+            self.sym("fmi2SerializeFMUstate");
         let mut n = 0;
         assert_eq!(unsafe { size(c, st, &mut n) }, Status::Ok);
         let mut buf = vec![0 as c_char; n];
@@ -133,7 +158,8 @@ impl Fmu {
         buf
     }
     fn deserialize(&self, c: Component, bytes: &[c_char], st: &mut *mut c_void) -> Status {
-        let f: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> = self.sym("fmi2DeSerializeFMUstate");
+        let f: Symbol<unsafe extern "C" fn(Component, *const c_char, usize, *mut *mut c_void) -> Status> =
+            self.sym("fmi2DeSerializeFMUstate");
         unsafe { f(c, bytes.as_ptr(), bytes.len(), st) }
     }
     fn step(&self, c: Component, t: f64, h: f64) -> Status {
@@ -154,12 +180,40 @@ fn all_outputs(layout: &cotopp::fmi::Layout) -> Vec<Vr> {
 fn exports_every_function_an_importer_binds() {
     let fmu = Fmu::load();
     for name in [
-        "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance", "fmi2SetupExperiment",
-        "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
-        "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate",
-        "fmi2SetFMUstate", "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
-        "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep",
-        "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+        "fmi2GetTypesPlatform",
+        "fmi2GetVersion",
+        "fmi2SetDebugLogging",
+        "fmi2Instantiate",
+        "fmi2FreeInstance",
+        "fmi2SetupExperiment",
+        "fmi2EnterInitializationMode",
+        "fmi2ExitInitializationMode",
+        "fmi2Terminate",
+        "fmi2Reset",
+        "fmi2GetReal",
+        "fmi2GetInteger",
+        "fmi2GetBoolean",
+        "fmi2GetString",
+        "fmi2SetReal",
+        "fmi2SetInteger",
+        "fmi2SetBoolean",
+        "fmi2SetString",
+        "fmi2GetFMUstate",
+        "fmi2SetFMUstate",
+        "fmi2FreeFMUstate",
+        "fmi2SerializedFMUstateSize",
+        "fmi2SerializeFMUstate",
+        "fmi2DeSerializeFMUstate",
+        "fmi2GetDirectionalDerivative",
+        "fmi2SetRealInputDerivatives",
+        "fmi2GetRealOutputDerivatives",
+        "fmi2DoStep",
+        "fmi2CancelStep",
+        "fmi2GetStatus",
+        "fmi2GetRealStatus",
+        "fmi2GetIntegerStatus",
+        "fmi2GetBooleanStatus",
+        "fmi2GetStringStatus",
     ] {
         let _: Symbol<unsafe extern "C" fn()> = fmu.sym(name);
     }
@@ -227,7 +281,8 @@ fn start_time_and_torque_scale_take_effect() {
     assert_eq!(v[0], p.trajectory.sample((0.4 + 0.2) - 0.5).s);
     // Integer and String parameters read back.
     let gi: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> Status> = fmu.sym("fmi2GetInteger");
-    let gs: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> Status> = fmu.sym("fmi2GetString");
+    let gs: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> Status> =
+        fmu.sym("fmi2GetString");
     let (mut grid, mut task) = (0, std::ptr::null());
     unsafe {
         assert_eq!(gi(c, &0, 1, &mut grid), Status::Ok);
@@ -253,22 +308,36 @@ fn solver_and_load_sharing_parameters_and_grasp_forces() {
     assert!(logged("loadSharing: unknown load sharing"));
     assert_eq!(fmu.set_string(c, vr::SOLVER, "reachability"), Status::Ok);
     assert_eq!(fmu.set_string(c, vr::LOAD_SHARING, "optimal"), Status::Ok);
-    let gs: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> Status> = fmu.sym("fmi2GetString");
+    let gs: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> Status> =
+        fmu.sym("fmi2GetString");
     let vrs = [vr::SOLVER, vr::LOAD_SHARING];
     let mut got = [std::ptr::null(); 2];
     unsafe {
         assert_eq!(gs(c, vrs.as_ptr(), 2, got.as_mut_ptr()), Status::Ok);
-        assert_eq!((CStr::from_ptr(got[0]).to_str().unwrap(), CStr::from_ptr(got[1]).to_str().unwrap()), ("reachability", "optimal"));
+        assert_eq!(
+            (CStr::from_ptr(got[0]).to_str().unwrap(), CStr::from_ptr(got[1]).to_str().unwrap()),
+            ("reachability", "optimal")
+        );
     }
     assert_eq!(fmu.init(c, 0.0), Status::Ok);
     let task = cotopp::script::load(&dir.join("paper1989.rhai")).unwrap();
-    let opt = cotopp::plan::PlanOptions { algorithm: cotopp::topp::Solver::Reachability, load_sharing: cotopp::plan::LoadSharing::Optimal, ..Default::default() };
+    let opt = cotopp::plan::PlanOptions {
+        algorithm: cotopp::topp::Solver::Reachability,
+        load_sharing: cotopp::plan::LoadSharing::Optimal,
+        ..Default::default()
+    };
     let plan = cotopp::plan::plan(&task, &opt).unwrap();
     let (_, d) = fmu.get_real(c, &[layout.vr_duration()]);
     assert_eq!(d[0], plan.duration());
     let outs = all_outputs(&layout);
-    let names: Vec<String> = layout.variables().into_iter().filter(|v| v.causality == "output" && v.kind == cotopp::fmi::Kind::Real).map(|v| v.name).collect();
-    let fz: Vec<usize> = ["arm1.f[3]", "arm2.f[3]"].iter().map(|n| names.iter().position(|m| m == n).unwrap()).collect();
+    let names: Vec<String> = layout
+        .variables()
+        .into_iter()
+        .filter(|v| v.causality == "output" && v.kind == cotopp::fmi::Kind::Real)
+        .map(|v| v.name)
+        .collect();
+    let fz: Vec<usize> =
+        ["arm1.f[3]", "arm2.f[3]"].iter().map(|n| names.iter().position(|m| m == n).unwrap()).collect();
     let mut expect = vec![0.0; outs.len()];
     let mut t = 0.0;
     for _ in 0..300 {
@@ -454,7 +523,11 @@ fn ten_thousand_instances_keep_memory_flat() {
     let before = rss();
     (1000..11_000).for_each(cycle);
     let after = rss();
-    eprintln!("RSS after 1 000 instances {:.1} MiB, after 10 000 more {:.1} MiB", before as f64 / 1048576.0, after as f64 / 1048576.0);
+    eprintln!(
+        "RSS after 1 000 instances {:.1} MiB, after 10 000 more {:.1} MiB",
+        before as f64 / 1048576.0,
+        after as f64 / 1048576.0
+    );
     assert!(after < before + 4 * 1024 * 1024, "memory grew by {} KiB over 10 000 instances", (after - before) / 1024);
 }
 
@@ -490,13 +563,29 @@ fn every_function_in_every_wrong_state() {
     type Call<'a> = Box<dyn Fn(Component) -> Status + 'a>;
     let calls: Vec<(&str, Vec<State>, Call)> = vec![
         ("fmi2SetupExperiment", vec![Instantiated], Box::new(|c| fmu.setup(c, 0.0))),
-        ("fmi2EnterInitializationMode", vec![Instantiated], Box::new(|c| fmu.status0("fmi2EnterInitializationMode", c))),
-        ("fmi2ExitInitializationMode", vec![Initialization], Box::new(|c| fmu.status0("fmi2ExitInitializationMode", c))),
+        (
+            "fmi2EnterInitializationMode",
+            vec![Instantiated],
+            Box::new(|c| fmu.status0("fmi2EnterInitializationMode", c)),
+        ),
+        (
+            "fmi2ExitInitializationMode",
+            vec![Initialization],
+            Box::new(|c| fmu.status0("fmi2ExitInitializationMode", c)),
+        ),
         ("fmi2DoStep", vec![StepComplete], Box::new(|c| fmu.step(c, 0.0, 0.001))),
         ("fmi2Terminate", vec![Initialization, StepComplete], Box::new(|c| fmu.status0("fmi2Terminate", c))),
-        ("setting the fixed parameter 'torqueScale'", vec![Instantiated, Initialization], Box::new(|c| fmu.set_real(c, layout.vr_torque_scale(), 0.9))),
+        (
+            "setting the fixed parameter 'torqueScale'",
+            vec![Instantiated, Initialization],
+            Box::new(|c| fmu.set_real(c, layout.vr_torque_scale(), 0.9)),
+        ),
         ("fmi2GetReal", vec![Initialization, StepComplete, Terminated], Box::new(|c| fmu.get_real(c, &[0]).0)),
-        ("fmi2Reset", vec![Instantiated, Initialization, StepComplete, Terminated], Box::new(|c| fmu.status0("fmi2Reset", c))),
+        (
+            "fmi2Reset",
+            vec![Instantiated, Initialization, StepComplete, Terminated],
+            Box::new(|c| fmu.status0("fmi2Reset", c)),
+        ),
     ];
     let mut checked = 0;
     for state in [Instantiated, Initialization, StepComplete, Terminated] {
@@ -509,7 +598,11 @@ fn every_function_in_every_wrong_state() {
             } else {
                 assert_eq!(st, Status::Error, "{name} must be refused in {state:?}");
                 let logs = LOG.lock().unwrap().join("\n");
-                assert!(logs.contains("not allowed in state") || logs.contains("outputs are available from initialisation mode on"), "{name} in {state:?}: {logs}");
+                assert!(
+                    logs.contains("not allowed in state")
+                        || logs.contains("outputs are available from initialisation mode on"),
+                    "{name} in {state:?}: {logs}"
+                );
                 checked += 1;
             }
             fmu.free(c);
@@ -534,17 +627,34 @@ fn fmi_rows_of_the_catalogue_hold() {
     let fmu = Fmu::load();
     let (dir, layout) = resources("catalogue");
     let uri = file_uri(&dir);
-    let inst: Symbol<unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component> = fmu.sym("fmi2Instantiate");
+    let inst: Symbol<
+        unsafe extern "C" fn(
+            *const c_char,
+            c_int,
+            *const c_char,
+            *const c_char,
+            *const CallbackFunctions,
+            c_int,
+            c_int,
+        ) -> Component,
+    > = fmu.sym("fmi2Instantiate");
     let cb = callbacks();
-    let (name, guid, curi) = (CString::new("cat").unwrap(), CString::new(layout.guid.clone()).unwrap(), CString::new(uri.clone()).unwrap());
+    let (name, guid, curi) =
+        (CString::new("cat").unwrap(), CString::new(layout.guid.clone()).unwrap(), CString::new(uri.clone()).unwrap());
     for (id, frag) in &rows {
         LOG.lock().unwrap().clear();
         let mut status = Status::Error;
         match id.as_str() {
             "fmi-wrong-guid" => assert!(fmu.instantiate("g", "{00000000-0000-0000-0000-000000000000}", &uri).is_null()),
-            "fmi-model-exchange" => assert!(unsafe { inst(name.as_ptr(), 0, guid.as_ptr(), curi.as_ptr(), &cb, 0, 0) }.is_null()),
-            "fmi-null-callbacks" => assert!(unsafe { inst(name.as_ptr(), 1, guid.as_ptr(), curi.as_ptr(), std::ptr::null(), 0, 0) }.is_null()),
-            "fmi-bad-resources" => assert!(fmu.instantiate("r", &layout.guid, "file:///nonexistent/resources").is_null()),
+            "fmi-model-exchange" => {
+                assert!(unsafe { inst(name.as_ptr(), 0, guid.as_ptr(), curi.as_ptr(), &cb, 0, 0) }.is_null())
+            }
+            "fmi-null-callbacks" => assert!(
+                unsafe { inst(name.as_ptr(), 1, guid.as_ptr(), curi.as_ptr(), std::ptr::null(), 0, 0) }.is_null()
+            ),
+            "fmi-bad-resources" => {
+                assert!(fmu.instantiate("r", &layout.guid, "file:///nonexistent/resources").is_null())
+            }
             "fmi-wrong-state" => {
                 let c = fmu.instantiate("w", &layout.guid, &uri);
                 status = fmu.step(c, 0.0, 0.001);
@@ -557,7 +667,8 @@ fn fmi_rows_of_the_catalogue_hold() {
                     "fmi-unknown-vr" => fmu.get_real(c, &[9999]).0,
                     "fmi-set-output" => fmu.set_real(c, 0, 0.5),
                     "fmi-null-array" => {
-                        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status> = fmu.sym("fmi2GetReal");
+                        let f: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status> =
+                            fmu.sym("fmi2GetReal");
                         unsafe { f(c, [0 as Vr].as_ptr(), 1, std::ptr::null_mut()) }
                     }
                     "fmi-time-gap" => fmu.step(c, 0.5, 0.001),
@@ -634,7 +745,11 @@ fn freeing_an_instance_frees_the_states_it_made() {
         cycle(k);
     });
     let after = rss();
-    assert!(after < before + 4 * 1024 * 1024, "memory grew by {} KiB over 200 forgotten states", (after - before) / 1024);
+    assert!(
+        after < before + 4 * 1024 * 1024,
+        "memory grew by {} KiB over 200 forgotten states",
+        (after - before) / 1024
+    );
     // A state freed with its instance is refused, not dereferenced.
     let c = fmu.instantiate("late", &layout.guid, &uri);
     assert_eq!(fmu.set_state(c, stale), Status::Error);
@@ -716,8 +831,14 @@ fn planning_in_one_instance_does_not_hold_up_another() {
         }
         let others = clock.elapsed();
         let still_planning = !planning_done.load(Ordering::SeqCst);
-        eprintln!("4 other instances: {:.1} ms, the slow plan still running: {still_planning}", others.as_secs_f64() * 1e3);
-        assert!(still_planning, "the other instances finished only after the slow plan ({others:?}): they were held up");
+        eprintln!(
+            "4 other instances: {:.1} ms, the slow plan still running: {still_planning}",
+            others.as_secs_f64() * 1e3
+        );
+        assert!(
+            still_planning,
+            "the other instances finished only after the slow plan ({others:?}): they were held up"
+        );
     });
 }
 
@@ -735,17 +856,35 @@ struct Reentry {
 /// A logger that, while the FMU is logging an error of `target`, calls into the FMU
 /// again: fmi2GetReal on the same instance, fmi2Instantiate (and frees that one),
 /// then fmi2FreeInstance of the instance whose call is still running.
-extern "C" fn reentering_logger(env: *mut c_void, _name: *const c_char, _status: c_int, _cat: *const c_char, _fmt: *const c_char, _msg: *const c_char) {
+extern "C" fn reentering_logger(
+    env: *mut c_void,
+    _name: *const c_char,
+    _status: c_int,
+    _cat: *const c_char,
+    _fmt: *const c_char,
+    _msg: *const c_char,
+) {
     let r = unsafe { &*(env as *const Reentry) };
     let c = r.target.swap(std::ptr::null_mut(), std::sync::atomic::Ordering::SeqCst);
     if c.is_null() {
         return;
     }
     unsafe {
-        let get: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status> = r.lib.get(b"fmi2GetReal").unwrap();
+        let get: Symbol<unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status> =
+            r.lib.get(b"fmi2GetReal").unwrap();
         let mut v = 0.0;
         let same = get(c as Component, &0, 1, &mut v);
-        let inst: Symbol<unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component> = r.lib.get(b"fmi2Instantiate").unwrap();
+        let inst: Symbol<
+            unsafe extern "C" fn(
+                *const c_char,
+                c_int,
+                *const c_char,
+                *const c_char,
+                *const CallbackFunctions,
+                c_int,
+                c_int,
+            ) -> Component,
+        > = r.lib.get(b"fmi2Instantiate").unwrap();
         let cb = callbacks();
         let other = inst(c"re".as_ptr(), 1, r.guid.as_ptr(), r.uri.as_ptr(), &cb, 0, 0);
         let free: Symbol<unsafe extern "C" fn(Component)> = r.lib.get(b"fmi2FreeInstance").unwrap();
@@ -774,7 +913,17 @@ fn a_logger_that_calls_back_into_the_fmu_neither_deadlocks_nor_crashes() {
         step_finished: None,
         component_environment: &*r as *const Reentry as *mut c_void,
     };
-    let inst: Symbol<unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, c_int, c_int) -> Component> = fmu.sym("fmi2Instantiate");
+    let inst: Symbol<
+        unsafe extern "C" fn(
+            *const c_char,
+            c_int,
+            *const c_char,
+            *const c_char,
+            *const CallbackFunctions,
+            c_int,
+            c_int,
+        ) -> Component,
+    > = fmu.sym("fmi2Instantiate");
     let c = unsafe { inst(c"host".as_ptr(), 1, r.guid.as_ptr(), r.uri.as_ptr(), &cb, 0, 0) };
     assert!(!c.is_null());
     assert_eq!(fmu.init(c, 0.0), Status::Ok);

@@ -29,7 +29,10 @@ pub fn model_description(layout: &Layout, stop_time: Option<f64>) -> String {
     root.push_attribute(("fmiVersion", "2.0"));
     root.push_attribute(("modelName", layout.model_name.as_str()));
     root.push_attribute(("guid", layout.guid.as_str()));
-    root.push_attribute(("description", "Time-optimal motion of cooperating robot arms carrying one object (cotopp planner)"));
+    root.push_attribute((
+        "description",
+        "Time-optimal motion of cooperating robot arms carrying one object (cotopp planner)",
+    ));
     root.push_attribute(("generationTool", concat!("cotopp ", env!("CARGO_PKG_VERSION"))));
     root.push_attribute(("variableNamingConvention", "structured"));
     root.push_attribute(("numberOfEventIndicators", "0"));
@@ -110,7 +113,13 @@ pub fn model_description(layout: &Layout, stop_time: Option<f64>) -> String {
     // Outputs depend on no inputs (there are none); initially, every output and the
     // calculated parameter depend on the parameters.
     let index = |name: &str| vars.iter().position(|v| v.name == name).unwrap() + 1;
-    let params: Vec<String> = ["torqueScale", "startTime", "gridPoints", "task", "solver", "loadSharing"].iter().map(|n| index(n)).collect::<std::collections::BTreeSet<_>>().iter().map(|i| i.to_string()).collect();
+    let params: Vec<String> = ["torqueScale", "startTime", "gridPoints", "task", "solver", "loadSharing"]
+        .iter()
+        .map(|n| index(n))
+        .collect::<std::collections::BTreeSet<_>>()
+        .iter()
+        .map(|i| i.to_string())
+        .collect();
     let deps = params.join(" ");
     put(Event::Start(BytesStart::new("ModelStructure")));
     put(Event::Start(BytesStart::new("Outputs")));

@@ -40,7 +40,11 @@ pub struct Packaged {
 
 /// The platform folder of the FMI 2.0 standard for this build.
 fn platform() -> Result<&'static str, PackageError> {
-    if cfg!(all(target_os = "linux", target_pointer_width = "64")) { Ok("linux64") } else { Err(PackageError::Platform) }
+    if cfg!(all(target_os = "linux", target_pointer_width = "64")) {
+        Ok("linux64")
+    } else {
+        Err(PackageError::Platform)
+    }
 }
 
 /// Every `.rhai` file below `dir` that an import from the task could load, as
@@ -73,8 +77,14 @@ fn scripts_below(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, PackageError> {
 
 /// The layout (variables) an FMU of `task` has, with `default_task` as the script.
 pub fn layout_for(task: &Task, default_task: &str) -> Layout {
-    let arms: Vec<Vec<usize>> = task.arms.iter().map(|a| a.robot.active_joints().iter().map(|j| j + 1).collect()).collect();
-    Layout { guid: Layout::guid_for(&arms), task: default_task.into(), model_name: format!("cotopp: {}", task.name), arms }
+    let arms: Vec<Vec<usize>> =
+        task.arms.iter().map(|a| a.robot.active_joints().iter().map(|j| j + 1).collect()).collect();
+    Layout {
+        guid: Layout::guid_for(&arms),
+        task: default_task.into(),
+        model_name: format!("cotopp: {}", task.name),
+        arms,
+    }
 }
 
 /// What an FMU of the reference task carries in resources/ (the script and the
@@ -160,9 +170,19 @@ fn documentation(layout: &Layout, duration: Option<f64>) -> String {
     let rows: String = layout
         .variables()
         .iter()
-        .map(|v| format!("<tr><td><code>{}</code></td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", esc(&v.name), v.kind, v.causality, v.unit.unwrap_or(""), esc(&v.description)))
+        .map(|v| {
+            format!(
+                "<tr><td><code>{}</code></td><td>{:?}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                esc(&v.name),
+                v.kind,
+                v.causality,
+                v.unit.unwrap_or(""),
+                esc(&v.description)
+            )
+        })
         .collect();
-    let t = duration.map(|d| format!("<p>Planned travel time of the default task: T = {d:.6} s.</p>")).unwrap_or_default();
+    let t =
+        duration.map(|d| format!("<p>Planned travel time of the default task: T = {d:.6} s.</p>")).unwrap_or_default();
     format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title></head><body>\n<h1>{name}</h1>\n\
 <p>A cotopp planner as an FMI 2.0 co-simulation FMU. It plans the time-optimal motion of the task script \

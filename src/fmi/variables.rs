@@ -88,7 +88,12 @@ impl Layout {
         out("sd".into(), "1/s", "path speed ds/dt".into(), &mut v);
         out("sdd".into(), "1/s2", "path acceleration d²s/dt²".into(), &mut v);
         for (a, joints) in self.arms.iter().enumerate() {
-            for (q, unit, what) in [("q", "rad", "position"), ("qd", "rad/s", "velocity"), ("qdd", "rad/s2", "acceleration"), ("tau", "N.m", "feed-forward torque")] {
+            for (q, unit, what) in [
+                ("q", "rad", "position"),
+                ("qd", "rad/s", "velocity"),
+                ("qdd", "rad/s2", "acceleration"),
+                ("tau", "N.m", "feed-forward torque"),
+            ] {
                 for j in joints {
                     out(format!("arm{}.{q}[{j}]", a + 1), unit, format!("arm {} joint {j} {what}", a + 1), &mut v);
                 }
@@ -99,7 +104,12 @@ impl Layout {
         }
         for a in 1..=self.arms.len() {
             for (i, c) in ["x", "y", "z"].iter().enumerate() {
-                out(format!("arm{a}.f[{}]", i + 1), "N", format!("force arm {a} applies to the object at its grasp, world {c}"), &mut v);
+                out(
+                    format!("arm{a}.f[{}]", i + 1),
+                    "N",
+                    format!("force arm {a} applies to the object at its grasp, world {c}"),
+                    &mut v,
+                );
             }
         }
         let n = self.real_outputs() as u32;
@@ -126,10 +136,38 @@ impl Layout {
             description: "time-optimal travel time T of the planned motion".into(),
         });
         v.push(param("torqueScale", Kind::Real, n + 1, "1".into(), None, "factor on every joint torque limit"));
-        v.push(param("startTime", Kind::Real, n + 2, "0".into(), Some("s"), "when the motion begins; before it the outputs hold the start pose"));
-        v.push(param("gridPoints", Kind::Integer, vr::GRID_POINTS, DEFAULT_GRID.to_string(), None, "grid intervals in s"));
-        v.push(param("task", Kind::String, vr::TASK, self.task.clone(), None, "task script: a file in the FMU's resources, or an absolute path"));
-        v.push(param("solver", Kind::String, vr::SOLVER, "phase-plane".into(), None, "time-optimal solver: phase-plane or reachability"));
+        v.push(param(
+            "startTime",
+            Kind::Real,
+            n + 2,
+            "0".into(),
+            Some("s"),
+            "when the motion begins; before it the outputs hold the start pose",
+        ));
+        v.push(param(
+            "gridPoints",
+            Kind::Integer,
+            vr::GRID_POINTS,
+            DEFAULT_GRID.to_string(),
+            None,
+            "grid intervals in s",
+        ));
+        v.push(param(
+            "task",
+            Kind::String,
+            vr::TASK,
+            self.task.clone(),
+            None,
+            "task script: a file in the FMU's resources, or an absolute path",
+        ));
+        v.push(param(
+            "solver",
+            Kind::String,
+            vr::SOLVER,
+            "phase-plane".into(),
+            None,
+            "time-optimal solver: phase-plane or reachability",
+        ));
         v.push(param(
             "loadSharing",
             Kind::String,
@@ -162,7 +200,14 @@ impl Layout {
         }
         let fnv = |seed: u64| text.bytes().fold(seed, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3));
         let (a, b) = (fnv(0xcbf29ce484222325), fnv(0x84222325cbf29ce4));
-        format!("{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}", a >> 32, (a >> 16) & 0xffff, a & 0xffff, b >> 48, b & 0xffff_ffff_ffff)
+        format!(
+            "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+            a >> 32,
+            (a >> 16) & 0xffff,
+            a & 0xffff,
+            b >> 48,
+            b & 0xffff_ffff_ffff
+        )
     }
 }
 
@@ -174,7 +219,9 @@ mod tests {
     fn guid_changes_exactly_when_the_variables_do() {
         let a = Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]]);
         assert_eq!(a, Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]]));
-        for other in [vec![vec![1, 2, 3]], vec![vec![1, 2, 3], vec![1, 2, 4]], vec![vec![1, 2, 3, 4, 5, 6], vec![1, 2, 3]]] {
+        for other in
+            [vec![vec![1, 2, 3]], vec![vec![1, 2, 3], vec![1, 2, 4]], vec![vec![1, 2, 3, 4, 5, 6], vec![1, 2, 3]]]
+        {
             assert_ne!(a, Layout::guid_for(&other), "{other:?}");
         }
         assert!(a.starts_with('{') && a.ends_with('}') && a.len() == 38);
@@ -182,7 +229,12 @@ mod tests {
 
     #[test]
     fn value_references_are_unique_per_type() {
-        let l = Layout { guid: String::new(), task: "t.rhai".into(), arms: vec![vec![1, 2, 3], vec![1, 2, 3, 4, 5, 6]], model_name: "m".into() };
+        let l = Layout {
+            guid: String::new(),
+            task: "t.rhai".into(),
+            arms: vec![vec![1, 2, 3], vec![1, 2, 3, 4, 5, 6]],
+            model_name: "m".into(),
+        };
         let vars = l.variables();
         for kind in [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String] {
             let mut vrs: Vec<u32> = vars.iter().filter(|v| v.kind == kind).map(|v| v.vr).collect();

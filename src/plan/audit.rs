@@ -63,7 +63,12 @@ impl Plan {
             self.write_outputs(t, row);
             if let Some(k) = row.iter().position(|v| !v.is_finite()) {
                 let what = format!("{} is {}", self.output_names()[k], human(row[k]));
-                return Err(PlanError::Audit { t, s: row[0], what, hint: "numbers beyond floating-point range: is a mass, inertia or limit far out of any physical scale?" });
+                return Err(PlanError::Audit {
+                    t,
+                    s: row[0],
+                    what,
+                    hint: "numbers beyond floating-point range: is a mass, inertia or limit far out of any physical scale?",
+                });
             }
         }
         let mut o = 3;
@@ -110,7 +115,9 @@ impl Plan {
         let (s, sd, sdd) = (smp.s, smp.sd, smp.sdd);
         let guess: Vec<_> = self.joint_path(s).iter().map(|j| j.0).collect();
         let lambda = self.internal_forces(s);
-        let states = task.evaluate(s, sd, sdd, &guess, &lambda).map_err(|e| self.fail(t, s, format!("its motion cannot be re-evaluated: {e}")))?;
+        let states = task
+            .evaluate(s, sd, sdd, &guess, &lambda)
+            .map_err(|e| self.fail(t, s, format!("its motion cannot be re-evaluated: {e}")))?;
         let mut row = 0;
         for (a, arm) in task.arms.iter().enumerate() {
             let out = &smp.arms[a];
@@ -119,16 +126,48 @@ impl Plan {
                 let label = &self.dynamics.labels[row];
                 let lim = label.limit;
                 if (out.q[jj] - st.q[j]).abs() > Q_TOLERANCE {
-                    return Err(self.fail(t, s, format!("{label} is written at {} rad, but the object's path puts it at {} rad", human(out.q[jj]), human(st.q[j]))));
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!(
+                            "{label} is written at {} rad, but the object's path puts it at {} rad",
+                            human(out.q[jj]),
+                            human(st.q[j])
+                        ),
+                    ));
                 }
                 if (out.qd[jj] - st.qd[j]).abs() > TOLERANCE * (1e-3 + st.qd.amax()) {
-                    return Err(self.fail(t, s, format!("{label} is written moving at {} rad/s, but the path's motion moves it at {} rad/s", human(out.qd[jj]), human(st.qd[j]))));
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!(
+                            "{label} is written moving at {} rad/s, but the path's motion moves it at {} rad/s",
+                            human(out.qd[jj]),
+                            human(st.qd[j])
+                        ),
+                    ));
                 }
                 if st.tau[j].abs() > lim * (1.0 + TOLERANCE) {
-                    return Err(self.fail(t, s, format!("{label} needs {} N m (re-evaluated from the motion), beyond its limit of {} N m", human(st.tau[j]), human(lim))));
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!(
+                            "{label} needs {} N m (re-evaluated from the motion), beyond its limit of {} N m",
+                            human(st.tau[j]),
+                            human(lim)
+                        ),
+                    ));
                 }
                 if (out.tau[jj] - st.tau[j]).abs() > TOLERANCE * lim {
-                    return Err(self.fail(t, s, format!("{label}'s torque is written as {} N m, but the motion needs {} N m", human(out.tau[jj]), human(st.tau[j]))));
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!(
+                            "{label}'s torque is written as {} N m, but the motion needs {} N m",
+                            human(out.tau[jj]),
+                            human(st.tau[j])
+                        ),
+                    ));
                 }
                 row += 1;
             }
@@ -137,7 +176,15 @@ impl Plan {
         let p = task.path.eval(s).map_err(|e| self.fail(t, s, format!("the path fails there: {e}")))?;
         let obj = Vec3::from(smp.object);
         if (obj - p.pos).norm() > 1e-6 * (1.0 + p.pos.norm()) {
-            return Err(self.fail(t, s, format!("the object is written at {:?} m, off its path at {:?} m", smp.object, [p.pos.x, p.pos.y, p.pos.z])));
+            return Err(self.fail(
+                t,
+                s,
+                format!(
+                    "the object is written at {:?} m, off its path at {:?} m",
+                    smp.object,
+                    [p.pos.x, p.pos.y, p.pos.z]
+                ),
+            ));
         }
         let need = task.object_wrench(&p, sd, sdd);
         let (need_f, need_n) = (need.fixed_rows::<3>(0).into_owned(), need.fixed_rows::<3>(3).into_owned());
@@ -150,13 +197,24 @@ impl Plan {
         }
         let scale = 1.0 + need_f.norm() + need_n.norm();
         if (f - need_f).norm() + (n - need_n).norm() > TOLERANCE * scale {
-            return Err(self.fail(t, s, format!("the grasp wrenches do not move the object as its path needs (off by {} N)", human((f - need_f).norm() + (n - need_n).norm()))));
+            return Err(self.fail(
+                t,
+                s,
+                format!(
+                    "the grasp wrenches do not move the object as its path needs (off by {} N)",
+                    human((f - need_f).norm() + (n - need_n).norm())
+                ),
+            ));
         }
         for l in self.dynamics.labels.iter().filter(|l| l.kind == RowKind::GraspForce) {
             let wr = &smp.arms[l.arm - 1].wrench;
             let local = p.rot.transpose() * Vec3::new(wr[0], wr[1], wr[2]);
             if local[l.joint - 1].abs() > l.limit * (1.0 + TOLERANCE) {
-                return Err(self.fail(t, s, format!("{l} is {} N, beyond its limit of {} N", human(local[l.joint - 1]), human(l.limit))));
+                return Err(self.fail(
+                    t,
+                    s,
+                    format!("{l} is {} N, beyond its limit of {} N", human(local[l.joint - 1]), human(l.limit)),
+                ));
             }
         }
         Ok(())

@@ -40,7 +40,13 @@ pub struct PlanOptions {
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        Self { grid: 1000, torque_scale: 1.0, algorithm: Solver::PhasePlane, load_sharing: LoadSharing::MinNorm, solver: topp::Options::default() }
+        Self {
+            grid: 1000,
+            torque_scale: 1.0,
+            algorithm: Solver::PhasePlane,
+            load_sharing: LoadSharing::MinNorm,
+            solver: topp::Options::default(),
+        }
     }
 }
 
@@ -56,7 +62,9 @@ pub enum PlanError {
     Singular { arm: usize, s: f64, dq: f64, conditioning: f64 },
     #[error("the plan fails its final audit at t = {} s (s = {s:.6}): {what}; no plan is reported ({hint})", crate::math::human(*t))]
     Audit { t: f64, s: f64, what: String, hint: &'static str },
-    #[error("the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer grid")]
+    #[error(
+        "the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer grid"
+    )]
     Unverified { what: String, s: f64, ratio: f64 },
 }
 
@@ -187,7 +195,11 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                 (why, p.dynamics, p.timing, PlanError::Unverified { what, s, ratio })
             }
         },
-        Err((PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })), dynamics, spent)) if can_stand_in => {
+        Err((
+            PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })),
+            dynamics,
+            spent,
+        )) if can_stand_in => {
             (format!("the phase-plane solver failed: {msg}"), dynamics, spent, PlanError::Topp(msg, e))
         }
         Err((e, ..)) => return Err(e),
@@ -203,7 +215,13 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
 
 /// Solves sampled path dynamics with `algorithm`, refining the grid where the
 /// coefficients curve too fast for it; on failure hands the samples back.
-fn solve_on(task: &Task, opt: &PlanOptions, algorithm: Solver, mut dynamics: PathDynamics, mut timing: Timing) -> Result<Plan, (PlanError, PathDynamics, Timing)> {
+fn solve_on(
+    task: &Task,
+    opt: &PlanOptions,
+    algorithm: Solver,
+    mut dynamics: PathDynamics,
+    mut timing: Timing,
+) -> Result<Plan, (PlanError, PathDynamics, Timing)> {
     let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let mut round = 0;
@@ -229,14 +247,22 @@ fn solve_on(task: &Task, opt: &PlanOptions, algorithm: Solver, mut dynamics: Pat
         };
         // Refine where the coefficients curve too fast for the grid (a few rounds,
         // at most 8× the nodes), then plan again on the finer grid.
-        let rough = if round == refine::ROUNDS || dynamics.s.len() > cap { Vec::new() } else { refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE) };
+        let rough = if round == refine::ROUNDS || dynamics.s.len() > cap {
+            Vec::new()
+        } else {
+            refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE)
+        };
         timed(&mut timing.solve, clock);
         if rough.is_empty() {
             break profile;
         }
         round += 1;
         let clock = std::time::Instant::now();
-        match task.resample(refine::refined_grid(&dynamics.s, &rough, &dynamics.constraints.breaks), &dynamics.break_brackets(), opt.torque_scale) {
+        match task.resample(
+            refine::refined_grid(&dynamics.s, &rough, &dynamics.constraints.breaks),
+            &dynamics.break_brackets(),
+            opt.torque_scale,
+        ) {
             Ok(d) => dynamics = d,
             Err(e) => return Err((e.into(), dynamics, timing)),
         }
@@ -259,7 +285,11 @@ fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
             labels[*constraint], labels[*constraint].limit
         ),
         ToppError::LinearInSpeed { s, constraint } => {
-            format!("{} has viscous friction (a torque term linear in ṡ) at s = {s:.6}: {}", labels[*constraint], topp::REACHABILITY_FORM)
+            format!(
+                "{} has viscous friction (a torque term linear in ṡ) at s = {s:.6}: {}",
+                labels[*constraint],
+                topp::REACHABILITY_FORM
+            )
         }
         other => other.to_string(),
     }
@@ -350,7 +380,16 @@ impl Plan {
             .map(|jp| {
                 let mut out = (JVec::zeros(), JVec::zeros(), JVec::zeros());
                 for j in 0..crate::math::MAX_JOINTS {
-                    let (y, d, dd) = hermite5(h, jp.q[i][j], jp.dq[i][j], jp.ddq[i][j], jp.q[i + 1][j], jp.dq[i + 1][j], jp.ddq[i + 1][j], tau);
+                    let (y, d, dd) = hermite5(
+                        h,
+                        jp.q[i][j],
+                        jp.dq[i][j],
+                        jp.ddq[i][j],
+                        jp.q[i + 1][j],
+                        jp.dq[i + 1][j],
+                        jp.ddq[i + 1][j],
+                        tau,
+                    );
                     out.0[j] = y;
                     out.1[j] = d;
                     out.2[j] = dd;
@@ -404,8 +443,24 @@ impl Plan {
                     continue;
                 }
                 let (jp, j) = (&d.joints[d.labels[row].arm - 1], d.row_joint[row]);
-                let dq = hermite5(h, jp.q[i][j], jp.dq[i][j], jp.ddq[i][j], jp.q[i + 1][j], jp.dq[i + 1][j], jp.ddq[i + 1][j], s - c.s[i]).1;
-                *o += if dq > 0.0 { pos } else if dq < 0.0 { neg } else { 0.0 };
+                let dq = hermite5(
+                    h,
+                    jp.q[i][j],
+                    jp.dq[i][j],
+                    jp.ddq[i][j],
+                    jp.q[i + 1][j],
+                    jp.dq[i + 1][j],
+                    jp.ddq[i + 1][j],
+                    s - c.s[i],
+                )
+                .1;
+                *o += if dq > 0.0 {
+                    pos
+                } else if dq < 0.0 {
+                    neg
+                } else {
+                    0.0
+                };
             }
         }
     }
@@ -510,7 +565,13 @@ impl Plan {
                 }
             }
             let wr = self.grasp_wrench(a, s, sd, sdd);
-            arms.push(ArmSample { q: part(0), qd: part(1), qdd: part(2), tau, wrench: [wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]] });
+            arms.push(ArmSample {
+                q: part(0),
+                qd: part(1),
+                qdd: part(2),
+                tau,
+                wrench: [wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]],
+            });
             o += 4 * n;
             row += n;
         }
@@ -540,7 +601,16 @@ impl Plan {
             let act = arm.robot.active_joints();
             let n = act.len();
             for (jj, &j) in act.iter().enumerate() {
-                let (q, dq, ddq) = hermite5(h, jp.q[i][j], jp.dq[i][j], jp.ddq[i][j], jp.q[i + 1][j], jp.dq[i + 1][j], jp.ddq[i + 1][j], tau);
+                let (q, dq, ddq) = hermite5(
+                    h,
+                    jp.q[i][j],
+                    jp.dq[i][j],
+                    jp.ddq[i][j],
+                    jp.q[i + 1][j],
+                    jp.dq[i + 1][j],
+                    jp.ddq[i + 1][j],
+                    tau,
+                );
                 out[o + jj] = q;
                 out[o + n + jj] = dq * sd;
                 out[o + 2 * n + jj] = dq * sdd + ddq * sd * sd;
@@ -551,7 +621,17 @@ impl Plan {
         }
         let ob = &d.object;
         for r in 0..3 {
-            out[o + r] = hermite5(h, ob[i][0][r], ob[i][1][r], ob[i][2][r], ob[i + 1][0][r], ob[i + 1][1][r], ob[i + 1][2][r], tau).0;
+            out[o + r] = hermite5(
+                h,
+                ob[i][0][r],
+                ob[i][1][r],
+                ob[i][2][r],
+                ob[i + 1][0][r],
+                ob[i + 1][1][r],
+                ob[i + 1][2][r],
+                tau,
+            )
+            .0;
         }
         o += 3;
         for a in 0..self.task.arms.len() {
@@ -566,7 +646,10 @@ impl Plan {
     pub fn sample_times(&self, dt: f64) -> Result<Vec<f64>, PlanError> {
         let t_end = self.duration();
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(PlanError::Option(format!("the sample interval must be > 0 and finite, got {}", crate::math::human(dt))));
+            return Err(PlanError::Option(format!(
+                "the sample interval must be > 0 and finite, got {}",
+                crate::math::human(dt)
+            )));
         }
         let count = t_end / dt;
         if !(count < MAX_SAMPLES as f64) {

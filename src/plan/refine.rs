@@ -119,7 +119,8 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
             delta[i1 - j0 + p] -= w1[p];
         }
         err.fill(0.0);
-        for (arr, scale) in [(&c.a, u), (&c.b, x), (&c.c, 1.0), (&c.d, y)].into_iter().take(if viscous { 4 } else { 3 }) {
+        for (arr, scale) in [(&c.a, u), (&c.b, x), (&c.c, 1.0), (&c.d, y)].into_iter().take(if viscous { 4 } else { 3 })
+        {
             gap.fill(0.0);
             for (q, dq) in delta.iter().enumerate() {
                 for (g, v) in gap.iter_mut().zip(&arr[(j0 + q) * c.k..(j0 + q + 1) * c.k]) {

@@ -32,13 +32,22 @@ pub fn page(plan: &Plan, svgs: &[(String, String)]) -> String {
     let frames = (0..=FRAMES)
         .map(|k| {
             let p = pose(plan, plan.duration() * k as f64 / FRAMES as f64);
-            Frame { t: p.t, arms: p.arms.iter().map(|a| a.iter().map(v).collect()).collect(), object: v(&p.object), grasps: p.grasps.iter().map(v).collect() }
+            Frame {
+                t: p.t,
+                arms: p.arms.iter().map(|a| a.iter().map(v).collect()).collect(),
+                object: v(&p.object),
+                grasps: p.grasps.iter().map(v).collect(),
+            }
         })
         .collect();
-    let data = serde_json::to_string(&Data { task: &plan.task.name, duration: plan.duration(), frames }).expect("plain numbers serialise");
+    let data = serde_json::to_string(&Data { task: &plan.task.name, duration: plan.duration(), frames })
+        .expect("plain numbers serialise");
     let captions = [
         ("mvc.svg", "Maximum velocity curve of each arm and their lower envelope, the LBC (cf. the paper's fig. 5)."),
-        ("phase-plane.svg", "The time-optimal ṡ(s) under the LBC with the integral curves and the switching points by kind (cf. fig. 6)."),
+        (
+            "phase-plane.svg",
+            "The time-optimal ṡ(s) under the LBC with the integral curves and the switching points by kind (cf. fig. 6).",
+        ),
         ("torques.svg", "Joint torques against time, limits dashed, saturated stretches bold (cf. fig. 7)."),
         ("joints.svg", "Joint positions and velocities against time."),
         ("motion.svg", "Top and side views of the arms and the object at several instants."),
@@ -48,7 +57,14 @@ pub fn page(plan: &Plan, svgs: &[(String, String)]) -> String {
         let caption = captions.iter().find(|c| c.0 == name).map_or("", |c| c.1);
         let body = svg.trim_start_matches(|c| c != '<').trim_start();
         let body = if body.starts_with("<?xml") { &body[body.find("?>").map_or(0, |i| i + 2)..] } else { body };
-        figures.push_str(&format!("<figure id=\"{}\">\n{}\n<figcaption>{} <a href=\"{}\">{}</a></figcaption>\n</figure>\n", escape(name), body.trim(), escape(caption), escape(name), escape(name)));
+        figures.push_str(&format!(
+            "<figure id=\"{}\">\n{}\n<figcaption>{} <a href=\"{}\">{}</a></figcaption>\n</figure>\n",
+            escape(name),
+            body.trim(),
+            escape(caption),
+            escape(name),
+            escape(name)
+        ));
     }
     let title = escape(&plan.task.name);
     format!(

@@ -63,7 +63,8 @@ pub fn write(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
             _ => (820, 480),
         };
         let mut text = String::new();
-        draw(SVGBackend::with_string(&mut text, size).into_drawing_area()).map_err(|e| PlotError::Draw { figure: name.into(), msg: e.to_string() })?;
+        draw(SVGBackend::with_string(&mut text, size).into_drawing_area())
+            .map_err(|e| PlotError::Draw { figure: name.into(), msg: e.to_string() })?;
         svgs.push((name.to_string(), text));
     }
     let page = html::page(plan, &svgs);
@@ -78,7 +79,15 @@ pub fn write(plan: &Plan, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
 
 /// One colour per joint (up to seven), the same in every figure.
 fn joint_colour(j: usize) -> RGBColor {
-    [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(23, 190, 207), RGBColor(127, 127, 127)][j % 7]
+    [
+        RGBColor(214, 39, 40),
+        RGBColor(31, 119, 180),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(23, 190, 207),
+        RGBColor(127, 127, 127),
+    ][j % 7]
 }
 
 /// One colour per arm.

@@ -59,13 +59,17 @@ fn bounds(points: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
 }
 
 pub fn views(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
-    let poses: Vec<Pose> = (0..INSTANTS).map(|k| pose(plan, plan.duration() * k as f64 / (INSTANTS - 1) as f64)).collect();
+    let poses: Vec<Pose> =
+        (0..INSTANTS).map(|k| pose(plan, plan.duration() * k as f64 / (INSTANTS - 1) as f64)).collect();
     let panels = root.split_evenly((1, 2));
     // Top view (x, y) and side view (y, z): the arms stand side by side along y.
     let views: [(&str, &str, &str, fn(&Vec3) -> (f64, f64)); 2] =
         [("top view", "x [m]", "y [m]", |p| (p.x, p.y)), ("side view (from +x)", "y [m]", "z [m]", |p| (p.y, p.z))];
     for (area, (title, xd, yd, proj)) in panels.iter().zip(views) {
-        let mut all: Vec<(f64, f64)> = poses.iter().flat_map(|p| p.arms.iter().flatten().chain(p.grasps.iter()).map(proj).collect::<Vec<_>>()).collect();
+        let mut all: Vec<(f64, f64)> = poses
+            .iter()
+            .flat_map(|p| p.arms.iter().flatten().chain(p.grasps.iter()).map(proj).collect::<Vec<_>>())
+            .collect();
         all.push((0.0, 0.0));
         let ((x0, x1), (y0, y1)) = bounds(&all);
         let mut ch = ChartBuilder::on(area)
@@ -76,22 +80,30 @@ pub fn views(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
             .build_cartesian_2d(x0..x1, y0..y1)?;
         ch.configure_mesh().x_desc(xd).y_desc(yd).draw()?;
         // The object's path, from the plan's samples.
-        ch.draw_series(LineSeries::new(samples.iter().map(|s| proj(&Vec3::new(s.object[0], s.object[1], s.object[2]))), BLACK.mix(0.4).stroke_width(1)))?
-            .label("object path")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.4)));
+        ch.draw_series(LineSeries::new(
+            samples.iter().map(|s| proj(&Vec3::new(s.object[0], s.object[1], s.object[2]))),
+            BLACK.mix(0.4).stroke_width(1),
+        ))?
+        .label("object path")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.4)));
         for (k, p) in poses.iter().enumerate() {
             let fade = 0.25 + 0.75 * k as f64 / (INSTANTS - 1) as f64;
             for (a, pts) in p.arms.iter().enumerate() {
                 let col = arm_colour(a);
                 let s = ch.draw_series(LineSeries::new(pts.iter().map(proj), col.mix(fade).stroke_width(3)))?;
                 if k == INSTANTS - 1 {
-                    s.label(format!("arm {} (faint: earlier)", a + 1)).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col.stroke_width(3)));
+                    s.label(format!("arm {} (faint: earlier)", a + 1))
+                        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col.stroke_width(3)));
                 }
             }
             // The object: a bar between its grasp points.
             ch.draw_series(LineSeries::new(p.grasps.iter().map(proj), BLACK.mix(fade).stroke_width(5)))?;
         }
-        ch.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).position(SeriesLabelPosition::UpperRight).draw()?;
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
     }
     Ok(())
 }

@@ -16,7 +16,14 @@ fn mvc_of(plan: &Plan, rows: std::ops::Range<usize>) -> Vec<f64> {
         .map(|i| {
             let v = c.node(i);
             let r = rows.clone();
-            let sub = View { a: &v.a[r.clone()], b: &v.b[r.clone()], c: &v.c[r.clone()], d: &v.d[r.clone()], lo: &v.lo[r.clone()], hi: &v.hi[r] };
+            let sub = View {
+                a: &v.a[r.clone()],
+                b: &v.b[r.clone()],
+                c: &v.c[r.clone()],
+                d: &v.d[r.clone()],
+                lo: &v.lo[r.clone()],
+                hi: &v.hi[r],
+            };
             max_velocity(&sub).map_or(0.0, |x| x.sqrt())
         })
         .collect()
@@ -72,7 +79,11 @@ pub fn mvc(plan: &Plan, root: &Area) -> DrawResult {
     ch.draw_series(LineSeries::new(clip(envelope(plan).into_iter(), top), BLACK.stroke_width(3)))?
         .label("lower envelope (all constraints)")
         .legend(legend_line(BLACK, 3));
-    ch.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).position(SeriesLabelPosition::LowerRight).draw()?;
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
     Ok(())
 }
 
@@ -88,24 +99,41 @@ pub fn phase_plane(plan: &Plan, root: &Area) -> DrawResult {
         .build_cartesian_2d(s0..s1, 0.0..top)?;
     ch.configure_mesh().x_desc("path parameter s").y_desc("ṡ [1/s]").draw()?;
     let red = RGBColor(214, 39, 40);
-    ch.draw_series(LineSeries::new(clip(envelope(plan).into_iter(), top), red.stroke_width(2)))?.label("maximum velocity curve (LBC)").legend(legend_line(red, 2));
+    ch.draw_series(LineSeries::new(clip(envelope(plan).into_iter(), top), red.stroke_width(2)))?
+        .label("maximum velocity curve (LBC)")
+        .legend(legend_line(red, 2));
     let faint = RGBColor(31, 119, 180).mix(0.45);
     let mut first = true;
     for c in &plan.profile.curves {
-        let series = ch.draw_series(LineSeries::new(clip(c.s.iter().zip(&c.x).map(|(s, x)| (*s, x.max(0.0).sqrt())), top), faint.stroke_width(1)))?;
+        let series = ch.draw_series(LineSeries::new(
+            clip(c.s.iter().zip(&c.x).map(|(s, x)| (*s, x.max(0.0).sqrt())), top),
+            faint.stroke_width(1),
+        ))?;
         if first {
-            series.label("acceleration / deceleration curves").legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], faint));
+            series
+                .label("acceleration / deceleration curves")
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], faint));
             first = false;
         }
     }
     if !plan.profile.controllable.is_empty() {
         let orange = RGBColor(255, 127, 14);
         let pts = s.iter().zip(&plan.profile.controllable).map(|(s, k)| (*s, k[1].max(0.0).sqrt()));
-        ch.draw_series(LineSeries::new(clip(pts, top), orange.stroke_width(1)))?.label("controllable-set top (reachability)").legend(legend_line(orange, 1));
+        ch.draw_series(LineSeries::new(clip(pts, top), orange.stroke_width(1)))?
+            .label("controllable-set top (reachability)")
+            .legend(legend_line(orange, 1));
     }
     let prof = plan.profile.knots.iter().map(|k| (k.s, k.x.max(0.0).sqrt()));
-    ch.draw_series(LineSeries::new(prof, BLACK.stroke_width(3)))?.label("time-optimal ṡ(s)").legend(legend_line(BLACK, 3));
-    for kind in [SwitchKind::Intersection, SwitchKind::Tangent, SwitchKind::Singular, SwitchKind::Discontinuity, SwitchKind::MvcArc] {
+    ch.draw_series(LineSeries::new(prof, BLACK.stroke_width(3)))?
+        .label("time-optimal ṡ(s)")
+        .legend(legend_line(BLACK, 3));
+    for kind in [
+        SwitchKind::Intersection,
+        SwitchKind::Tangent,
+        SwitchKind::Singular,
+        SwitchKind::Discontinuity,
+        SwitchKind::MvcArc,
+    ] {
         let pts: Vec<(f64, f64)> = plan.switches().iter().filter(|w| w.kind == kind).map(|w| (w.s, w.sd)).collect();
         if pts.is_empty() {
             continue;
@@ -116,6 +144,10 @@ pub fn phase_plane(plan: &Plan, root: &Area) -> DrawResult {
             .label(format!("switching point: {kind}"))
             .legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.filled()));
     }
-    ch.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).position(SeriesLabelPosition::LowerRight).draw()?;
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()?;
     Ok(())
 }

@@ -34,7 +34,12 @@ pub fn torques(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
                 .label(format!("joint {} (±{lim} N m)", joints[j]))
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col.stroke_width(2)));
             for sign in [-1.0, 1.0] {
-                ch.draw_series(DashedLineSeries::new([(0.0, sign * lim), (t_end, sign * lim)], 6, 4, col.mix(0.7).into()))?;
+                ch.draw_series(DashedLineSeries::new(
+                    [(0.0, sign * lim), (t_end, sign * lim)],
+                    6,
+                    4,
+                    col.mix(0.7).into(),
+                ))?;
             }
             // Saturated stretches: runs of samples within SATURATED of the limit.
             let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
@@ -50,7 +55,11 @@ pub fn torques(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
                 ch.draw_series(LineSeries::new(run, col.mix(0.5).stroke_width(6)))?;
             }
         }
-        ch.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).position(SeriesLabelPosition::LowerLeft).draw()?;
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerLeft)
+            .draw()?;
     }
     Ok(())
 }
@@ -60,11 +69,19 @@ pub fn joints(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
     let panels = root.split_evenly((na, 2));
     let t_end = plan.duration();
     for a in 0..na {
-        let names: Vec<usize> = plan.labels().iter().filter(|l| l.arm == a + 1 && l.kind == crate::task::RowKind::Torque).map(|l| l.joint).collect();
+        let names: Vec<usize> = plan
+            .labels()
+            .iter()
+            .filter(|l| l.arm == a + 1 && l.kind == crate::task::RowKind::Torque)
+            .map(|l| l.joint)
+            .collect();
         for (col_idx, (what, unit)) in [("positions", "q [rad]"), ("velocities", "q̇ [rad/s]")].iter().enumerate() {
             let value = |s: &PlanSample, j: usize| if col_idx == 0 { s.arms[a].q[j] } else { s.arms[a].qd[j] };
             let n = names.len();
-            let (lo, hi) = samples.iter().flat_map(|s| (0..n).map(move |j| value(s, j))).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+            let (lo, hi) = samples
+                .iter()
+                .flat_map(|s| (0..n).map(move |j| value(s, j)))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
             let pad = 0.08 * (hi - lo).max(1e-3);
             let mut ch = ChartBuilder::on(&panels[2 * a + col_idx])
                 .caption(format!("arm {}: joint {what}", a + 1), ("sans-serif", 17))
@@ -79,7 +96,11 @@ pub fn joints(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
                     .label(format!("joint {joint}"))
                     .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col.stroke_width(2)));
             }
-            ch.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).position(SeriesLabelPosition::UpperRight).draw()?;
+            ch.configure_series_labels()
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()?;
         }
     }
     Ok(())

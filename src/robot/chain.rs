@@ -19,7 +19,8 @@ struct Transform {
 }
 
 impl Transform {
-    const IDENTITY: Self = Self { rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), pos: Vec3::new(0.0, 0.0, 0.0) };
+    const IDENTITY: Self =
+        Self { rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), pos: Vec3::new(0.0, 0.0, 0.0) };
 
     fn then(&self, next: &Transform) -> Transform {
         Transform { rot: self.rot * next.rot, pos: self.pos + self.rot * next.pos }
@@ -72,7 +73,13 @@ pub struct ChainFrames {
 
 impl Default for ChainFrames {
     fn default() -> Self {
-        Self { axis: [Vec3::zeros(); MAX_JOINTS], org: [Vec3::zeros(); MAX_JOINTS], rot: [Mat3::identity(); MAX_JOINTS], tool_rot: Mat3::identity(), tool_pos: Vec3::zeros() }
+        Self {
+            axis: [Vec3::zeros(); MAX_JOINTS],
+            org: [Vec3::zeros(); MAX_JOINTS],
+            rot: [Mat3::identity(); MAX_JOINTS],
+            tool_rot: Mat3::identity(),
+            tool_pos: Vec3::zeros(),
+        }
     }
 }
 
@@ -128,7 +135,8 @@ impl Chain {
                 let (m, h, i) = &mut acc[k];
                 *m += l.mass;
                 *h += c * l.mass;
-                *i += t.rot * l.inertia * t.rot.transpose() + (Mat3::identity() * c.norm_squared() - c * c.transpose()) * l.mass;
+                *i += t.rot * l.inertia * t.rot.transpose()
+                    + (Mat3::identity() * c.norm_squared() - c * c.transpose()) * l.mass;
             }
         }
         let mut bodies = [Body { mass: 0.0, com: Vec3::zeros(), inertia: Mat3::zeros() }; MAX_JOINTS];
@@ -232,7 +240,13 @@ impl Chain {
             wd_a += z * dq[j];
             w_b += z * dq[j];
             let rc = geo.com[k] - f.org[k];
-            kin.push(Kin { w_b, wd_a, wd_b, ac_a: o_a + wd_a.cross(&rc), ac_b: o_b + wd_b.cross(&rc) + w_b.cross(&w_b.cross(&rc)) });
+            kin.push(Kin {
+                w_b,
+                wd_a,
+                wd_b,
+                ac_a: o_a + wd_a.cross(&rc),
+                ac_b: o_b + wd_b.cross(&rc) + w_b.cross(&w_b.cross(&rc)),
+            });
             let r_next = next(k);
             o_a += wd_a.cross(&r_next);
             o_b += wd_b.cross(&r_next) + w_b.cross(&w_b.cross(&r_next));

@@ -37,7 +37,9 @@ impl Target {
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum IkError {
-    #[error("no inverse-kinematics solution: residual {residual:.3e} after {iterations} iterations (target out of reach?)")]
+    #[error(
+        "no inverse-kinematics solution: residual {residual:.3e} after {iterations} iterations (target out of reach?)"
+    )]
     NoConvergence { residual: f64, iterations: usize },
     #[error("the Jacobian is singular (conditioning {conditioning:.2e})")]
     Singular { conditioning: f64 },
@@ -67,7 +69,13 @@ pub const SINGULAR_RATIO: f64 = 1e-9;
 impl Default for TaskSolve {
     /// The identity on three task coordinates (a buffer for [`TaskSolve::factor`]).
     fn default() -> Self {
-        Self { three: nalgebra::Matrix3::identity(), six: Mat6::identity().lu(), active: [0, 1, 2, 3, 4, 5], m: 3, ratio: 1.0 }
+        Self {
+            three: nalgebra::Matrix3::identity(),
+            six: Mat6::identity().lu(),
+            active: [0, 1, 2, 3, 4, 5],
+            m: 3,
+            ratio: 1.0,
+        }
     }
 }
 
@@ -94,7 +102,11 @@ impl TaskSolve {
         let active = &self.active;
         let det = if m == 3 {
             // The inverse from the cofactors, which give the determinant too.
-            let (c0, c1, c2) = (jac.fixed_view::<3, 1>(0, active[0]), jac.fixed_view::<3, 1>(0, active[1]), jac.fixed_view::<3, 1>(0, active[2]));
+            let (c0, c1, c2) = (
+                jac.fixed_view::<3, 1>(0, active[0]),
+                jac.fixed_view::<3, 1>(0, active[1]),
+                jac.fixed_view::<3, 1>(0, active[2]),
+            );
             let (r0, r1, r2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
             let det = c0.dot(&r0);
             if det != 0.0 {
@@ -168,7 +180,13 @@ pub fn solve(robot: &Robot, target: &Target, start: &JVec, opt: &IkOptions) -> R
 
 /// [`solve`] on the chain's moving-joint form, in the buffers of `data`: returns the
 /// configuration (locked entries as in `start`).
-pub fn solve_in(chain: &Chain, target: &Target, start: &JVec, opt: &IkOptions, data: &mut IkData) -> Result<JVec, IkError> {
+pub fn solve_in(
+    chain: &Chain,
+    target: &Target,
+    start: &JVec,
+    opt: &IkOptions,
+    data: &mut IkData,
+) -> Result<JVec, IkError> {
     let m = target.dim();
     let act = chain.joints;
     if act.len() != m {
@@ -207,7 +225,8 @@ fn damped_step(jac: &Jacobian, act: &[usize], m: usize, e: &Vec6) -> JVec {
     let mut jj = Mat6::identity();
     for r in 0..m {
         for c in 0..m {
-            jj[(r, c)] = act.iter().map(|&j| jac[(r, j)] * jac[(c, j)]).sum::<f64>() + if r == c { LAMBDA2 } else { 0.0 };
+            jj[(r, c)] =
+                act.iter().map(|&j| jac[(r, j)] * jac[(c, j)]).sum::<f64>() + if r == c { LAMBDA2 } else { 0.0 };
         }
     }
     let mut b = Vec6::zeros();
@@ -225,7 +244,12 @@ pub fn check_limits(chain: &Chain, q: &JVec) -> Result<(), IkError> {
     for (k, &j) in chain.joints.iter().enumerate() {
         let (lo, hi) = chain.limits[k];
         if !(q[j] >= lo && q[j] <= hi) {
-            return Err(IkError::JointLimit { joint: j + 1, value_deg: q[j].to_degrees(), min_deg: lo.to_degrees(), max_deg: hi.to_degrees() });
+            return Err(IkError::JointLimit {
+                joint: j + 1,
+                value_deg: q[j].to_degrees(),
+                min_deg: lo.to_degrees(),
+                max_deg: hi.to_degrees(),
+            });
         }
     }
     Ok(())

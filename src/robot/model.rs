@@ -178,7 +178,10 @@ impl Robot {
         if self.active_joints().is_empty() {
             return Err(bad_all(&self.name));
         }
-        for (frame, p, r) in [("base", &self.base_position, &self.base_rotation), ("tool frame", &self.tool_position, &self.tool_rotation)] {
+        for (frame, p, r) in [
+            ("base", &self.base_position, &self.base_rotation),
+            ("tool frame", &self.tool_position, &self.tool_rotation),
+        ] {
             if !is_frame(p, r) {
                 return Err(ModelError::BadFrame { name: self.name.clone(), frame });
             }

@@ -106,8 +106,24 @@ fn keys<'a>(m: &'a Map, allowed: &[&str], what: &str) -> Res<impl Fn(&str) -> Op
     Ok(move |k: &str| m.get(k))
 }
 
-const LINK_KEYS: [&str; 16] =
-    ["d", "a", "alpha", "offset", "q_min", "q_max", "mass", "com", "inertia", "jm", "gear", "viscous", "coulomb", "torque_limit", "locked", "name"];
+const LINK_KEYS: [&str; 16] = [
+    "d",
+    "a",
+    "alpha",
+    "offset",
+    "q_min",
+    "q_max",
+    "mass",
+    "com",
+    "inertia",
+    "jm",
+    "gear",
+    "viscous",
+    "coulomb",
+    "torque_limit",
+    "locked",
+    "name",
+];
 
 fn link(m: Map) -> Res<Link> {
     let get = keys(&m, &LINK_KEYS, "link")?;
@@ -158,13 +174,20 @@ fn preset(name: &str) -> Res<Robot> {
 
 fn arm(m: Map) -> Res<Arm> {
     let get = keys(&m, &["robot", "base", "base_rotation", "seed", "grasp", "grasp_force_limit"], "arm")?;
-    let robot: Robot = get("robot").and_then(|v| v.clone().try_cast::<Robot>()).map_or_else(|| err("an arm needs 'robot' (e.g. puma560_3dof())"), Ok)?;
+    let robot: Robot = get("robot")
+        .and_then(|v| v.clone().try_cast::<Robot>())
+        .map_or_else(|| err("an arm needs 'robot' (e.g. puma560_3dof())"), Ok)?;
     let base = get("base").map_or(Ok(Vec3::zeros()), |v| vec3(v, "base"))?;
     let base_rot = match get("base_rotation") {
         None => Mat3::identity(),
-        Some(v) => v.clone().try_cast::<Rotation>().map_or_else(|| err("base_rotation must be a rotation (rot_z(..), rpy(..), …)"), |r| Ok(r.0))?,
+        Some(v) => v
+            .clone()
+            .try_cast::<Rotation>()
+            .map_or_else(|| err("base_rotation must be a rotation (rot_z(..), rpy(..), …)"), |r| Ok(r.0))?,
     };
-    let grasp = get("grasp").and_then(|v| v.clone().try_cast::<Grasp>()).map_or_else(|| err("an arm needs 'grasp' (point_grasp(..) or rigid_grasp(..))"), Ok)?;
+    let grasp = get("grasp")
+        .and_then(|v| v.clone().try_cast::<Grasp>())
+        .map_or_else(|| err("an arm needs 'grasp' (point_grasp(..) or rigid_grasp(..))"), Ok)?;
     let seed_v = get("seed").map_or(Ok(vec![]), |v| numbers(v, "seed"))?;
     let n = robot.dof();
     let active = robot.active_joints();
@@ -179,7 +202,12 @@ fn arm(m: Map) -> Res<Arm> {
     } else if seed_v.is_empty() {
         robot.expand(&vec![0.0; active.len()])
     } else {
-        return err(format!("the seed has {} values; the robot has {} joints, {} of them moving", seed_v.len(), n, active.len()));
+        return err(format!(
+            "the seed has {} values; the robot has {} joints, {} of them moving",
+            seed_v.len(),
+            n,
+            active.len()
+        ));
     };
     let grasp_force_limit = match get("grasp_force_limit") {
         None => None,
@@ -224,7 +252,9 @@ pub fn register(e: &mut Engine) {
     e.register_fn("robot", |name: &str, links: Array| -> Res<Robot> {
         let mut ls = Vec::new();
         for (k, l) in links.into_iter().enumerate() {
-            let Some(m) = l.try_cast::<Map>() else { return err(format!("link {} must be a map #{{ d: .., a: .., alpha: .., … }}", k + 1)) };
+            let Some(m) = l.try_cast::<Map>() else {
+                return err(format!("link {} must be a map #{{ d: .., a: .., alpha: .., … }}", k + 1));
+            };
             ls.push(link(m).map_err(|e| format!("link {}: {}", k + 1, super::describe_plain(&e)))?);
         }
         let r = Robot {
@@ -261,8 +291,12 @@ pub fn register(e: &mut Engine) {
     e.register_get("joints", |r: &mut Robot| r.dof() as i64);
 
     // Objects.
-    let positive = |v: f64, what: &str| -> Res<f64> { if v > 0.0 && v.is_finite() { Ok(v) } else { err(format!("{what} must be > 0, got {v}")) } };
-    e.register_fn("sphere", move |m: f64, d: f64| -> Res<Object> { Ok(Object::sphere(positive(m, "mass")?, positive(d, "diameter")?)) });
+    let positive = |v: f64, what: &str| -> Res<f64> {
+        if v > 0.0 && v.is_finite() { Ok(v) } else { err(format!("{what} must be > 0, got {v}")) }
+    };
+    e.register_fn("sphere", move |m: f64, d: f64| -> Res<Object> {
+        Ok(Object::sphere(positive(m, "mass")?, positive(d, "diameter")?))
+    });
     e.register_fn("cuboid", move |m: f64, size: Array| -> Res<Object> {
         let s = vec3(&Dynamic::from(size), "box size")?;
         if s.min() <= 0.0 {
@@ -285,13 +319,24 @@ pub fn register(e: &mut Engine) {
     e.register_get("mass", |o: &mut Object| o.mass);
 
     // Grasps.
-    e.register_fn("point_grasp", |p: Array| -> Res<Grasp> { Ok(Grasp::Point(vec3(&Dynamic::from(p), "grasp point")?)) });
-    e.register_fn("rigid_grasp", |p: Array, r: Rotation| -> Res<Grasp> { Ok(Grasp::Rigid(vec3(&Dynamic::from(p), "grasp point")?, r.0)) });
+    e.register_fn("point_grasp", |p: Array| -> Res<Grasp> {
+        Ok(Grasp::Point(vec3(&Dynamic::from(p), "grasp point")?))
+    });
+    e.register_fn("rigid_grasp", |p: Array, r: Rotation| -> Res<Grasp> {
+        Ok(Grasp::Rigid(vec3(&Dynamic::from(p), "grasp point")?, r.0))
+    });
 
     // Native path blocks.
-    e.register_fn("line", |a: Array, b: Array| -> Res<Segment> { Ok(Segment::line(vec3(&Dynamic::from(a), "line start")?, vec3(&Dynamic::from(b), "line end")?)?) });
+    e.register_fn("line", |a: Array, b: Array| -> Res<Segment> {
+        Ok(Segment::line(vec3(&Dynamic::from(a), "line start")?, vec3(&Dynamic::from(b), "line end")?)?)
+    });
     e.register_fn("arc", |c: Array, start: Array, axis: Array, angle: f64| -> Res<Segment> {
-        Ok(Segment::arc(vec3(&Dynamic::from(c), "arc centre")?, vec3(&Dynamic::from(start), "arc start")?, vec3(&Dynamic::from(axis), "arc axis")?, angle)?)
+        Ok(Segment::arc(
+            vec3(&Dynamic::from(c), "arc centre")?,
+            vec3(&Dynamic::from(start), "arc start")?,
+            vec3(&Dynamic::from(axis), "arc axis")?,
+            angle,
+        )?)
     });
     e.register_fn("spline", |pts: Array| -> Res<Segment> {
         let v: Res<Vec<Vec3>> = pts.iter().enumerate().map(|(k, p)| vec3(p, &format!("waypoint {}", k + 1))).collect();
@@ -301,7 +346,10 @@ pub fn register(e: &mut Engine) {
         let mut segs = Vec::new();
         for (k, p) in parts.into_iter().enumerate() {
             let t = p.type_name();
-            segs.push(p.try_cast::<Segment>().map_or_else(|| err(format!("compose: item {} is a {t}, not a segment (line, arc or spline)", k + 1)), Ok)?);
+            segs.push(p.try_cast::<Segment>().map_or_else(
+                || err(format!("compose: item {} is a {t}, not a segment (line, arc or spline)", k + 1)),
+                Ok,
+            )?);
         }
         Ok(NativePath::compose(segs)?)
     });
@@ -309,7 +357,10 @@ pub fn register(e: &mut Engine) {
     e.register_fn("rotation_spline", |keys: Array| -> Res<Orientation> {
         let mut ks = Vec::new();
         for (k, r) in keys.into_iter().enumerate() {
-            ks.push(r.try_cast::<Rotation>().map_or_else(|| err(format!("rotation_spline: key {} is not a rotation", k + 1)), |r| Ok(r.0))?);
+            ks.push(
+                r.try_cast::<Rotation>()
+                    .map_or_else(|| err(format!("rotation_spline: key {} is not a rotation", k + 1)), |r| Ok(r.0))?,
+            );
         }
         Ok(Orientation::spline(&ks)?)
     });
@@ -341,7 +392,9 @@ pub fn register(e: &mut Engine) {
         } else if let Some(s) = p.try_cast::<Segment>() {
             PathSpec::Native(NativePath::compose(vec![s])?)
         } else {
-            return err(format!("task.path must be a function |s| {{ .. }} or a path (line, arc, spline, compose); got a {ty}"));
+            return err(format!(
+                "task.path must be a function |s| {{ .. }} or a path (line, arc, spline, compose); got a {ty}"
+            ));
         });
         Ok(())
     });
@@ -440,7 +493,9 @@ fn register_rotations(e: &mut Engine) {
     // Roll about x, then pitch about y, then yaw about z (fixed axes): Rz·Ry·Rx.
     e.register_fn("rpy", |r: Dynamic, p: Dynamic, y: Dynamic| -> Res<Dynamic> {
         let (jr, jp, jy) = (jet_or(&r), jet_or(&p), jet_or(&y));
-        let (Some(jr), Some(jp), Some(jy)) = (jr, jp, jy) else { return err("rpy(roll, pitch, yaw) takes numbers or functions of s") };
+        let (Some(jr), Some(jp), Some(jy)) = (jr, jp, jy) else {
+            return err("rpy(roll, pitch, yaw) takes numbers or functions of s");
+        };
         let any_jet = [&r, &p, &y].iter().any(|d| d.is::<Jet>());
         let m = JetRot::rot_z(jy) * JetRot::rot_y(jp) * JetRot::rot_x(jr);
         if any_jet {
@@ -461,7 +516,9 @@ fn register_rotations(e: &mut Engine) {
         }
         check_rotation(m.split().0, "axis_angle(axis, angle) with these numbers").map(Dynamic::from)
     });
-    e.register_fn("matrix", |rows: Array| -> Res<Rotation> { check_rotation(mat3(&Dynamic::from(rows), "rotation matrix")?, "the matrix") });
+    e.register_fn("matrix", |rows: Array| -> Res<Rotation> {
+        check_rotation(mat3(&Dynamic::from(rows), "rotation matrix")?, "the matrix")
+    });
     e.register_fn("*", |a: Rotation, b: Rotation| Rotation(a.0 * b.0))
         .register_fn("*", |a: JetRot, b: JetRot| a * b)
         .register_fn("*", |a: JetRot, b: Rotation| a * JetRot::constant(&b.0))

@@ -98,7 +98,8 @@ impl Budget {
         if ops % 64 == 0 {
             let used = live_bytes() - self.memory_start.load(Ordering::Relaxed);
             if used > limits::MEMORY as isize {
-                return self.stop(format!("the script holds more than its memory budget of {} MiB", limits::MEMORY >> 20));
+                return self
+                    .stop(format!("the script holds more than its memory budget of {} MiB", limits::MEMORY >> 20));
             }
         }
         None
@@ -134,10 +135,16 @@ pub fn read_script(path: &Path) -> Result<String, ScriptError> {
     let bad = |msg: String| ScriptError::File { file: file.clone(), msg };
     let meta = std::fs::metadata(path).map_err(|e| bad(format!("cannot read: {e}")))?;
     if !meta.is_file() {
-        return Err(bad("cannot read: not a regular file (a script must be a file, not a folder, device or pipe)".into()));
+        return Err(bad(
+            "cannot read: not a regular file (a script must be a file, not a folder, device or pipe)".into()
+        ));
     }
     if meta.len() > limits::FILE_BYTES {
-        return Err(bad(format!("cannot read: {} bytes is larger than a script may be ({} MiB)", meta.len(), limits::FILE_BYTES >> 20)));
+        return Err(bad(format!(
+            "cannot read: {} bytes is larger than a script may be ({} MiB)",
+            meta.len(),
+            limits::FILE_BYTES >> 20
+        )));
     }
     use std::io::Read;
     let mut bytes = Vec::with_capacity(meta.len() as usize);
@@ -147,7 +154,8 @@ pub fn read_script(path: &Path) -> Result<String, ScriptError> {
     if bytes.len() as u64 > limits::FILE_BYTES {
         return Err(bad(format!("cannot read: larger than a script may be ({} MiB)", limits::FILE_BYTES >> 20)));
     }
-    let text = String::from_utf8(bytes).map_err(|e| bad(format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
+    let text = String::from_utf8(bytes)
+        .map_err(|e| bad(format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
     check_text(&text).map_err(bad)?;
     Ok(strip_bom(text))
 }
@@ -195,11 +203,22 @@ impl Confined {
 }
 
 impl rhai::ModuleResolver for Confined {
-    fn resolve(&self, engine: &Engine, source: Option<&str>, path: &str, pos: Position) -> Result<SharedModule, Box<EvalAltResult>> {
+    fn resolve(
+        &self,
+        engine: &Engine,
+        source: Option<&str>,
+        path: &str,
+        pos: Position,
+    ) -> Result<SharedModule, Box<EvalAltResult>> {
         let file = self.paths.get_file_path(path, source.map(Path::new));
         let real = match file.canonicalize() {
             Ok(real) if real.starts_with(&self.base) => real,
-            Ok(_) => return Err(Self::err(format!("import '{path}' is outside the task script's folder {}", self.base.display()), pos)),
+            Ok(_) => {
+                return Err(Self::err(
+                    format!("import '{path}' is outside the task script's folder {}", self.base.display()),
+                    pos,
+                ));
+            }
             Err(_) => return Err(Box::new(EvalAltResult::ErrorModuleNotFound(path.into(), pos))),
         };
         if let Some(m) = self.done.lock().ok().and_then(|d| d.get(&real).cloned()) {
@@ -218,7 +237,10 @@ impl rhai::ModuleResolver for Confined {
             let text = read_script(&real).map_err(|e| Self::err(e.to_string(), pos))?;
             let mut ast = engine.compile(&text).map_err(|e| {
                 let p = e.position();
-                Self::err(format!("{}:{}:{}: {}", real.display(), p.line().unwrap_or(0), p.position().unwrap_or(0), e.0), pos)
+                Self::err(
+                    format!("{}:{}:{}: {}", real.display(), p.line().unwrap_or(0), p.position().unwrap_or(0), e.0),
+                    pos,
+                )
             })?;
             ast.set_source(real.to_string_lossy().as_ref());
             let module: SharedModule = Module::eval_ast_as_new(rhai::Scope::new(), &ast, engine)?.into();
@@ -240,7 +262,12 @@ impl rhai::ModuleResolver for Confined {
 
 /// A sandboxed engine whose imports resolve inside `base_dir` (None: imports refused),
 /// spending `budget`, printing into `sink`; `seen` collects the imported files.
-pub fn sandboxed(base_dir: Option<&Path>, budget: Arc<Budget>, sink: PrintSink, seen: Arc<Mutex<Vec<PathBuf>>>) -> Engine {
+pub fn sandboxed(
+    base_dir: Option<&Path>,
+    budget: Arc<Budget>,
+    sink: PrintSink,
+    seen: Arc<Mutex<Vec<PathBuf>>>,
+) -> Engine {
     let mut engine = Engine::new_raw();
     engine.register_global_module(rhai::packages::StandardPackage::new().as_shared_module());
     engine

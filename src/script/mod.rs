@@ -39,9 +39,14 @@ pub(crate) fn describe_plain(e: &EvalAltResult) -> String {
     use engine::limits;
     match innermost(e) {
         EvalAltResult::ErrorTooManyOperations(..) => {
-            return format!("the script ran more than {} million operations at once (an endless loop?)", limits::OPERATIONS / 1_000_000);
+            return format!(
+                "the script ran more than {} million operations at once (an endless loop?)",
+                limits::OPERATIONS / 1_000_000
+            );
         }
-        EvalAltResult::ErrorStackOverflow(..) => return format!("calls nest deeper than {} levels (endless recursion?)", limits::CALL_LEVELS),
+        EvalAltResult::ErrorStackOverflow(..) => {
+            return format!("calls nest deeper than {} levels (endless recursion?)", limits::CALL_LEVELS);
+        }
         EvalAltResult::ErrorDataTooLarge(what, ..) => {
             // Rhai names the kind: "Size of array/BLOB", "Size of object map", "Length of string".
             let (kind, most, unit) = if what.contains("map") {
@@ -69,7 +74,9 @@ pub(crate) fn describe_plain(e: &EvalAltResult) -> String {
 /// The error inside Rhai's wrappers for errors in functions and modules.
 pub(crate) fn innermost(e: &EvalAltResult) -> &EvalAltResult {
     match e {
-        EvalAltResult::ErrorInFunctionCall(_, _, inner, _) | EvalAltResult::ErrorInModule(_, inner, _) => innermost(inner),
+        EvalAltResult::ErrorInFunctionCall(_, _, inner, _) | EvalAltResult::ErrorInModule(_, inner, _) => {
+            innermost(inner)
+        }
         other => other,
     }
 }
@@ -78,7 +85,9 @@ fn located(file: &str, e: &EvalAltResult, budget: &engine::Budget) -> ScriptErro
     // The innermost position inside this file is where the user must look.
     let pos = e.position();
     match (pos.line(), pos.position()) {
-        (Some(line), col) => ScriptError::At { file: file.into(), line, col: col.unwrap_or(0), msg: describe(e, budget) },
+        (Some(line), col) => {
+            ScriptError::At { file: file.into(), line, col: col.unwrap_or(0), msg: describe(e, budget) }
+        }
         _ => ScriptError::File { file: file.into(), msg: describe(e, budget) },
     }
 }
@@ -133,37 +142,67 @@ pub fn load_str(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, 
 fn guarded(file: &str, f: impl FnOnce() -> Result<Task, ScriptError>) -> Result<Task, ScriptError> {
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
     run.unwrap_or_else(|p| {
-        let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+        let msg = p
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
         Err(ScriptError::File { file: file.into(), msg: format!("internal error while running the script: {msg}") })
     })
 }
 
-fn load_inner(src: &str, file: &str, base_dir: Option<&Path>, opt: &LoadOptions, seen: Arc<std::sync::Mutex<Vec<PathBuf>>>) -> Result<Task, ScriptError> {
+fn load_inner(
+    src: &str,
+    file: &str,
+    base_dir: Option<&Path>,
+    opt: &LoadOptions,
+    seen: Arc<std::sync::Mutex<Vec<PathBuf>>>,
+) -> Result<Task, ScriptError> {
     let budget = Arc::new(engine::Budget::default());
     let engine = engine::sandboxed(base_dir, budget.clone(), opt.print.clone(), seen);
     let mut ast = engine.compile(src).map_err(|e| {
         let pos = e.position();
-        ScriptError::At { file: file.into(), line: pos.line().unwrap_or(0), col: pos.position().unwrap_or(0), msg: e.0.to_string() }
+        ScriptError::At {
+            file: file.into(),
+            line: pos.line().unwrap_or(0),
+            col: pos.position().unwrap_or(0),
+            msg: e.0.to_string(),
+        }
     })?;
     ast.set_source(file);
     budget.begin_run();
     let out: rhai::Dynamic = engine.eval_ast(&ast).map_err(|e| located(file, &e, &budget))?;
     let ty = out.type_name().to_string();
     let Some(b) = out.try_cast::<TaskBuilder>() else {
-        return Err(ScriptError::File { file: file.into(), msg: format!("the script must end with the task it builds (e.g. `let t = task(\"name\"); …; t`), not a {ty}") });
+        return Err(ScriptError::File {
+            file: file.into(),
+            msg: format!(
+                "the script must end with the task it builds (e.g. `let t = task(\"name\"); …; t`), not a {ty}"
+            ),
+        });
     };
     let bad = |msg: String| ScriptError::File { file: file.into(), msg };
-    let object = b.object.ok_or_else(|| bad("the task has no object: set `t.object = sphere(mass, diameter)` or similar".into()))?;
+    let object = b
+        .object
+        .ok_or_else(|| bad("the task has no object: set `t.object = sphere(mass, diameter)` or similar".into()))?;
     if b.arms.is_empty() {
-        return Err(bad("the task has no arms: add them with `t.add_arm(#{ robot: .., base: .., seed: .., grasp: .. })`".into()));
+        return Err(bad(
+            "the task has no arms: add them with `t.add_arm(#{ robot: .., base: .., seed: .., grasp: .. })`".into(),
+        ));
     }
     let (path, default_end): (Arc<dyn ObjectPath>, f64) = match b.path {
-        None => return Err(bad("the task has no path: set `t.path = |s| #{ position: [..], rotation: .. }` or a native path".into())),
+        None => {
+            return Err(bad(
+                "the task has no path: set `t.path = |s| #{ position: [..], rotation: .. }` or a native path".into(),
+            ));
+        }
         Some(PathSpec::Native(n)) => {
             let l = n.length();
             (Arc::new(n), l)
         }
-        Some(PathSpec::Script(f)) => (Arc::new(ScriptPath { engine: Arc::new(engine), ast: Arc::new(ast), f, budget }), 1.0),
+        Some(PathSpec::Script(f)) => {
+            (Arc::new(ScriptPath { engine: Arc::new(engine), ast: Arc::new(ast), f, budget }), 1.0)
+        }
     };
     let task = Task {
         name: if b.name.is_empty() { file.into() } else { b.name },

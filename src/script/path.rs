@@ -4,7 +4,7 @@
 use crate::task::jet::{Jet, JetRot};
 use crate::task::segments::point_from_jets;
 use crate::task::{ObjectPath, PathPoint};
-use rhai::{Dynamic, Engine, FnPtr, AST};
+use rhai::{AST, Dynamic, Engine, FnPtr};
 use std::sync::Arc;
 
 pub struct ScriptPath {
@@ -29,7 +29,9 @@ pub fn to_point(v: Dynamic) -> Result<PathPoint, String> {
     let (pos, rot) = if let Some(map) = v.clone().try_cast::<rhai::Map>() {
         for k in map.keys() {
             if k != "position" && k != "rotation" {
-                return Err(format!("unknown key '{k}' in the path's result (expected 'position' and optional 'rotation')"));
+                return Err(format!(
+                    "unknown key '{k}' in the path's result (expected 'position' and optional 'rotation')"
+                ));
             }
         }
         (map.get("position").cloned().ok_or("the path's result has no 'position'")?, map.get("rotation").cloned())
@@ -70,7 +72,8 @@ impl ObjectPath for ScriptPath {
 
     fn eval(&self, s: f64) -> Result<PathPoint, String> {
         self.budget.begin_run();
-        let out: Dynamic = self.f.call(&self.engine, &self.ast, (Jet::var(s),)).map_err(|e| super::describe(&e, &self.budget))?;
+        let out: Dynamic =
+            self.f.call(&self.engine, &self.ast, (Jet::var(s),)).map_err(|e| super::describe(&e, &self.budget))?;
         to_point(out)
     }
 
@@ -84,8 +87,10 @@ impl ObjectPath for ScriptPath {
             let xs: rhai::Array = chunk.iter().map(|&v| Dynamic::from(Jet::var(v))).collect();
             scope.push_constant("__cotopp_s", xs);
             self.budget.begin_run();
-            let res: Result<rhai::Array, _> =
-                self.engine.eval_with_scope(&mut scope, "let out = []; for s in __cotopp_s { out.push(__cotopp_path.call(s)); } out");
+            let res: Result<rhai::Array, _> = self.engine.eval_with_scope(
+                &mut scope,
+                "let out = []; for s in __cotopp_s { out.push(__cotopp_path.call(s)); } out",
+            );
             match res {
                 Ok(vals) => {
                     for (v, &sv) in vals.into_iter().zip(chunk) {
@@ -94,7 +99,9 @@ impl ObjectPath for ScriptPath {
                 }
                 // A stopped run (budget spent) is final: re-running point by point
                 // would only spend more.
-                Err(e) if matches!(super::innermost(&e), rhai::EvalAltResult::ErrorTerminated(..)) => return Err((chunk[0], super::describe(&e, &self.budget))),
+                Err(e) if matches!(super::innermost(&e), rhai::EvalAltResult::ErrorTerminated(..)) => {
+                    return Err((chunk[0], super::describe(&e, &self.budget)));
+                }
                 // Find which s failed, with the function's own message.
                 Err(_) => {
                     for &sv in chunk {

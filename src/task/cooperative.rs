@@ -55,7 +55,9 @@ pub enum TaskError {
     Arm { arm: usize, what: String },
     #[error("arm {arm} at s = {s:.6}: {source}")]
     Ik { arm: usize, s: f64, source: IkError },
-    #[error("arm {arm} at s = {s:.6}: the joint path jumps by {jump:.3} rad between grid points (a singularity or a change of IK branch)")]
+    #[error(
+        "arm {arm} at s = {s:.6}: the joint path jumps by {jump:.3} rad between grid points (a singularity or a change of IK branch)"
+    )]
     Jump { arm: usize, s: f64, jump: f64 },
     #[error("at s = {s:.6} the object needs a wrench the grasps cannot apply (residual {residual:.3e})")]
     Ungraspable { s: f64, residual: f64 },
@@ -65,11 +67,21 @@ pub enum TaskError {
     PathFailed { s: f64, msg: String },
     #[error("the path jumps at s = {s:.6}: its {part} changes by {} {unit} at once (a discontinuity the object cannot follow); make the path continuous there", crate::math::human(*size))]
     PathJump { s: f64, part: &'static str, unit: &'static str, size: f64 },
-    #[error("the path has a corner at s = {s:.6}: its {part} derivative jumps from {} to {} (a tangent break: the object would have to stop there); round the corner, or plan [s_start, {s:.6}] and [{s:.6}, s_end] as two tasks that stop there", crate::math::human_vec(before), crate::math::human_vec(after))]
+    #[error(
+        "the path has a corner at s = {s:.6}: its {part} derivative jumps from {} to {} (a tangent break: the object would have to stop there); round the corner, or plan [s_start, {s:.6}] and [{s:.6}, s_end] as two tasks that stop there",
+        crate::math::human_vec(before),
+        crate::math::human_vec(after)
+    )]
     PathCorner { s: f64, part: &'static str, before: [f64; 3], after: [f64; 3] },
-    #[error("the path's derivatives do not match its values at s = {s:.6}: its {part} changes at {} {unit} per unit s, but its jets say {} (is the path built from `s.value`, or from a function that drops derivatives?)", crate::math::human_vec(values), crate::math::human_vec(jets))]
+    #[error(
+        "the path's derivatives do not match its values at s = {s:.6}: its {part} changes at {} {unit} per unit s, but its jets say {} (is the path built from `s.value`, or from a function that drops derivatives?)",
+        crate::math::human_vec(values),
+        crate::math::human_vec(jets)
+    )]
     PathJets { s: f64, part: &'static str, unit: &'static str, jets: [f64; 3], values: [f64; 3] },
-    #[error("the path varies faster than its check can resolve after s = {s:.6} (its derivatives disagree with its values on a finer and finer grid); smooth it or give a finer grid")]
+    #[error(
+        "the path varies faster than its check can resolve after s = {s:.6} (its derivatives disagree with its values on a finer and finer grid); smooth it or give a finer grid"
+    )]
     PathUnresolved { s: f64 },
     #[error("s = {} is outside the path, which runs over [0, {}]: set s_start and s_end inside it", crate::math::human(*s), crate::math::human(*length))]
     OutsidePath { s: f64, length: f64 },
@@ -104,7 +116,9 @@ impl std::fmt::Display for ConstraintLabel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.kind {
             RowKind::Torque => write!(f, "arm {} joint {}", self.arm, self.joint),
-            RowKind::GraspForce => write!(f, "arm {} grasp force along object {}", self.arm, ["x", "y", "z"][self.joint - 1]),
+            RowKind::GraspForce => {
+                write!(f, "arm {} grasp force along object {}", self.arm, ["x", "y", "z"][self.joint - 1])
+            }
         }
     }
 }
@@ -207,7 +221,13 @@ fn apply_coulomb(cons: &mut Constraints, row: usize, f: (f64, f64), dq: impl Fn(
     let n = cons.nodes();
     let sign = |i: usize| {
         let v = dq(i);
-        if v > 0.0 { 1 } else if v < 0.0 { -1 } else { 0 }
+        if v > 0.0 {
+            1
+        } else if v < 0.0 {
+            -1
+        } else {
+            0
+        }
     };
     for i in 0..n {
         let si = sign(i);
@@ -275,8 +295,13 @@ impl Task {
             return Err(TaskError::Invalid(format!("object mass {} must be finite and ≥ 0", self.object.mass)));
         }
         let i = &self.object.inertia;
-        if !i.iter().all(|v| v.is_finite()) || (i - i.transpose()).abs().max() > 1e-12 || i.symmetric_eigenvalues().min() < -1e-12 {
-            return Err(TaskError::Invalid("object inertia must be finite, symmetric and positive semi-definite".into()));
+        if !i.iter().all(|v| v.is_finite())
+            || (i - i.transpose()).abs().max() > 1e-12
+            || i.symmetric_eigenvalues().min() < -1e-12
+        {
+            return Err(TaskError::Invalid(
+                "object inertia must be finite, symmetric and positive semi-definite".into(),
+            ));
         }
         for v in [self.sd_start, self.sd_end] {
             if !(v >= 0.0 && v.is_finite()) {
@@ -325,7 +350,12 @@ impl Task {
         let mut v = Vec::new();
         for (k, arm) in self.arms.iter().enumerate() {
             for j in arm.robot.active_joints() {
-                v.push(ConstraintLabel { arm: k + 1, joint: j + 1, limit: arm.robot.links[j].torque_limit, kind: RowKind::Torque });
+                v.push(ConstraintLabel {
+                    arm: k + 1,
+                    joint: j + 1,
+                    limit: arm.robot.links[j].torque_limit,
+                    kind: RowKind::Torque,
+                });
             }
         }
         for (k, arm) in self.arms.iter().enumerate() {
@@ -356,7 +386,8 @@ impl Task {
             return Err(TaskError::Invalid(format!("the grid needs at least 2 intervals, got {intervals}")));
         }
         let h = (self.s_end - self.s_start) / intervals as f64;
-        let s: Vec<f64> = (0..=intervals).map(|i| if i == intervals { self.s_end } else { self.s_start + h * i as f64 }).collect();
+        let s: Vec<f64> =
+            (0..=intervals).map(|i| if i == intervals { self.s_end } else { self.s_start + h * i as f64 }).collect();
         self.sample_at(s, torque_scale)
     }
 
@@ -369,9 +400,14 @@ impl Task {
     /// breaks (`known`, from [`PathDynamics::break_brackets`]) are nodes of `s`.
     pub fn resample(&self, s: Vec<f64>, known: &[(f64, f64)], torque_scale: f64) -> Result<PathDynamics, TaskError> {
         self.validate()?;
-        let ok = s.len() >= 3 && s[0] == self.s_start && *s.last().unwrap() == self.s_end && s.windows(2).all(|w| w[1] > w[0]);
+        let ok = s.len() >= 3
+            && s[0] == self.s_start
+            && *s.last().unwrap() == self.s_end
+            && s.windows(2).all(|w| w[1] > w[0]);
         if !ok {
-            return Err(TaskError::Invalid("the grid must run strictly increasing from s_start to s_end with at least 2 intervals".into()));
+            return Err(TaskError::Invalid(
+                "the grid must run strictly increasing from s_start to s_end with at least 2 intervals".into(),
+            ));
         }
         if !(torque_scale > 0.0 && torque_scale.is_finite()) {
             return Err(TaskError::Invalid(format!("torque scale must be finite and > 0, got {torque_scale}")));
@@ -389,8 +425,14 @@ impl Task {
         cons.breaks = breaks;
         let na = self.arms.len();
         let nodes = s.len();
-        let mut joints: Vec<JointPath> =
-            (0..na).map(|_| JointPath { q: Vec::with_capacity(nodes), dq: Vec::with_capacity(nodes), ddq: Vec::with_capacity(nodes), conditioning: Vec::with_capacity(nodes) }).collect();
+        let mut joints: Vec<JointPath> = (0..na)
+            .map(|_| JointPath {
+                q: Vec::with_capacity(nodes),
+                dq: Vec::with_capacity(nodes),
+                ddq: Vec::with_capacity(nodes),
+                conditioning: Vec::with_capacity(nodes),
+            })
+            .collect();
         let mut grasp_wrench: Vec<Vec<[Vec6; 3]>> = (0..na).map(|_| Vec::with_capacity(nodes)).collect();
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
         let m_int = gmap.internal_dim();
@@ -409,7 +451,10 @@ impl Task {
         for (i, &si) in s.iter().enumerate() {
             let p = points[i];
             if !crate::math::is_rotation(&p.rot) {
-                return Err(TaskError::PathFailed { s: si, msg: "the orientation is not a rotation matrix (RᵀR ≠ I or det R < 0)".into() });
+                return Err(TaskError::PathFailed {
+                    s: si,
+                    msg: "the orientation is not a rotation matrix (RᵀR ≠ I or det R < 0)".into(),
+                });
             }
             object.push([p.pos, p.dpos, p.ddpos]);
             // Object wrench coefficients (eq. 12, corrected), inertia in world axes.
@@ -444,14 +489,17 @@ impl Task {
                         let step = (q - jp.q[i - 1]).amax();
                         if jump > 0.05 + 0.5 * step {
                             // The prediction landed on another IK branch: follow the arm instead.
-                            self.follow_ik(a, chain, jp, s[i - 1], si, &tg.target, &mut ik_data).ok_or(TaskError::Jump { arm: a + 1, s: si, jump })?
+                            self.follow_ik(a, chain, jp, s[i - 1], si, &tg.target, &mut ik_data)
+                                .ok_or(TaskError::Jump { arm: a + 1, s: si, jump })?
                         } else {
                             q
                         }
                     }
                     Err(e) if i == 0 => return Err(ik_err(e)),
                     // A coarse grid step may be too long for the prediction: walk there.
-                    Err(e) => self.follow_ik(a, chain, jp, s[i - 1], si, &tg.target, &mut ik_data).ok_or_else(|| ik_err(e))?,
+                    Err(e) => {
+                        self.follow_ik(a, chain, jp, s[i - 1], si, &tg.target, &mut ik_data).ok_or_else(|| ik_err(e))?
+                    }
                 };
                 let (fr, jac, ts) = (&ik_data.frames, &ik_data.jacobian, &ik_data.solve);
                 let dq = ts.solve(&tg.dx);
@@ -538,7 +586,16 @@ impl Task {
     /// (with its first-order prediction), so the arm stays on the branch it is on.
     /// Leaves `data` factored at the target; None if a sub-step fails.
     #[allow(clippy::too_many_arguments)]
-    fn follow_ik(&self, a: usize, chain: &Chain, jp: &JointPath, s0: f64, s1: f64, target: &Target, data: &mut IkData) -> Option<JVec> {
+    fn follow_ik(
+        &self,
+        a: usize,
+        chain: &Chain,
+        jp: &JointPath,
+        s0: f64,
+        s1: f64,
+        target: &Target,
+        data: &mut IkData,
+    ) -> Option<JVec> {
         let arm = &self.arms[a];
         let (mut q, mut dq) = (*jp.q.last()?, *jp.dq.last()?);
         let mut prev = s0;
@@ -567,7 +624,11 @@ impl Task {
     /// The path at the grid nodes `s`, checked ([`super::path_check`]). Curvature
     /// breaks it locates become nodes; returns the grid, the path there, and the
     /// intervals that bracket a break (these and the `known` ones).
-    fn checked_path(&self, mut s: Vec<f64>, known: &[(f64, f64)]) -> Result<(Vec<f64>, Vec<PathPoint>, Vec<usize>), TaskError> {
+    fn checked_path(
+        &self,
+        mut s: Vec<f64>,
+        known: &[(f64, f64)],
+    ) -> Result<(Vec<f64>, Vec<PathPoint>, Vec<usize>), TaskError> {
         let mut brackets = known.to_vec();
         let mut first = true;
         loop {
@@ -617,7 +678,14 @@ impl Task {
     /// signs, and the object's actual wrench split by W⁺. It shares no coefficient
     /// with [`Task::sample`], so it checks the a·s̈ + b·ṡ² + c decomposition.
     /// `internal` adds internal forces λ (the null space of W; empty for none).
-    pub fn evaluate(&self, s: f64, sd: f64, sdd: f64, guess: &[JVec], internal: &[f64]) -> Result<Vec<ArmState>, TaskError> {
+    pub fn evaluate(
+        &self,
+        s: f64,
+        sd: f64,
+        sdd: f64,
+        guess: &[JVec],
+        internal: &[f64],
+    ) -> Result<Vec<ArmState>, TaskError> {
         let p = self.path.eval(s).map_err(|msg| TaskError::PathFailed { s, msg })?;
         let r = p.rot;
         let acc_o = p.dpos * sdd + p.ddpos * sd * sd;
@@ -643,8 +711,15 @@ impl Task {
             let acc = acc_o + wd.cross(&rel) + w.cross(&w.cross(&rel));
             let vel_per_s = p.dpos + p.omega.cross(&rel);
             let (target, xd, xdd, xd_per_s) = match arm.grasp {
-                Grasp::Point(_) => (Target::Point(pos), wrench(vel, Vec3::zeros()), wrench(acc, Vec3::zeros()), wrench(vel_per_s, Vec3::zeros())),
-                Grasp::Rigid(_, r_oi) => (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd), wrench(vel_per_s, p.omega)),
+                Grasp::Point(_) => (
+                    Target::Point(pos),
+                    wrench(vel, Vec3::zeros()),
+                    wrench(acc, Vec3::zeros()),
+                    wrench(vel_per_s, Vec3::zeros()),
+                ),
+                Grasp::Rigid(_, r_oi) => {
+                    (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd), wrench(vel_per_s, p.omega))
+                }
             };
             let err = |source| TaskError::Ik { arm: a + 1, s, source };
             let q = ik::solve(robot, &target, &guess[a], &IkOptions::default()).map_err(err)?;
@@ -669,7 +744,8 @@ impl Task {
                 };
                 let mut fr_tau = friction(robot, &qd);
                 for j in robot.active_joints() {
-                    fr_tau[j] = robot.links[j].viscous * robot.links[j].gear.powi(2) * qd[j] + robot.links[j].coulomb(dir[j]);
+                    fr_tau[j] =
+                        robot.links[j].viscous * robot.links[j].gear.powi(2) * qd[j] + robot.links[j].coulomb(dir[j]);
                 }
                 tau += fr_tau;
             }

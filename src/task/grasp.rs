@@ -64,7 +64,10 @@ fn pseudo_inverse(w: &DMatrix<f64>) -> (DMatrix<f64>, usize, DMatrix<f64>) {
 fn null_space(w: &DMatrix<f64>, grasps: &[Grasp]) -> DMatrix<f64> {
     let eig = (w.transpose() * w).symmetric_eigen();
     let top = eig.eigenvalues.max().max(f64::MIN_POSITIVE);
-    let cols: Vec<_> = (0..w.ncols()).filter(|&i| eig.eigenvalues[i] <= 1e-12 * top).map(|i| eig.eigenvectors.column(i).into_owned()).collect();
+    let cols: Vec<_> = (0..w.ncols())
+        .filter(|&i| eig.eigenvalues[i] <= 1e-12 * top)
+        .map(|i| eig.eigenvectors.column(i).into_owned())
+        .collect();
     if cols.is_empty() {
         return DMatrix::zeros(w.ncols(), 0);
     }
@@ -113,7 +116,8 @@ impl GraspMap {
         }
         let (w_pinv, rank, unreachable) = pseudo_inverse(&w);
         let null = null_space(&w, grasps);
-        let rows = |m: &DMatrix<f64>| (0..m.nrows()).flat_map(|r| m.row(r).iter().copied().collect::<Vec<_>>()).collect();
+        let rows =
+            |m: &DMatrix<f64>| (0..m.nrows()).flat_map(|r| m.row(r).iter().copied().collect::<Vec<_>>()).collect();
         let (w_pinv_rows, unreachable_rows) = (rows(&w_pinv), rows(&unreachable.transpose()));
         Self { grasps: grasps.to_vec(), w, null, rank, w_pinv_rows, unreachable_rows }
     }

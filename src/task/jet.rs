@@ -205,7 +205,10 @@ impl JetRot {
         // sin θ/θ and (1 − cos θ)/θ², by series near 0 where √ is not smooth.
         let (a, b) = if t2.v < 1e-6 {
             let t4 = t2 * t2;
-            (Jet::constant(1.0) + t2 * (-1.0 / 6.0) + t4 * (1.0 / 120.0), Jet::constant(0.5) + t2 * (-1.0 / 24.0) + t4 * (1.0 / 720.0))
+            (
+                Jet::constant(1.0) + t2 * (-1.0 / 6.0) + t4 * (1.0 / 120.0),
+                Jet::constant(0.5) + t2 * (-1.0 / 24.0) + t4 * (1.0 / 720.0),
+            )
         } else {
             let t = t2.sqrt();
             (t.sin() / t, (Jet::constant(1.0) - t.cos()) / t2)
@@ -233,7 +236,9 @@ impl JetRot {
     /// Orientation, ω' and dω'/ds (world frame): S(ω') = R'Rᵀ, S(ω'') = R''Rᵀ + R'R'ᵀ.
     pub fn angular(&self) -> (Mat3, Vec3, Vec3) {
         let (r, d, dd) = self.split();
-        let vee = |m: Mat3| Vec3::new(0.5 * (m[(2, 1)] - m[(1, 2)]), 0.5 * (m[(0, 2)] - m[(2, 0)]), 0.5 * (m[(1, 0)] - m[(0, 1)]));
+        let vee = |m: Mat3| {
+            Vec3::new(0.5 * (m[(2, 1)] - m[(1, 2)]), 0.5 * (m[(0, 2)] - m[(2, 0)]), 0.5 * (m[(1, 0)] - m[(0, 1)]))
+        };
         (r, vee(d * r.transpose()), vee(dd * r.transpose() + d * d.transpose()))
     }
 }
@@ -266,9 +271,17 @@ mod tests {
         let s = 0.37;
         let x = Jet::var(s);
         // f = sin(3s)·e^{s²} / (1 + s) + √s·atan(s) − s^2.5: derivatives by hand-checked FD.
-        let f = |x: Jet| (x * 3.0).sin() * (x * x).exp() / (x + 1.0) + x.sqrt() * x.atan() - x.powf(2.5) + x.tan().cosh() + (x * 0.5).asin().atan2(x + 2.0);
+        let f = |x: Jet| {
+            (x * 3.0).sin() * (x * x).exp() / (x + 1.0) + x.sqrt() * x.atan() - x.powf(2.5)
+                + x.tan().cosh()
+                + (x * 0.5).asin().atan2(x + 2.0)
+        };
         let j = f(x);
-        let g = |s: f64| (3.0 * s).sin() * (s * s).exp() / (s + 1.0) + s.sqrt() * s.atan() - s.powf(2.5) + s.tan().cosh() + (0.5 * s).asin().atan2(s + 2.0);
+        let g = |s: f64| {
+            (3.0 * s).sin() * (s * s).exp() / (s + 1.0) + s.sqrt() * s.atan() - s.powf(2.5)
+                + s.tan().cosh()
+                + (0.5 * s).asin().atan2(s + 2.0)
+        };
         let (d1, d2) = fd(&g, s);
         assert!((j.v - g(s)).abs() < 1e-15);
         assert!((j.d - d1).abs() < 1e-7, "{} {d1}", j.d);

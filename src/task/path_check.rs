@@ -21,8 +21,8 @@
 //! the values. Curvature breaks (P'' jumps, as where a line meets an arc) pass: the
 //! motion can take them.
 
-use super::path::{ObjectPath, PathPoint};
 use super::TaskError;
+use super::path::{ObjectPath, PathPoint};
 use crate::math::{JVec, Vec3, rotation_vector};
 use nalgebra::SVector;
 
@@ -69,7 +69,14 @@ struct Residual {
 
 /// Value, first and second derivative of one part at a node, and its value change
 /// to the other end (for the orientation: the rotation vector of R_b·R_aᵀ).
-fn residual<const N: usize>(h: f64, delta: SVector<f64, N>, d: (SVector<f64, N>, SVector<f64, N>), dd: (SVector<f64, N>, SVector<f64, N>), extra: SVector<f64, N>, size: f64) -> Residual {
+fn residual<const N: usize>(
+    h: f64,
+    delta: SVector<f64, N>,
+    d: (SVector<f64, N>, SVector<f64, N>),
+    dd: (SVector<f64, N>, SVector<f64, N>),
+    extra: SVector<f64, N>,
+    size: f64,
+) -> Residual {
     let d0 = delta - (d.0 + d.1) * (h / 2.0) - (dd.0 - dd.1) * (h * h / 12.0) - extra;
     let d1 = d.1 - d.0 - (dd.0 + dd.1) * (h / 2.0);
     let (vn, an) = (d.0.norm().max(d.1.norm()), dd.0.norm().max(dd.1.norm()));
@@ -82,7 +89,8 @@ fn residual<const N: usize>(h: f64, delta: SVector<f64, N>, d: (SVector<f64, N>,
 }
 
 fn residuals(a: &PathPoint, b: &PathPoint, h: f64) -> [Residual; 2] {
-    let pos = residual(h, b.pos - a.pos, (a.dpos, b.dpos), (a.ddpos, b.ddpos), Vec3::zeros(), a.pos.norm().max(b.pos.norm()));
+    let pos =
+        residual(h, b.pos - a.pos, (a.dpos, b.dpos), (a.ddpos, b.ddpos), Vec3::zeros(), a.pos.norm().max(b.pos.norm()));
     let turn = rotation_vector(&(b.rot * a.rot.transpose()));
     let magnus = -a.omega.cross(&b.omega) * (h * h / 12.0);
     let rot = residual(h, turn, (a.omega, b.omega), (a.domega, b.domega), magnus, 1.0);
@@ -100,7 +108,8 @@ fn worst(r: &[Residual; 2]) -> (Part, Residual) {
 }
 
 pub(super) fn finite(p: &PathPoint) -> bool {
-    [p.pos, p.dpos, p.ddpos, p.omega, p.domega].iter().all(|v| v.iter().all(|x| x.is_finite())) && p.rot.iter().all(|x| x.is_finite())
+    [p.pos, p.dpos, p.ddpos, p.omega, p.domega].iter().all(|v| v.iter().all(|x| x.is_finite()))
+        && p.rot.iter().all(|x| x.is_finite())
 }
 
 /// Evaluates the path at s for the refinement.
@@ -146,7 +155,13 @@ struct Probe {
 /// [`DEPTH`] halvings is a break, classified by how its residuals shrank. A jump of
 /// P'' is followed past the point where the residuals pass (they can vanish by
 /// symmetry when the jump sits mid-interval) and located.
-fn follow(path: &dyn ObjectPath, a: (f64, PathPoint), b: (f64, PathPoint), budget: &mut usize, breaks: &mut Vec<(f64, f64)>) -> Result<(), TaskError> {
+fn follow(
+    path: &dyn ObjectPath,
+    a: (f64, PathPoint),
+    b: (f64, PathPoint),
+    budget: &mut usize,
+    breaks: &mut Vec<(f64, f64)>,
+) -> Result<(), TaskError> {
     // Brackets are as wide as BRACKET of the grid interval, and a few ulps at least.
     let width = ((b.0 - a.0) * BRACKET).max(8.0 * f64::EPSILON * a.0.abs().max(b.0.abs()));
     // Depth-first, left half first: the first break in s is the one reported.
@@ -208,7 +223,13 @@ fn curvature_jump(a: &PathPoint, b: &PathPoint) -> f64 {
 /// with the larger jump. If the value and the tangent are continuous across the
 /// bracket and P'' still jumps there, it is a curvature break the motion can take;
 /// otherwise (`None`) it is something worse, left to the classification, or nothing.
-fn locate_curvature_break(path: &dyn ObjectPath, mut a: (f64, PathPoint), mut b: (f64, PathPoint), width: f64, budget: &mut usize) -> Result<Option<(f64, f64)>, TaskError> {
+fn locate_curvature_break(
+    path: &dyn ObjectPath,
+    mut a: (f64, PathPoint),
+    mut b: (f64, PathPoint),
+    width: f64,
+    budget: &mut usize,
+) -> Result<Option<(f64, f64)>, TaskError> {
     let jump = curvature_jump(&a.1, &b.1);
     while b.0 - a.0 > width {
         let mid = 0.5 * (a.0 + b.0);
@@ -381,7 +402,13 @@ mod tests {
 
     #[test]
     fn derivatives_that_ignore_the_values_are_refused() {
-        let p = FnPath(|s| PathPoint { dpos: Vec3::zeros(), ddpos: Vec3::zeros(), omega: Vec3::zeros(), domega: Vec3::zeros(), ..PaperPath.point(s) });
+        let p = FnPath(|s| PathPoint {
+            dpos: Vec3::zeros(),
+            ddpos: Vec3::zeros(),
+            omega: Vec3::zeros(),
+            domega: Vec3::zeros(),
+            ..PaperPath.point(s)
+        });
         assert!(matches!(run(&p, 1000), Err(TaskError::PathJets { .. })), "{:?}", run(&p, 1000));
         // Twice the true derivative.
         let p = FnPath(|s| {
@@ -396,7 +423,14 @@ mod tests {
         // x = s² for s ≥ 0.5, linear before: P'' jumps, P and P' are continuous.
         let p = FnPath(|s| {
             let (x, dx, ddx) = if s < 0.5 { (s - 0.25, 1.0, 0.0) } else { (s * s, 2.0 * s, 2.0) };
-            PathPoint { pos: Vec3::new(x, 0.0, 0.0), dpos: Vec3::new(dx, 0.0, 0.0), ddpos: Vec3::new(ddx, 0.0, 0.0), rot: Mat3::identity(), omega: Vec3::zeros(), domega: Vec3::zeros() }
+            PathPoint {
+                pos: Vec3::new(x, 0.0, 0.0),
+                dpos: Vec3::new(dx, 0.0, 0.0),
+                ddpos: Vec3::new(ddx, 0.0, 0.0),
+                rot: Mat3::identity(),
+                omega: Vec3::zeros(),
+                domega: Vec3::zeros(),
+            }
         });
         // It is located to a bracket, between nodes (N = 999) and at a node (N = 1000).
         for n in [999, 1000] {

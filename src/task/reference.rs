@@ -47,7 +47,12 @@ pub const GRASP_POINTS: [[f64; 3]; 2] = [[0.0, -0.06, 0.0], [0.0, 0.09, 0.0]];
 pub fn paper1989() -> Task {
     let seeds = [deg(&[69.0, -9.0, -196.0]), deg(&[-60.0, -19.0, -114.0])];
     let arms = (0..2)
-        .map(|i| Arm { robot: placed(puma560_3dof(), i + 1), seed: seeds[i], grasp: Grasp::Point(Vec3::from(GRASP_POINTS[i])), grasp_force_limit: None })
+        .map(|i| Arm {
+            robot: placed(puma560_3dof(), i + 1),
+            seed: seeds[i],
+            grasp: Grasp::Point(Vec3::from(GRASP_POINTS[i])),
+            grasp_force_limit: None,
+        })
         .collect();
     paper_task("paper1989", arms)
 }
@@ -58,7 +63,12 @@ pub fn paper1989_6dof() -> Task {
     let seeds = [deg(&[70.0, -9.0, -196.0, 52.0, 57.0, -152.0]), deg(&[-60.0, -19.0, -114.0, 66.0, -42.0, 70.0])];
     let r_o = rot_x(PI) * rot_y(FRAC_PI_4);
     let arms = (0..2)
-        .map(|i| Arm { robot: placed(puma560(), i + 1), seed: seeds[i], grasp: Grasp::Rigid(Vec3::from(GRASP_POINTS[i]), r_o), grasp_force_limit: None })
+        .map(|i| Arm {
+            robot: placed(puma560(), i + 1),
+            seed: seeds[i],
+            grasp: Grasp::Rigid(Vec3::from(GRASP_POINTS[i]), r_o),
+            grasp_force_limit: None,
+        })
         .collect();
     paper_task("paper1989-6dof", arms)
 }

@@ -11,9 +11,17 @@ use crate::math::{Mat3, Vec3, rotation_vector};
 /// A position curve over s ∈ [0, length()].
 #[derive(Clone, Debug)]
 pub enum Segment {
-    Line { a: Vec3, b: Vec3 },
+    Line {
+        a: Vec3,
+        b: Vec3,
+    },
     /// Rotating `start` (a point) about the axis through `center` by `angle` [rad].
-    Arc { center: Vec3, start: Vec3, axis: Vec3, angle: f64 },
+    Arc {
+        center: Vec3,
+        start: Vec3,
+        axis: Vec3,
+        angle: f64,
+    },
     Spline(Spline3),
 }
 
@@ -223,7 +231,12 @@ impl NativePath {
                 let (pe, de, _) = prev.eval(offset - o);
                 let (ps, ds, _) = seg.eval(0.0);
                 if (pe - ps).norm() > 1e-9 {
-                    return Err(format!("segment {} starts at {ps:?}, {:.3e} m from where segment {} ends", k + 1, (pe - ps).norm(), k));
+                    return Err(format!(
+                        "segment {} starts at {ps:?}, {:.3e} m from where segment {} ends",
+                        k + 1,
+                        (pe - ps).norm(),
+                        k
+                    ));
                 }
                 if (de.normalize() - ds.normalize()).norm() > 1e-6 {
                     return Err(format!(
@@ -284,16 +297,32 @@ mod tests {
     #[test]
     fn line_arc_and_spline_have_exact_derivatives_and_join_smoothly() {
         let l = Segment::line(Vec3::new(0.2, 0.0, 0.3), Vec3::new(0.5, 0.0, 0.3)).unwrap();
-        let a = Segment::arc(Vec3::new(0.5, 0.1, 0.3), Vec3::new(0.5, 0.0, 0.3), Vec3::z(), std::f64::consts::FRAC_PI_2).unwrap();
+        let a =
+            Segment::arc(Vec3::new(0.5, 0.1, 0.3), Vec3::new(0.5, 0.0, 0.3), Vec3::z(), std::f64::consts::FRAC_PI_2)
+                .unwrap();
         let mut p = NativePath::compose(vec![l, a]).unwrap();
-        p.orientation = Orientation::spline(&[Mat3::identity(), crate::math::rot_z(0.4), crate::math::rot_z(0.4) * crate::math::rot_x(0.3)]).unwrap();
+        p.orientation = Orientation::spline(&[
+            Mat3::identity(),
+            crate::math::rot_z(0.4),
+            crate::math::rot_z(0.4) * crate::math::rot_x(0.3),
+        ])
+        .unwrap();
         assert!((p.length() - (0.3 + 0.1 * std::f64::consts::FRAC_PI_2)).abs() < 1e-15);
         for s in [0.05, 0.2, 0.32, 0.4] {
             fd_check(&p, s);
         }
         // Arc-length parameterisation: unit speed.
         assert!((p.eval(0.35).unwrap().dpos.norm() - 1.0).abs() < 1e-12);
-        let mut sp = NativePath::compose(vec![Segment::Spline(Spline3::new(&[Vec3::zeros(), Vec3::new(0.1, 0.2, 0.0), Vec3::new(0.3, 0.1, 0.1), Vec3::new(0.4, 0.4, 0.2)]).unwrap())]).unwrap();
+        let mut sp = NativePath::compose(vec![Segment::Spline(
+            Spline3::new(&[
+                Vec3::zeros(),
+                Vec3::new(0.1, 0.2, 0.0),
+                Vec3::new(0.3, 0.1, 0.1),
+                Vec3::new(0.4, 0.4, 0.2),
+            ])
+            .unwrap(),
+        )])
+        .unwrap();
         sp.orientation = Orientation::slerp(Mat3::identity(), crate::math::rot_y(0.8));
         for s in [0.01, 0.2, 0.35, 0.5] {
             fd_check(&sp, s);

@@ -85,7 +85,8 @@ pub fn max_velocity(v: &View) -> Result<f64, usize> {
             continue;
         }
         // The side of p with A > 0: its upper side if a_p > 0, else its lower side.
-        let (bp, dp, cp) = if ap > 0.0 { (v.b[p], v.d[p], v.c[p] - v.hi[p]) } else { (-v.b[p], -v.d[p], v.lo[p] - v.c[p]) };
+        let (bp, dp, cp) =
+            if ap > 0.0 { (v.b[p], v.d[p], v.c[p] - v.hi[p]) } else { (-v.b[p], -v.d[p], v.lo[p] - v.c[p]) };
         let a_up = ap.abs();
         for q in 0..k {
             let aq = v.a[q];
@@ -93,7 +94,8 @@ pub fn max_velocity(v: &View) -> Result<f64, usize> {
                 continue; // a bound and its own mirror never cross (lo ≤ hi)
             }
             // The side of q with A < 0.
-            let (bq, dq, cq) = if aq > 0.0 { (-v.b[q], -v.d[q], v.lo[q] - v.c[q]) } else { (v.b[q], v.d[q], v.c[q] - v.hi[q]) };
+            let (bq, dq, cq) =
+                if aq > 0.0 { (-v.b[q], -v.d[q], v.lo[q] - v.c[q]) } else { (v.b[q], v.d[q], v.c[q] - v.hi[q]) };
             let a_dn = -aq.abs();
             let q2 = a_up * bq - a_dn * bp;
             let q1 = a_up * dq - a_dn * dp;
@@ -128,7 +130,8 @@ fn max_velocity_linear(v: &View) -> Result<f64, usize> {
             continue;
         }
         let inv = 1.0 / a.abs();
-        let (up, dn) = if a > 0.0 { ((b, c - v.hi[p]), (-b, v.lo[p] - c)) } else { ((-b, v.lo[p] - c), (b, c - v.hi[p])) };
+        let (up, dn) =
+            if a > 0.0 { ((b, c - v.hi[p]), (-b, v.lo[p] - c)) } else { ((-b, v.lo[p] - c), (b, c - v.hi[p])) };
         sides[p] = (up.0 * inv, up.1 * inv, dn.0 * inv, dn.1 * inv);
     }
     // The smallest crossing −q0/q2 over the pairs, kept as a fraction (num, den) and
@@ -192,7 +195,14 @@ mod tests {
 
     #[test]
     fn first_violation_matches_brute_force() {
-        let cases = [(1.0, 0.0, -4.0), (0.0, 2.0, -1.0), (-1.0, 5.0, -4.0), (-1.0, -1.0, -1.0), (2.0, -3.0, -1.0), (1.0, 3.0, 0.0)];
+        let cases = [
+            (1.0, 0.0, -4.0),
+            (0.0, 2.0, -1.0),
+            (-1.0, 5.0, -4.0),
+            (-1.0, -1.0, -1.0),
+            (2.0, -3.0, -1.0),
+            (1.0, 3.0, 0.0),
+        ];
         for (q2, q1, q0) in cases {
             let r = first_violation(q2, q1, q0).sqrt();
             let f = |y: f64| q2 * y * y + q1 * y + q0;

@@ -84,7 +84,19 @@ impl Constraints {
     pub fn new(s: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>) -> Self {
         let (k, nodes) = (lo.len(), s.len());
         let n = nodes * k;
-        Self { k, a: vec![0.0; n], b: vec![0.0; n], c: vec![0.0; n], d: vec![0.0; n], lo: lo.repeat(nodes), hi: hi.repeat(nodes), s, m: 0, e: Vec::new(), breaks: Vec::new() }
+        Self {
+            k,
+            a: vec![0.0; n],
+            b: vec![0.0; n],
+            c: vec![0.0; n],
+            d: vec![0.0; n],
+            lo: lo.repeat(nodes),
+            hi: hi.repeat(nodes),
+            s,
+            m: 0,
+            e: Vec::new(),
+            breaks: Vec::new(),
+        }
     }
 
     /// Number of grid points N + 1.
@@ -140,7 +152,10 @@ impl Constraints {
             let v = self.node(i);
             for j in 0..self.k {
                 if !(v.lo[j] <= v.hi[j]) {
-                    return Err(ToppError::BadInput(format!("constraint {j}: bounds [{}, {}] are empty at s = {}", v.lo[j], v.hi[j], self.s[i])));
+                    return Err(ToppError::BadInput(format!(
+                        "constraint {j}: bounds [{}, {}] are empty at s = {}",
+                        v.lo[j], v.hi[j], self.s[i]
+                    )));
                 }
                 if ![v.a[j], v.b[j], v.c[j], v.d[j]].iter().all(|x| x.is_finite()) {
                     return Err(ToppError::BadInput(format!(
@@ -182,13 +197,20 @@ impl Constraints {
     fn interpolate_into(&self, i: usize, s: f64, viscous: bool, [a, b, c, d, lo, hi]: [&mut [f64]; 6]) {
         let k = self.k;
         let at_node = self.s[i] == s || self.s[i + 1] == s;
-        let (l, r) = if at_node { let j = if self.s[i] == s { i } else { i + 1 }; (j, j) } else { (i, i + 1) };
+        let (l, r) = if at_node {
+            let j = if self.s[i] == s { i } else { i + 1 };
+            (j, j)
+        } else {
+            (i, i + 1)
+        };
         for j in 0..k {
             lo[j] = self.lo[l * k + j].max(self.lo[r * k + j]);
             hi[j] = self.hi[l * k + j].min(self.hi[r * k + j]);
         }
         let w = self.weights_in(i, s);
-        for (dst, src) in [(a, &self.a), (b, &self.b), (c, &self.c), (d, &self.d)].into_iter().take(if viscous { 4 } else { 3 }) {
+        for (dst, src) in
+            [(a, &self.a), (b, &self.b), (c, &self.c), (d, &self.d)].into_iter().take(if viscous { 4 } else { 3 })
+        {
             self.apply(&w, src, dst);
         }
     }
@@ -204,7 +226,14 @@ impl Constraints {
         for i in 0..self.s.len() - 1 {
             let r = i * k..(i + 1) * k;
             let Constraints { s, a, b, c, d, lo, hi, .. } = &mut mid;
-            let slices = [&mut a[r.clone()], &mut b[r.clone()], &mut c[r.clone()], &mut d[r.clone()], &mut lo[r.clone()], &mut hi[r]];
+            let slices = [
+                &mut a[r.clone()],
+                &mut b[r.clone()],
+                &mut c[r.clone()],
+                &mut d[r.clone()],
+                &mut lo[r.clone()],
+                &mut hi[r],
+            ];
             self.interpolate_into(i, s[i], viscous, slices);
         }
         mid

@@ -87,7 +87,15 @@ pub fn maximise(c: [f64; 2], box_: [f64; 2], sets: &[&[HalfPlane]], warm: &mut W
             order.push(i);
         }
     }
-    let pick = |lo: f64, hi: f64, cd: f64| if cd > 0.0 { hi } else if cd < 0.0 { lo } else { 0.0f64.clamp(lo, hi) };
+    let pick = |lo: f64, hi: f64, cd: f64| {
+        if cd > 0.0 {
+            hi
+        } else if cd < 0.0 {
+            lo
+        } else {
+            0.0f64.clamp(lo, hi)
+        }
+    };
     let mut v = [pick(-box_[0], box_[0], c[0]), pick(0.0, box_[1], c[1])];
     let mut active = [NONE, NONE];
     for pos in 0..order.len() {
@@ -104,7 +112,13 @@ pub fn maximise(c: [f64; 2], box_: [f64; 2], sets: &[&[HalfPlane]], warm: &mut W
 
 /// The best point on the line `hp.g·v = hp.h` within the box and the `earlier`
 /// half-planes, and which of those (by position) bounds it.
-fn on_line<'a>(c: [f64; 2], box_: [f64; 2], hp: &HalfPlane, prev: [f64; 2], earlier: impl Iterator<Item = &'a HalfPlane>) -> Option<([f64; 2], Option<usize>)> {
+fn on_line<'a>(
+    c: [f64; 2],
+    box_: [f64; 2],
+    hp: &HalfPlane,
+    prev: [f64; 2],
+    earlier: impl Iterator<Item = &'a HalfPlane>,
+) -> Option<([f64; 2], Option<usize>)> {
     // The line's point nearest the origin (not the foot of `prev`, which may sit at
     // the 1e9 box and would cost ~1e-7 in every coordinate), direction along it.
     let p0 = [hp.g[0] * hp.h, hp.g[1] * hp.h];
@@ -212,7 +226,11 @@ mod tests {
                 (Some(v), Some(b)) => {
                     feasible += 1;
                     assert!(hs.iter().all(|q| q.slack(v) >= -1e-8), "optimum is infeasible");
-                    assert!((c[0] * v[0] + c[1] * v[1] - b).abs() < 1e-7, "value {} vs brute force {b}", c[0] * v[0] + c[1] * v[1]);
+                    assert!(
+                        (c[0] * v[0] + c[1] * v[1] - b).abs() < 1e-7,
+                        "value {} vs brute force {b}",
+                        c[0] * v[0] + c[1] * v[1]
+                    );
                 }
                 (None, None) => infeasible += 1,
                 (g, b) => panic!("feasibility disagrees: seidel {g:?}, brute force {b:?}"),

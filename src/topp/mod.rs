@@ -47,4 +47,5 @@ pub enum ToppError {
 }
 
 /// Why the reachability solver refuses viscous terms.
-pub const REACHABILITY_FORM: &str = "the reachability solver's constraints are linear in (s̈, ṡ²); use the phase-plane solver";
+pub const REACHABILITY_FORM: &str =
+    "the reachability solver's constraints are linear in (s̈, ṡ²); use the phase-plane solver";

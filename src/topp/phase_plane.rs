@@ -12,9 +12,9 @@
 //! 4. The profile is the lower envelope of all curves (each is an upper bound of
 //!    every feasible profile), with crossings located between nodes.
 
+use super::ToppError;
 use super::bounds::{accel_bounds, accel_bounds_active, max_velocity, single_bound};
 use super::constraints::{Constraints, Point, View};
-use super::ToppError;
 use serde::Serialize;
 
 /// Solver settings.
@@ -184,7 +184,8 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
     c.validate()?;
     if c.m > 0 {
         return Err(ToppError::BadInput(
-            "the phase-plane solver cannot choose free variables (optimal load sharing); use the reachability solver".into(),
+            "the phase-plane solver cannot choose free variables (optimal load sharing); use the reachability solver"
+                .into(),
         ));
     }
     if !(x_start >= 0.0 && x_end >= 0.0 && x_start.is_finite() && x_end.is_finite()) {
@@ -331,7 +332,15 @@ impl<'a> Solver<'a> {
         for i in 0..n {
             mvc.push(max_velocity(&c.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j })?);
         }
-        Ok(Self { c, mid, mvc, mvc_mid: std::cell::OnceCell::new(), opt, scratch: Point::default(), viscous: c.d.iter().any(|&d| d != 0.0) })
+        Ok(Self {
+            c,
+            mid,
+            mvc,
+            mvc_mid: std::cell::OnceCell::new(),
+            opt,
+            scratch: Point::default(),
+            viscous: c.d.iter().any(|&d| d != 0.0),
+        })
     }
 
     fn field(&self, kind: CurveKind, v: &View, x: f64) -> f64 {
@@ -408,7 +417,12 @@ impl<'a> Solver<'a> {
     /// (k0 and k1, from the field evaluations there), the corner (s_c, x_c, u_c) where
     /// the two bounds meet, and x at s1 integrated on from it. None if there is no
     /// corner, or it cannot be bracketed.
-    fn handover(&mut self, kind: CurveKind, (s0, x0, k0): (f64, f64, usize), (s1, k1): (f64, usize)) -> Option<(f64, f64, f64, f64)> {
+    fn handover(
+        &mut self,
+        kind: CurveKind,
+        (s0, x0, k0): (f64, f64, usize),
+        (s1, k1): (f64, usize),
+    ) -> Option<(f64, f64, f64, f64)> {
         let upper = kind == CurveKind::Accel;
         if k0 == k1 || k0 == usize::MAX || k1 == usize::MAX {
             return None;
@@ -479,7 +493,16 @@ impl<'a> Solver<'a> {
     /// (a small fraction), not in sign or size.
     /// Returns the field at the end and the constraint giving it if consistent (the
     /// next step starts from it); `node`: s1 is that node.
-    fn consistent(&mut self, kind: CurveKind, s0: f64, x0: f64, u0: f64, s1: f64, x1: f64, node: Option<usize>) -> Option<(f64, usize)> {
+    fn consistent(
+        &mut self,
+        kind: CurveKind,
+        s0: f64,
+        x0: f64,
+        u0: f64,
+        s1: f64,
+        x1: f64,
+        node: Option<usize>,
+    ) -> Option<(f64, usize)> {
         let (u1, k1) = self.field_at_k(kind, s1, x1, node);
         let (dx, trap) = (x1 - x0, (s1 - s0) * (u0 + u1));
         (u1.is_finite() && (dx - trap).abs() <= 0.25 * (dx.abs() + trap.abs()) + 1e-9 * (1.0 + x0)).then_some((u1, k1))
@@ -538,12 +561,27 @@ impl<'a> Solver<'a> {
     /// Integrates a curve from (s0, x0): Accel forwards, Decel backwards, node by node,
     /// until it hits the MVC, reaches the end of the grid, stalls, or (forward) rises
     /// above `target` or (backward) above the lower envelope of `against`.
-    fn integrate(&mut self, kind: CurveKind, s0: f64, x0: f64, against: &[Curve], target: Option<&Curve>) -> (Curve, End) {
+    fn integrate(
+        &mut self,
+        kind: CurveKind,
+        s0: f64,
+        x0: f64,
+        against: &[Curve],
+        target: Option<&Curve>,
+    ) -> (Curve, End) {
         self.integrate_until(kind, s0, x0, against, target, None)
     }
 
     /// [`Solver::integrate`], pausing (End::Paused) once node `pause` is reached.
-    fn integrate_until(&mut self, kind: CurveKind, s0: f64, x0: f64, against: &[Curve], target: Option<&Curve>, pause: Option<usize>) -> (Curve, End) {
+    fn integrate_until(
+        &mut self,
+        kind: CurveKind,
+        s0: f64,
+        x0: f64,
+        against: &[Curve],
+        target: Option<&Curve>,
+        pause: Option<usize>,
+    ) -> (Curve, End) {
         let c = self.c;
         let n = c.nodes() - 1;
         let fwd = kind == CurveKind::Accel;
@@ -557,7 +595,13 @@ impl<'a> Solver<'a> {
         // u at each point, from the step that leaves it (NaN: evaluate afterwards).
         let mut u: Vec<f64> = Vec::with_capacity(room);
         let on_node = |i: usize| (c.s[i] - s0).abs() <= 1e-14 * (1.0 + s0.abs());
-        let start_node = if on_node(i0) { Some(i0) } else if on_node(i0 + 1) { Some(i0 + 1) } else { None };
+        let start_node = if on_node(i0) {
+            Some(i0)
+        } else if on_node(i0 + 1) {
+            Some(i0 + 1)
+        } else {
+            None
+        };
         let mut next = match (fwd, start_node) {
             (true, Some(i)) => i + 1,
             (false, Some(i)) => i.wrapping_sub(1),
@@ -697,7 +741,8 @@ impl<'a> Solver<'a> {
     fn node_slope(&self, i: usize) -> f64 {
         let c = self.c;
         let last = c.nodes() - 1;
-        let mid = self.mvc_mid.get_or_init(|| (0..last).map(|m| max_velocity(&self.mid.node(m)).unwrap_or(0.0)).collect());
+        let mid =
+            self.mvc_mid.get_or_init(|| (0..last).map(|m| max_velocity(&self.mid.node(m)).unwrap_or(0.0)).collect());
         let (xl, sl) = if i > 0 { (mid[i - 1], self.mid.s[i - 1]) } else { (self.mvc[0], c.s[0]) };
         let (xr, sr) = if i < last { (mid[i], self.mid.s[i]) } else { (self.mvc[last], c.s[last]) };
         (xr - xl) / (sr - sl)
@@ -877,7 +922,13 @@ impl<'a> Solver<'a> {
                 return None;
             }
         }
-        Some(Curve { kind: CurveKind::Slide, s: vec![s_b, sigma, s_f], x: vec![x_b, x_star, x_f], u: vec![u; 3], origin: Some(SwitchKind::Singular) })
+        Some(Curve {
+            kind: CurveKind::Slide,
+            s: vec![s_b, sigma, s_f],
+            x: vec![x_b, x_star, x_f],
+            u: vec![u; 3],
+            origin: Some(SwitchKind::Singular),
+        })
     }
 
     /// s̈ of a curve at s: its own field, or along the MVC the slope of its Hermite.
@@ -978,7 +1029,10 @@ impl<'a> Solver<'a> {
                         SwitchKind::MvcArc
                     } else if cv.origin.is_some() && (cv.s[0] - s).abs() < 1e-12 && prev.kind == CurveKind::Decel {
                         cv.origin.unwrap()
-                    } else if prev.origin.is_some() && (prev.s.last().unwrap() - s).abs() < 1e-12 && cv.kind == CurveKind::Accel {
+                    } else if prev.origin.is_some()
+                        && (prev.s.last().unwrap() - s).abs() < 1e-12
+                        && cv.kind == CurveKind::Accel
+                    {
                         prev.origin.unwrap()
                     } else {
                         SwitchKind::Intersection

@@ -29,7 +29,6 @@ const SLACK: f64 = 1e-9;
 /// Relative lowering of each controllable set's top with the general LP (see above).
 const GENERAL_SHRINK: f64 = 1e-8;
 
-
 /// The controllable sets and the profile.
 pub fn solve(c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
     solve_with(c, x_start, x_end, false)
@@ -299,7 +298,11 @@ impl<'a> Stage<'a> {
         let mut out = Vec::with_capacity(2 * m * n);
         for i in 0..n {
             for (node, xx) in [(i, x[i]), (i + 1, x[i + 1])] {
-                let lam = if self.sets.planar { lambda_1d(c, node, u[i], xx) } else { general::min_lambda(c, node, u[i], xx) };
+                let lam = if self.sets.planar {
+                    lambda_1d(c, node, u[i], xx)
+                } else {
+                    general::min_lambda(c, node, u[i], xx)
+                };
                 match lam {
                     Some(l) => out.extend_from_slice(&l),
                     None => return Err(ToppError::Stalled { s: c.s[node] }),

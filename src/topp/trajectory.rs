@@ -2,8 +2,8 @@
 //! exactly at any t (quintic Hermite in t through s, ṡ, s̈ at the knots, so
 //! s(t) is C¹ everywhere and C² inside every bang-bang arc).
 
-use super::phase_plane::{Profile, hermite};
 use super::ToppError;
+use super::phase_plane::{Profile, hermite};
 use serde::Serialize;
 
 /// s, ṡ, s̈ at one instant.

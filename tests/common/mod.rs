@@ -43,7 +43,16 @@ fn x_max(co: &Coeffs, lo: &[f64], hi: &[f64]) -> f64 {
 /// Travel time by first-order discrete reachability (u constant per stage,
 /// constraints at the stage start): backward controllable sets, then a greedy
 /// forward pass. Converges at O(h) to the continuous optimum.
-pub fn reachability_time(coeffs: &dyn Fn(f64) -> Coeffs, lo: &[f64], hi: &[f64], s0: f64, s1: f64, x0: f64, x1: f64, m: usize) -> f64 {
+pub fn reachability_time(
+    coeffs: &dyn Fn(f64) -> Coeffs,
+    lo: &[f64],
+    hi: &[f64],
+    s0: f64,
+    s1: f64,
+    x0: f64,
+    x1: f64,
+    m: usize,
+) -> f64 {
     let h = (s1 - s0) / m as f64;
     let s: Vec<f64> = (0..=m).map(|i| s0 + h * i as f64).collect();
     let co: Vec<Coeffs> = s.iter().map(|&v| coeffs(v)).collect();
@@ -52,7 +61,10 @@ pub fn reachability_time(coeffs: &dyn Fn(f64) -> Coeffs, lo: &[f64], hi: &[f64],
     big[m] = x1;
     for i in (0..m).rev() {
         // Largest x ≤ xm_i that can still reach [0, big_{i+1}].
-        let ok = |x: f64| bounds(&co[i], lo, hi, x).is_some_and(|(beta, alpha)| x + 2.0 * h * beta <= big[i + 1] && x + 2.0 * h * alpha >= 0.0);
+        let ok = |x: f64| {
+            bounds(&co[i], lo, hi, x)
+                .is_some_and(|(beta, alpha)| x + 2.0 * h * beta <= big[i + 1] && x + 2.0 * h * alpha >= 0.0)
+        };
         let (mut a, mut b) = (0.0, xm[i]);
         if ok(b) {
             big[i] = b;
@@ -76,7 +88,14 @@ pub fn reachability_time(coeffs: &dyn Fn(f64) -> Coeffs, lo: &[f64], hi: &[f64],
 }
 
 /// Builds cotopp's constraint arrays from a coefficient function on `n` intervals.
-pub fn constraints(coeffs: &dyn Fn(f64) -> Coeffs, lo: &[f64], hi: &[f64], s0: f64, s1: f64, n: usize) -> cotopp::topp::Constraints {
+pub fn constraints(
+    coeffs: &dyn Fn(f64) -> Coeffs,
+    lo: &[f64],
+    hi: &[f64],
+    s0: f64,
+    s1: f64,
+    n: usize,
+) -> cotopp::topp::Constraints {
     let s: Vec<f64> = (0..=n).map(|i| s0 + (s1 - s0) * i as f64 / n as f64).collect();
     let mut c = cotopp::topp::Constraints::new(s.clone(), lo.to_vec(), hi.to_vec());
     for (i, &si) in s.iter().enumerate() {

@@ -9,13 +9,8 @@ pub fn decode(data: &[u8]) -> (Constraints, Constraints, f64, f64) {
     let k = 1 + data[0] as usize % 3;
     let n = 3 + data[1] as usize % 30;
     let m = (data[2] % 3 == 0) as usize;
-    let (x0, x1) = (
-        if data[3] & 1 == 1 { 0.5 } else { 0.0 },
-        if data[3] & 2 == 2 { 0.3 } else { 0.0 },
-    );
-    let mut words = data[4..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap()));
+    let (x0, x1) = (if data[3] & 1 == 1 { 0.5 } else { 0.0 }, if data[3] & 2 == 2 { 0.3 } else { 0.0 });
+    let mut words = data[4..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap()));
     let mut next = || words.next().unwrap_or(1.0);
     let s: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
     let mut c = Constraints::new(s, vec![-1.0; k], vec![1.0; k]);
@@ -36,4 +31,3 @@ pub fn decode(data: &[u8]) -> (Constraints, Constraints, f64, f64) {
     }
     (pp, c, x0, x1)
 }
-
