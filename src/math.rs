@@ -127,7 +127,7 @@ mod tests {
     #[test]
     fn rotation_vector_round_trips_from_zero_to_pi() {
         let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
-        for angle in [0.0, 1e-12, 1e-6, 0.3, 2.0, 3.14159, std::f64::consts::PI - 1e-9] {
+        for angle in [0.0, 1e-12, 1e-6, 0.3, 2.0, std::f64::consts::PI - 2.6e-6, std::f64::consts::PI - 1e-9] {
             let r = *nalgebra::Rotation3::from_scaled_axis(axis * angle).matrix();
             let v = rotation_vector(&r);
             assert!((v - axis * angle).norm() < 1e-7, "angle {angle}: {v:?}");

@@ -340,7 +340,7 @@ fn arms_towards_onto_and_past_full_stretch_are_refused_or_plan_honestly() {
     const STRETCH: f64 = 0.31151701527569453;
     let dir = std::env::temp_dir().join(format!("cotopp-stretch-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut rng = Rng(0x57E7_C4);
+    let mut rng = Rng(0x0057_E7C4);
     let (mut planned, mut refused) = (0, 0);
     for k in 0..40 {
         // Relative distance from the stretch, log-uniform over 1e-14…1e-1, on both sides.

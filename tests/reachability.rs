@@ -31,7 +31,10 @@ fn point_mass_is_exact() {
 
 /// Varied problems: a pendulum, a velocity-limited dip, a zero-inertia point, a
 /// tangent point, a smooth mix.
-fn suite() -> Vec<(&'static str, Box<dyn Fn(f64) -> Coeffs>, Vec<f64>, Vec<f64>)> {
+/// A named problem: coefficients as a function of s, lower and upper bounds.
+type Case = (&'static str, Box<dyn Fn(f64) -> Coeffs>, Vec<f64>, Vec<f64>);
+
+fn suite() -> Vec<Case> {
     vec![
         (
             "pendulum",

@@ -1,10 +1,19 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it: `bash tests/run.sh` from anywhere.
-# Builds everything, makes a Python venv with fmpy, pytest and toppra in .venv (first run
-# only), then runs the Rust tests (doc tests, then nextest), the Python suite and
+# Checks formatting, lints and docs, builds everything, makes a Python venv with
+# fmpy, pytest and toppra in .venv (first run only), then runs the Rust tests (doc tests, then nextest), the Python suite and
 # valgrind memcheck (tests/memcheck.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+# Habits first (they fail fast): formatting, lints with warnings denied (reasoned
+# allows in Cargo.toml's [workspace.lints] and at the sites), and the docs.
+for component in rustfmt clippy; do
+    cargo "${component/rustfmt/fmt}" --version >/dev/null 2>&1 || rustup component add "$component"
+done
+cargo fmt --all --check
+cargo clippy --release --workspace --all-targets -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps
 
 # Release build of the CLI and the FMU library: `cargo test` does not rebuild the
 # cdylib, and the importer test and fmpy load it from target/release/.

@@ -1,6 +1,6 @@
 //! The 34 FMI 2.0 functions a co-simulation importer binds (common + CS).
 //!
-//! Layers: `extern "C"` function → [`call`] (registry check, panic boundary, logging)
+//! Layers: `extern "C"` function → `call` (registry check, panic boundary, logging)
 //! → a safe [`Instance`] method. Every body runs inside `catch_unwind`; a pointer
 //! that is not a live instance (or FMU state) of this library is refused, not used.
 

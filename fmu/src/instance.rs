@@ -243,10 +243,10 @@ impl Instance {
     /// The plan for `params`: the one kept if it was made with them, else a new one.
     /// Changes nothing in the instance (logging aside).
     fn plan_for(&self, params: &Params) -> Res<Arc<Plan>> {
-        if let Some((p, plan)) = &self.plan {
-            if p == params {
-                return Ok(plan.clone());
-            }
+        if let Some((p, plan)) = &self.plan
+            && p == params
+        {
+            return Ok(plan.clone());
         }
         let path = self.script_path(&params.task)?;
         let (log, name) = (self.log, self.name.clone());

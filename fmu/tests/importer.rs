@@ -31,10 +31,20 @@ extern "C" fn logger(
     LOG.lock().unwrap().push(m);
 }
 
+/// The variadic logger type the FMI header declares (the non-Option of `Logger`).
+type VariadicLogger = unsafe extern "C" fn(
+    *mut c_void,
+    *const std::ffi::c_char,
+    cotopp_fmu::types::Status,
+    *const std::ffi::c_char,
+    *const std::ffi::c_char,
+    ...
+);
+
 fn callbacks() -> CallbackFunctions {
     CallbackFunctions {
         // SAFETY: see `logger`; same argument registers as the variadic call.
-        logger: Some(unsafe { std::mem::transmute::<*const (), _>(logger as *const ()) }),
+        logger: Some(unsafe { std::mem::transmute::<*const (), VariadicLogger>(logger as *const ()) }),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,
@@ -513,7 +523,7 @@ fn ten_thousand_instances_keep_memory_flat() {
         let c = fmu.instantiate(&format!("m{k}"), &layout.guid, &uri);
         assert!(!c.is_null());
         // Every 500th instance also plans and steps (the plan is the big allocation).
-        if k % 500 == 0 {
+        if k.is_multiple_of(500) {
             assert_eq!(fmu.init(c, 0.0), Status::Ok);
             assert_eq!(fmu.step(c, 0.0, 0.01), Status::Ok);
         }
@@ -907,7 +917,7 @@ fn a_logger_that_calls_back_into_the_fmu_neither_deadlocks_nor_crashes() {
     });
     let cb = CallbackFunctions {
         // SAFETY: as for `logger`.
-        logger: Some(unsafe { std::mem::transmute::<*const (), _>(reentering_logger as *const ()) }),
+        logger: Some(unsafe { std::mem::transmute::<*const (), VariadicLogger>(reentering_logger as *const ()) }),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,
@@ -927,7 +937,7 @@ fn a_logger_that_calls_back_into_the_fmu_neither_deadlocks_nor_crashes() {
     let c = unsafe { inst(c"host".as_ptr(), 1, r.guid.as_ptr(), r.uri.as_ptr(), &cb, 0, 0) };
     assert!(!c.is_null());
     assert_eq!(fmu.init(c, 0.0), Status::Ok);
-    r.target.store(c as *mut c_void, std::sync::atomic::Ordering::SeqCst);
+    r.target.store(c, std::sync::atomic::Ordering::SeqCst);
     // An unknown value reference: the FMU logs an error, and the logger calls back.
     assert_eq!(fmu.get_real(c, &[9999]).0, Status::Error);
     let seen = r.seen.lock().unwrap().clone();

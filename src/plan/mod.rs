@@ -68,10 +68,10 @@ pub enum PlanError {
     Unverified { what: String, s: f64, ratio: f64 },
 }
 
-/// Largest grid accepted [intervals].
+/// Largest grid accepted \[intervals].
 pub const MAX_GRID: usize = 2_000_000;
 
-/// Memory a plan may take: its grid (refinement included) is sized to fit [bytes].
+/// Memory a plan may take: its grid (refinement included) is sized to fit \[bytes].
 pub const MEMORY_BUDGET: usize = 4 << 30;
 
 /// Most instants a plan is sampled at for one output file.
@@ -98,7 +98,7 @@ pub struct ArmSample {
     pub qd: Vec<f64>,
     pub qdd: Vec<f64>,
     pub tau: Vec<f64>,
-    /// Wrench the arm applies to the object at its grasp (force [N], moment [N m]).
+    /// Wrench the arm applies to the object at its grasp (force \[N], moment [N m]).
     pub wrench: [f64; 6],
 }
 
@@ -140,11 +140,11 @@ pub struct Plan {
 /// Where planning spent its time (wall clock).
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]
 pub struct Timing {
-    /// Sampling the path dynamics: IK, Newton–Euler, load split [s].
+    /// Sampling the path dynamics: IK, Newton–Euler, load split \[s].
     pub coefficients: f64,
-    /// The time-optimal solve, its timing law and its check between knots [s].
+    /// The time-optimal solve, its timing law and its check between knots \[s].
     pub solve: f64,
-    /// All of [`plan`], end to end [s].
+    /// All of [`plan`], end to end \[s].
     pub total: f64,
 }
 
@@ -180,48 +180,54 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
         )));
     }
     let clock = std::time::Instant::now();
-    let dynamics = refine::resolve_joint_paths(task, task.sample(opt.grid, opt.torque_scale)?, opt.torque_scale)?;
-    let spent = Timing { coefficients: clock.elapsed().as_secs_f64(), ..Timing::default() };
+    let mut dynamics = refine::resolve_joint_paths(task, task.sample(opt.grid, opt.torque_scale)?, opt.torque_scale)?;
+    let mut timing = Timing { coefficients: clock.elapsed().as_secs_f64(), ..Timing::default() };
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !task.friction;
-    let (why, dynamics, spent, refused) = match solve_on(task, opt, opt.algorithm, dynamics, spent) {
-        Ok(mut p) => match p.checked() {
-            None => match p.audited() {
-                Ok(()) => return Ok(p),
-                Err(e) => (format!("the phase-plane plan failed its audit: {e}"), p.dynamics, p.timing, e),
-            },
-            Some((k, s, ratio)) => {
-                let what = p.dynamics.labels[k].to_string();
-                let why = format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}");
-                (why, p.dynamics, p.timing, PlanError::Unverified { what, s, ratio })
-            }
-        },
-        Err((
-            PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })),
-            dynamics,
-            spent,
-        )) if can_stand_in => {
-            (format!("the phase-plane solver failed: {msg}"), dynamics, spent, PlanError::Topp(msg, e))
+    let (why, refused) = match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing) {
+        Ok((profile, trajectory)) => {
+            let mut p = Plan { task: task.clone(), dynamics, profile, trajectory, timing, fallback: None };
+            let verdict = match p.checked() {
+                None => match p.audited() {
+                    Ok(()) => return Ok(p),
+                    Err(e) => (format!("the phase-plane plan failed its audit: {e}"), e),
+                },
+                Some((k, s, ratio)) => {
+                    let what = p.dynamics.labels[k].to_string();
+                    let why = format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}");
+                    (why, PlanError::Unverified { what, s, ratio })
+                }
+            };
+            // The samples (refined) and the time spent go on to the stand-in.
+            (dynamics, timing) = (p.dynamics, p.timing);
+            verdict
         }
-        Err((e, ..)) => return Err(e),
+        Err(PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })))
+            if can_stand_in =>
+        {
+            (format!("the phase-plane solver failed: {msg}"), PlanError::Topp(msg, e))
+        }
+        Err(e) => return Err(e),
     };
     if !can_stand_in {
         return Err(refused);
     }
-    let mut p = solve_on(task, opt, Solver::Reachability, dynamics, spent).map_err(|(e, ..)| e)?;
-    p.fallback = Some(format!("{why}; planned with the reachability solver instead"));
+    let (profile, trajectory) = solve_on(task, opt, Solver::Reachability, &mut dynamics, &mut timing)?;
+    let fallback = Some(format!("{why}; planned with the reachability solver instead"));
+    let mut p = Plan { task: task.clone(), dynamics, profile, trajectory, timing, fallback };
     p.audited()?;
     Ok(p)
 }
 
 /// Solves sampled path dynamics with `algorithm`, refining the grid where the
-/// coefficients curve too fast for it; on failure hands the samples back.
+/// coefficients curve too fast for it (`dynamics` becomes the refined sampling, so
+/// a stand-in solver can start from it); the time spent is added to `timing`.
 fn solve_on(
     task: &Task,
     opt: &PlanOptions,
     algorithm: Solver,
-    mut dynamics: PathDynamics,
-    mut timing: Timing,
-) -> Result<Plan, (PlanError, PathDynamics, Timing)> {
+    dynamics: &mut PathDynamics,
+    timing: &mut Timing,
+) -> Result<(Profile, Trajectory), PlanError> {
     let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let mut round = 0;
@@ -238,19 +244,16 @@ fn solve_on(
             Solver::PhasePlane => topp::solve(&dynamics.constraints, x0, x1, &opt.solver),
             Solver::Reachability => topp::reachability::solve(&dynamics.constraints, x0, x1),
         };
-        let profile = match solved {
-            Ok(p) => p,
-            Err(e) => {
-                timed(&mut timing.solve, clock);
-                return Err((PlanError::Topp(explain(&e, &dynamics.labels), e), dynamics, timing));
-            }
-        };
+        let profile = solved.map_err(|e| {
+            timed(&mut timing.solve, clock);
+            PlanError::Topp(explain(&e, &dynamics.labels), e)
+        })?;
         // Refine where the coefficients curve too fast for the grid (a few rounds,
         // at most 8× the nodes), then plan again on the finer grid.
         let rough = if round == refine::ROUNDS || dynamics.s.len() > cap {
             Vec::new()
         } else {
-            refine::rough_intervals(&dynamics, &profile, refine::TOLERANCE)
+            refine::rough_intervals(dynamics, &profile, refine::TOLERANCE)
         };
         timed(&mut timing.solve, clock);
         if rough.is_empty() {
@@ -258,23 +261,18 @@ fn solve_on(
         }
         round += 1;
         let clock = std::time::Instant::now();
-        match task.resample(
+        *dynamics = task.resample(
             refine::refined_grid(&dynamics.s, &rough, &dynamics.constraints.breaks),
             &dynamics.break_brackets(),
             opt.torque_scale,
-        ) {
-            Ok(d) => dynamics = d,
-            Err(e) => return Err((e.into(), dynamics, timing)),
-        }
+        )?;
         timed(&mut timing.coefficients, clock);
     };
     let clock = std::time::Instant::now();
-    let trajectory = match Trajectory::from_profile(&profile) {
-        Ok(t) => t,
-        Err(e) => return Err((PlanError::Topp(explain(&e, &dynamics.labels), e), dynamics, timing)),
-    };
+    let trajectory =
+        Trajectory::from_profile(&profile).map_err(|e| PlanError::Topp(explain(&e, &dynamics.labels), e))?;
     timed(&mut timing.solve, clock);
-    Ok(Plan { task: task.clone(), dynamics, profile, trajectory, timing, fallback: None })
+    Ok((profile, trajectory))
 }
 
 /// A solver error in the task's own words (arm and joint instead of row numbers).
@@ -298,6 +296,7 @@ fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
 /// Quintic Hermite through value, slope and curvature at both ends of [0, h]:
 /// value, first and second derivative at τ.
 #[inline]
+#[allow(clippy::too_many_arguments, reason = "the six end conditions of a quintic, named as in its formula")]
 fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau: f64) -> (f64, f64, f64) {
     topp::eval_quintic(&topp::quintic(h, y0, d0, dd0, y1, d1, dd1), tau)
 }
@@ -723,7 +722,7 @@ impl Plan {
     }
 
     /// Every output of [`Plan::write_outputs`]: the CSV columns without `time`, then
-    /// each arm's grasp force `arm<i>.f[1..3]` (world frame) [N].
+    /// each arm's grasp force `arm<i>.f[1..3]` (world frame) \[N].
     pub fn output_names(&self) -> Vec<String> {
         let mut v = self.column_names().split_off(1);
         for a in 0..self.task.arms.len() {

@@ -63,7 +63,9 @@ pub fn views(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
         (0..INSTANTS).map(|k| pose(plan, plan.duration() * k as f64 / (INSTANTS - 1) as f64)).collect();
     let panels = root.split_evenly((1, 2));
     // Top view (x, y) and side view (y, z): the arms stand side by side along y.
-    let views: [(&str, &str, &str, fn(&Vec3) -> (f64, f64)); 2] =
+    // (title, horizontal axis, vertical axis, projection)
+    type View = (&'static str, &'static str, &'static str, fn(&Vec3) -> (f64, f64));
+    let views: [View; 2] =
         [("top view", "x [m]", "y [m]", |p| (p.x, p.y)), ("side view (from +x)", "y [m]", "z [m]", |p| (p.y, p.z))];
     for (area, (title, xd, yd, proj)) in panels.iter().zip(views) {
         let mut all: Vec<(f64, f64)> = poses

@@ -55,7 +55,7 @@ pub struct Chain {
     armature: [f64; MAX_JOINTS],
     /// Last body's frame to the tool frame.
     tool: Transform,
-    /// Position limits (min, max) of every moving joint [rad].
+    /// Position limits (min, max) of every moving joint \[rad].
     pub limits: [(f64, f64); MAX_JOINTS],
 }
 
@@ -86,7 +86,7 @@ impl Default for ChainFrames {
 /// Every body's mass geometry at one configuration (world frame).
 #[derive(Clone, Debug, Default)]
 pub struct BodyGeometry {
-    /// Centre of mass [m].
+    /// Centre of mass \[m].
     pub com: [Vec3; MAX_JOINTS],
     /// Inertia about the centre of mass, world axes [kg m²].
     pub inertia: [Mat3; MAX_JOINTS],

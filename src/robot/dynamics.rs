@@ -10,7 +10,7 @@ use crate::math::{JVec, MAX_JOINTS, Mat3, Vec3};
 
 /// Mass geometry of every link at one configuration (computed once, reused by passes).
 pub struct MassGeometry {
-    /// Centre of mass of link i+1 in the world [m].
+    /// Centre of mass of link i+1 in the world \[m].
     pub com: [Vec3; MAX_JOINTS],
     /// Inertia of link i+1 about its centre of mass, world axes [kg m²].
     pub inertia: [Mat3; MAX_JOINTS],

@@ -151,7 +151,7 @@ pub struct IkOptions {
     pub tolerance: f64,
     /// Iteration cap. Default 100.
     pub max_iterations: usize,
-    /// Largest joint step per iteration [rad]; keeps far starts from jumping branches. Default 0.3.
+    /// Largest joint step per iteration \[rad]; keeps far starts from jumping branches. Default 0.3.
     pub max_step: f64,
 }
 

@@ -8,20 +8,20 @@ use serde::{Deserialize, Serialize};
 /// frame i = frame i−1 · Rz(q_i + offset) · Tz(d) · Tx(a) · Rx(alpha).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Link {
-    /// DH offset along the previous z axis [m].
+    /// DH offset along the previous z axis \[m].
     pub d: f64,
-    /// DH length along the new x axis [m].
+    /// DH length along the new x axis \[m].
     pub a: f64,
-    /// DH twist about the new x axis [rad].
+    /// DH twist about the new x axis \[rad].
     pub alpha: f64,
-    /// Added to q before building the frame [rad] (0 for the PUMA 560 table).
+    /// Added to q before building the frame \[rad] (0 for the PUMA 560 table).
     pub offset: f64,
-    /// Joint position limits [rad].
+    /// Joint position limits \[rad].
     pub q_min: f64,
     pub q_max: f64,
-    /// Link mass [kg].
+    /// Link mass \[kg].
     pub mass: f64,
-    /// Centre of mass in this link's frame [m].
+    /// Centre of mass in this link's frame \[m].
     pub com: Vec3,
     /// Inertia about the centre of mass, axes of this link's frame [kg m²].
     pub inertia: Mat3,
@@ -106,7 +106,7 @@ impl IntoIterator for ActiveJoints {
 pub struct Robot {
     pub name: String,
     pub links: Vec<Link>,
-    /// Base frame in the world: position [m] and rotation.
+    /// Base frame in the world: position \[m] and rotation.
     pub base_position: Vec3,
     pub base_rotation: Mat3,
     /// Tool frame relative to the last link frame.
@@ -169,10 +169,10 @@ impl Robot {
             {
                 return Err(bad("inertia must be symmetric positive semi-definite"));
             }
-            if let Some(q) = l.locked {
-                if !q.is_finite() {
-                    return Err(bad("locked position is not finite"));
-                }
+            if let Some(q) = l.locked
+                && !q.is_finite()
+            {
+                return Err(bad("locked position is not finite"));
             }
         }
         if self.active_joints().is_empty() {

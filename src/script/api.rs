@@ -22,7 +22,8 @@ pub struct Rotation(pub Mat3);
 #[derive(Clone)]
 pub enum PathSpec {
     Script(FnPtr),
-    Native(NativePath),
+    /// Boxed: a native path is large, a function pointer small.
+    Native(Box<NativePath>),
 }
 
 /// The task a script builds; turned into a [`crate::task::Task`] after the run.
@@ -388,9 +389,9 @@ pub fn register(e: &mut Engine) {
         t.path = Some(if let Some(f) = p.clone().try_cast::<FnPtr>() {
             PathSpec::Script(f)
         } else if let Some(n) = p.clone().try_cast::<NativePath>() {
-            PathSpec::Native(n)
+            PathSpec::Native(Box::new(n))
         } else if let Some(s) = p.try_cast::<Segment>() {
-            PathSpec::Native(NativePath::compose(vec![s])?)
+            PathSpec::Native(Box::new(NativePath::compose(vec![s])?))
         } else {
             return err(format!(
                 "task.path must be a function |s| {{ .. }} or a path (line, arc, spline, compose); got a {ty}"

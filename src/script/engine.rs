@@ -22,12 +22,12 @@ pub mod limits {
     /// Operations of everything a task's script does for one plan: loading it and
     /// every path evaluation, grid checks and refinement included (≈ 2–5 s).
     pub const PLAN_OPERATIONS: u64 = 50_000_000;
-    /// Memory one script run may hold beyond what it started with [bytes] (enforced
+    /// Memory one script run may hold beyond what it started with \[bytes] (enforced
     /// where the host counts allocations: the CLI and the FMU).
     pub const MEMORY: usize = 1 << 30;
-    /// What a script may print for one plan [bytes]; the rest is dropped.
+    /// What a script may print for one plan \[bytes]; the rest is dropped.
     pub const PRINT_BYTES: usize = 64 * 1024;
-    /// Largest script or imported file [bytes], and most lines and columns (Rhai
+    /// Largest script or imported file \[bytes], and most lines and columns (Rhai
     /// counts positions in 16 bits).
     pub const FILE_BYTES: u64 = 4 << 20;
     pub const FILE_LINES: usize = 65_535;
@@ -95,7 +95,7 @@ impl Budget {
         }
         // Memory: every 64 operations is enough (one operation allocates at most one
         // container's worth, bounded by the size limits).
-        if ops % 64 == 0 {
+        if ops.is_multiple_of(64) {
             let used = live_bytes() - self.memory_start.load(Ordering::Relaxed);
             if used > limits::MEMORY as isize {
                 return self

@@ -25,10 +25,10 @@ pub enum ScriptError {
 /// A Rhai error's message without Rhai's own "(line …, position …)" suffix; a run
 /// the engine's hooks stopped says why (`budget`).
 pub(crate) fn describe(e: &EvalAltResult, budget: &engine::Budget) -> String {
-    if let EvalAltResult::ErrorTerminated(..) = innermost(e) {
-        if let Some(why) = budget.reason() {
-            return why;
-        }
+    if let EvalAltResult::ErrorTerminated(..) = innermost(e)
+        && let Some(why) = budget.reason()
+    {
+        return why;
     }
     describe_plain(e)
 }
@@ -198,7 +198,7 @@ fn load_inner(
         }
         Some(PathSpec::Native(n)) => {
             let l = n.length();
-            (Arc::new(n), l)
+            (Arc::new(*n), l)
         }
         Some(PathSpec::Script(f)) => {
             (Arc::new(ScriptPath { engine: Arc::new(engine), ast: Arc::new(ast), f, budget }), 1.0)

@@ -19,10 +19,10 @@ use std::sync::Arc;
 #[derive(Clone, Debug)]
 pub struct Arm {
     pub robot: Robot,
-    /// Initial guess for the inverse kinematics at s_start, full chain [rad].
+    /// Initial guess for the inverse kinematics at s_start, full chain \[rad].
     pub seed: JVec,
     pub grasp: Grasp,
-    /// Largest force the grasp may carry along each axis of the object frame [N]
+    /// Largest force the grasp may carry along each axis of the object frame \[N]
     /// (|f_x|, |f_y|, |f_z| ≤ limit); `None`: only the torque limits bound it.
     pub grasp_force_limit: Option<f64>,
 }
@@ -97,7 +97,7 @@ pub enum TaskError {
 pub enum RowKind {
     /// A joint torque [N m]; `joint` is the joint number.
     Torque,
-    /// A component of the grasp force along an object axis [N]; `joint` is the axis 1–3.
+    /// A component of the grasp force along an object axis \[N]; `joint` is the axis 1–3.
     GraspForce,
 }
 
@@ -166,6 +166,9 @@ pub struct PathDynamics {
     /// Number of torque rows (the grasp-force rows follow them).
     pub torque_rows: usize,
 }
+
+/// A grid, the path at its nodes, and the intervals that bracket a curvature break.
+type CheckedPath = (Vec<f64>, Vec<PathPoint>, Vec<usize>);
 
 impl PathDynamics {
     /// The intervals (s_i, s_{i+1}) that bracket a curvature break of the path, for
@@ -624,11 +627,7 @@ impl Task {
     /// The path at the grid nodes `s`, checked ([`super::path_check`]). Curvature
     /// breaks it locates become nodes; returns the grid, the path there, and the
     /// intervals that bracket a break (these and the `known` ones).
-    fn checked_path(
-        &self,
-        mut s: Vec<f64>,
-        known: &[(f64, f64)],
-    ) -> Result<(Vec<f64>, Vec<PathPoint>, Vec<usize>), TaskError> {
+    fn checked_path(&self, mut s: Vec<f64>, known: &[(f64, f64)]) -> Result<CheckedPath, TaskError> {
         let mut brackets = known.to_vec();
         let mut first = true;
         loop {

@@ -5,7 +5,7 @@ use crate::math::{Mat3, Vec3};
 /// Mass and inertia of the object; its centre of mass is the object frame's origin.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Object {
-    /// [kg]
+    /// \[kg]
     pub mass: f64,
     /// Inertia about the centre of mass in the object frame [kg m²].
     pub inertia: Mat3,

@@ -6,15 +6,15 @@ use std::f64::consts::PI;
 /// Pose of the object frame at one s, with derivatives in s (world frame).
 #[derive(Clone, Copy, Debug)]
 pub struct PathPoint {
-    /// P_o(s), dP_o/ds, d²P_o/ds² [m].
+    /// P_o(s), dP_o/ds, d²P_o/ds² \[m].
     pub pos: Vec3,
     pub dpos: Vec3,
     pub ddpos: Vec3,
     /// Rot(s): object orientation in the world.
     pub rot: Mat3,
-    /// ω'(s): angular velocity per unit ṡ, dRot/ds = S(ω')·Rot [rad].
+    /// ω'(s): angular velocity per unit ṡ, dRot/ds = S(ω')·Rot \[rad].
     pub omega: Vec3,
-    /// dω'/ds [rad].
+    /// dω'/ds \[rad].
     pub domega: Vec3,
 }
 

@@ -15,7 +15,7 @@ pub enum Segment {
         a: Vec3,
         b: Vec3,
     },
-    /// Rotating `start` (a point) about the axis through `center` by `angle` [rad].
+    /// Rotating `start` (a point) about the axis through `center` by `angle` \[rad].
     Arc {
         center: Vec3,
         start: Vec3,

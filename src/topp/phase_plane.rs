@@ -393,6 +393,7 @@ impl<'a> Solver<'a> {
     /// One RK4 step of dx/ds = 2u over [s0, s1] (either direction).
     /// One RK4 step; also returns u at the step's start (k1 / 2).
     /// `u0`: the field at the start when the caller has it already.
+    #[allow(clippy::too_many_arguments, reason = "RK4's three coefficient views (start, middle, end) with the step")]
     fn rk4(&self, kind: CurveKind, v0: &View, vm: &View, v1: &View, h: f64, x0: f64, u0: Option<f64>) -> (f64, f64) {
         let k1 = 2.0 * u0.unwrap_or_else(|| self.field(kind, v0, x0));
         let k2 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k1);
@@ -493,6 +494,7 @@ impl<'a> Solver<'a> {
     /// (a small fraction), not in sign or size.
     /// Returns the field at the end and the constraint giving it if consistent (the
     /// next step starts from it); `node`: s1 is that node.
+    #[allow(clippy::too_many_arguments, reason = "one integration step's both ends, each with s, x and u")]
     fn consistent(
         &mut self,
         kind: CurveKind,
@@ -1027,13 +1029,15 @@ impl<'a> Solver<'a> {
                     }
                     let kind = if cv.kind == CurveKind::Slide || prev.kind == CurveKind::Slide {
                         SwitchKind::MvcArc
-                    } else if cv.origin.is_some() && (cv.s[0] - s).abs() < 1e-12 && prev.kind == CurveKind::Decel {
-                        cv.origin.unwrap()
-                    } else if prev.origin.is_some()
-                        && (prev.s.last().unwrap() - s).abs() < 1e-12
-                        && cv.kind == CurveKind::Accel
+                    } else if let Some(o) =
+                        cv.origin.filter(|_| (cv.s[0] - s).abs() < 1e-12 && prev.kind == CurveKind::Decel)
                     {
-                        prev.origin.unwrap()
+                        o
+                    } else if let Some(o) = prev
+                        .origin
+                        .filter(|_| (prev.s.last().unwrap() - s).abs() < 1e-12 && cv.kind == CurveKind::Accel)
+                    {
+                        o
                     } else {
                         SwitchKind::Intersection
                     };
@@ -1047,10 +1051,11 @@ impl<'a> Solver<'a> {
         let c = self.c;
         for (i, &s) in c.s.iter().enumerate() {
             let k = knots.partition_point(|k| k.s < s - 1e-13);
-            if let Some(kn) = knots.get(k) {
-                if (kn.s - s).abs() < 1e-12 && kn.x > self.mvc[i] * (1.0 + 10.0 * self.opt.mvc_tolerance) + 1e-12 {
-                    return Err(ToppError::NoSwitchPoint { from: s, to: s });
-                }
+            if let Some(kn) = knots.get(k)
+                && (kn.s - s).abs() < 1e-12
+                && kn.x > self.mvc[i] * (1.0 + 10.0 * self.opt.mvc_tolerance) + 1e-12
+            {
+                return Err(ToppError::NoSwitchPoint { from: s, to: s });
             }
         }
         Ok(Profile { knots, switches, mvc: self.mvc.clone(), curves, controllable: Vec::new(), internal: Vec::new() })

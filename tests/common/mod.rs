@@ -43,6 +43,10 @@ fn x_max(co: &Coeffs, lo: &[f64], hi: &[f64]) -> f64 {
 /// Travel time by first-order discrete reachability (u constant per stage,
 /// constraints at the stage start): backward controllable sets, then a greedy
 /// forward pass. Converges at O(h) to the continuous optimum.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the problem (coefficients, bounds, range, boundary speeds) and the stage count, as in the papers"
+)]
 pub fn reachability_time(
     coeffs: &dyn Fn(f64) -> Coeffs,
     lo: &[f64],

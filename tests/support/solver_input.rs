@@ -8,7 +8,7 @@ use cotopp::topp::Constraints;
 pub fn decode(data: &[u8]) -> (Constraints, Constraints, f64, f64) {
     let k = 1 + data[0] as usize % 3;
     let n = 3 + data[1] as usize % 30;
-    let m = (data[2] % 3 == 0) as usize;
+    let m = data[2].is_multiple_of(3) as usize;
     let (x0, x1) = (if data[3] & 1 == 1 { 0.5 } else { 0.0 }, if data[3] & 2 == 2 { 0.3 } else { 0.0 });
     let mut words = data[4..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap()));
     let mut next = || words.next().unwrap_or(1.0);
