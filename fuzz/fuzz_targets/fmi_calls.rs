@@ -13,7 +13,7 @@ fn resources() -> &'static (CString, CString) {
     static R: OnceLock<(CString, CString)> = OnceLock::new();
     R.get_or_init(|| {
         let dir = std::env::temp_dir().join(format!("cotopp-fuzz-{}", std::process::id()));
-        let layout = cotopp::fmi::package::write_reference_resources(&dir).unwrap();
+        let layout = cotopp_fmi::package::write_reference_resources(&dir).unwrap();
         (CString::new(layout.guid).unwrap(), CString::new(format!("file://{}", dir.display())).unwrap())
     })
 }

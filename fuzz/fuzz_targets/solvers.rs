@@ -5,7 +5,7 @@
 use cotopp::topp::{self, Trajectory};
 use libfuzzer_sys::fuzz_target;
 
-#[path = "../../tests/support/solver_input.rs"]
+#[path = "../../crates/core/tests/support/solver_input.rs"]
 mod solver_input;
 use solver_input::decode;
 

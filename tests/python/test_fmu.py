@@ -30,8 +30,9 @@ def test_variables_follow_the_csv_columns(reference_fmu, reference_csv):
     header, _ = reference_csv
     md = read_model_description(str(reference_fmu))
     outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-    # The CSV columns, then each arm's grasp force.
-    assert outputs == header[1:] + [f"arm{a}.f[{c}]" for a in (1, 2) for c in (1, 2, 3)]
+    # One layout: the FMU's Real outputs are the CSV's columns after time.
+    assert outputs == header[1:]
+    assert outputs[-6:] == [f"arm{a}.f[{c}]" for a in (1, 2) for c in (1, 2, 3)]
     units = {v.name: v.unit for v in md.modelVariables}
     assert units["arm1.q[1]"] == "rad" and units["arm2.tau[3]"] == "N.m" and units["object.x"] == "m"
     assert units["arm1.qd[2]"] == "rad/s" and units["arm1.qdd[2]"] == "rad/s2" and units["duration"] == "s"

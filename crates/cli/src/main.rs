@@ -1,0 +1,309 @@
+//! `cotopp` command line: plan a task and write its trajectory.
+
+use clap::{Parser, Subcommand};
+
+use cotopp_cli::plot;
+
+#[global_allocator]
+static ALLOC: cotopp_script::alloc::Counting<mimalloc::MiMalloc> = cotopp_script::alloc::Counting(mimalloc::MiMalloc);
+use cotopp::plan::{Plan, PlanOptions, plan};
+use cotopp::task::{Task, reference};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "cotopp", version, about = "Time-optimal motion of cooperating robot arms carrying one object")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a task (default: the reference task, docs/reference-task.md) and print T,
+    /// the switching points and the saturated joints.
+    Plan(PlanArgs),
+    /// Package a task as an FMI 2.0 co-simulation FMU (default: the reference task,
+    /// written to target/fmu/cotopp.fmu).
+    Fmu {
+        /// The task script (.rhai); its folder's scripts go into resources/.
+        task: Option<PathBuf>,
+        /// Output file.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// The FMU shared library (default: libcotopp_fmu.so next to this executable;
+        /// build it with `cargo build --release --workspace`).
+        #[arg(long)]
+        lib: Option<PathBuf>,
+    },
+    /// Validate a task script without planning: it loads, the task is complete, and
+    /// the path is reachable within the joint limits on a grid.
+    Check {
+        /// The task script (.rhai).
+        task: PathBuf,
+        /// Grid intervals on which the path is checked.
+        #[arg(long, default_value_t = 200)]
+        grid: usize,
+    },
+}
+
+#[derive(clap::Args)]
+struct PlanArgs {
+    /// A task script (.rhai); without it, the built-in reference task.
+    task: Option<PathBuf>,
+    /// The six-joint variant of the reference task (rigid grasps, force and moment per arm).
+    #[arg(long)]
+    six_joint: bool,
+    /// Turn joint friction (viscous and Coulomb) on.
+    #[arg(long)]
+    friction: bool,
+    /// Number of grid intervals in s.
+    #[arg(long, default_value_t = 1000)]
+    grid: usize,
+    /// Scale every torque limit by this factor.
+    #[arg(long, default_value_t = 1.0)]
+    torque_scale: f64,
+    /// Write samples every --dt seconds (and at T) to this CSV file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Sample interval of --csv and --json [s].
+    #[arg(long, default_value_t = 0.001)]
+    dt: f64,
+    /// Write the plan (T, switching points, saturations, samples) as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// The time-optimal solver: phase-plane (switching points; exact with viscous
+    /// friction) or reachability (TOPP-RA; needed for --load-sharing optimal).
+    #[arg(long, default_value_t = cotopp::topp::Solver::PhasePlane)]
+    solver: cotopp::topp::Solver,
+    /// Split of the object's wrench: min-norm (W⁺, the paper's) or optimal
+    /// (internal forces chosen to minimise T; requires --solver reachability).
+    #[arg(long, default_value_t = cotopp::plan::LoadSharing::MinNorm)]
+    load_sharing: cotopp::plan::LoadSharing,
+    /// Write the solver's constraint coefficients (a, b, c, d, bounds at every grid
+    /// point) as JSON, e.g. for toppra (examples/toppra_side_by_side.py).
+    #[arg(long)]
+    export_constraints: Option<PathBuf>,
+    /// Write SVG figures (phase plane, torques, joints, motion) and an animated
+    /// index.html into this folder.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Plan this many times and report the fastest timing (warm caches, for benchmarks).
+    #[arg(long, default_value_t = 1)]
+    repeat: usize,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    match cli.command {
+        Command::Plan(args) => {
+            if !(args.dt > 0.0 && args.dt.is_finite()) {
+                return Err(format!("--dt must be a number > 0, got {}", cotopp::math::human(args.dt)).into());
+            }
+            let (mut task, sources): (Task, Vec<PathBuf>) = match &args.task {
+                Some(path) => {
+                    if args.six_joint {
+                        return Err("--six-joint selects a built-in task; a script defines its own arms".into());
+                    }
+                    let l = cotopp_script::load_with(path, &Default::default())?;
+                    (l.task, l.sources)
+                }
+                None if args.six_joint => (reference::paper1989_6dof(), Vec::new()),
+                None => (reference::paper1989(), Vec::new()),
+            };
+            let mut outputs: Vec<(&str, PathBuf)> = Vec::new();
+            for (flag, path) in
+                [("--csv", &args.csv), ("--json", &args.json), ("--export-constraints", &args.export_constraints)]
+            {
+                if let Some(p) = path {
+                    outputs.push((flag, p.clone()));
+                }
+            }
+            if let Some(dir) = &args.plot {
+                outputs.extend(plot::FIGURES.iter().chain(&["index.html"]).map(|f| ("--plot", dir.join(f))));
+            }
+            let inputs: Vec<(&str, PathBuf)> = sources
+                .iter()
+                .enumerate()
+                .map(|(k, p)| (if k == 0 { "the task script" } else { "the imported script" }, p.clone()))
+                .collect();
+            cotopp::output::distinct(&outputs, &inputs)?;
+            task.friction |= args.friction;
+            let opt = PlanOptions {
+                grid: args.grid,
+                torque_scale: args.torque_scale,
+                algorithm: args.solver,
+                load_sharing: args.load_sharing,
+                ..Default::default()
+            };
+            let mut p = plan(&task, &opt)?;
+            for _ in 1..args.repeat {
+                let again = plan(&task, &opt)?;
+                p.timing.coefficients = p.timing.coefficients.min(again.timing.coefficients);
+                p.timing.solve = p.timing.solve.min(again.timing.solve);
+                p.timing.total = p.timing.total.min(again.timing.total);
+            }
+            // The rows every file gets, audited before anything is written or reported.
+            let times = if args.csv.is_some() || args.json.is_some() { p.sample_times(args.dt)? } else { Vec::new() };
+            p.audit_samples(&times, AUDITED_ROWS)?;
+            report(&p, &opt);
+            if let Some(path) = &args.export_constraints {
+                cotopp::output::write_atomic(path, |w| {
+                    serde_json::to_writer(w, &p.dynamics.constraints).map_err(std::io::Error::other)
+                })?;
+                eprintln!("wrote {}", path.display());
+            }
+            if let Some(path) = &args.csv {
+                write_csv(&p, path, &times)?;
+                eprintln!("wrote {}", path.display());
+            }
+            if let Some(path) = &args.json {
+                write_json(&p, path, &times)?;
+                eprintln!("wrote {}", path.display());
+            }
+            if let Some(dir) = &args.plot {
+                let files = plot::write(&p, dir)?;
+                eprintln!(
+                    "wrote {} files into {} (open {})",
+                    files.len(),
+                    dir.display(),
+                    dir.join("index.html").display()
+                );
+            }
+            Ok(())
+        }
+        Command::Fmu { task, output, lib } => {
+            let exe = std::env::current_exe()?;
+            let dir = exe.parent().ok_or("cannot locate the cotopp executable's folder")?;
+            let lib = lib.unwrap_or_else(|| dir.join("libcotopp_fmu.so"));
+            let out = output.unwrap_or_else(|| default_fmu_path(dir));
+            let p = cotopp_fmi::package::package(task.as_deref(), &lib, &out)?;
+            println!("wrote {} ({}, GUID {})", p.path.display(), p.layout.model_name, p.layout.guid);
+            if let Some(t) = p.duration {
+                println!("default task: T = {t:.9} s");
+            }
+            Ok(())
+        }
+        Command::Check { task, grid } => {
+            let t = cotopp_script::load(&task)?;
+            let pd = t.sample(grid, 1.0)?;
+            let joints: Vec<String> = t.arms.iter().map(|a| a.robot.active_joints().len().to_string()).collect();
+            println!(
+                "ok: task '{}': {} arms ({} moving joints), object {} kg, s ∈ [{}, {}], path reachable within the joint limits at {} points",
+                t.name,
+                t.arms.len(),
+                joints.join(" + "),
+                t.object.mass,
+                t.s_start,
+                t.s_end,
+                pd.s.len()
+            );
+            Ok(())
+        }
+    }
+}
+
+/// `target/fmu/cotopp.fmu` of the workspace the executable was built in (it lives in
+/// target/<profile>/), else ./cotopp.fmu.
+fn default_fmu_path(exe_dir: &std::path::Path) -> PathBuf {
+    match exe_dir.parent() {
+        Some(target) if target.file_name().is_some_and(|n| n == "target") => target.join("fmu").join("cotopp.fmu"),
+        _ => PathBuf::from("cotopp.fmu"),
+    }
+}
+
+/// Prints the summary; a closed pipe (`cotopp plan | head`) is not an error.
+fn report(p: &Plan, opt: &PlanOptions) {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "task: {} ({} arms, grid N = {}, {} solver, {} load sharing)",
+        p.task.name,
+        p.task.arms.len(),
+        opt.grid,
+        opt.algorithm,
+        opt.load_sharing
+    );
+    if let Some(why) = &p.fallback {
+        let _ = writeln!(out, "note: {why}");
+    }
+    let _ = writeln!(out, "T = {:.9} s", p.duration());
+    let t = &p.timing;
+    let _ = writeln!(
+        out,
+        "timing: {:.3} ms in all (coefficients {:.3} ms, solve {:.3} ms)",
+        t.total * 1e3,
+        t.coefficients * 1e3,
+        t.solve * 1e3
+    );
+    let _ = writeln!(out, "switching points:");
+    for sw in p.switches() {
+        let _ = writeln!(out, "  s = {:.6}  ṡ = {:.6} 1/s  ({})", sw.s, sw.sd, sw.kind);
+    }
+    let _ = writeln!(out, "saturated joints:");
+    for sat in p.saturations() {
+        let what = match sat.kind {
+            cotopp::task::RowKind::Torque => format!("joint {}", sat.joint),
+            cotopp::task::RowKind::GraspForce => format!("grasp force {}", ["x", "y", "z"][sat.joint - 1]),
+        };
+        let _ = writeln!(out, "  arm {} {what}: s ∈ [{:.6}, {:.6}]", sat.arm, sat.s_from, sat.s_to);
+    }
+    use std::io::Write as _;
+    let _ = std::io::stdout().write_all(out.as_bytes());
+}
+
+/// Rows of a file re-evaluated from first principles before it is written (all of
+/// them are checked for consistency).
+const AUDITED_ROWS: usize = 2000;
+
+fn write_csv(p: &Plan, path: &std::path::Path, times: &[f64]) -> Result<(), Box<dyn std::error::Error>> {
+    cotopp::output::write_atomic(path, |w| {
+        let mut w = csv::Writer::from_writer(w);
+        let layout = p.layout();
+        w.write_record(std::iter::once("time").chain(layout.columns().iter().map(|c| c.name.as_str())))?;
+        let mut row = vec![0.0; 1 + layout.len()];
+        for &t in times {
+            row[0] = t;
+            p.write_outputs(t, &mut row[1..]);
+            w.write_record(row.iter().map(|v| format!("{v:.17e}")))?;
+        }
+        w.flush()
+    })?;
+    Ok(())
+}
+#[derive(serde::Serialize)]
+struct JsonPlan<'a> {
+    task: &'a str,
+    duration: f64,
+    grid: usize,
+    switches: &'a [cotopp::topp::SwitchPoint],
+    saturations: Vec<cotopp::plan::Saturation>,
+    /// The CSV's columns after `time`, with units.
+    columns: &'a [cotopp::plan::Column],
+    samples: Vec<cotopp::plan::PlanSample>,
+}
+
+fn write_json(p: &Plan, path: &std::path::Path, times: &[f64]) -> Result<(), Box<dyn std::error::Error>> {
+    let doc = JsonPlan {
+        task: &p.task.name,
+        duration: p.duration(),
+        grid: p.dynamics.s.len() - 1,
+        switches: p.switches(),
+        saturations: p.saturations(),
+        columns: p.layout().columns(),
+        samples: times.iter().map(|&t| p.sample(t)).collect(),
+    };
+    cotopp::output::write_atomic(path, |w| serde_json::to_writer(w, &doc).map_err(std::io::Error::other))?;
+    Ok(())
+}

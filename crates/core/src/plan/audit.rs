@@ -1,0 +1,220 @@
+//! The final audit: before a plan is reported or written, its own outputs must pass
+//! what a reader would check. Every output finite; q, q̇, q̈ integrating into each
+//! other between instants; and at fewer instants, everything re-evaluated from first
+//! principles by [`Task::evaluate`] (inverse kinematics on the full chain, one
+//! Newton–Euler pass with the actual rates, the object's actual wrench), sharing no
+//! coefficient with the plan: the arms on the object's path, the written q̇ and τ
+//! equal to the re-evaluated ones, every torque and grasp force within its limit,
+//! and the grasp wrenches balancing the object's Newton–Euler equations. A plan
+//! that fails is an error ([`PlanError::Audit`]), never a success with a note.
+
+use super::{Plan, PlanError};
+use crate::math::{Vec3, human};
+use crate::task::{RowKind, Task};
+
+/// Excess over a limit, and gap between written and re-evaluated torque, allowed
+/// per limit (the phase plane meets its limits to ~1e-8, the first-order
+/// reachability solver at its grid points, ≤ 1e-4 between them).
+pub const TOLERANCE: f64 = 2e-4;
+
+/// Instants checked for self-consistency (cheap), and re-evaluated (≈ 10 µs each).
+pub const CONSISTENCY_INSTANTS: usize = 1024;
+pub const REEVALUATED_INSTANTS: usize = 48;
+
+/// Written q against the re-evaluated (IK) one [rad].
+const Q_TOLERANCE: f64 = 1e-5;
+
+impl Plan {
+    /// The audit at `REEVALUATED_INSTANTS` and `CONSISTENCY_INSTANTS` equally spaced
+    /// instants from 0 to T (see the module doc).
+    pub fn audit(&self) -> Result<(), PlanError> {
+        let t_end = self.duration();
+        let at = |n: usize| (0..=n).map(move |k| t_end * k as f64 / n as f64);
+        self.audit_consistency(&at(CONSISTENCY_INSTANTS).collect::<Vec<_>>())?;
+        for t in at(REEVALUATED_INSTANTS) {
+            self.audit_instant(t)?;
+        }
+        Ok(())
+    }
+
+    /// The audit of the instants `times` (ascending) a file is about to be written
+    /// at: all of them for consistency, at most `most` of them re-evaluated.
+    pub fn audit_samples(&self, times: &[f64], most: usize) -> Result<(), PlanError> {
+        self.audit_consistency(times)?;
+        let step = times.len().div_ceil(most.max(1)).max(1);
+        for (k, &t) in times.iter().enumerate() {
+            if k % step == 0 || k + 1 == times.len() {
+                self.audit_instant(t)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn fail(&self, t: f64, s: f64, what: String) -> PlanError {
+        PlanError::Audit { t, s, what, hint: "the grid may not resolve the task there" }
+    }
+
+    /// Outputs finite, and each arm's q, q̇, q̈ consistent between consecutive instants:
+    /// Δq = ∫q̇ (trapezoid) and |Δq̇| = |∫q̈| within what q̈ at and around them allows.
+    fn audit_consistency(&self, times: &[f64]) -> Result<(), PlanError> {
+        let layout = self.layout();
+        let n = layout.len();
+        let mut rows = vec![vec![0.0; n]; times.len()];
+        for (row, &t) in rows.iter_mut().zip(times) {
+            self.write_outputs(t, row);
+            if let Some(k) = row.iter().position(|v| !v.is_finite()) {
+                let what = format!("{} is {}", layout.columns()[k].name, human(row[k]));
+                return Err(PlanError::Audit {
+                    t,
+                    s: row[0],
+                    what,
+                    hint: "numbers beyond floating-point range: is a mass, inertia or limit far out of any physical scale?",
+                });
+            }
+        }
+        for (a, arm) in self.task.arms.iter().enumerate() {
+            let cols = layout.arm(a);
+            for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
+                let (q, qd, qdd) = (cols.q + jj, cols.qd() + jj, cols.qdd() + jj);
+                for k in 0..times.len().saturating_sub(1) {
+                    let (ra, rb, tau) = (&rows[k], &rows[k + 1], times[k + 1] - times[k]);
+                    // The largest |q̈| around the step (a switch makes q̈ jump).
+                    let window = &rows[k.saturating_sub(1)..(k + 3).min(rows.len())];
+                    let acc = window.iter().map(|r| r[qdd].abs()).fold(0.0, f64::max);
+                    let speed = ra[qd].abs().max(rb[qd].abs());
+                    let dq = rb[q] - ra[q];
+                    let pos_err = (dq - 0.5 * tau * (ra[qd] + rb[qd])).abs();
+                    let pos_ok = pos_err <= 1e-9 + 1e-3 * tau * speed + tau * tau * acc;
+                    let vel_ok = (rb[qd] - ra[qd]).abs() <= 1e-9 + 1e-3 * speed + 4.0 * tau * acc;
+                    if !(pos_ok && vel_ok) {
+                        let what = format!(
+                            "arm {} joint {}: q, q̇ and q̈ do not integrate into each other between t = {} s and {} s (q changes by {} rad, q̇ from {} to {} rad/s, |q̈| ≤ {} rad/s²)",
+                            a + 1,
+                            j + 1,
+                            human(times[k]),
+                            human(times[k + 1]),
+                            human(dq),
+                            human(ra[qd]),
+                            human(rb[qd]),
+                            human(acc)
+                        );
+                        return Err(self.fail(times[k], ra[0], what));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One instant re-evaluated from first principles.
+    fn audit_instant(&self, t: f64) -> Result<(), PlanError> {
+        let task: &Task = &self.task;
+        let smp = self.sample(t);
+        let (s, sd, sdd) = (smp.s, smp.sd, smp.sdd);
+        let guess: Vec<_> = self.joint_path(s).iter().map(|j| j.0).collect();
+        let lambda = self.internal_forces(s);
+        let states = task
+            .evaluate(s, sd, sdd, &guess, &lambda)
+            .map_err(|e| self.fail(t, s, format!("its motion cannot be re-evaluated: {e}")))?;
+        let mut row = 0;
+        for (a, arm) in task.arms.iter().enumerate() {
+            let out = &smp.arms[a];
+            for (jj, j) in arm.robot.active_joints().into_iter().enumerate() {
+                let st = &states[a];
+                let label = &self.dynamics.labels[row];
+                let lim = label.limit;
+                if (out.q[jj] - st.q[j]).abs() > Q_TOLERANCE {
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!(
+                            "{label} is written at {} rad, but the object's path puts it at {} rad",
+                            human(out.q[jj]),
+                            human(st.q[j])
+                        ),
+                    ));
+                }
+                if (out.qd[jj] - st.qd[j]).abs() > TOLERANCE * (1e-3 + st.qd.amax()) {
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!(
+                            "{label} is written moving at {} rad/s, but the path's motion moves it at {} rad/s",
+                            human(out.qd[jj]),
+                            human(st.qd[j])
+                        ),
+                    ));
+                }
+                if st.tau[j].abs() > lim * (1.0 + TOLERANCE) {
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!(
+                            "{label} needs {} N m (re-evaluated from the motion), beyond its limit of {} N m",
+                            human(st.tau[j]),
+                            human(lim)
+                        ),
+                    ));
+                }
+                if (out.tau[jj] - st.tau[j]).abs() > TOLERANCE * lim {
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!(
+                            "{label}'s torque is written as {} N m, but the motion needs {} N m",
+                            human(out.tau[jj]),
+                            human(st.tau[j])
+                        ),
+                    ));
+                }
+                row += 1;
+            }
+        }
+        // The object on its path, and moved by what the arms apply (Newton–Euler).
+        let p = task.path.eval(s).map_err(|e| self.fail(t, s, format!("the path fails there: {e}")))?;
+        let obj = Vec3::from(smp.object);
+        if (obj - p.pos).norm() > 1e-6 * (1.0 + p.pos.norm()) {
+            return Err(self.fail(
+                t,
+                s,
+                format!(
+                    "the object is written at {:?} m, off its path at {:?} m",
+                    smp.object,
+                    [p.pos.x, p.pos.y, p.pos.z]
+                ),
+            ));
+        }
+        let need = task.object_wrench(&p, sd, sdd);
+        let (need_f, need_n) = (need.fixed_rows::<3>(0).into_owned(), need.fixed_rows::<3>(3).into_owned());
+        let (mut f, mut n) = (Vec3::zeros(), Vec3::zeros());
+        for (a, arm) in task.arms.iter().enumerate() {
+            let wr = &smp.arms[a].wrench;
+            let fa = Vec3::new(wr[0], wr[1], wr[2]);
+            f += fa;
+            n += (p.rot * arm.grasp.position()).cross(&fa) + Vec3::new(wr[3], wr[4], wr[5]);
+        }
+        let scale = 1.0 + need_f.norm() + need_n.norm();
+        if (f - need_f).norm() + (n - need_n).norm() > TOLERANCE * scale {
+            return Err(self.fail(
+                t,
+                s,
+                format!(
+                    "the grasp wrenches do not move the object as its path needs (off by {} N)",
+                    human((f - need_f).norm() + (n - need_n).norm())
+                ),
+            ));
+        }
+        for l in self.dynamics.labels.iter().filter(|l| l.kind == RowKind::GraspForce) {
+            let wr = &smp.arms[l.arm - 1].wrench;
+            let local = p.rot.transpose() * Vec3::new(wr[0], wr[1], wr[2]);
+            if local[l.joint - 1].abs() > l.limit * (1.0 + TOLERANCE) {
+                return Err(self.fail(
+                    t,
+                    s,
+                    format!("{l} is {} N, beyond its limit of {} N", human(local[l.joint - 1]), human(l.limit)),
+                ));
+            }
+        }
+        Ok(())
+    }
+}

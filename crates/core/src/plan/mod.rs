@@ -1,0 +1,725 @@
+//! A solved task: the time-optimal trajectory, sampled at any t with every arm's
+//! q, q̇, q̈, τ and the object's position.
+
+mod audit;
+pub mod layout;
+mod refine;
+
+pub use audit::TOLERANCE as AUDIT_TOLERANCE;
+pub use layout::{Column, Layout};
+
+use crate::math::{JVec, Vec6};
+use crate::task::{ConstraintLabel, PathDynamics, RowKind, Task, TaskError};
+use crate::topp::{self, Profile, Sample, Solver, SwitchPoint, ToppError, Trajectory};
+
+/// How the object's wrench is split between the arms.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LoadSharing {
+    /// The minimum-norm split F = W⁺·F_o (the paper's): no internal force.
+    #[default]
+    MinNorm,
+    /// W⁺·F_o plus internal forces chosen per stage by the reachability solver to
+    /// make the motion as fast as the torque (and grasp-force) limits allow.
+    Optimal,
+}
+
+option_names!(LoadSharing, "load sharing", { MinNorm => "min-norm", Optimal => "optimal" });
+
+/// Planning settings.
+#[derive(Clone, Debug)]
+pub struct PlanOptions {
+    /// Number of grid intervals N in s. Default 1000 (T within 1e-4 of its limit).
+    pub grid: usize,
+    /// Scales every torque limit (1 = as the robot states). Default 1.
+    pub torque_scale: f64,
+    /// Phase plane (default) or reachability analysis.
+    pub algorithm: Solver,
+    pub load_sharing: LoadSharing,
+    /// Settings of the phase-plane solver.
+    pub solver: topp::Options,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        Self {
+            grid: 1000,
+            torque_scale: 1.0,
+            algorithm: Solver::PhasePlane,
+            load_sharing: LoadSharing::MinNorm,
+            solver: topp::Options::default(),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    #[error("{0}")]
+    Topp(String, #[source] ToppError),
+    #[error("invalid option: {0}")]
+    Option(String),
+    #[error("arm {arm} near s = {s:.6}: the joint path's derivatives grow faster than any grid can follow (|dq/ds| reaches {} rad per unit s, Jacobian conditioning {}): the arm is at or too near a singular configuration there; keep the path away from it", crate::math::human(*dq), crate::math::human(*conditioning))]
+    Singular { arm: usize, s: f64, dq: f64, conditioning: f64 },
+    #[error("the plan fails its final audit at t = {} s (s = {s:.6}): {what}; no plan is reported ({hint})", crate::math::human(*t))]
+    Audit { t: f64, s: f64, what: String, hint: &'static str },
+    #[error(
+        "the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer grid"
+    )]
+    Unverified { what: String, s: f64, ratio: f64 },
+}
+
+/// Largest grid accepted \[intervals].
+pub const MAX_GRID: usize = 2_000_000;
+
+/// Memory a plan may take: its grid (refinement included) is sized to fit \[bytes].
+pub const MEMORY_BUDGET: usize = 4 << 30;
+
+/// Most instants a plan is sampled at for one output file.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// How far the plan's own torques between its knots may exceed a limit before the
+/// plan is refused (the phase plane meets the limits at its knots exactly).
+pub const VERIFY_TOLERANCE: f64 = 1e-3;
+
+/// Relative closeness to a torque limit that counts as "at the limit".
+pub const ACTIVE_TOLERANCE: f64 = 1e-6;
+
+/// A value of s on the grid: its interval i and the cubic weights `w` there.
+struct GridPoint {
+    i: usize,
+    s: f64,
+    w: (usize, usize, [f64; 4]),
+}
+
+/// One arm at one instant; vectors over the arm's moving joints.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ArmSample {
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    pub tau: Vec<f64>,
+    /// Wrench the arm applies to the object at its grasp (force \[N], moment [N m]).
+    pub wrench: [f64; 6],
+}
+
+/// The plan at one instant.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PlanSample {
+    pub t: f64,
+    pub s: f64,
+    pub sd: f64,
+    pub sdd: f64,
+    pub arms: Vec<ArmSample>,
+    pub object: [f64; 3],
+    /// Constraint rows (see [`Plan::labels`]) at their torque limit.
+    pub active: Vec<usize>,
+}
+
+/// A stretch of s where one joint sits at its torque limit.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Saturation {
+    pub arm: usize,
+    /// Joint number (grasp-force axis 1–3 when `kind` is a grasp force).
+    pub joint: usize,
+    pub kind: RowKind,
+    pub s_from: f64,
+    pub s_to: f64,
+}
+
+pub struct Plan {
+    pub task: Task,
+    pub dynamics: PathDynamics,
+    pub profile: Profile,
+    pub trajectory: Trajectory,
+    pub timing: Timing,
+    /// Why the plan was made otherwise than asked (the phase-plane solver failed or
+    /// its plan broke a limit between knots, and the reachability solver stood in).
+    pub fallback: Option<String>,
+    layout: Layout,
+}
+
+/// Where planning spent its time (wall clock).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct Timing {
+    /// Sampling the path dynamics: IK, Newton–Euler, load split \[s].
+    pub coefficients: f64,
+    /// The time-optimal solve, its timing law and its check between knots \[s].
+    pub solve: f64,
+    /// All of [`plan`], end to end \[s].
+    pub total: f64,
+}
+
+/// Plans `task`: samples its path dynamics, solves with the solver asked for, refines
+/// the grid where needed, times the profile and checks it. If the phase-plane solver
+/// finds no profile, or its plan breaks a limit between knots, the reachability
+/// solver stands in on the same samples (when it can: no viscous friction).
+pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
+    let start = std::time::Instant::now();
+    let mut p = plan_untimed(task, opt)?;
+    p.timing.total = start.elapsed().as_secs_f64();
+    Ok(p)
+}
+
+fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
+    if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
+        return Err(PlanError::Option(format!("torque scale must be > 0, got {}", opt.torque_scale)));
+    }
+    if opt.load_sharing == LoadSharing::Optimal && opt.algorithm != Solver::Reachability {
+        return Err(PlanError::Option(
+            "optimal load sharing needs the reachability solver (CLI --solver reachability, FMU parameter solver = \"reachability\")".into(),
+        ));
+    }
+    task.path.begin_plan();
+    let per_node = task.bytes_per_node();
+    if opt.grid > MAX_GRID || (opt.grid + 1).saturating_mul(per_node) > MEMORY_BUDGET {
+        let most = (MEMORY_BUDGET / per_node).saturating_sub(1).min(MAX_GRID);
+        return Err(PlanError::Option(format!(
+            "a grid of {} intervals is more than this task can plan within its memory budget of {} GiB (about {} KB per node): at most {most}",
+            opt.grid,
+            MEMORY_BUDGET >> 30,
+            per_node.div_ceil(1024)
+        )));
+    }
+    let clock = std::time::Instant::now();
+    let mut dynamics = refine::resolve_joint_paths(task, task.sample(opt.grid, opt.torque_scale)?, opt.torque_scale)?;
+    let mut timing = Timing { coefficients: clock.elapsed().as_secs_f64(), ..Timing::default() };
+    let can_stand_in = opt.algorithm == Solver::PhasePlane && !task.friction;
+    let (why, refused) = match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing) {
+        Ok((profile, trajectory)) => {
+            let mut p = Plan::new(task, dynamics, profile, trajectory, timing, None);
+            let verdict = match p.checked() {
+                None => match p.audited() {
+                    Ok(()) => return Ok(p),
+                    Err(e) => (format!("the phase-plane plan failed its audit: {e}"), e),
+                },
+                Some((k, s, ratio)) => {
+                    let what = p.dynamics.labels[k].to_string();
+                    let why = format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}");
+                    (why, PlanError::Unverified { what, s, ratio })
+                }
+            };
+            // The samples (refined) and the time spent go on to the stand-in.
+            (dynamics, timing) = (p.dynamics, p.timing);
+            verdict
+        }
+        Err(PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })))
+            if can_stand_in =>
+        {
+            (format!("the phase-plane solver failed: {msg}"), PlanError::Topp(msg, e))
+        }
+        Err(e) => return Err(e),
+    };
+    if !can_stand_in {
+        return Err(refused);
+    }
+    let (profile, trajectory) = solve_on(task, opt, Solver::Reachability, &mut dynamics, &mut timing)?;
+    let fallback = Some(format!("{why}; planned with the reachability solver instead"));
+    let mut p = Plan::new(task, dynamics, profile, trajectory, timing, fallback);
+    p.audited()?;
+    Ok(p)
+}
+
+/// Solves sampled path dynamics with `algorithm`, refining the grid where the
+/// coefficients curve too fast for it (`dynamics` becomes the refined sampling, so
+/// a stand-in solver can start from it); the time spent is added to `timing`.
+fn solve_on(
+    task: &Task,
+    opt: &PlanOptions,
+    algorithm: Solver,
+    dynamics: &mut PathDynamics,
+    timing: &mut Timing,
+) -> Result<(Profile, Trajectory), PlanError> {
+    let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
+    let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
+    let mut round = 0;
+    // Refinement: at most 8× the nodes asked for (256 for coarse grids), within the
+    // memory budget.
+    let cap = (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / task.bytes_per_node());
+    let profile = loop {
+        if opt.load_sharing == LoadSharing::Optimal {
+            dynamics.constraints.m = dynamics.internal_dim;
+            dynamics.constraints.e = dynamics.internal_rows.clone();
+        }
+        let clock = std::time::Instant::now();
+        let solved = match algorithm {
+            Solver::PhasePlane => topp::solve(&dynamics.constraints, x0, x1, &opt.solver),
+            Solver::Reachability => topp::reachability::solve(&dynamics.constraints, x0, x1),
+        };
+        let profile = solved.map_err(|e| {
+            timed(&mut timing.solve, clock);
+            PlanError::Topp(explain(&e, &dynamics.labels), e)
+        })?;
+        // Refine where the coefficients curve too fast for the grid (a few rounds,
+        // at most 8× the nodes), then plan again on the finer grid.
+        let rough = if round == refine::ROUNDS || dynamics.s.len() > cap {
+            Vec::new()
+        } else {
+            refine::rough_intervals(dynamics, &profile, refine::TOLERANCE)
+        };
+        timed(&mut timing.solve, clock);
+        if rough.is_empty() {
+            break profile;
+        }
+        round += 1;
+        let clock = std::time::Instant::now();
+        *dynamics = task.resample(
+            refine::refined_grid(&dynamics.s, &rough, &dynamics.constraints.breaks),
+            &dynamics.break_brackets(),
+            opt.torque_scale,
+        )?;
+        timed(&mut timing.coefficients, clock);
+    };
+    let clock = std::time::Instant::now();
+    let trajectory =
+        Trajectory::from_profile(&profile).map_err(|e| PlanError::Topp(explain(&e, &dynamics.labels), e))?;
+    timed(&mut timing.solve, clock);
+    Ok((profile, trajectory))
+}
+
+/// A solver error in the task's own words (arm and joint instead of row numbers).
+fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
+    match e {
+        ToppError::InfeasibleAtRest { s, constraint } => format!(
+            "{} cannot hold the motion even at rest at s = {s:.6}: the static torque (gravity) exceeds its limit of {} N m",
+            labels[*constraint], labels[*constraint].limit
+        ),
+        ToppError::LinearInSpeed { s, constraint } => {
+            format!(
+                "{} has viscous friction (a torque term linear in ṡ) at s = {s:.6}: {}",
+                labels[*constraint],
+                topp::REACHABILITY_FORM
+            )
+        }
+        other => other.to_string(),
+    }
+}
+
+/// Quintic Hermite through value, slope and curvature at both ends of [0, h]:
+/// value, first and second derivative at τ.
+#[inline]
+#[allow(clippy::too_many_arguments, reason = "the six end conditions of a quintic, named as in its formula")]
+fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau: f64) -> (f64, f64, f64) {
+    topp::eval_quintic(&topp::quintic(h, y0, d0, dd0, y1, d1, dd1), tau)
+}
+
+impl Plan {
+    fn new(
+        task: &Task,
+        dynamics: PathDynamics,
+        profile: Profile,
+        trajectory: Trajectory,
+        timing: Timing,
+        fallback: Option<String>,
+    ) -> Self {
+        Plan { layout: Layout::of(task), task: task.clone(), dynamics, profile, trajectory, timing, fallback }
+    }
+
+    /// The worst excess of any constraint row between the knots (at ¼, ½, ¾ of every
+    /// timing-law segment) beyond [`VERIFY_TOLERANCE`], for phase-plane plans: the
+    /// solver meets the limits at its knots, and this checks that the timing law
+    /// between them does too. (Reachability plans meet them at the grid points only,
+    /// by construction.) Returns (row, s, |value|/limit).
+    fn violation(&self) -> Option<(usize, f64, f64)> {
+        self.profile.controllable.is_empty().then(|| self.worst_between_knots()).flatten()
+    }
+
+    /// [`Plan::audit`], its time counted into `timing.solve`.
+    fn audited(&mut self) -> Result<(), PlanError> {
+        let clock = std::time::Instant::now();
+        let r = self.audit();
+        self.timing.solve += clock.elapsed().as_secs_f64();
+        r
+    }
+
+    /// [`Plan::violation`], its time counted into `timing.solve`.
+    fn checked(&mut self) -> Option<(usize, f64, f64)> {
+        let clock = std::time::Instant::now();
+        let v = self.violation();
+        self.timing.solve += clock.elapsed().as_secs_f64();
+        v
+    }
+
+    fn worst_between_knots(&self) -> Option<(usize, f64, f64)> {
+        let c = &self.dynamics.constraints;
+        let tr = &self.trajectory;
+        let mut worst: Option<(usize, f64, f64)> = None;
+        let mut row = vec![0.0; c.k];
+        let allowed: Vec<f64> = self.dynamics.labels.iter().map(|l| l.limit * (1.0 + VERIFY_TOLERANCE)).collect();
+        // s rises along the motion, so the grid interval only moves on.
+        let mut i = 0;
+        for seg in 0..tr.segment_count() {
+            for f in [0.25, 0.5, 0.75] {
+                let smp = tr.sample_in(seg, f);
+                while i + 2 < c.nodes() && smp.s > c.s[i + 1] {
+                    i += 1;
+                }
+                self.torques_in(i, smp.s, smp.sd, smp.sdd, &mut row);
+                for (k, (v, lim)) in row.iter().zip(&allowed).enumerate() {
+                    if v.abs() > *lim {
+                        let ratio = v.abs() / self.dynamics.labels[k].limit;
+                        if worst.is_none_or(|w| ratio > w.2) {
+                            worst = Some((k, smp.s, ratio));
+                        }
+                    }
+                }
+            }
+        }
+        worst
+    }
+
+    pub fn duration(&self) -> f64 {
+        self.trajectory.duration
+    }
+
+    pub fn switches(&self) -> &[SwitchPoint] {
+        &self.profile.switches
+    }
+
+    pub fn labels(&self) -> &[ConstraintLabel] {
+        &self.dynamics.labels
+    }
+
+    /// Joint path of every arm at s: (q, dq/ds, d²q/ds²), quintic Hermite between nodes.
+    pub fn joint_path(&self, s: f64) -> Vec<(JVec, JVec, JVec)> {
+        let c = &self.dynamics.constraints;
+        let i = c.interval(s);
+        let h = c.s[i + 1] - c.s[i];
+        let tau = s - c.s[i];
+        self.dynamics
+            .joints
+            .iter()
+            .map(|jp| {
+                let mut out = (JVec::zeros(), JVec::zeros(), JVec::zeros());
+                for j in 0..crate::math::MAX_JOINTS {
+                    let (y, d, dd) = hermite5(
+                        h,
+                        jp.q[i][j],
+                        jp.dq[i][j],
+                        jp.ddq[i][j],
+                        jp.q[i + 1][j],
+                        jp.dq[i + 1][j],
+                        jp.ddq[i + 1][j],
+                        tau,
+                    );
+                    out.0[j] = y;
+                    out.1[j] = d;
+                    out.2[j] = dd;
+                }
+                out
+            })
+            .collect()
+    }
+
+    /// Constraint rows `rows` (torques, or grasp-force components) at (s, ṡ, s̈), s at
+    /// grid point `g`, into `out` (one entry per row): coefficients cubic-interpolated
+    /// between nodes, plus the plan's internal forces, plus Coulomb friction of the sign
+    /// of q̇_j = q'_j(s)·ṡ. At the instants the motion starts or stops (ṡ = 0, s̈ ≠ 0)
+    /// that is the one-sided limit from inside the motion; holding at rest
+    /// (ṡ = s̈ = 0) carries no Coulomb term.
+    fn rows_in(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
+        let d = &self.dynamics;
+        let c = &d.constraints;
+        let k = c.k;
+        let &GridPoint { i, s, w: (i0, nw, wt) } = g;
+        let x = sd * sd;
+        let out = &mut out[..rows.len()];
+        out.fill(0.0);
+        for (p, w) in wt.iter().enumerate().take(nw) {
+            let r = (i0 + p) * k + rows.start..(i0 + p) * k + rows.end;
+            let coefs = c.a[r.clone()].iter().zip(&c.b[r.clone()]).zip(&d.c_rigid[r.clone()]);
+            for (o, ((a, b), cr)) in out.iter_mut().zip(coefs) {
+                *o += w * (a * sdd + b * x + cr);
+            }
+            // The viscous terms exist only with friction.
+            if self.task.friction {
+                for (o, dd) in out.iter_mut().zip(&c.d[r]) {
+                    *o += w * dd * sd;
+                }
+            }
+        }
+        if c.m > 0 && !self.profile.internal.is_empty() {
+            let stage = self.stage_in(i, s);
+            for (o, row) in out.iter_mut().zip(rows.clone()) {
+                for j in 0..c.m {
+                    let e: f64 = (0..nw).map(|p| wt[p] * c.e[((i0 + p) * k + row) * c.m + j]).sum();
+                    *o += e * self.internal(stage, j);
+                }
+            }
+        }
+        if sd > 0.0 || sdd != 0.0 {
+            let h = c.s[i + 1] - c.s[i];
+            for (o, row) in out.iter_mut().zip(rows) {
+                let (pos, neg) = d.coulomb[row];
+                if (pos, neg) == (0.0, 0.0) {
+                    continue;
+                }
+                let (jp, j) = (&d.joints[d.labels[row].arm - 1], d.row_joint[row]);
+                let dq = hermite5(
+                    h,
+                    jp.q[i][j],
+                    jp.dq[i][j],
+                    jp.ddq[i][j],
+                    jp.q[i + 1][j],
+                    jp.dq[i + 1][j],
+                    jp.ddq[i + 1][j],
+                    s - c.s[i],
+                )
+                .1;
+                *o += if dq > 0.0 {
+                    pos
+                } else if dq < 0.0 {
+                    neg
+                } else {
+                    0.0
+                };
+            }
+        }
+    }
+
+    /// Internal force λ_j within stage `(i, θ)` (θ ∈ [0, 1] across it): linear between
+    /// the values the solver chose at the stage's two ends; 0 for min-norm sharing.
+    fn internal(&self, (i, th): (usize, f64), j: usize) -> f64 {
+        let m = self.dynamics.constraints.m;
+        let lam = &self.profile.internal;
+        if m == 0 || lam.is_empty() {
+            return 0.0;
+        }
+        let base = i * 2 * m;
+        lam[base + j] * (1.0 - th) + lam[base + m + j] * th
+    }
+
+    /// The internal forces λ at s (empty for min-norm sharing).
+    pub fn internal_forces(&self, s: f64) -> Vec<f64> {
+        let stage = self.stage(s);
+        (0..self.dynamics.constraints.m).map(|j| self.internal(stage, j)).collect()
+    }
+
+    /// s with its grid interval i and the interpolation weights there (computed once
+    /// for every row and wrench evaluated at s).
+    fn grid_point(&self, i: usize, s: f64) -> GridPoint {
+        GridPoint { i, s, w: self.dynamics.constraints.weights_in(i, s) }
+    }
+
+    /// Stage (grid interval) of s and the fraction θ across it.
+    fn stage(&self, s: f64) -> (usize, f64) {
+        self.stage_in(self.dynamics.constraints.interval(s), s)
+    }
+
+    /// [`Plan::stage`] with the interval i of s known.
+    fn stage_in(&self, i: usize, s: f64) -> (usize, f64) {
+        let c = &self.dynamics.constraints;
+        (i, ((s - c.s[i]) / (c.s[i + 1] - c.s[i])).clamp(0.0, 1.0))
+    }
+
+    /// The wrench arm `a` applies to the object at s (world frame, force then moment):
+    /// its share of the object's wrench plus the internal forces, the node
+    /// coefficients interpolated like the torques' (cubic Lagrange, O(h⁴)).
+    pub fn grasp_wrench(&self, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
+        self.grasp_wrench_in(&self.grid_point(self.dynamics.constraints.interval(s), s), a, sd, sdd)
+    }
+
+    /// [`Plan::grasp_wrench`] at a [`GridPoint`].
+    fn grasp_wrench_in(&self, g: &GridPoint, a: usize, sd: f64, sdd: f64) -> Vec6 {
+        let d = &self.dynamics;
+        let c = &d.constraints;
+        let &GridPoint { i, s, w: (i0, nw, wt) } = g;
+        let stage = self.stage_in(i, s);
+        let (m, na) = (c.m, self.task.arms.len());
+        let mut wr = Vec6::zeros();
+        for p in 0..nw {
+            let node = i0 + p;
+            let [w1, w2, w3] = &d.grasp_wrench[a][node];
+            wr += (w1 * sdd + w2 * sd * sd + w3) * wt[p];
+        }
+        for j in 0..m {
+            let l = self.internal(stage, j);
+            for p in 0..nw {
+                wr += d.internal_wrench[((i0 + p) * na + a) * d.internal_dim + j] * (l * wt[p]);
+            }
+        }
+        wr
+    }
+
+    /// Torques of every constraint row at (s, ṡ, s̈): interpolated coefficients, internal
+    /// forces and Coulomb friction of the sign of q̇.
+    pub fn torques(&self, s: f64, sd: f64, sdd: f64) -> Vec<f64> {
+        let mut out = vec![0.0; self.dynamics.constraints.k];
+        self.torques_into(s, sd, sdd, &mut out);
+        out
+    }
+
+    /// [`Plan::torques`] into `out`.
+    fn torques_into(&self, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
+        self.torques_in(self.dynamics.constraints.interval(s), s, sd, sdd, out);
+    }
+
+    /// [`Plan::torques_into`] with the interval i of s known.
+    fn torques_in(&self, i: usize, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
+        self.rows_in(&self.grid_point(i, s), sd, sdd, 0..self.dynamics.constraints.k, out);
+    }
+
+    /// The plan at time t (clamped: the start pose before 0, the final pose after T).
+    pub fn sample(&self, t: f64) -> PlanSample {
+        let mut out = vec![0.0; self.layout.len()];
+        self.write_outputs(t, &mut out);
+        let (s, sd, sdd) = (out[0], out[1], out[2]);
+        let mut row = 0;
+        let mut arms = Vec::with_capacity(self.task.arms.len());
+        let mut active = Vec::new();
+        for a in 0..self.task.arms.len() {
+            let cols = self.layout.arm(a);
+            let n = cols.joints;
+            let part = |first: usize| out[first..first + n].to_vec();
+            let tau = part(cols.tau());
+            for (jj, t) in tau.iter().enumerate() {
+                if t.abs() >= self.dynamics.labels[row + jj].limit * (1.0 - ACTIVE_TOLERANCE) {
+                    active.push(row + jj);
+                }
+            }
+            let wr = self.grasp_wrench(a, s, sd, sdd);
+            arms.push(ArmSample {
+                q: part(cols.q),
+                qd: part(cols.qd()),
+                qdd: part(cols.qdd()),
+                tau,
+                wrench: [wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]],
+            });
+            row += n;
+        }
+        let o = self.layout.object();
+        PlanSample { t, s, sd, sdd, arms, object: [out[o], out[o + 1], out[o + 2]], active }
+    }
+
+    /// Writes every output of [`Plan::layout`] at time t into `out` (at least
+    /// `layout().len()` long), without allocating: the FMU's step, the CSV's rows and
+    /// the core of [`Plan::sample`]. Returns whether the motion is complete (t ≥ T).
+    pub fn write_outputs(&self, t: f64, out: &mut [f64]) -> bool {
+        let Sample { s, sd, sdd, .. } = self.trajectory.sample(t);
+        let d = &self.dynamics;
+        let c = &d.constraints;
+        let s = s.clamp(self.task.s_start, self.task.s_end);
+        let i = c.interval(s);
+        let h = c.s[i + 1] - c.s[i];
+        let tau = s - c.s[i];
+        let g = self.grid_point(i, s);
+        out[0] = s;
+        out[1] = sd;
+        out[2] = sdd;
+        let mut row = 0;
+        for (a, arm) in self.task.arms.iter().enumerate() {
+            let jp = &d.joints[a];
+            let cols = self.layout.arm(a);
+            let n = cols.joints;
+            for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
+                let (q, dq, ddq) = hermite5(
+                    h,
+                    jp.q[i][j],
+                    jp.dq[i][j],
+                    jp.ddq[i][j],
+                    jp.q[i + 1][j],
+                    jp.dq[i + 1][j],
+                    jp.ddq[i + 1][j],
+                    tau,
+                );
+                out[cols.q + jj] = q;
+                out[cols.qd() + jj] = dq * sd;
+                out[cols.qdd() + jj] = dq * sdd + ddq * sd * sd;
+            }
+            self.rows_in(&g, sd, sdd, row..row + n, &mut out[cols.tau()..cols.tau() + n]);
+            row += n;
+        }
+        let ob = &d.object;
+        let o = self.layout.object();
+        for r in 0..3 {
+            out[o + r] = hermite5(
+                h,
+                ob[i][0][r],
+                ob[i][1][r],
+                ob[i][2][r],
+                ob[i + 1][0][r],
+                ob[i + 1][1][r],
+                ob[i + 1][2][r],
+                tau,
+            )
+            .0;
+        }
+        for a in 0..self.task.arms.len() {
+            let f = self.grasp_wrench_in(&g, a, sd, sdd);
+            let o = self.layout.force(a);
+            out[o..o + 3].copy_from_slice(&[f[0], f[1], f[2]]);
+        }
+        t >= self.duration()
+    }
+
+    /// Times 0, dt, 2dt, … and always T itself; at most [`MAX_SAMPLES`].
+    pub fn sample_times(&self, dt: f64) -> Result<Vec<f64>, PlanError> {
+        let t_end = self.duration();
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(PlanError::Option(format!(
+                "the sample interval must be > 0 and finite, got {}",
+                crate::math::human(dt)
+            )));
+        }
+        let count = t_end / dt;
+        if !(count < MAX_SAMPLES as f64) {
+            return Err(PlanError::Option(format!(
+                "a sample interval of {} s gives {} samples of this {} s plan, more than {MAX_SAMPLES}: at least {} s",
+                crate::math::human(dt),
+                crate::math::human(count.floor() + 2.0),
+                crate::math::human(t_end),
+                crate::math::human(t_end / (MAX_SAMPLES - 2) as f64)
+            )));
+        }
+        let n = count.floor() as usize;
+        let mut v: Vec<f64> = (0..=n).map(|i| i as f64 * dt).filter(|&t| t < t_end - 1e-12).collect();
+        v.push(t_end);
+        Ok(v)
+    }
+
+    /// Where each joint is at its torque limit, from the profile's knots.
+    pub fn saturations(&self) -> Vec<Saturation> {
+        let c = &self.dynamics.constraints;
+        let mut open: Vec<Option<f64>> = vec![None; c.k];
+        let mut out = Vec::new();
+        let knots = &self.profile.knots;
+        for (n, kn) in knots.iter().enumerate() {
+            // A knot is saturated for row k if either side's torque is at the limit.
+            let sd = kn.x.sqrt();
+            let left = self.torques(kn.s, sd, kn.u_left);
+            let right = self.torques(kn.s, sd, kn.u_right);
+            for k in 0..c.k {
+                let lim = self.dynamics.labels[k].limit;
+                let at = |t: f64| t.abs() >= lim * (1.0 - ACTIVE_TOLERANCE);
+                let on = at(left[k]) || at(right[k]);
+                match (open[k], on) {
+                    (None, true) => open[k] = Some(kn.s),
+                    (Some(s0), false) => {
+                        out.push(self.saturation(k, s0, knots[n - 1].s));
+                        open[k] = None;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        for k in 0..c.k {
+            if let Some(s0) = open[k] {
+                out.push(self.saturation(k, s0, knots.last().unwrap().s));
+            }
+        }
+        out.retain(|s| s.s_to > s.s_from);
+        out.sort_by(|a, b| a.s_from.total_cmp(&b.s_from));
+        out
+    }
+
+    fn saturation(&self, k: usize, s_from: f64, s_to: f64) -> Saturation {
+        let l = &self.dynamics.labels[k];
+        Saturation { arm: l.arm, joint: l.joint, kind: l.kind, s_from, s_to }
+    }
+
+    /// Where each output sits, with names and units ([`layout::Layout`]).
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+}

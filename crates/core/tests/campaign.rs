@@ -1,0 +1,167 @@
+//! Random-path campaign: 1000 random smooth paths (seeded, reproducible) for the
+//! reference task's two arms. Each either plans — and then its torques re-evaluated
+//! from the output stay within the limits and both solvers agree on T — or fails with
+//! an error that names where. Never a panic, never NaN.
+//! `cargo test --release --test campaign -- --nocapture` prints the counts.
+
+mod common;
+
+use common::audit::audit;
+use cotopp::math::{Vec3, rot_z};
+use cotopp::plan::{Plan, PlanOptions, plan};
+use cotopp::task::path::{FnPath, PathPoint};
+use cotopp::task::reference::paper1989;
+use cotopp::topp::Solver;
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+const PATHS: usize = 1000;
+const GRID: usize = 1000;
+/// Phase plane at N = 1000: limits met at knots, O(h⁴) between; the first interval
+/// from rest is the worst (see the printed figures).
+const PP_TOL: f64 = 1e-3;
+/// Reachability at N = 1000: constraints met at stage ends, O(h²) inside.
+const RA_TOL: f64 = 5e-3;
+
+/// xorshift64*: reproducible, no dependency.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545F4914F6CDD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+    fn vec(&mut self, lo: [f64; 3], hi: [f64; 3]) -> Vec3 {
+        Vec3::new(self.range(lo[0], hi[0]), self.range(lo[1], hi[1]), self.range(lo[2], hi[2]))
+    }
+}
+
+/// P(s) = P0 + (P1 − P0)s + A sin(πs) + B sin(2πs), Rot(s) = Rz(θ0 + θ1 s): smooth,
+/// exact derivatives, end points in the region both arms reach in the reference task.
+fn random_path(rng: &mut Rng) -> impl Fn(f64) -> PathPoint + Send + Sync + 'static {
+    let p0 = rng.vec([0.15, 0.20, 0.10], [0.45, 0.55, 0.40]);
+    let p1 = rng.vec([0.15, 0.20, 0.10], [0.45, 0.55, 0.40]);
+    let a = rng.vec([-0.08; 3], [0.08; 3]);
+    let b = rng.vec([-0.04; 3], [0.04; 3]);
+    let (th0, th1) = (rng.range(-0.3, 0.3), rng.range(-0.6, 0.6));
+    move |s: f64| {
+        let (s1, c1) = (PI * s).sin_cos();
+        let (s2, c2) = (2.0 * PI * s).sin_cos();
+        PathPoint {
+            pos: p0 + (p1 - p0) * s + a * s1 + b * s2,
+            dpos: (p1 - p0) + a * (PI * c1) + b * (2.0 * PI * c2),
+            ddpos: a * (-PI * PI * s1) + b * (-4.0 * PI * PI * s2),
+            rot: rot_z(th0 + th1 * s),
+            omega: Vec3::new(0.0, 0.0, th1),
+            domega: Vec3::zeros(),
+        }
+    }
+}
+
+fn finite(p: &Plan) -> bool {
+    p.duration().is_finite()
+        && (0..=50).all(|k| {
+            let mut out = vec![0.0; p.layout().len()];
+            p.write_outputs(p.duration() * k as f64 / 50.0, &mut out);
+            out.iter().all(|v| v.is_finite())
+        })
+}
+
+#[derive(Default, Debug)]
+struct Counts {
+    planned: usize,
+    failed: usize,
+    disagreed: usize,
+    worst_pp: f64,
+    worst_ra: f64,
+    worst_gap: f64,
+    worst_newton: f64,
+    /// Phase-plane requests the reachability solver stood in for.
+    fallbacks: usize,
+    /// Paths whose re-evaluated torques exceed the tolerance: (path, phase plane, reachability).
+    over: Vec<(usize, f64, f64)>,
+}
+
+#[test]
+fn random_paths_plan_honestly_or_fail_clearly() {
+    let mut rng = Rng(0x5EED_C0707);
+    let mut n = Counts::default();
+    let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
+    for k in 0..PATHS {
+        let mut task = paper1989();
+        task.name = format!("random-{k}");
+        task.path = Arc::new(FnPath(random_path(&mut rng)));
+        let run = |algorithm| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                plan(&task, &PlanOptions { grid: GRID, algorithm, ..Default::default() })
+            }))
+            .unwrap_or_else(|_| panic!("path {k}: the planner panicked ({algorithm})"))
+        };
+        match (run(Solver::PhasePlane), run(Solver::Reachability)) {
+            (Ok(pp), Ok(ra)) => {
+                n.planned += 1;
+                n.fallbacks += usize::from(pp.fallback.is_some());
+                assert!(finite(&pp) && finite(&ra), "path {k}: NaN in the output");
+                let (a, b) = (audit(&pp, 300), audit(&ra, 300));
+                if a.worst > 1.0 + PP_TOL || b.worst > 1.0 + RA_TOL {
+                    n.over.push((k, a.worst, b.worst));
+                }
+                assert!(
+                    a.newton < 1e-6 && b.newton < 1e-6,
+                    "path {k}: Newton–Euler residual {} {}",
+                    a.newton,
+                    b.newton
+                );
+                n.worst_newton = n.worst_newton.max(a.newton).max(b.newton);
+                let gap = (ra.duration() - pp.duration()) / pp.duration();
+                // Reachability is first order and conservative: a little slower, never faster.
+                assert!(
+                    gap > -1e-6 && gap < 0.03,
+                    "path {k}: T phase plane {} vs reachability {}",
+                    pp.duration(),
+                    ra.duration()
+                );
+                n.worst_pp = n.worst_pp.max(a.worst - 1.0);
+                n.worst_ra = n.worst_ra.max(b.worst - 1.0);
+                n.worst_gap = n.worst_gap.max(gap);
+            }
+            (Err(e1), Err(e2)) => {
+                n.failed += 1;
+                for e in [e1.to_string(), e2.to_string()] {
+                    assert!(e.contains("s = ") || e.contains("at s"), "path {k}: error without s: {e}");
+                }
+                // Group by what went wrong: the message after "arm i at s = …: ", up to its first number.
+                let msg = e1.to_string();
+                let what = msg.split_once(": ").map_or(msg.as_str(), |(_, w)| w);
+                let key: String = what.chars().take_while(|c| !c.is_ascii_digit()).collect();
+                *reasons.entry(key.trim().to_string()).or_default() += 1;
+            }
+            (Ok(p), Err(e)) | (Err(e), Ok(p)) => {
+                // One solver found a plan, the other not: only near the edge of
+                // feasibility (a stall the coarser discretisation cannot pass).
+                n.disagreed += 1;
+                eprintln!("path {k}: solvers disagree: T = {} vs error {e}", p.duration());
+            }
+        }
+    }
+    eprintln!(
+        "{PATHS} random paths: {} planned ({} of them by the reachability solver standing in for the phase plane), {} failed with a clear error, {} disagreed",
+        n.planned, n.fallbacks, n.failed, n.disagreed
+    );
+    eprintln!(
+        "worst re-evaluated |τ|/τmax − 1: phase plane {:.2e}, reachability {:.2e}; worst T gap {:.2e}; worst Newton–Euler residual {:.1e} N",
+        n.worst_pp, n.worst_ra, n.worst_gap, n.worst_newton
+    );
+    for (r, c) in &reasons {
+        eprintln!("  {c:4} × {r}");
+    }
+    eprintln!("over the torque tolerance: {:?}", n.over);
+    assert!(n.over.is_empty(), "plans that break the limits: {:?}", n.over);
+    assert!(n.planned > PATHS / 4, "too few paths plan: {n:?}");
+    assert!(n.disagreed <= PATHS / 100, "{n:?}");
+}

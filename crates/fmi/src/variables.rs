@@ -1,0 +1,238 @@
+//! The FMU's variables, derived from the task's arms and joints. Shared by the
+//! packager (modelDescription.xml) and the FMU binary (value references), so the
+//! two cannot disagree.
+
+use serde::{Deserialize, Serialize};
+
+/// The layout file in the FMU's resources/: the variables the FMU was packaged with.
+pub const LAYOUT_FILE: &str = "cotopp-fmu.json";
+
+/// What the packager records in `resources/cotopp-fmu.json` for the binary.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Layout {
+    pub guid: String,
+    /// Default of the `task` parameter: a script in `resources/`.
+    pub task: String,
+    /// Per arm, the 1-based chain numbers of its moving joints.
+    pub arms: Vec<Vec<usize>>,
+    pub model_name: String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub kind: Kind,
+    /// Unique within its kind.
+    pub vr: u32,
+    pub causality: &'static str,
+    pub variability: &'static str,
+    pub initial: Option<&'static str>,
+    pub start: Option<String>,
+    pub unit: Option<&'static str>,
+    pub description: String,
+}
+
+/// Value references of the fixed variables (Real outputs come first, 0..n_outputs).
+pub mod vr {
+    pub const GRID_POINTS: u32 = 0; // Integer
+    pub const DONE: u32 = 0; // Boolean
+    pub const TASK: u32 = 0; // String
+    pub const SOLVER: u32 = 1; // String
+    pub const LOAD_SHARING: u32 = 2; // String
+}
+
+/// Defaults of the tunable-before-initialisation parameters.
+pub const DEFAULT_GRID: i32 = 1000;
+
+impl Layout {
+    /// The plan's outputs, as [`cotopp::plan::Layout`] lays them out for these arms:
+    /// the FMU's Real outputs, value references 0..n in that order.
+    pub fn outputs(&self) -> cotopp::plan::Layout {
+        cotopp::plan::Layout::new(&self.arms)
+    }
+
+    /// Number of Real outputs.
+    pub fn real_outputs(&self) -> usize {
+        cotopp::plan::Layout::len_for(&self.arms)
+    }
+
+    /// Number of Real variables: the outputs, then `duration`, `torqueScale`, `startTime`.
+    pub fn real_variables(&self) -> usize {
+        self.real_outputs() + 3
+    }
+
+    /// Value reference of `duration` (right after the outputs).
+    pub fn vr_duration(&self) -> u32 {
+        self.real_outputs() as u32
+    }
+    /// Value reference of `torqueScale`.
+    pub fn vr_torque_scale(&self) -> u32 {
+        self.real_outputs() as u32 + 1
+    }
+    /// Value reference of `startTime`.
+    pub fn vr_start_time(&self) -> u32 {
+        self.real_outputs() as u32 + 2
+    }
+
+    /// Every variable, in modelDescription order.
+    pub fn variables(&self) -> Vec<Variable> {
+        let mut v: Vec<Variable> = self
+            .outputs()
+            .columns()
+            .iter()
+            .enumerate()
+            .map(|(vr, c)| Variable {
+                name: c.name.clone(),
+                kind: Kind::Real,
+                vr: vr as u32,
+                causality: "output",
+                variability: "continuous",
+                initial: Some("calculated"),
+                start: None,
+                unit: (!c.unit.is_empty()).then_some(c.unit),
+                description: c.description.clone(),
+            })
+            .collect();
+        let n = self.real_outputs() as u32;
+        let param = |name: &str, kind, vr, start: String, unit, description: &str| Variable {
+            name: name.into(),
+            kind,
+            vr,
+            causality: "parameter",
+            variability: "fixed",
+            initial: Some("exact"),
+            start: Some(start),
+            unit,
+            description: description.into(),
+        };
+        v.push(Variable {
+            name: "duration".into(),
+            kind: Kind::Real,
+            vr: n,
+            causality: "calculatedParameter",
+            variability: "fixed",
+            initial: Some("calculated"),
+            start: None,
+            unit: Some("s"),
+            description: "time-optimal travel time T of the planned motion".into(),
+        });
+        v.push(param("torqueScale", Kind::Real, n + 1, "1".into(), None, "factor on every joint torque limit"));
+        v.push(param(
+            "startTime",
+            Kind::Real,
+            n + 2,
+            "0".into(),
+            Some("s"),
+            "when the motion begins; before it the outputs hold the start pose",
+        ));
+        v.push(param(
+            "gridPoints",
+            Kind::Integer,
+            vr::GRID_POINTS,
+            DEFAULT_GRID.to_string(),
+            None,
+            "grid intervals in s",
+        ));
+        v.push(param(
+            "task",
+            Kind::String,
+            vr::TASK,
+            self.task.clone(),
+            None,
+            "task script: a file in the FMU's resources, or an absolute path",
+        ));
+        v.push(param(
+            "solver",
+            Kind::String,
+            vr::SOLVER,
+            "phase-plane".into(),
+            None,
+            "time-optimal solver: phase-plane or reachability",
+        ));
+        v.push(param(
+            "loadSharing",
+            Kind::String,
+            vr::LOAD_SHARING,
+            "min-norm".into(),
+            None,
+            "split of the object's wrench: min-norm (pseudo-inverse) or optimal (internal forces chosen per stage; needs solver = reachability)",
+        ));
+        v.push(Variable {
+            name: "done".into(),
+            kind: Kind::Boolean,
+            vr: vr::DONE,
+            causality: "output",
+            variability: "discrete",
+            initial: Some("calculated"),
+            start: None,
+            unit: None,
+            description: "the motion is complete (the outputs hold the final pose)".into(),
+        });
+        v
+    }
+
+    /// A GUID that changes exactly when the variable list changes (a stable
+    /// 128-bit FNV-1a hash of names, kinds, references and causalities).
+    pub fn guid_for(arms: &[Vec<usize>]) -> String {
+        let probe = Layout { guid: String::new(), task: String::new(), arms: arms.to_vec(), model_name: String::new() };
+        let mut text = String::new();
+        for v in probe.variables() {
+            text.push_str(&format!("{}|{:?}|{}|{}|{}\n", v.name, v.kind, v.vr, v.causality, v.variability));
+        }
+        let fnv = |seed: u64| text.bytes().fold(seed, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3));
+        let (a, b) = (fnv(0xcbf29ce484222325), fnv(0x84222325cbf29ce4));
+        format!(
+            "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+            a >> 32,
+            (a >> 16) & 0xffff,
+            a & 0xffff,
+            b >> 48,
+            b & 0xffff_ffff_ffff
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guid_changes_exactly_when_the_variables_do() {
+        let a = Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]]);
+        assert_eq!(a, Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]]));
+        for other in
+            [vec![vec![1, 2, 3]], vec![vec![1, 2, 3], vec![1, 2, 4]], vec![vec![1, 2, 3, 4, 5, 6], vec![1, 2, 3]]]
+        {
+            assert_ne!(a, Layout::guid_for(&other), "{other:?}");
+        }
+        assert!(a.starts_with('{') && a.ends_with('}') && a.len() == 38);
+    }
+
+    #[test]
+    fn value_references_are_unique_per_type() {
+        let l = Layout {
+            guid: String::new(),
+            task: "t.rhai".into(),
+            arms: vec![vec![1, 2, 3], vec![1, 2, 3, 4, 5, 6]],
+            model_name: "m".into(),
+        };
+        let vars = l.variables();
+        for kind in [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String] {
+            let mut vrs: Vec<u32> = vars.iter().filter(|v| v.kind == kind).map(|v| v.vr).collect();
+            let n = vrs.len();
+            vrs.sort();
+            vrs.dedup();
+            assert_eq!(vrs.len(), n, "{kind:?}");
+        }
+        assert_eq!(vars.iter().filter(|v| v.causality == "output" && v.kind == Kind::Real).count(), l.real_outputs());
+        assert_eq!(l.real_outputs(), 3 + 4 * 9 + 3 + 2 * 3);
+    }
+}

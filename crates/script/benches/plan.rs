@@ -1,0 +1,84 @@
+//! Planning the reference task at N = 100, 1 000 and 10 000, split into the
+//! coefficient computation (IK, Newton–Euler, load split along the path) and the
+//! phase-plane solve (with timing); the reachability solver with min-norm and optimal
+//! load sharing at N = 1 000. `cargo bench --bench plan`.
+
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+use cotopp::task::reference::paper1989;
+use cotopp::topp::{self, Trajectory};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn bench(c: &mut Criterion) {
+    let task = paper1989();
+    let mut g = c.benchmark_group("reference");
+    g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    for n in [100usize, 1_000, 10_000] {
+        g.bench_with_input(BenchmarkId::new("coefficients", n), &n, |b, &n| {
+            b.iter(|| black_box(task.sample(n, 1.0).unwrap()))
+        });
+        let pd = task.sample(n, 1.0).unwrap();
+        g.bench_with_input(BenchmarkId::new("solve", n), &n, |b, _| {
+            b.iter(|| {
+                let p = topp::solve(&pd.constraints, 0.0, 0.0, &Default::default()).unwrap();
+                black_box(Trajectory::from_profile(&p).unwrap())
+            })
+        });
+        g.bench_with_input(BenchmarkId::new("total", n), &n, |b, &n| {
+            b.iter(|| {
+                black_box(
+                    cotopp::plan::plan(&task, &cotopp::plan::PlanOptions { grid: n, ..Default::default() }).unwrap(),
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+/// The script's share: the reference task from `scripts/paper1989.rhai` (path on
+/// jets in Rhai) against the built-in one, and the path evaluation alone.
+fn script(c: &mut Criterion) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/paper1989.rhai");
+    let task = cotopp_script::load(&path).unwrap();
+    let grid: Vec<f64> = (0..=1000).map(|i| i as f64 / 1000.0).collect();
+    let mut g = c.benchmark_group("script");
+    g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    g.bench_function("load", |b| b.iter(|| black_box(cotopp_script::load(&path).unwrap())));
+    g.bench_function("path_eval/1000", |b| b.iter(|| black_box(task.path.eval_many(&grid).unwrap())));
+    g.bench_function("plan/1000", |b| b.iter(|| black_box(cotopp::plan::plan(&task, &Default::default()).unwrap())));
+    g.finish();
+}
+
+/// The reachability solver on the reference task's coefficients (N = 1 000), without
+/// and with the internal force as a decision variable; the six-joint task's six
+/// internal forces through the general LP at N = 200.
+fn reachability(c: &mut Criterion) {
+    let mut g = c.benchmark_group("reachability");
+    g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    let solve = |cons: &topp::Constraints| {
+        let p = topp::reachability::solve(cons, 0.0, 0.0).unwrap();
+        black_box(Trajectory::from_profile(&p).unwrap())
+    };
+    for (name, task, n) in
+        [("reference", paper1989(), 1000usize), ("six-joint", cotopp::task::reference::paper1989_6dof(), 200)]
+    {
+        let pd = task.sample(n, 1.0).unwrap();
+        let mut shared = pd.constraints.clone();
+        shared.m = pd.internal_dim;
+        shared.e = pd.internal_rows.clone();
+        if name == "reference" {
+            g.bench_function(BenchmarkId::new("min-norm", format!("{name}/{n}")), |b| {
+                b.iter(|| solve(&pd.constraints))
+            });
+        }
+        g.sample_size(10);
+        g.bench_function(BenchmarkId::new("optimal", format!("{name}/{n}")), |b| b.iter(|| solve(&shared)));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, script, reachability);
+criterion_main!(benches);

@@ -1,0 +1,222 @@
+//! Task scripts in Rhai: robots, placement, object, grasps and path, defined without
+//! recompiling. A script ends with the task it builds (`task(..)` configured).
+
+pub mod alloc;
+pub mod api;
+pub mod engine;
+mod path;
+
+use api::{PathSpec, TaskBuilder};
+use cotopp::task::{ObjectPath, Task};
+use rhai::EvalAltResult;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+pub use path::ScriptPath;
+
+/// A script that cannot be turned into a task, with where and why.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum ScriptError {
+    #[error("{file}:{line}:{col}: {msg}")]
+    At { file: String, line: usize, col: usize, msg: String },
+    #[error("{file}: {msg}")]
+    File { file: String, msg: String },
+}
+
+/// A Rhai error's message without Rhai's own "(line …, position …)" suffix; a run
+/// the engine's hooks stopped says why (`budget`).
+pub(crate) fn describe(e: &EvalAltResult, budget: &engine::Budget) -> String {
+    if let EvalAltResult::ErrorTerminated(..) = innermost(e)
+        && let Some(why) = budget.reason()
+    {
+        return why;
+    }
+    describe_plain(e)
+}
+
+/// [`describe`] of an error no hook stopped (thrown by a registered function). The
+/// engine's own limits are named with their size and the likely cause.
+pub(crate) fn describe_plain(e: &EvalAltResult) -> String {
+    use engine::limits;
+    match innermost(e) {
+        EvalAltResult::ErrorTooManyOperations(..) => {
+            return format!(
+                "the script ran more than {} million operations at once (an endless loop?)",
+                limits::OPERATIONS / 1_000_000
+            );
+        }
+        EvalAltResult::ErrorStackOverflow(..) => {
+            return format!("calls nest deeper than {} levels (endless recursion?)", limits::CALL_LEVELS);
+        }
+        EvalAltResult::ErrorDataTooLarge(what, ..) => {
+            // Rhai names the kind: "Size of array/BLOB", "Size of object map", "Length of string".
+            let (kind, most, unit) = if what.contains("map") {
+                ("a map", limits::MAP_SIZE, "entries")
+            } else if what.contains("string") {
+                ("a string", limits::STRING_SIZE, "characters")
+            } else {
+                ("an array", limits::ARRAY_SIZE, "elements")
+            };
+            return format!("{kind} grows past the script's limit of {most} {unit}");
+        }
+        EvalAltResult::ErrorTooManyModules(..) => return format!("more than {} modules imported", limits::MODULES),
+        _ => {}
+    }
+    let s = e.to_string();
+    let s = match s.rfind(" (line ") {
+        Some(i) if s.ends_with(')') => s[..i].to_string(),
+        _ => s,
+    };
+    // Rhai prefixes every error thrown from Rust, at every level it passes:
+    // "Runtime error: arm 2: Runtime error: base …" says nothing the position doesn't.
+    s.replace("Runtime error: ", "")
+}
+
+/// The error inside Rhai's wrappers for errors in functions and modules.
+pub(crate) fn innermost(e: &EvalAltResult) -> &EvalAltResult {
+    match e {
+        EvalAltResult::ErrorInFunctionCall(_, _, inner, _) | EvalAltResult::ErrorInModule(_, inner, _) => {
+            innermost(inner)
+        }
+        other => other,
+    }
+}
+
+fn located(file: &str, e: &EvalAltResult, budget: &engine::Budget) -> ScriptError {
+    // The innermost position inside this file is where the user must look.
+    let pos = e.position();
+    match (pos.line(), pos.position()) {
+        (Some(line), col) => {
+            ScriptError::At { file: file.into(), line, col: col.unwrap_or(0), msg: describe(e, budget) }
+        }
+        _ => ScriptError::File { file: file.into(), msg: describe(e, budget) },
+    }
+}
+
+/// How a script is loaded: where its `print` goes.
+#[derive(Clone)]
+pub struct LoadOptions {
+    pub print: engine::PrintSink,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self { print: engine::stderr_sink() }
+    }
+}
+
+/// A loaded task and the files it was read from (the script first, then every
+/// imported file, canonical): outputs must not overwrite them.
+pub struct Loaded {
+    pub task: Task,
+    pub sources: Vec<PathBuf>,
+}
+
+/// Loads a task from a script file; imports resolve inside its folder.
+pub fn load(path: &Path) -> Result<Task, ScriptError> {
+    load_with(path, &LoadOptions::default()).map(|l| l.task)
+}
+
+/// [`load`] with options, returning the files read too.
+pub fn load_with(path: &Path, opt: &LoadOptions) -> Result<Loaded, ScriptError> {
+    let file = path.display().to_string();
+    let src = engine::read_script(path)?;
+    let dir: PathBuf = path.parent().map(Path::to_path_buf).unwrap_or_else(|| ".".into());
+    let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
+    let seen = Arc::new(std::sync::Mutex::new(Vec::new()));
+    let task = guarded(&file, || load_inner(&src, &file, Some(&dir), opt, seen.clone()))?;
+    let mut sources = vec![path.canonicalize().unwrap_or_else(|_| path.to_path_buf())];
+    sources.extend(seen.lock().map(|s| s.clone()).unwrap_or_default());
+    Ok(Loaded { task, sources })
+}
+
+/// Loads a task from script text. `file` names it in errors; `base_dir` is where
+/// `import` may look (None: imports refused).
+pub fn load_str(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, ScriptError> {
+    let src = engine::strip_bom(src.to_string());
+    engine::check_text(&src).map_err(|msg| ScriptError::File { file: file.into(), msg })?;
+    guarded(file, || load_inner(&src, file, base_dir, &LoadOptions::default(), Arc::default()))
+}
+
+/// Nothing a script does may take the host down: a panic in a registered function
+/// becomes an error too.
+fn guarded(file: &str, f: impl FnOnce() -> Result<Task, ScriptError>) -> Result<Task, ScriptError> {
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    run.unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        Err(ScriptError::File { file: file.into(), msg: format!("internal error while running the script: {msg}") })
+    })
+}
+
+fn load_inner(
+    src: &str,
+    file: &str,
+    base_dir: Option<&Path>,
+    opt: &LoadOptions,
+    seen: Arc<std::sync::Mutex<Vec<PathBuf>>>,
+) -> Result<Task, ScriptError> {
+    let budget = Arc::new(engine::Budget::default());
+    let engine = engine::sandboxed(base_dir, budget.clone(), opt.print.clone(), seen);
+    let mut ast = engine.compile(src).map_err(|e| {
+        let pos = e.position();
+        ScriptError::At {
+            file: file.into(),
+            line: pos.line().unwrap_or(0),
+            col: pos.position().unwrap_or(0),
+            msg: e.0.to_string(),
+        }
+    })?;
+    ast.set_source(file);
+    budget.begin_run();
+    let out: rhai::Dynamic = engine.eval_ast(&ast).map_err(|e| located(file, &e, &budget))?;
+    let ty = out.type_name().to_string();
+    let Some(b) = out.try_cast::<TaskBuilder>() else {
+        return Err(ScriptError::File {
+            file: file.into(),
+            msg: format!(
+                "the script must end with the task it builds (e.g. `let t = task(\"name\"); …; t`), not a {ty}"
+            ),
+        });
+    };
+    let bad = |msg: String| ScriptError::File { file: file.into(), msg };
+    let object = b
+        .object
+        .ok_or_else(|| bad("the task has no object: set `t.object = sphere(mass, diameter)` or similar".into()))?;
+    if b.arms.is_empty() {
+        return Err(bad(
+            "the task has no arms: add them with `t.add_arm(#{ robot: .., base: .., seed: .., grasp: .. })`".into(),
+        ));
+    }
+    let (path, default_end): (Arc<dyn ObjectPath>, f64) = match b.path {
+        None => {
+            return Err(bad(
+                "the task has no path: set `t.path = |s| #{ position: [..], rotation: .. }` or a native path".into(),
+            ));
+        }
+        Some(PathSpec::Native(n)) => {
+            let l = n.length();
+            (Arc::new(*n), l)
+        }
+        Some(PathSpec::Script(f)) => {
+            (Arc::new(ScriptPath { engine: Arc::new(engine), ast: Arc::new(ast), f, budget }), 1.0)
+        }
+    };
+    let task = Task {
+        name: if b.name.is_empty() { file.into() } else { b.name },
+        arms: b.arms,
+        object,
+        path,
+        s_start: b.s_start.unwrap_or(0.0),
+        s_end: b.s_end.unwrap_or(default_end),
+        sd_start: b.sd_start,
+        sd_end: b.sd_end,
+        friction: b.friction,
+        gravity: b.gravity.unwrap_or(cotopp::math::Vec3::new(0.0, 0.0, -9.81)),
+    };
+    task.validate().map_err(|e| bad(e.to_string()))?;
+    Ok(task)
+}

@@ -1,0 +1,115 @@
+//! A path defined by a script function of s, evaluated on jets so that dP/ds and
+//! d²P/ds² are exact. The function is called once per grid point.
+
+use cotopp::task::jet::{Jet, JetRot};
+use cotopp::task::segments::point_from_jets;
+use cotopp::task::{ObjectPath, PathPoint};
+use rhai::{AST, Dynamic, Engine, FnPtr};
+use std::sync::Arc;
+
+pub struct ScriptPath {
+    pub engine: Arc<Engine>,
+    pub ast: Arc<AST>,
+    pub f: FnPtr,
+    /// The task's allowance of operations, memory and output (the engine's hooks spend it).
+    pub budget: Arc<crate::engine::Budget>,
+}
+
+/// A number or jet from a script value.
+pub fn as_jet(d: &Dynamic) -> Option<Jet> {
+    if let Some(j) = d.clone().try_cast::<Jet>() {
+        return Some(j);
+    }
+    d.as_float().ok().or_else(|| d.as_int().ok().map(|i| i as f64)).map(Jet::constant)
+}
+
+/// Converts what a path function returns: `#{ position: [x, y, z], rotation: R }`
+/// (rotation optional) or just `[x, y, z]`.
+pub fn to_point(v: Dynamic) -> Result<PathPoint, String> {
+    let (pos, rot) = if let Some(map) = v.clone().try_cast::<rhai::Map>() {
+        for k in map.keys() {
+            if k != "position" && k != "rotation" {
+                return Err(format!(
+                    "unknown key '{k}' in the path's result (expected 'position' and optional 'rotation')"
+                ));
+            }
+        }
+        (map.get("position").cloned().ok_or("the path's result has no 'position'")?, map.get("rotation").cloned())
+    } else {
+        (v, None)
+    };
+    let arr = pos.try_cast::<rhai::Array>().ok_or("the path's position must be an array [x, y, z]")?;
+    if arr.len() != 3 {
+        return Err(format!("the path's position must have 3 components, got {}", arr.len()));
+    }
+    let mut p = [Jet::default(); 3];
+    for (k, e) in arr.iter().enumerate() {
+        p[k] = as_jet(e).ok_or_else(|| format!("position component {} is a {}, not a number", k + 1, e.type_name()))?;
+    }
+    let r = match rot {
+        None => JetRot::constant(&cotopp::math::Mat3::identity()),
+        Some(r) => {
+            if let Some(j) = r.clone().try_cast::<JetRot>() {
+                j
+            } else if let Some(c) = r.clone().try_cast::<crate::api::Rotation>() {
+                JetRot::constant(&c.0)
+            } else {
+                return Err(format!("the path's rotation is a {}, not a rotation", r.type_name()));
+            }
+        }
+    };
+    Ok(point_from_jets(&p, &r))
+}
+
+/// Points per script run in [`ObjectPath::eval_many`]: each run is bounded by the
+/// engine's operation limit, so a path may use up to ~limit/CHUNK operations per point.
+const CHUNK: usize = 64;
+
+impl ObjectPath for ScriptPath {
+    fn begin_plan(&self) {
+        self.budget.begin_plan();
+    }
+
+    fn eval(&self, s: f64) -> Result<PathPoint, String> {
+        self.budget.begin_run();
+        let out: Dynamic =
+            self.f.call(&self.engine, &self.ast, (Jet::var(s),)).map_err(|e| super::describe(&e, &self.budget))?;
+        to_point(out)
+    }
+
+    /// Calls the path function for a batch of s inside one script run, so Rhai's
+    /// function-resolution caches stay warm (a fresh run per point costs ~3× more).
+    fn eval_many(&self, s: &[f64]) -> Result<Vec<PathPoint>, (f64, String)> {
+        let mut out = Vec::with_capacity(s.len());
+        for chunk in s.chunks(CHUNK) {
+            let mut scope = rhai::Scope::new();
+            scope.push_constant("__cotopp_path", self.f.clone());
+            let xs: rhai::Array = chunk.iter().map(|&v| Dynamic::from(Jet::var(v))).collect();
+            scope.push_constant("__cotopp_s", xs);
+            self.budget.begin_run();
+            let res: Result<rhai::Array, _> = self.engine.eval_with_scope(
+                &mut scope,
+                "let out = []; for s in __cotopp_s { out.push(__cotopp_path.call(s)); } out",
+            );
+            match res {
+                Ok(vals) => {
+                    for (v, &sv) in vals.into_iter().zip(chunk) {
+                        out.push(to_point(v).map_err(|e| (sv, e))?);
+                    }
+                }
+                // A stopped run (budget spent) is final: re-running point by point
+                // would only spend more.
+                Err(e) if matches!(super::innermost(&e), rhai::EvalAltResult::ErrorTerminated(..)) => {
+                    return Err((chunk[0], super::describe(&e, &self.budget)));
+                }
+                // Find which s failed, with the function's own message.
+                Err(_) => {
+                    for &sv in chunk {
+                        out.push(self.eval(sv).map_err(|e| (sv, e))?);
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+}

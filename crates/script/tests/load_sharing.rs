@@ -1,0 +1,164 @@
+//! The reachability solver and optimal load sharing on whole tasks: agreement with the
+//! phase-plane solver, honest torques re-evaluated from the output (internal forces
+//! included), the object's Newton–Euler met by the grasp wrenches, and grasp-force
+//! limits respected.
+
+#[path = "../../core/tests/common/mod.rs"]
+mod common;
+
+use common::audit::audit;
+use cotopp::plan::{LoadSharing, Plan, PlanOptions, plan};
+use cotopp::task::Task;
+use cotopp::task::reference::{paper1989, paper1989_6dof};
+use cotopp::topp::{Solver, Trajectory, reachability};
+
+/// Torque tolerance of reachability plans, relative to the limit. The interpolation
+/// discretisation meets every constraint at both ends of each stage; inside a stage
+/// the coefficients curve while s̈ stays constant, an O(h²) excess. Measured worst at
+/// N = 1000 (`cargo test --release --test load_sharing -- --nocapture`): 6.4e-7 (min-norm),
+/// 5.2e-6 (optimal); 2.3e-4 for the six-joint optimal plan at N = 200.
+const RA_TORQUE_TOL: f64 = 1e-3;
+
+fn make(task: &Task, n: usize, algorithm: Solver, load_sharing: LoadSharing) -> Plan {
+    plan(task, &PlanOptions { grid: n, algorithm, load_sharing, ..Default::default() })
+        .unwrap_or_else(|e| panic!("{} ({algorithm}, {load_sharing}): {e}", task.name))
+}
+
+fn script(name: &str) -> Task {
+    cotopp_script::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts").join(name)).unwrap()
+}
+
+#[test]
+fn reachability_agrees_with_the_phase_plane_on_tasks() {
+    for task in [paper1989(), paper1989_6dof(), script("straight-carry.rhai"), script("lift-and-turn.rhai")] {
+        let pp = make(&task, 4000, Solver::PhasePlane, LoadSharing::MinNorm).duration();
+        let gaps: Vec<f64> = [250, 1000, 4000]
+            .iter()
+            .map(|&n| (make(&task, n, Solver::Reachability, LoadSharing::MinNorm).duration() - pp) / pp)
+            .collect();
+        eprintln!(
+            "{}: T = {pp:.9} s; reachability − phase plane at N = 250/1000/4000: {:.2e} {:.2e} {:.2e}",
+            task.name, gaps[0], gaps[1], gaps[2]
+        );
+        // Reachability is first order and conservative (slower); the gap halves per doubling.
+        assert!(gaps.iter().all(|&g| g > -1e-9), "{}: {gaps:?}", task.name);
+        assert!(gaps[2] < 0.5 * gaps[1] && gaps[1] < 0.5 * gaps[0], "{}: {gaps:?}", task.name);
+        assert!(gaps[1] < 5e-3, "{}: {gaps:?}", task.name);
+    }
+}
+
+fn check(p: &Plan, what: &str) {
+    let a = audit(p, 8000);
+    eprintln!(
+        "{what}: T = {:.9} s, worst re-evaluated |τ|/τmax − 1 = {:.2e}, Newton–Euler residual {:.1e}",
+        p.duration(),
+        a.worst - 1.0,
+        a.newton
+    );
+    assert!(a.worst <= 1.0 + RA_TORQUE_TOL, "{what}: worst |τ|/τmax = {}", a.worst);
+    // The plan's torque interpolates the node coefficients (O(h⁴)); measured 2.4e-6 at N = 200.
+    assert!(a.gap < 1e-5, "{what}: plan torque vs re-evaluation {}", a.gap);
+    assert!(a.newton < 1e-8, "{what}: grasp wrenches miss Newton–Euler by {}", a.newton);
+    // (No bang-bang fraction here: a stage's constraint is active at its ends, and the
+    // torque drifts by O(h) inside it with s̈ held constant.)
+    let (s, e) = (p.sample(0.0), p.sample(p.duration()));
+    assert!(s.sd == 0.0 && e.sd.abs() < 1e-9 && (e.s - p.task.s_end).abs() < 1e-12);
+}
+
+#[test]
+fn optimal_sharing_is_faster_and_honest() {
+    for task in [paper1989(), script("straight-carry.rhai")] {
+        let mn = make(&task, 1000, Solver::Reachability, LoadSharing::MinNorm);
+        let op = make(&task, 1000, Solver::Reachability, LoadSharing::Optimal);
+        check(&mn, &format!("{} min-norm", task.name));
+        check(&op, &format!("{} optimal", task.name));
+        eprintln!("{}: optimal sharing saves {:.2} %", task.name, 100.0 * (1.0 - op.duration() / mn.duration()));
+        assert!(op.duration() < mn.duration(), "{}: {} vs {}", task.name, op.duration(), mn.duration());
+        // The internal force is used: somewhere the grasp forces differ from W⁺·F_o.
+        let used = (0..100).any(|k| op.internal_forces(k as f64 / 100.0).iter().any(|l| l.abs() > 1.0));
+        assert!(used, "{}: no internal force anywhere", task.name);
+    }
+}
+
+#[test]
+fn six_joint_optimal_sharing_through_the_general_lp() {
+    // Rigid grasps: six internal forces (squeeze, shear, twist), one LP per stage.
+    let task = paper1989_6dof();
+    let mn = make(&task, 200, Solver::Reachability, LoadSharing::MinNorm);
+    let op = make(&task, 200, Solver::Reachability, LoadSharing::Optimal);
+    check(&op, "paper1989-6dof optimal (N = 200)");
+    eprintln!("six-joint: optimal sharing saves {:.2} %", 100.0 * (1.0 - op.duration() / mn.duration()));
+    assert!(op.duration() < mn.duration());
+}
+
+#[test]
+fn projection_matches_the_general_lp_on_the_reference_task() {
+    let task = paper1989();
+    let mut d = task.sample(300, 1.0).unwrap();
+    d.constraints.m = d.internal_dim;
+    d.constraints.e = d.internal_rows.clone();
+    assert_eq!(d.constraints.m, 1);
+    let t = |general| {
+        Trajectory::from_profile(&reachability::solve_with(&d.constraints, 0.0, 0.0, general).unwrap())
+            .unwrap()
+            .duration
+    };
+    let (fm, lp) = (t(false), t(true));
+    assert!((fm - lp).abs() < 1e-6 * lp, "Fourier–Motzkin {fm} vs microlp {lp}");
+}
+
+/// The largest grasp-force component (object frame) a plan uses.
+fn peak_grasp_force(p: &Plan) -> f64 {
+    let mut peak: f64 = 0.0;
+    for k in 0..=400 {
+        let smp = p.sample(p.duration() * k as f64 / 400.0);
+        let rot = p.task.path.eval(smp.s).unwrap().rot;
+        for a in &smp.arms {
+            peak = peak.max((rot.transpose() * cotopp::math::Vec3::new(a.wrench[0], a.wrench[1], a.wrench[2])).amax());
+        }
+    }
+    peak
+}
+
+#[test]
+fn grasp_force_limits_hold_and_cost_time() {
+    for (algorithm, sharing) in [
+        (Solver::Reachability, LoadSharing::Optimal),
+        (Solver::Reachability, LoadSharing::MinNorm),
+        (Solver::PhasePlane, LoadSharing::MinNorm),
+    ] {
+        let free = make(&paper1989(), 500, algorithm, sharing);
+        // Limit every grasp to 70 % of the largest force the unlimited plan uses.
+        let limit = 0.7 * peak_grasp_force(&free);
+        let mut task = paper1989();
+        for arm in &mut task.arms {
+            arm.grasp_force_limit = Some(limit);
+        }
+        let p = make(&task, 500, algorithm, sharing);
+        let a = audit(&p, 4000);
+        eprintln!(
+            "{algorithm}, {sharing}: grasp limit {limit:.1} N: T = {:.6} s (unlimited {:.6} s), worst |f|/limit = {:.6}",
+            p.duration(),
+            free.duration(),
+            a.grasp
+        );
+        let tol = if algorithm == Solver::PhasePlane { 1e-5 } else { RA_TORQUE_TOL };
+        assert!(a.grasp <= 1.0 + tol, "{sharing}: grasp force {} of its limit", a.grasp);
+        assert!(a.grasp > 0.99, "{sharing}: the grasp limit is never reached ({})", a.grasp);
+        assert!(a.worst <= 1.0 + tol && a.newton < 1e-8);
+        assert!(p.duration() > free.duration(), "{} vs {}", p.duration(), free.duration());
+    }
+}
+
+#[test]
+fn optimal_sharing_needs_the_reachability_solver() {
+    let e = plan(&paper1989(), &PlanOptions { load_sharing: LoadSharing::Optimal, ..Default::default() })
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("reachability"), "{e}");
+    let mut t = paper1989();
+    t.friction = true;
+    let e = plan(&t, &PlanOptions { algorithm: Solver::Reachability, ..Default::default() }).err().unwrap().to_string();
+    assert!(e.contains("viscous") && e.contains("phase-plane"), "{e}");
+}

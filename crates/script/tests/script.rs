@@ -1,0 +1,226 @@
+//! Rhai task scripts: they reproduce the built-in tasks, derivatives are exact,
+//! the sandbox holds, and errors say where and what.
+
+use cotopp::plan::{PlanOptions, plan};
+use cotopp::task::reference::{paper1989, paper1989_6dof};
+use cotopp_script::{ScriptError, load, load_str};
+use std::path::Path;
+
+fn script(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts").join(name)
+}
+
+#[test]
+fn paper_scripts_give_exactly_the_builtin_plans() {
+    for (file, builtin) in [("paper1989.rhai", paper1989()), ("paper1989-6dof.rhai", paper1989_6dof())] {
+        let task = load(&script(file)).unwrap_or_else(|e| panic!("{e}"));
+        let opt = PlanOptions { grid: 500, ..Default::default() };
+        let (a, b) = (plan(&task, &opt).unwrap(), plan(&builtin, &opt).unwrap());
+        assert!(
+            (a.duration() - b.duration()).abs() < 1e-12 * b.duration(),
+            "{file}: {} vs {}",
+            a.duration(),
+            b.duration()
+        );
+        // Interior instants: at t = T the torque steps from the last deceleration to
+        // holding, and the two durations may differ in the last bit.
+        for k in 0..20 {
+            let t = a.duration() * k as f64 / 20.0;
+            let (x, y) = (a.sample(t), b.sample(t));
+            for (p, q) in x.arms.iter().zip(&y.arms) {
+                for (u, v) in p.tau.iter().zip(&q.tau) {
+                    assert!((u - v).abs() < 1e-9, "{file} t={t}: {u} vs {v}");
+                }
+            }
+        }
+    }
+}
+
+const ARM: &str =
+    "t.object = sphere(1.0, 0.1); t.add_arm(#{ robot: puma560_3dof(), grasp: point_grasp([0.0, 0.0, 0.0]) });";
+
+#[test]
+fn jet_paths_have_exact_derivatives() {
+    let src = format!(
+        "let t = task(\"jets\"); {ARM}
+         t.path = |s| #{{ position: [sin(2.0 * s), exp(s) * s ** 2, sqrt(1 + s) / (2 - s)], rotation: rpy(s, 2 * s, s * s) }};
+         t"
+    );
+    let task = load_str(&src, "jets.rhai", None).unwrap();
+    for s in [0.1, 0.45, 0.9] {
+        let p = task.path.eval(s).unwrap();
+        // Analytic derivatives of the position.
+        let e = s.exp();
+        let q = (1.0 + s).sqrt();
+        let f = |s: f64| (1.0 + s).sqrt() / (2.0 - s);
+        let f1 = 0.5 / (q * (2.0 - s)) + q / (2.0 - s).powi(2);
+        let h = 1e-4;
+        let f2 = (f(s + h) - 2.0 * f(s) + f(s - h)) / (h * h);
+        let d = [2.0 * (2.0 * s).cos(), e * (s * s + 2.0 * s), f1];
+        let dd = [-4.0 * (2.0 * s).sin(), e * (s * s + 4.0 * s + 2.0), f2];
+        for k in 0..3 {
+            assert!((p.dpos[k] - d[k]).abs() < 1e-12, "s={s} d{k}");
+            assert!(
+                (p.ddpos[k] - dd[k]).abs() < if k == 2 { 1e-6 } else { 1e-12 },
+                "s={s} dd{k}: {} vs {}",
+                p.ddpos[k],
+                dd[k]
+            );
+        }
+        // Angular velocity of Rz(s²)·Ry(2s)·Rx(s) against finite differences of the rotation.
+        let (a, b) = (task.path.eval(s - h).unwrap(), task.path.eval(s + h).unwrap());
+        let w = cotopp::math::rotation_vector(&(b.rot * a.rot.transpose())) / (2.0 * h);
+        assert!((w - p.omega).norm() < 1e-7, "s={s}: {w:?} vs {:?}", p.omega);
+        assert!(((b.omega - a.omega) / (2.0 * h) - p.domega).norm() < 1e-6);
+    }
+}
+
+#[test]
+fn every_example_script_checks_and_plans() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(script("")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "rhai") {
+            let task = load(&path).unwrap_or_else(|e| panic!("{e}"));
+            let p = plan(&task, &PlanOptions { grid: 400, ..Default::default() })
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(p.duration().is_finite() && p.duration() > 0.0);
+            // Torques re-evaluated at 200 instants stay within the limits.
+            for k in 0..=200 {
+                let smp = p.sample(p.duration() * k as f64 / 200.0);
+                let guess: Vec<_> = p.joint_path(smp.s).iter().map(|j| j.0).collect();
+                let st = p.task.evaluate(smp.s, smp.sd, smp.sdd, &guess, &[]).unwrap();
+                let mut row = 0;
+                for (a, arm) in p.task.arms.iter().enumerate() {
+                    for j in arm.robot.active_joints() {
+                        let lim = p.labels()[row].limit;
+                        assert!(
+                            st[a].tau[j].abs() <= lim * 1.002,
+                            "{}: |τ| = {} > {lim}",
+                            path.display(),
+                            st[a].tau[j].abs()
+                        );
+                        row += 1;
+                    }
+                }
+            }
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "found only {n} scripts");
+}
+
+fn script_err(src: &str) -> ScriptError {
+    match load_str(src, "bad.rhai", None) {
+        Ok(t) => panic!("script loaded as task '{}'", t.name),
+        Err(e) => e,
+    }
+}
+
+fn at_line(e: &ScriptError, want: usize, needle: &str) {
+    match e {
+        ScriptError::At { file, line, msg, .. } => {
+            assert_eq!(file, "bad.rhai");
+            assert_eq!(*line, want, "{e}");
+            assert!(msg.contains(needle), "{e}");
+        }
+        other => panic!("no position: {other}"),
+    }
+}
+
+#[test]
+fn errors_name_file_line_and_what_is_wrong() {
+    at_line(&script_err("let t = task(\"x\");\nlet = 3;"), 2, "");
+    at_line(&script_err("let t = task(\"x\");\nt.object = sphere(-1.0, 0.1);"), 2, "mass must be > 0");
+    at_line(
+        &script_err(
+            "let t = task(\"x\");\n\nt.add_arm(#{ robot: puma560_3dof(), base: [0.0, 1.0], grasp: point_grasp([0.0, 0.0, 0.0]) });",
+        ),
+        3,
+        "base needs 3 numbers",
+    );
+    at_line(&script_err("let r = preset(\"abb-irb\");"), 1, "unknown robot preset 'abb-irb'");
+    at_line(
+        &script_err("let r = robot(\"x\", [#{ d: 0.1, a: 0.0, alpha: 0.0, mas: 2.0 }]);"),
+        1,
+        "unknown link key 'mas'",
+    );
+    at_line(&script_err("let t = task(\"x\");\nt.path = 3;"), 2, "task.path must be a function");
+    at_line(&script_err("let x = undefined_variable + 1;"), 1, "undefined_variable");
+    // Semantic errors about the whole task name the file.
+    let e = script_err(&format!("let t = task(\"x\"); {ARM} t"));
+    assert!(matches!(&e, ScriptError::File { msg, .. } if msg.contains("no path")), "{e}");
+    let e = script_err(
+        "let t = task(\"x\"); t.object = sphere(1.0, 0.1); t.add_arm(#{ robot: puma560_3dof(), grasp: rigid_grasp([0.0, 0.0, 0.0], identity()) }); t.path = |s| [s, 0.0, 0.0]; t",
+    );
+    assert!(e.to_string().contains("rigid grasp"), "{e}");
+    let e = script_err("42");
+    assert!(e.to_string().contains("must end with the task"), "{e}");
+}
+
+#[test]
+fn a_path_that_fails_at_some_s_names_it() {
+    let task = load_str(&format!("let t = task(\"x\"); {ARM} t.path = |s| if s > 0.5 {{ throw \"too far\" }} else {{ [0.3, 0.2 + 0.1 * s, 0.3] }}; t"), "x.rhai", None).unwrap();
+    let e = plan(&task, &PlanOptions { grid: 10, ..Default::default() }).err().unwrap().to_string();
+    assert!(e.contains("s = 0.6") && e.contains("too far"), "{e}");
+}
+
+#[test]
+fn sandbox_stops_runaway_and_hostile_scripts() {
+    for (src, needle) in [
+        ("loop { }", "the script ran more than 5 million operations at once (an endless loop?)"),
+        ("fn f(x) { f(x + 1) } f(0)", "calls nest deeper than 48 levels (endless recursion?)"),
+        ("let a = []; loop { a.push(1) }", "an array grows past the script's limit of 100000 elements"),
+        ("let s = \"x\"; loop { s += s }", "a string grows past the script's limit of 100000 characters"),
+        ("eval(\"1\")", "eval"),
+        ("import \"../../etc/passwd\" as p;", ""),
+        ("open_file(\"/etc/passwd\")", "open_file"),
+    ] {
+        let t0 = std::time::Instant::now();
+        let e = script_err(src).to_string();
+        assert!(e.contains(needle), "{src}: {e}");
+        // Bounded by the limits, not by a timer: this only guards against a hang.
+        assert!(t0.elapsed().as_secs() < 30, "{src} ran {:?}", t0.elapsed());
+    }
+    // A runaway path function stops too, at the first grid point.
+    let task =
+        load_str(&format!("let t = task(\"x\"); {ARM} t.path = |s| {{ loop {{ }} }}; t"), "x.rhai", None).unwrap();
+    let e = plan(&task, &PlanOptions { grid: 10, ..Default::default() }).err().unwrap().to_string();
+    assert!(e.contains("more than 5 million operations") && e.contains("s = 0"), "{e}");
+}
+
+#[test]
+fn imports_resolve_only_inside_the_scripts_folder() {
+    let dir = std::env::temp_dir().join(format!("cotopp-imports-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("lib")).unwrap();
+    std::fs::write(dir.join("lib/consts.rhai"), "export const MASS = 2.5;").unwrap();
+    std::fs::write(dir.join("ok.rhai"), format!("import \"lib/consts\" as c; let t = task(\"x\"); {ARM} t.object = sphere(c::MASS, 0.1); t.path = |s| [0.3, 0.2 + 0.1 * s, 0.3]; t")).unwrap();
+    let t = load(&dir.join("ok.rhai")).unwrap();
+    assert_eq!(t.object.mass, 2.5);
+    let outside = std::env::temp_dir().join(format!("cotopp-outside-{}.rhai", std::process::id()));
+    std::fs::write(&outside, "export const X = 1;").unwrap();
+    let name = outside.file_stem().unwrap().to_str().unwrap();
+    std::fs::write(dir.join("escape.rhai"), format!("import \"../{name}\" as o; 1")).unwrap();
+    let e = load(&dir.join("escape.rhai")).err().unwrap().to_string();
+    assert!(e.contains("outside the task script's folder"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_file(&outside).ok();
+}
+
+#[test]
+fn grasp_force_limit_is_read_and_checked() {
+    let src = |v: &str| {
+        format!(
+            "let t = task(\"g\");\nt.object = sphere(1.0, 0.15);\nt.add_arm(#{{ robot: puma560_3dof(), seed: deg([69, -9, -196]), grasp: point_grasp([0.0, -0.06, 0.0]), grasp_force_limit: {v} }});\nt.add_arm(#{{ robot: puma560_3dof(), base: [0.0, 1.0, 0.0], seed: deg([-60, -19, -114]), grasp: point_grasp([0.0, 0.09, 0.0]) }});\nt.path = |s| #{{ position: [0.11 * s + 0.22, 0.33 * sin(PI() * s / 3.0) + 0.22, 0.22] }};\nt\n"
+        )
+    };
+    let t = load_str(&src("120.0"), "g.rhai", None).unwrap();
+    assert_eq!((t.arms[0].grasp_force_limit, t.arms[1].grasp_force_limit), (Some(120.0), None));
+    let labels = t.labels();
+    assert_eq!(labels.len(), 6 + 3);
+    assert_eq!(labels[7].to_string(), "arm 1 grasp force along object y");
+    for bad in ["-1.0", "\"strong\""] {
+        let e = script_err(&src(bad)).to_string();
+        assert!(e.contains("bad.rhai:3:") && e.contains("grasp_force_limit must be a positive number"), "{e}");
+    }
+}
