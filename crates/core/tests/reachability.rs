@@ -154,7 +154,7 @@ fn free_variables_are_projected_exactly() {
     // The λ the solver reports meet every row at both ends of every stage.
     for (i, w) in planar.knots.windows(2).enumerate() {
         for (e, kn) in [(0, &w[0]), (1, &w[1])] {
-            let lam = planar.internal[2 * i + e];
+            let lam = planar.internal()[2 * i + e];
             let s = kn.s;
             let rows = [w[0].u_right + lam, w[0].u_right + (0.5 + 0.2 * s) * kn.x - lam];
             assert!(rows.iter().all(|r| r.abs() <= 1.0 + 1e-7), "stage {i}: {rows:?}");

@@ -104,7 +104,7 @@ pub fn phase_plane(plan: &Plan, root: &Area) -> DrawResult {
         .legend(legend_line(red, 2));
     let faint = RGBColor(31, 119, 180).mix(0.45);
     let mut first = true;
-    for c in &plan.profile.curves {
+    for c in plan.profile.curves() {
         let series = ch.draw_series(LineSeries::new(
             clip(c.s.iter().zip(&c.x).map(|(s, x)| (*s, x.max(0.0).sqrt())), top),
             faint.stroke_width(1),
@@ -116,9 +116,9 @@ pub fn phase_plane(plan: &Plan, root: &Area) -> DrawResult {
             first = false;
         }
     }
-    if !plan.profile.controllable.is_empty() {
+    if !plan.profile.controllable().is_empty() {
         let orange = RGBColor(255, 127, 14);
-        let pts = s.iter().zip(&plan.profile.controllable).map(|(s, k)| (*s, k[1].max(0.0).sqrt()));
+        let pts = s.iter().zip(plan.profile.controllable()).map(|(s, k)| (*s, k[1].max(0.0).sqrt()));
         ch.draw_series(LineSeries::new(clip(pts, top), orange.stroke_width(1)))?
             .label("controllable-set top (reachability)")
             .legend(legend_line(orange, 1));

@@ -237,16 +237,14 @@ fn solve_on(
     // Refinement: at most 8× the nodes asked for (256 for coarse grids), within the
     // memory budget.
     let cap = (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / task.bytes_per_node());
+    let solver = algorithm.with(&opt.solver);
     let profile = loop {
         if opt.load_sharing == LoadSharing::Optimal {
             dynamics.constraints.m = dynamics.internal_dim;
             dynamics.constraints.e = dynamics.internal_rows.clone();
         }
         let clock = std::time::Instant::now();
-        let solved = match algorithm {
-            Solver::PhasePlane => topp::solve(&dynamics.constraints, x0, x1, &opt.solver),
-            Solver::Reachability => topp::reachability::solve(&dynamics.constraints, x0, x1),
-        };
+        let solved = solver.solve(&dynamics.constraints, x0, x1);
         let profile = solved.map_err(|e| {
             timed(&mut timing.solve, clock);
             PlanError::Topp(explain(&e, &dynamics.labels), e)
@@ -322,7 +320,7 @@ impl Plan {
     /// between them does too. (Reachability plans meet them at the grid points only,
     /// by construction.) Returns (row, s, |value|/limit).
     fn violation(&self) -> Option<(usize, f64, f64)> {
-        self.profile.controllable.is_empty().then(|| self.worst_between_knots()).flatten()
+        self.profile.exact_between_knots().then(|| self.worst_between_knots()).flatten()
     }
 
     /// [`Plan::audit`], its time counted into `timing.solve`.
@@ -439,7 +437,7 @@ impl Plan {
                 }
             }
         }
-        if c.m > 0 && !self.profile.internal.is_empty() {
+        if c.m > 0 && !self.profile.internal().is_empty() {
             let stage = self.stage_in(i, s);
             for (o, row) in out.iter_mut().zip(rows.clone()) {
                 for j in 0..c.m {
@@ -482,7 +480,7 @@ impl Plan {
     /// the values the solver chose at the stage's two ends; 0 for min-norm sharing.
     fn internal(&self, (i, th): (usize, f64), j: usize) -> f64 {
         let m = self.dynamics.constraints.m;
-        let lam = &self.profile.internal;
+        let lam = self.profile.internal();
         if m == 0 || lam.is_empty() {
             return 0.0;
         }

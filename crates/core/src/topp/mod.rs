@@ -5,12 +5,14 @@ mod bounds;
 mod constraints;
 mod lp2;
 pub mod phase_plane;
+pub mod profile;
 pub mod reachability;
 mod trajectory;
 
 pub use bounds::{accel_bounds, max_velocity};
 pub use constraints::{Constraints, Point, View, lagrange_weights};
-pub use phase_plane::{Curve, CurveKind, Knot, Options, Profile, SwitchKind, SwitchPoint, solve};
+pub use phase_plane::{Curve, CurveKind, Options, solve};
+pub use profile::{Knot, Method, Profile, SwitchKind, SwitchPoint};
 pub use trajectory::{Sample, Trajectory, eval_quintic, quintic};
 
 /// Which algorithm finds the time-optimal profile.
@@ -26,6 +28,43 @@ pub enum Solver {
 }
 
 option_names!(Solver, "solver", { PhasePlane => "phase-plane", Reachability => "reachability" });
+
+/// What every time-optimal solver does: the fastest profile within `c` from
+/// ṡ(s₀)² = `x_start` to ṡ(s_N)² = `x_end`.
+pub trait TimeOptimal {
+    /// Solves; the profile says which method made it ([`Profile::method`]).
+    fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError>;
+}
+
+/// The phase-plane solver ([`phase_plane`]) with its options.
+#[derive(Clone, Debug, Default)]
+pub struct PhasePlane(pub Options);
+
+impl TimeOptimal for PhasePlane {
+    fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
+        phase_plane::solve(c, x_start, x_end, &self.0)
+    }
+}
+
+/// The reachability solver ([`reachability`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Reachability;
+
+impl TimeOptimal for Reachability {
+    fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
+        reachability::solve(c, x_start, x_end)
+    }
+}
+
+impl Solver {
+    /// The solver this names; `options` are the phase plane's.
+    pub fn with(self, options: &Options) -> Box<dyn TimeOptimal> {
+        match self {
+            Solver::PhasePlane => Box::new(PhasePlane(options.clone())),
+            Solver::Reachability => Box::new(Reachability),
+        }
+    }
+}
 
 /// Why no time-optimal profile could be produced.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -44,6 +83,9 @@ pub enum ToppError {
     NoSwitchPoint { from: f64, to: f64 },
     #[error("constraint {constraint} has a term linear in ṡ (viscous friction) at s = {s}: {REACHABILITY_FORM}")]
     LinearInSpeed { s: f64, constraint: usize },
+    /// A broken invariant of the solver itself, not of its input: a bug to report.
+    #[error("internal error of the time-optimal solver ({0}); please report it with the task")]
+    Internal(&'static str),
 }
 
 /// Why the reachability solver refuses viscous terms.

@@ -17,7 +17,7 @@ use super::ToppError;
 use super::bounds::max_velocity;
 use super::constraints::Constraints;
 use super::lp2::{self, HalfPlane};
-use super::phase_plane::{Knot, Profile, SwitchKind, SwitchPoint};
+use super::profile::{Knot, Method, Profile, SwitchKind, SwitchPoint};
 
 /// A box around every LP: |u| ≤ U, 0 ≤ x ≤ X. Far beyond any physical path speed,
 /// it only bounds paths with no velocity limit at all.
@@ -122,7 +122,7 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
             switches.push(SwitchPoint { s: c.s[i], sd: x[i].sqrt(), kind });
         }
     }
-    Ok(Profile { knots, switches, mvc, curves: Vec::new(), controllable: k_set, internal })
+    Ok(Profile { knots, switches, mvc, method: Method::Reachability { controllable: k_set, internal } })
 }
 
 /// "Infeasible at rest" naming a constraint when one fails alone at ṡ = 0.

@@ -3,7 +3,7 @@
 //! s(t) is C¹ everywhere and C² inside every bang-bang arc).
 
 use super::ToppError;
-use super::phase_plane::{Profile, hermite};
+use super::profile::{Profile, hermite};
 use serde::Serialize;
 
 /// s, ṡ, s̈ at one instant.

@@ -1,0 +1,116 @@
+//! The profile: the lower envelope of every curve the search produced, crossings
+//! between breakpoints located.
+
+use super::*;
+
+impl Solver<'_> {
+    /// Lower envelope of all curves, with crossings between breakpoints located.
+    pub(super) fn envelope(&mut self, curves: Vec<Curve>) -> Result<Profile, ToppError> {
+        let mut br: Vec<f64> = curves.iter().flat_map(|c| c.s.iter().copied()).collect();
+        br.sort_by(f64::total_cmp);
+        br.dedup_by(|a, b| (*a - *b).abs() <= 1e-13 * (1.0 + b.abs()));
+        let argmin = |s: f64, a: f64, b: f64| -> Option<usize> {
+            curves
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.covers(a, b))
+                .map(|(i, c)| (i, c.value(s)))
+                // A non-finite curve value is no candidate for the profile.
+                .filter(|p| p.1.is_finite())
+                .min_by(|p, q| p.1.total_cmp(&q.1))
+                .map(|p| p.0)
+        };
+        // Pieces: (s_start, s_end, curve index).
+        let mut pieces: Vec<(f64, f64, usize)> = Vec::new();
+        let mut switches = Vec::new();
+        for w in br.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let (Some(l), Some(r)) = (argmin(a, a, b), argmin(b, a, b)) else {
+                return Err(ToppError::NoSwitchPoint { from: a, to: b });
+            };
+            if l == r {
+                pieces.push((a, b, l));
+                continue;
+            }
+            // The two curves cross inside (a, b).
+            let diff = |s: f64| curves[l].value(s) - curves[r].value(s);
+            let (mut lo, mut hi) = (a, b);
+            for _ in 0..60 {
+                let m = 0.5 * (lo + hi);
+                if diff(m) <= 0.0 {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            let m = 0.5 * (lo + hi);
+            let eps = 1e-12 * (1.0 + b.abs());
+            if m - a > eps {
+                pieces.push((a, m, l));
+            }
+            pieces.push((if b - m > eps { m } else { a }, b, if b - m > eps { r } else { l }));
+        }
+        // Merge runs of the same curve; record where the profile changes curve.
+        let mut merged: Vec<(f64, f64, usize)> = Vec::new();
+        for p in pieces {
+            match merged.last_mut() {
+                Some(last) if last.2 == p.2 => last.1 = p.1,
+                _ => merged.push(p),
+            }
+        }
+        let mut knots = Vec::new();
+        for (idx, &(a, b, ci)) in merged.iter().enumerate() {
+            let cv = &curves[ci];
+            let mut ss: Vec<f64> = vec![a];
+            ss.extend(cv.s.iter().copied().filter(|&s| s > a && s < b));
+            ss.push(b);
+            for (j, &s) in ss.iter().enumerate() {
+                let x = cv.value(s).max(0.0);
+                let u = self.curve_rate(cv, s, x);
+                if j == 0 && idx > 0 {
+                    // Joint with the previous piece: keep its left-hand acceleration.
+                    let k: &mut Knot = knots.last_mut().unwrap();
+                    k.u_right = u;
+                    let prev = &curves[merged[idx - 1].2];
+                    // A singular arc is one switching point, at its middle.
+                    if prev.kind == CurveKind::Slide && prev.origin == Some(SwitchKind::Singular) {
+                        continue;
+                    }
+                    if cv.kind == CurveKind::Slide && cv.origin == Some(SwitchKind::Singular) && cv.s.len() == 3 {
+                        switches.push(SwitchPoint { s: cv.s[1], sd: cv.x[1].sqrt(), kind: SwitchKind::Singular });
+                        continue;
+                    }
+                    let kind = if cv.kind == CurveKind::Slide || prev.kind == CurveKind::Slide {
+                        SwitchKind::MvcArc
+                    } else if let Some(o) =
+                        cv.origin.filter(|_| (cv.s[0] - s).abs() < 1e-12 && prev.kind == CurveKind::Decel)
+                    {
+                        o
+                    } else if let Some(o) = prev
+                        .origin
+                        .filter(|_| (prev.s.last().unwrap() - s).abs() < 1e-12 && cv.kind == CurveKind::Accel)
+                    {
+                        o
+                    } else {
+                        SwitchKind::Intersection
+                    };
+                    switches.push(SwitchPoint { s, sd: k.x.sqrt(), kind });
+                    continue;
+                }
+                knots.push(Knot { s, x, u_left: u, u_right: u });
+            }
+        }
+        // Honesty check: the envelope never rises above the MVC beyond the tolerance.
+        let c = self.c;
+        for (i, &s) in c.s.iter().enumerate() {
+            let k = knots.partition_point(|k| k.s < s - 1e-13);
+            if let Some(kn) = knots.get(k)
+                && (kn.s - s).abs() < 1e-12
+                && kn.x > self.mvc[i] * (1.0 + 10.0 * self.opt.mvc_tolerance) + 1e-12
+            {
+                return Err(ToppError::NoSwitchPoint { from: s, to: s });
+            }
+        }
+        Ok(Profile { knots, switches, mvc: self.mvc.clone(), method: Method::PhasePlane { curves } })
+    }
+}

@@ -1,0 +1,421 @@
+//! Integral curves: RK4 on x = ṡ² node to node, steps from rest in time, the
+//! hand-over between a curve and the MVC, and arcs along the MVC (slides).
+
+use super::*;
+
+impl Solver<'_> {
+    /// One RK4 step of dx/ds = 2u over [s0, s1] (either direction).
+    /// One RK4 step; also returns u at the step's start (k1 / 2).
+    /// `u0`: the field at the start when the caller has it already.
+    #[allow(clippy::too_many_arguments, reason = "RK4's three coefficient views (start, middle, end) with the step")]
+    pub(super) fn rk4(
+        &self,
+        kind: CurveKind,
+        v0: &View,
+        vm: &View,
+        v1: &View,
+        h: f64,
+        x0: f64,
+        u0: Option<f64>,
+    ) -> (f64, f64) {
+        let k1 = 2.0 * u0.unwrap_or_else(|| self.field(kind, v0, x0));
+        let k2 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k1);
+        let k3 = 2.0 * self.field(kind, vm, x0 + 0.5 * h * k2);
+        let k4 = 2.0 * self.field(kind, v1, x0 + h * k3);
+        (x0 + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), 0.5 * k1)
+    }
+
+    /// RK4 from (s0, x0) to s1 with interpolated coefficients (any s0, s1).
+    pub(super) fn rk4_between(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> f64 {
+        if x0 == 0.0 {
+            return self.rest_step(kind, s0, s1);
+        }
+        let (mut p0, mut pm, mut p1) = (Point::default(), Point::default(), Point::default());
+        self.c.interpolate(s0, &mut p0);
+        self.c.interpolate(0.5 * (s0 + s1), &mut pm);
+        self.c.interpolate(s1, &mut p1);
+        self.rk4(kind, &p0.view(), &pm.view(), &p1.view(), s1 - s0, x0, None).0
+    }
+
+    /// If the active constraint differs at the two ends of the step (s0, x0) → s1
+    /// (k0 and k1, from the field evaluations there), the corner (s_c, x_c, u_c) where
+    /// the two bounds meet, and x at s1 integrated on from it. None if there is no
+    /// corner, or it cannot be bracketed.
+    pub(super) fn handover(
+        &mut self,
+        kind: CurveKind,
+        (s0, x0, k0): (f64, f64, usize),
+        (s1, k1): (f64, usize),
+    ) -> Option<(f64, f64, f64, f64)> {
+        let upper = kind == CurveKind::Accel;
+        if k0 == k1 || k0 == usize::MAX || k1 == usize::MAX {
+            return None;
+        }
+        // gap(σ) = bound_k0 − bound_k1 along the curve integrated from s0.
+        let gap = |sv: &mut Self, sg: f64| -> (f64, f64) {
+            let xg = sv.rk4_between(kind, s0, x0, sg);
+            let mut p = std::mem::take(&mut sv.scratch);
+            sv.c.interpolate(sg, &mut p);
+            let v = p.view();
+            let g = single_bound(&v, xg, k0, upper) - single_bound(&v, xg, k1, upper);
+            sv.scratch = p;
+            (g, xg)
+        };
+        let g0 = gap(self, s0 + 1e-9 * (s1 - s0)).0;
+        let g1 = gap(self, s1).0;
+        if !(g0.is_finite() && g1.is_finite()) || g0 * g1 >= 0.0 {
+            return None;
+        }
+        // The root of the (smooth) gap to 2⁻⁴⁰ of the step, below rounding of s for
+        // any grid: regula falsi with the Illinois modification (superlinear, and
+        // bracketing like bisection, which it falls back to).
+        let ((mut a, mut fa), (mut b, mut fb)) = ((s0, g0), (s1, g1));
+        let tol = (s1 - s0).abs() * 2f64.powi(-40);
+        let mut kept = 0i8;
+        for _ in 0..100 {
+            if (b - a).abs() <= tol {
+                break;
+            }
+            let secant = (a * fb - b * fa) / (fb - fa);
+            let inside = (secant - a) * (secant - b) < 0.0;
+            let m = if inside { secant } else { 0.5 * (a + b) };
+            let fm = gap(self, m).0;
+            if !fm.is_finite() {
+                return None;
+            }
+            if fm == 0.0 {
+                (a, b) = (m, m);
+                break;
+            }
+            if fm * fa > 0.0 {
+                (a, fa) = (m, fm);
+                if kept == 1 {
+                    fb *= 0.5;
+                }
+                kept = 1;
+            } else {
+                (b, fb) = (m, fm);
+                if kept == -1 {
+                    fa *= 0.5;
+                }
+                kept = -1;
+            }
+        }
+        let sc = 0.5 * (a + b);
+        let eps = 1e-9 * (s1 - s0).abs();
+        if (sc - s0).abs() <= eps || (s1 - sc).abs() <= eps {
+            return None;
+        }
+        let xc = gap(self, sc).1;
+        let uc = self.field_at(kind, sc, xc);
+        let xe = self.rk4_between(kind, sc, xc, s1);
+        Some((sc, xc, uc, xe))
+    }
+
+    /// Whether a step (s0, x0, u0) → (s1, x1) agrees with the field at its end: the
+    /// trapezoid h·(u0 + u1) and the RK4 increment may differ by the step's curvature
+    /// (a small fraction), not in sign or size.
+    /// Returns the field at the end and the constraint giving it if consistent (the
+    /// next step starts from it); `node`: s1 is that node.
+    #[allow(clippy::too_many_arguments, reason = "one integration step's both ends, each with s, x and u")]
+    pub(super) fn consistent(
+        &mut self,
+        kind: CurveKind,
+        s0: f64,
+        x0: f64,
+        u0: f64,
+        s1: f64,
+        x1: f64,
+        node: Option<usize>,
+    ) -> Option<(f64, usize)> {
+        let (u1, k1) = self.field_at_k(kind, s1, x1, node);
+        let (dx, trap) = (x1 - x0, (s1 - s0) * (u0 + u1));
+        (u1.is_finite() && (dx - trap).abs() <= 0.25 * (dx.abs() + trap.abs()) + 1e-9 * (1.0 + x0)).then_some((u1, k1))
+    }
+
+    /// The step (s0, x0) → s1 in 8 consistent substeps, or None.
+    pub(super) fn substeps(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> Option<f64> {
+        const PARTS: usize = 8;
+        let mut x = x0;
+        for k in 0..PARTS {
+            let (a, b) = (s0 + (s1 - s0) * k as f64 / PARTS as f64, s0 + (s1 - s0) * (k + 1) as f64 / PARTS as f64);
+            let ua = self.field_at(kind, a, x);
+            let xb = self.rk4_between(kind, a, x, b);
+            if !(xb >= 0.0) || self.consistent(kind, a, x, ua, b, xb, None).is_none() {
+                return None;
+            }
+            x = xb;
+        }
+        Some(x)
+    }
+
+    /// A step that starts at rest (x = 0). There x ≈ 2u·|s − s0| and √x (viscous
+    /// friction) is not Lipschitz in x, which costs RK4 in s its order; in time the
+    /// motion is regular: ṗ = y, ẏ = ±u(s0 ± p, y²). Integrate in t and land on
+    /// the node by Newton on the distance. Returns x at s1 (negative: cannot move).
+    pub(super) fn rest_step(&mut self, kind: CurveKind, s0: f64, s1: f64) -> f64 {
+        let dir = (s1 - s0).signum();
+        let len = (s1 - s0).abs();
+        let acc = |sv: &mut Self, p: f64, y: f64| dir * sv.field_at(kind, s0 + dir * p.min(len), y * y);
+        let a0 = acc(self, 0.0, 0.0);
+        if !(a0 > 0.0) {
+            return -1.0;
+        }
+        let rk4 = |sv: &mut Self, p: f64, y: f64, dt: f64| -> (f64, f64) {
+            let (k1p, k1y) = (y, acc(sv, p, y));
+            let (k2p, k2y) = (y + 0.5 * dt * k1y, acc(sv, p + 0.5 * dt * k1p, y + 0.5 * dt * k1y));
+            let (k3p, k3y) = (y + 0.5 * dt * k2y, acc(sv, p + 0.5 * dt * k2p, y + 0.5 * dt * k2y));
+            let (k4p, k4y) = (y + dt * k3y, acc(sv, p + dt * k3p, y + dt * k3y));
+            (p + dt / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p), y + dt / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y))
+        };
+        const STEPS: usize = 8;
+        let dt = (2.0 * len / a0).sqrt() / STEPS as f64;
+        let (mut p, mut y) = (0.0, 0.0);
+        for _ in 0..STEPS {
+            (p, y) = rk4(self, p, y, dt);
+        }
+        for _ in 0..6 {
+            if (p - len).abs() <= 1e-15 * len || !(y > 0.0) {
+                break;
+            }
+            (p, y) = rk4(self, p, y, (len - p) / y);
+        }
+        if y > 0.0 { y * y } else { -1.0 }
+    }
+
+    /// Integrates a curve from (s0, x0): Accel forwards, Decel backwards, node by node,
+    /// until it hits the MVC, reaches the end of the grid, stalls, or (forward) rises
+    /// above `target` or (backward) above the lower envelope of `against`.
+    pub(super) fn integrate(
+        &mut self,
+        kind: CurveKind,
+        s0: f64,
+        x0: f64,
+        against: &[Curve],
+        target: Option<&Curve>,
+    ) -> (Curve, End) {
+        self.integrate_until(kind, s0, x0, against, target, None)
+    }
+
+    /// [`Solver::integrate`], pausing (End::Paused) once node `pause` is reached.
+    pub(super) fn integrate_until(
+        &mut self,
+        kind: CurveKind,
+        s0: f64,
+        x0: f64,
+        against: &[Curve],
+        target: Option<&Curve>,
+        pause: Option<usize>,
+    ) -> (Curve, End) {
+        let c = self.c;
+        let n = c.nodes() - 1;
+        let fwd = kind == CurveKind::Accel;
+        // Node index of s0, if it is one, and the next node in the direction of travel.
+        let i0 = c.interval(s0);
+        // Room for every node ahead, and a few extra points (corners, rest).
+        let room = if fwd { n - i0 } else { i0 + 1 } + 8;
+        let (mut s, mut x) = (Vec::with_capacity(room), Vec::with_capacity(room));
+        s.push(s0);
+        x.push(x0);
+        // u at each point, from the step that leaves it (NaN: evaluate afterwards).
+        let mut u: Vec<f64> = Vec::with_capacity(room);
+        let on_node = |i: usize| (c.s[i] - s0).abs() <= 1e-14 * (1.0 + s0.abs());
+        let start_node = if on_node(i0) {
+            Some(i0)
+        } else if on_node(i0 + 1) {
+            Some(i0 + 1)
+        } else {
+            None
+        };
+        let mut next = match (fwd, start_node) {
+            (true, Some(i)) => i + 1,
+            (false, Some(i)) => i.wrapping_sub(1),
+            (true, None) => i0 + 1,
+            (false, None) => i0,
+        };
+        let at_boundary = |i: usize| if fwd { i > n } else { i == usize::MAX };
+        let mut end = End::Boundary;
+        let mut prev_s = s0;
+        let mut prev_node = start_node;
+        let mut xc = x0;
+        // The field at (prev_s, xc) and the constraint giving it, when the last step's
+        // check computed them already.
+        let mut here: Option<(f64, usize)> = None;
+        while !at_boundary(next) {
+            let s1 = c.s[next];
+            let h = s1 - prev_s;
+            // Next to rest s̈ changes fastest in time (s ∝ t², and the step from rest is
+            // the longest in time): points at 1/64, 1/16 and 1/4 of it give the timing law
+            // knots where it needs them. (Not with viscous friction: its √s term in x is
+            // carried by the timing law's own rest-end model over the whole step.)
+            let mut rest_pts: Vec<(f64, f64)> = Vec::new();
+            let (xn, u_prev, k_prev) = if xc == 0.0 {
+                for frac in if self.viscous { &[][..] } else { &[1.0 / 64.0, 1.0 / 16.0, 0.25][..] } {
+                    let sf = prev_s + frac * h;
+                    let xf = self.rest_step(kind, prev_s, sf);
+                    if xf > 0.0 {
+                        rest_pts.push((sf, xf));
+                    }
+                }
+                (self.rest_step(kind, prev_s, s1), f64::NAN, None)
+            } else {
+                match prev_node {
+                    // Whole interval: node, midpoint, node.
+                    Some(p) => {
+                        let (u0, k0) = here.take().unwrap_or_else(|| self.field_k(kind, &c.node(p), xc));
+                        let m = p.min(next);
+                        (self.rk4(kind, &c.node(p), &self.mid.node(m), &c.node(next), h, xc, Some(u0)).0, u0, Some(k0))
+                    }
+                    None => {
+                        let mut p0 = Point::default();
+                        let mut pm = Point::default();
+                        c.interpolate(prev_s, &mut p0);
+                        c.interpolate(0.5 * (prev_s + s1), &mut pm);
+                        let (u0, k0) = self.field_k(kind, &p0.view(), xc);
+                        (self.rk4(kind, &p0.view(), &pm.view(), &c.node(next), h, xc, Some(u0)).0, u0, Some(k0))
+                    }
+                }
+            };
+            if !(xn >= 0.0) {
+                end = End::Stalled(prev_s);
+                break;
+            }
+            // Guard: RK4's inner stages may land above the MVC, where the field means
+            // nothing (next to a zero-inertia point it even flips sign) and the step's
+            // result contradicts its own end slopes. Retry in substeps; if the field
+            // stays inconsistent, the curve cannot go on feasibly: it meets the MVC.
+            let (xn, k_next) = if xc == 0.0 {
+                (xn, None)
+            } else if let Some((u1, k1)) = self.consistent(kind, prev_s, xc, u_prev, s1, xn, Some(next)) {
+                here = Some((u1, k1));
+                (xn, Some(k1))
+            } else {
+                match self.substeps(kind, prev_s, xc, s1) {
+                    Some(v) => (v, None),
+                    None => {
+                        end = End::HitMvc(next);
+                        break;
+                    }
+                }
+            };
+            // A change of the active constraint inside the step is a corner of s̈:
+            // locate it and integrate to it and on from it, so the curve has a point
+            // exactly there (RK4 across a corner loses its order, and interpolants
+            // between points would round the corner off).
+            let k0 = k_prev.unwrap_or_else(|| self.field_at_k(kind, prev_s, xc, prev_node).1);
+            let k1 = k_next.unwrap_or_else(|| self.field_at_k(kind, s1, xn, Some(next)).1);
+            let (xn, u_prev) = match self.handover(kind, (prev_s, xc, k0), (s1, k1)) {
+                Some((sc, xk, uk, xe)) => {
+                    here = None;
+                    u.push(u_prev);
+                    s.push(sc);
+                    x.push(xk);
+                    (xe, uk)
+                }
+                None => {
+                    for &(sf, xf) in &rest_pts {
+                        u.push(f64::NAN);
+                        s.push(sf);
+                        x.push(xf);
+                    }
+                    (xn, u_prev)
+                }
+            };
+            u.push(u_prev);
+            s.push(s1);
+            x.push(xn);
+            let cap = self.mvc[next] * (1.0 + self.opt.mvc_tolerance);
+            // Meeting the curves it runs against (forward: the end curve; backward:
+            // the profile so far) counts first, as long as they are under the MVC there.
+            let env = match target {
+                Some(t) if t.covers(s1, s1) => t.value(s1),
+                _ => against.iter().filter(|cv| cv.covers(s1, s1)).map(|cv| cv.value(s1)).fold(f64::INFINITY, f64::min),
+            };
+            if xn >= env && env <= cap {
+                end = End::Crossed(next);
+                break;
+            }
+            if xn > cap {
+                end = End::HitMvc(next);
+                break;
+            }
+            if pause == Some(next) {
+                end = End::Paused;
+                break;
+            }
+            xc = xn;
+            prev_s = s1;
+            prev_node = Some(next);
+            next = if fwd { next + 1 } else { next.wrapping_sub(1) };
+        }
+        u.push(f64::NAN);
+        for i in 0..u.len() {
+            if u[i].is_nan() {
+                u[i] = self.field_at(kind, s[i], x[i]);
+            }
+        }
+        if !fwd {
+            s.reverse();
+            x.reverse();
+            u.reverse();
+        }
+        (Curve { kind, s, x, u, origin: None }, end)
+    }
+
+    /// dx_mvc/ds at node i from the midpoint MVC on either side (O(h²)).
+    pub(super) fn node_slope(&self, i: usize) -> f64 {
+        let c = self.c;
+        let last = c.nodes() - 1;
+        let mid =
+            self.mvc_mid.get_or_init(|| (0..last).map(|m| max_velocity(&self.mid.node(m)).unwrap_or(0.0)).collect());
+        let (xl, sl) = if i > 0 { (mid[i - 1], self.mid.s[i - 1]) } else { (self.mvc[0], c.s[0]) };
+        let (xr, sr) = if i < last { (mid[i], self.mid.s[i]) } else { (self.mvc[last], c.s[last]) };
+        (xr - xl) / (sr - sl)
+    }
+
+    /// s̈ needed to follow the MVC at node i, if the torques allow it there.
+    pub(super) fn slide_rate(&self, i: usize) -> Option<f64> {
+        let x = self.mvc[i];
+        if !x.is_finite() {
+            return None;
+        }
+        let u = 0.5 * self.node_slope(i);
+        let (beta, alpha) = accel_bounds(&self.c.node(i), x);
+        let tol = 1e-9 * (alpha.abs() + beta.abs() + u.abs());
+        (u.is_finite() && beta - tol <= u && u <= alpha + tol).then_some(u)
+    }
+
+    /// Follows the MVC from node i − 1 (where the accelerating curve crossed it) while
+    /// it is traversable. Ends `Crossed` on meeting `target`, `Boundary` where the MVC
+    /// rises too steeply (leave accelerating), `HitMvc(j)` where it falls too steeply.
+    pub(super) fn slide(&self, i: usize, target: &Curve) -> (Curve, End) {
+        let c = self.c;
+        let n = c.nodes() - 1;
+        let first = i.saturating_sub(1);
+        let mut cv = Curve { kind: CurveKind::Slide, s: vec![], x: vec![], u: vec![], origin: None };
+        let mut end = End::Boundary;
+        for j in first..=n {
+            let x = self.mvc[j];
+            let u = 0.5 * self.node_slope(j);
+            cv.s.push(c.s[j]);
+            cv.x.push(x);
+            cv.u.push(u);
+            if j > first && target.covers(c.s[j], c.s[j]) && x >= target.value(c.s[j]) {
+                end = End::Crossed(j);
+                break;
+            }
+            if j > first && j >= i {
+                let (beta, alpha) = accel_bounds(&c.node(j), x);
+                let tol = 1e-9 * (alpha.abs() + beta.abs() + u.abs());
+                if u > alpha + tol {
+                    break;
+                }
+                if u < beta - tol {
+                    end = End::HitMvc(j);
+                    break;
+                }
+            }
+        }
+        (cv, end)
+    }
+}

@@ -1,0 +1,161 @@
+//! Switching points on the MVC: the sign changes of g(s), their kinds, and the
+//! bridge that passes a zero-inertia point along its singular arc.
+
+use super::*;
+
+impl Solver<'_> {
+    /// g(s) = 2·u(s, x_mvc(s)) − x_mvc'(s): positive where backward curves from the
+    /// MVC go under it, negative where forward ones do.
+    pub(super) fn g(&mut self, s: f64) -> f64 {
+        let c = self.c;
+        let h = 1e-4 * (c.s[c.interval(s) + 1] - c.s[c.interval(s)]);
+        let lo = (s - h).max(c.s[0]);
+        let hi = (s + h).min(*c.s.last().unwrap());
+        let slope = (self.mvc_at(hi) - self.mvc_at(lo)) / (hi - lo);
+        let x = self.mvc_at(s);
+        let u = 0.5 * (self.field_at(CurveKind::Accel, s, x) + self.field_at(CurveKind::Decel, s, x));
+        2.0 * u - slope
+    }
+
+    /// Where to start a switching point's curves: the lowest MVC value nearby
+    /// (at a discontinuity, the lower side).
+    pub(super) fn switch_height(&mut self, s: f64) -> f64 {
+        let c = self.c;
+        let i = c.interval(s);
+        let e = 1e-6 * (c.s[i + 1] - c.s[i]);
+        let lo = (s - e).max(c.s[0]);
+        let hi = (s + e).min(*c.s.last().unwrap());
+        self.mvc_at(lo).min(self.mvc_at(s)).min(self.mvc_at(hi))
+    }
+
+    /// Candidate switching points in nodes [from, to]: first the refined sign changes
+    /// of g, then every node (a slower but complete fallback).
+    pub(super) fn candidates(&mut self, from: usize, to: usize) -> Vec<(f64, SwitchKind)> {
+        let c = self.c;
+        let mut out = Vec::new();
+        let node_g = |sv: &Self, i: usize| -> f64 {
+            let (beta, alpha) = accel_bounds(&c.node(i), sv.mvc[i]);
+            (alpha + beta) - sv.node_slope(i)
+        };
+        let mut prev = node_g(self, from);
+        for i in from + 1..=to {
+            let gi = node_g(self, i);
+            if prev > 0.0 && gi <= 0.0 && self.mvc[i - 1].is_finite() && self.mvc[i].is_finite() {
+                let (mut a, mut b) = (c.s[i - 1], c.s[i]);
+                for _ in 0..40 {
+                    let m = 0.5 * (a + b);
+                    if self.g(m) > 0.0 {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                let sigma = 0.5 * (a + b);
+                out.push((sigma, self.classify(i - 1, i)));
+            }
+            prev = gi;
+        }
+        for i in from..=to {
+            out.push((c.s[i], SwitchKind::Tangent));
+        }
+        out
+    }
+
+    pub(super) fn classify(&self, i: usize, j: usize) -> SwitchKind {
+        let c = self.c;
+        let (xi, xj) = (self.mvc[i], self.mvc[j]);
+        if (xi - xj).abs() > 0.1 * xi.max(xj) {
+            return SwitchKind::Discontinuity;
+        }
+        let (vi, vj) = (c.node(i), c.node(j));
+        let x = xi.min(xj);
+        for k in 0..c.k {
+            if vi.a[k] * vj.a[k] <= 0.0 {
+                // A sign change of a_k matters when constraint k is near its bound here.
+                let rest = vi.b[k] * x + vi.d[k] * x.sqrt() + vi.c[k];
+                let span = vi.hi[k] - vi.lo[k];
+                if (rest - vi.hi[k]).abs() < 0.05 * span || (rest - vi.lo[k]).abs() < 0.05 * span {
+                    return SwitchKind::Singular;
+                }
+            }
+        }
+        SwitchKind::Tangent
+    }
+
+    /// The singular arc through a zero-inertia point (σ, x*): the constraint k whose
+    /// inertia a_k changes sign there stays at its bound, so differentiating
+    /// a·u + b·x + c + d·√x along x' = 2u at a = 0 gives the only admissible s̈:
+    /// u* = −(b′x + c′ + d′√x) / (a′ + 2b + d/√x). Returned as a three-point curve
+    /// (σ − h, σ, σ + h) with constant u*, when the torques allow u* at both ends.
+    pub(super) fn singular_bridge(&mut self, sigma: f64, x_star: f64) -> Option<Curve> {
+        let c = self.c;
+        let i = c.interval(sigma);
+        let h = c.s[i + 1] - c.s[i];
+        let (s_b, s_f) = (sigma - h, sigma + h);
+        if s_b < c.s[0] || s_f > *c.s.last().unwrap() {
+            return None;
+        }
+        let e = 1e-3 * h;
+        let (mut p, mut pl, mut pr) = (Point::default(), Point::default(), Point::default());
+        c.interpolate(sigma, &mut p);
+        c.interpolate(sigma - e, &mut pl);
+        c.interpolate(sigma + e, &mut pr);
+        let y = x_star.sqrt();
+        // The row nearest zero inertia among those at a bound here.
+        let k = (0..c.k)
+            .filter(|&k| {
+                let rest = p.b[k] * x_star + p.c[k] + p.d[k] * y;
+                let span = p.hi[k] - p.lo[k];
+                (rest - p.hi[k]).abs() < 1e-3 * span || (rest - p.lo[k]).abs() < 1e-3 * span
+            })
+            // Distance (in s) to where a_k vanishes: |a| / |a′| up to a common factor.
+            .min_by(|&j, &k| {
+                let gap = |k: usize| p.a[k].abs() / (pr.a[k] - pl.a[k]).abs().max(1e-300);
+                gap(j).total_cmp(&gap(k))
+            })?;
+        let der = |l: &[f64], r: &[f64]| (r[k] - l[k]) / (2.0 * e);
+        let (da, db, dc, dd) = (der(&pl.a, &pr.a), der(&pl.b, &pr.b), der(&pl.c, &pr.c), der(&pl.d, &pr.d));
+        let den = da + 2.0 * p.b[k] + if y > 0.0 { p.d[k] / y } else { 0.0 };
+        let u = -(db * x_star + dc + dd * y) / den;
+        if !u.is_finite() {
+            return None;
+        }
+        let (x_b, x_f) = (x_star - 2.0 * u * h, x_star + 2.0 * u * h);
+        for (sv, xv) in [(s_b, x_b), (s_f, x_f)] {
+            if !(xv > 0.0) || xv > self.mvc_at(sv) {
+                return None;
+            }
+            c.interpolate(sv, &mut p);
+            let (beta, alpha) = accel_bounds(&p.view(), xv);
+            let tol = 1e-9 * (alpha.abs() + beta.abs() + u.abs());
+            if !(beta - tol <= u && u <= alpha + tol) {
+                return None;
+            }
+        }
+        Some(Curve {
+            kind: CurveKind::Slide,
+            s: vec![s_b, sigma, s_f],
+            x: vec![x_b, x_star, x_f],
+            u: vec![u; 3],
+            origin: Some(SwitchKind::Singular),
+        })
+    }
+
+    /// s̈ of a curve at s: its own field, or along the MVC the slope of its Hermite.
+    pub(super) fn curve_rate(&mut self, cv: &Curve, s: f64, x: f64) -> f64 {
+        if let Ok(i) = cv.s.binary_search_by(|v| v.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less)) {
+            return cv.u[i];
+        }
+        match cv.kind {
+            CurveKind::Slide => match cv.s.iter().position(|&v| v == s) {
+                Some(i) => cv.u[i],
+                None => {
+                    let e = 1e-7 * (cv.s[cv.s.len() - 1] - cv.s[0]);
+                    let (a, b) = ((s - e).max(cv.s[0]), (s + e).min(cv.s[cv.s.len() - 1]));
+                    0.5 * (cv.value(b) - cv.value(a)) / (b - a)
+                }
+            },
+            kind => self.field_at(kind, s, x),
+        }
+    }
+}
