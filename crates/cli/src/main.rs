@@ -98,9 +98,23 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {e}{}", flag_hint(e.as_ref()));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// The command-line flag that sets an option the library refused.
+fn flag_hint(e: &(dyn std::error::Error + 'static)) -> &'static str {
+    use cotopp::plan::{PlanError, PlanOption};
+    match e.downcast_ref::<PlanError>() {
+        Some(PlanError::Option(o)) => match o.option() {
+            PlanOption::Grid => " (--grid)",
+            PlanOption::TorqueScale => " (--torque-scale)",
+            PlanOption::Solver => " (--solver reachability)",
+            PlanOption::SampleInterval => " (--dt)",
+        },
+        _ => "",
     }
 }
 

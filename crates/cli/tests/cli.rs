@@ -86,6 +86,15 @@ fn bad_options_fail_with_a_message() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.starts_with("error: ") && !err.contains("panicked"), "{args:?}: {err}");
     }
+    // The library says what is wrong; the CLI names its own flag for it.
+    for (args, flag) in [
+        (vec!["plan", "--torque-scale=-1"], "(--torque-scale)"),
+        (vec!["plan", "--load-sharing", "optimal"], "(--solver reachability)"),
+        (vec!["plan", "--grid", "18446744073709551615"], "(--grid)"),
+    ] {
+        let err = String::from_utf8_lossy(&cotopp(&args).stderr).into_owned();
+        assert!(err.trim_end().ends_with(flag), "{args:?}: {err}");
+    }
 }
 
 fn scratch(tag: &str) -> std::path::PathBuf {

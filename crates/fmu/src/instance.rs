@@ -272,7 +272,7 @@ impl Instance {
             load_sharing: params.load_sharing,
             ..Default::default()
         };
-        let p = Arc::new(plan(&task, &opt).map_err(|e| format!("planning failed: {e}"))?);
+        let p = Arc::new(plan(&task, &opt).map_err(|e| format!("planning failed: {e}{}", variable_hint(&e)))?);
         if let Some(why) = &p.fallback {
             self.log(Status::Warning, "logStatusWarning", &format!("'{}': {why}", task.name));
         }
@@ -559,5 +559,19 @@ impl Snapshot {
             return Err("the state is invalid: it names no task script".into());
         }
         Ok(())
+    }
+}
+
+/// The FMU variable that sets an option the planner refused.
+fn variable_hint(e: &cotopp::plan::PlanError) -> &'static str {
+    use cotopp::plan::{PlanError, PlanOption};
+    match e {
+        PlanError::Option(o) => match o.option() {
+            PlanOption::Grid => " (parameter gridPoints)",
+            PlanOption::TorqueScale => " (parameter torqueScale)",
+            PlanOption::Solver => " (parameter solver = \"reachability\")",
+            PlanOption::SampleInterval => "",
+        },
+        _ => "",
     }
 }

@@ -364,7 +364,7 @@ fn solver_and_load_sharing_parameters_and_grasp_forces() {
     let c = fmu.instantiate("s2", &layout.guid, &file_uri(&dir));
     assert_eq!(fmu.set_string(c, vr::LOAD_SHARING, "optimal"), Status::Ok);
     assert_eq!(fmu.init(c, 0.0), Status::Error);
-    assert!(logged("needs the reachability solver"));
+    assert!(logged("needs the reachability solver (parameter solver = \"reachability\")"));
     fmu.free(c);
 }
 

@@ -59,7 +59,7 @@ pub enum PlanError {
     #[error("{0}")]
     Topp(String, #[source] ToppError),
     #[error("invalid option: {0}")]
-    Option(String),
+    Option(#[from] OptionError),
     #[error("arm {arm} near s = {s:.6}: the joint path's derivatives grow faster than any grid can follow (|dq/ds| reaches {} rad per unit s, Jacobian conditioning {}): the arm is at or too near a singular configuration there; keep the path away from it", crate::math::human(*dq), crate::math::human(*conditioning))]
     Singular { arm: usize, s: f64, dq: f64, conditioning: f64 },
     #[error("the plan fails its final audit at t = {} s (s = {s:.6}): {what}; no plan is reported ({hint})", crate::math::human(*t))]
@@ -68,6 +68,58 @@ pub enum PlanError {
         "the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer grid"
     )]
     Unverified { what: String, s: f64, ratio: f64 },
+}
+
+/// A planning option out of range. The library says what is wrong; the CLI and the
+/// FMU name their own flag or variable for it ([`OptionError::option`]).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum OptionError {
+    /// [`PlanOptions::torque_scale`] is not a finite positive number.
+    #[error("torque scale must be > 0, got {}", crate::math::human(*.0))]
+    TorqueScale(f64),
+    /// Optimal load sharing asked of the phase-plane solver.
+    #[error("optimal load sharing needs the reachability solver")]
+    SharingNeedsReachability,
+    /// More grid intervals than [`MAX_GRID`] or than fit [`MEMORY_BUDGET`].
+    #[error(
+        "a grid of {grid} intervals is more than this task can plan within its memory budget of {} GiB (about {} KB per node): at most {most}",
+        MEMORY_BUDGET >> 30,
+        bytes_per_node.div_ceil(1024)
+    )]
+    Grid { grid: usize, most: usize, bytes_per_node: usize },
+    /// A sample interval that is not a finite positive number.
+    #[error("the sample interval must be > 0 and finite, got {}", crate::math::human(*.0))]
+    SampleInterval(f64),
+    /// A sample interval that gives more than [`MAX_SAMPLES`] samples.
+    #[error(
+        "a sample interval of {} s gives {} samples of this {} s plan, more than {MAX_SAMPLES}: at least {} s",
+        crate::math::human(*dt),
+        crate::math::human(*count),
+        crate::math::human(*duration),
+        crate::math::human(*least)
+    )]
+    TooManySamples { dt: f64, count: f64, duration: f64, least: f64 },
+}
+
+/// Which option an [`OptionError`] concerns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlanOption {
+    Grid,
+    TorqueScale,
+    Solver,
+    SampleInterval,
+}
+
+impl OptionError {
+    /// The option to change.
+    pub fn option(&self) -> PlanOption {
+        match self {
+            OptionError::TorqueScale(_) => PlanOption::TorqueScale,
+            OptionError::SharingNeedsReachability => PlanOption::Solver,
+            OptionError::Grid { .. } => PlanOption::Grid,
+            OptionError::SampleInterval(_) | OptionError::TooManySamples { .. } => PlanOption::SampleInterval,
+        }
+    }
 }
 
 /// Largest grid accepted \[intervals].
@@ -164,23 +216,16 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
 
 fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
-        return Err(PlanError::Option(format!("torque scale must be > 0, got {}", opt.torque_scale)));
+        return Err(OptionError::TorqueScale(opt.torque_scale).into());
     }
     if opt.load_sharing == LoadSharing::Optimal && opt.algorithm != Solver::Reachability {
-        return Err(PlanError::Option(
-            "optimal load sharing needs the reachability solver (CLI --solver reachability, FMU parameter solver = \"reachability\")".into(),
-        ));
+        return Err(OptionError::SharingNeedsReachability.into());
     }
     task.path.begin_plan();
     let per_node = task.bytes_per_node();
     if opt.grid > MAX_GRID || (opt.grid + 1).saturating_mul(per_node) > MEMORY_BUDGET {
         let most = (MEMORY_BUDGET / per_node).saturating_sub(1).min(MAX_GRID);
-        return Err(PlanError::Option(format!(
-            "a grid of {} intervals is more than this task can plan within its memory budget of {} GiB (about {} KB per node): at most {most}",
-            opt.grid,
-            MEMORY_BUDGET >> 30,
-            per_node.div_ceil(1024)
-        )));
+        return Err(OptionError::Grid { grid: opt.grid, most, bytes_per_node: per_node }.into());
     }
     let clock = std::time::Instant::now();
     let mut dynamics = refine::resolve_joint_paths(task, task.sample(opt.grid, opt.torque_scale)?, opt.torque_scale)?;
@@ -655,20 +700,12 @@ impl Plan {
     pub fn sample_times(&self, dt: f64) -> Result<Vec<f64>, PlanError> {
         let t_end = self.duration();
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(PlanError::Option(format!(
-                "the sample interval must be > 0 and finite, got {}",
-                crate::math::human(dt)
-            )));
+            return Err(OptionError::SampleInterval(dt).into());
         }
         let count = t_end / dt;
         if !(count < MAX_SAMPLES as f64) {
-            return Err(PlanError::Option(format!(
-                "a sample interval of {} s gives {} samples of this {} s plan, more than {MAX_SAMPLES}: at least {} s",
-                crate::math::human(dt),
-                crate::math::human(count.floor() + 2.0),
-                crate::math::human(t_end),
-                crate::math::human(t_end / (MAX_SAMPLES - 2) as f64)
-            )));
+            let (count, least) = (count.floor() + 2.0, t_end / (MAX_SAMPLES - 2) as f64);
+            return Err(OptionError::TooManySamples { dt, count, duration: t_end, least }.into());
         }
         let n = count.floor() as usize;
         let mut v: Vec<f64> = (0..=n).map(|i| i as f64 * dt).filter(|&t| t < t_end - 1e-12).collect();
