@@ -66,9 +66,7 @@ fn reachability(c: &mut Criterion) {
         [("reference", paper1989(), 1000usize), ("six-joint", cotopp::task::reference::paper1989_6dof(), 200)]
     {
         let pd = task.sample(n, 1.0).unwrap();
-        let mut shared = pd.constraints.clone();
-        shared.m = pd.internal_dim;
-        shared.e = pd.internal_rows.clone();
+        let shared = pd.with_free_internal_forces();
         if name == "reference" {
             g.bench_function(BenchmarkId::new("min-norm", format!("{name}/{n}")), |b| {
                 b.iter(|| solve(&pd.constraints))

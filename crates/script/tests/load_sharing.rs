@@ -95,8 +95,7 @@ fn six_joint_optimal_sharing_through_the_general_lp() {
 fn projection_matches_the_general_lp_on_the_reference_task() {
     let task = paper1989();
     let mut d = task.sample(300, 1.0).unwrap();
-    d.constraints.m = d.internal_dim;
-    d.constraints.e = d.internal_rows.clone();
+    d.constraints = d.with_free_internal_forces();
     assert_eq!(d.constraints.m, 1);
     let t = |general| {
         Trajectory::from_profile(&reachability::solve_with(&d.constraints, 0.0, 0.0, general).unwrap())

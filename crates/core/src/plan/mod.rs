@@ -285,8 +285,7 @@ fn solve_on(
     let solver = algorithm.with(&opt.solver);
     let profile = loop {
         if opt.load_sharing == LoadSharing::Optimal {
-            dynamics.constraints.m = dynamics.internal_dim;
-            dynamics.constraints.e = dynamics.internal_rows.clone();
+            dynamics.constraints = dynamics.with_free_internal_forces();
         }
         let clock = std::time::Instant::now();
         let solved = solver.solve(&dynamics.constraints, x0, x1);
@@ -464,13 +463,12 @@ impl Plan {
     fn rows_in(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let d = &self.dynamics;
         let c = &d.constraints;
-        let k = c.k;
         let &GridPoint { i, s, w: (i0, nw, wt) } = g;
         let x = sd * sd;
         let out = &mut out[..rows.len()];
         out.fill(0.0);
         for (p, w) in wt.iter().enumerate().take(nw) {
-            let r = (i0 + p) * k + rows.start..(i0 + p) * k + rows.end;
+            let r = c.range(i0 + p, rows.clone());
             let coefs = c.a[r.clone()].iter().zip(&c.b[r.clone()]).zip(&d.c_rigid[r.clone()]);
             for (o, ((a, b), cr)) in out.iter_mut().zip(coefs) {
                 *o += w * (a * sdd + b * x + cr);
@@ -486,7 +484,7 @@ impl Plan {
             let stage = self.stage_in(i, s);
             for (o, row) in out.iter_mut().zip(rows.clone()) {
                 for j in 0..c.m {
-                    let e: f64 = (0..nw).map(|p| wt[p] * c.e[((i0 + p) * k + row) * c.m + j]).sum();
+                    let e: f64 = (0..nw).map(|p| wt[p] * c.free(i0 + p, row)[j]).sum();
                     *o += e * self.internal(stage, j);
                 }
             }
@@ -524,13 +522,7 @@ impl Plan {
     /// Internal force λ_j within stage `(i, θ)` (θ ∈ [0, 1] across it): linear between
     /// the values the solver chose at the stage's two ends; 0 for min-norm sharing.
     fn internal(&self, (i, th): (usize, f64), j: usize) -> f64 {
-        let m = self.dynamics.constraints.m;
-        let lam = self.profile.internal();
-        if m == 0 || lam.is_empty() {
-            return 0.0;
-        }
-        let base = i * 2 * m;
-        lam[base + j] * (1.0 - th) + lam[base + m + j] * th
+        self.profile.internal_force(i, th, j, self.dynamics.constraints.m)
     }
 
     /// The internal forces λ at s (empty for min-norm sharing).
@@ -569,7 +561,7 @@ impl Plan {
         let c = &d.constraints;
         let &GridPoint { i, s, w: (i0, nw, wt) } = g;
         let stage = self.stage_in(i, s);
-        let (m, na) = (c.m, self.task.arms.len());
+        let m = c.m;
         let mut wr = Vec6::zeros();
         for p in 0..nw {
             let node = i0 + p;
@@ -579,7 +571,7 @@ impl Plan {
         for j in 0..m {
             let l = self.internal(stage, j);
             for p in 0..nw {
-                wr += d.internal_wrench[((i0 + p) * na + a) * d.internal_dim + j] * (l * wt[p]);
+                wr += d.internal_wrench(i0 + p, a)[j] * (l * wt[p]);
             }
         }
         wr

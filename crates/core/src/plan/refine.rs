@@ -123,7 +123,7 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
         {
             gap.fill(0.0);
             for (q, dq) in delta.iter().enumerate() {
-                for (g, v) in gap.iter_mut().zip(&arr[(j0 + q) * c.k..(j0 + q + 1) * c.k]) {
+                for (g, v) in gap.iter_mut().zip(&arr[c.range(j0 + q, 0..c.k)]) {
                     *g += dq * v;
                 }
             }
@@ -131,7 +131,7 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
                 *e += g.abs() * scale;
             }
         }
-        let (his, los) = (&c.hi[i * c.k..(i + 1) * c.k], &c.lo[i * c.k..(i + 1) * c.k]);
+        let (his, los) = (&c.hi[c.range(i, 0..c.k)], &c.lo[c.range(i, 0..c.k)]);
         let rough = err.iter().zip(his.iter().zip(los)).any(|(e, (hi, lo))| {
             let limit = hi.abs().max(lo.abs());
             limit.is_finite() && limit > 0.0 && *e > tol * limit

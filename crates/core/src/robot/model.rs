@@ -64,7 +64,12 @@ impl Link {
 
     /// Joint-side friction torque at joint velocity `qd` (opposes the motion).
     pub fn friction(&self, qd: f64) -> f64 {
-        self.viscous * self.gear * self.gear * qd + self.coulomb(qd)
+        self.viscous_torque(qd) + self.coulomb(qd)
+    }
+
+    /// Joint-side viscous friction torque B·G²·q̇ (B on the motor side).
+    pub fn viscous_torque(&self, qd: f64) -> f64 {
+        self.viscous * self.gear * self.gear * qd
     }
 
     /// Joint-side Coulomb torque for the sign of `qd`; zero at rest.

@@ -6,6 +6,7 @@
 use super::grasp::{Grasp, GraspMap};
 use super::object::Object;
 use super::path::{ObjectPath, PathPoint};
+use super::rows::{ArmTerms, FrictionRows, GraspForceRows, NodeRows, TorqueRows};
 use crate::math::{JVec, Vec3, Vec6};
 use crate::robot::chain::{BodyGeometry, Chain};
 use crate::robot::dynamics::{friction, mass_geometry, rnea};
@@ -171,6 +172,21 @@ pub struct PathDynamics {
 type CheckedPath = (Vec<f64>, Vec<PathPoint>, Vec<usize>);
 
 impl PathDynamics {
+    /// The wrench arm `a` applies at its grasp for each unit internal force, at node i.
+    pub fn internal_wrench(&self, i: usize, a: usize) -> &[Vec6] {
+        let at = (i * self.joints.len() + a) * self.internal_dim;
+        &self.internal_wrench[at..at + self.internal_dim]
+    }
+
+    /// The solver's constraints with the internal forces as free variables (optimal
+    /// load sharing): the min-norm rows plus each internal force's coefficients.
+    pub fn with_free_internal_forces(&self) -> Constraints {
+        let mut c = self.constraints.clone();
+        c.m = self.internal_dim;
+        c.e = self.internal_rows.clone();
+        c
+    }
+
     /// The intervals (s_i, s_{i+1}) that bracket a curvature break of the path, for
     /// [`Task::resample`] on a refined grid.
     pub fn break_brackets(&self) -> Vec<(f64, f64)> {
@@ -212,39 +228,6 @@ fn arm_target(grasp: &Grasp, p: &PathPoint) -> ArmTarget {
         }
     };
     ArmTarget { target, dx, ddx }
-}
-
-/// Folds Coulomb friction (joint side: +`f.0` moving forwards, `f.1` < 0 backwards)
-/// into constraint `row`. For ṡ > 0 the sign of q̇ is the sign of q'(s), so c takes
-/// the friction of that sign; at the rest ends this is the ṡ → 0⁺ limit. At nodes
-/// next to a reversal of q' the sign is unknown between them: c stays rigid-body
-/// and the bounds tighten so both signs fit (lo − f⁻ ≤ τ_rigid ≤ hi − f⁺).
-fn apply_coulomb(cons: &mut Constraints, row: usize, f: (f64, f64), dq: impl Fn(usize) -> f64) {
-    let k = cons.k;
-    let n = cons.nodes();
-    let sign = |i: usize| {
-        let v = dq(i);
-        if v > 0.0 {
-            1
-        } else if v < 0.0 {
-            -1
-        } else {
-            0
-        }
-    };
-    for i in 0..n {
-        let si = sign(i);
-        let reversal = (i > 0 && sign(i - 1) != si) || (i + 1 < n && sign(i + 1) != si);
-        let idx = i * k + row;
-        if reversal {
-            cons.hi[idx] -= f.0;
-            cons.lo[idx] -= f.1;
-        } else if si > 0 {
-            cons.c[idx] += f.0;
-        } else if si < 0 {
-            cons.c[idx] += f.1;
-        }
-    }
 }
 
 /// Sub-steps of the IK continuation between two nodes ([`Task::follow_ik`]).
@@ -477,6 +460,9 @@ impl Task {
             for a in 0..na {
                 internal_wrench.extend(iw.iter().map(|w| w[a]));
             }
+            // Arm a's wrench per unit internal force at this node.
+            let unit_internal = |a: usize| (i * na + a) * m_int..(i * na + a + 1) * m_int;
+            let mut rows = NodeRows { cons: &mut cons, internal: &mut internal_rows, m: m_int, i };
             let mut row = 0;
             for (a, arm) in self.arms.iter().enumerate() {
                 let robot = &arm.robot;
@@ -509,45 +495,30 @@ impl Task {
                 let (bl, ba) = chain.velocity_product(fr, &dq);
                 let ddq = ts.solve(&(tg.ddx - wrench(bl, ba)));
                 chain.geometry(fr, &mut geo);
-                let [ta, tb, tc] = chain.rnea_path(fr, &geo, &dq, &ddq, &self.gravity);
-                for &j in chain.joints.iter() {
-                    let col = jac.column(j);
-                    let idx = i * k + row;
-                    cons.a[idx] = ta[j] + col.dot(&w1[a]);
-                    cons.b[idx] = tb[j] + col.dot(&w2[a]);
-                    cons.c[idx] = tc[j] + col.dot(&w3[a]);
-                    if self.friction {
-                        let l = &robot.links[j];
-                        cons.d[idx] = l.viscous * l.gear * l.gear * dq[j];
-                    }
-                    for (jj, w) in iw.iter().enumerate() {
-                        internal_rows[idx * m_int + jj] = col.dot(&w[a]);
-                    }
-                    row += 1;
+                let rigid = chain.rnea_path(fr, &geo, &dq, &ddq, &self.gravity);
+                let terms = ArmTerms {
+                    robot,
+                    joints: &chain.joints,
+                    jacobian: jac,
+                    rigid: &rigid,
+                    dq: &dq,
+                    share: [&w1[a], &w2[a], &w3[a]],
+                    internal: &internal_wrench[unit_internal(a)],
+                };
+                if self.friction {
+                    FrictionRows::viscous(&terms, &mut rows, row);
                 }
+                row = TorqueRows::write(&terms, &mut rows, row);
                 jp.q.push(q);
                 jp.dq.push(dq);
                 jp.ddq.push(ddq);
                 jp.conditioning.push(ts.ratio);
                 grasp_wrench[a].push([w1[a], w2[a], w3[a]]);
             }
-            // Grasp-force rows: the force's components along the object axes.
-            let rt = p.rot.transpose();
-            let local = |w: &Vec6| rt * w.fixed_rows::<3>(0);
             for (a, arm) in self.arms.iter().enumerate() {
-                if arm.grasp_force_limit.is_none() {
-                    continue;
-                }
-                let (f1, f2, f3) = (local(&w1[a]), local(&w2[a]), local(&w3[a]));
-                for axis in 0..3 {
-                    let idx = i * k + row;
-                    cons.a[idx] = f1[axis];
-                    cons.b[idx] = f2[axis];
-                    cons.c[idx] = f3[axis];
-                    for (jj, w) in iw.iter().enumerate() {
-                        internal_rows[idx * m_int + jj] = local(&w[a])[axis];
-                    }
-                    row += 1;
+                if arm.grasp_force_limit.is_some() {
+                    let share = [&w1[a], &w2[a], &w3[a]];
+                    row = GraspForceRows::write(share, &internal_wrench[unit_internal(a)], &p.rot, &mut rows, row);
                 }
             }
         }
@@ -561,7 +532,7 @@ impl Task {
                 if self.friction {
                     let l = &arm.robot.links[j];
                     coulomb[row] = (l.coulomb(1.0), l.coulomb(-1.0));
-                    apply_coulomb(&mut cons, row, coulomb[row], |i| joints[a].dq[i][j]);
+                    FrictionRows::coulomb(&mut cons, row, coulomb[row], |i| joints[a].dq[i][j]);
                 }
                 row += 1;
             }
@@ -743,8 +714,7 @@ impl Task {
                 };
                 let mut fr_tau = friction(robot, &qd);
                 for j in robot.active_joints() {
-                    fr_tau[j] =
-                        robot.links[j].viscous * robot.links[j].gear.powi(2) * qd[j] + robot.links[j].coulomb(dir[j]);
+                    fr_tau[j] = robot.links[j].viscous_torque(qd[j]) + robot.links[j].coulomb(dir[j]);
                 }
                 tau += fr_tau;
             }

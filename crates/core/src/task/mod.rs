@@ -8,6 +8,7 @@ mod object;
 pub mod path;
 pub(crate) mod path_check;
 pub mod reference;
+mod rows;
 pub mod segments;
 
 pub use cooperative::{Arm, ArmState, ConstraintLabel, JointPath, PathDynamics, RowKind, Task, TaskError};

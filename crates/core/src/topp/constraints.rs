@@ -104,6 +104,23 @@ impl Constraints {
         self.s.len()
     }
 
+    /// Index of constraint j at node i in the node-major arrays.
+    pub fn index(&self, i: usize, j: usize) -> usize {
+        i * self.k + j
+    }
+
+    /// The node-major index range of constraints `rows` at node i.
+    pub fn range(&self, i: usize, rows: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        self.index(i, rows.start)..self.index(i, rows.end)
+    }
+
+    /// The m free-variable coefficients of constraint j at node i.
+    pub fn free(&self, i: usize, j: usize) -> &[f64] {
+        let at = self.index(i, j) * self.m;
+        &self.e[at..at + self.m]
+    }
+
+    /// Coefficients and bounds of every constraint at node i.
     pub fn node(&self, i: usize) -> View<'_> {
         let r = i * self.k..(i + 1) * self.k;
         View {

@@ -78,7 +78,7 @@ pub enum Method {
         /// The controllable set [x_lo, x_hi] at every node.
         controllable: Vec<[f64; 2]>,
         /// With free variables (optimal load sharing): λ at the start and the end of
-        /// every stage, 2m values per stage; empty without.
+        /// every stage, 2m values per stage ([`Profile::internal_force`]); empty without.
         internal: Vec<f64>,
     },
 }
@@ -107,6 +107,17 @@ impl Profile {
             Method::Reachability { internal, .. } => internal,
             Method::PhasePlane { .. } => &[],
         }
+    }
+
+    /// Free variable j (of `m`) within stage i at the fraction θ ∈ [0, 1] across it:
+    /// linear between the values chosen at the stage's two ends; 0 when none were chosen.
+    pub fn internal_force(&self, i: usize, theta: f64, j: usize, m: usize) -> f64 {
+        let lam = self.internal();
+        if m == 0 || lam.is_empty() {
+            return 0.0;
+        }
+        let base = i * 2 * m;
+        lam[base + j] * (1.0 - theta) + lam[base + m + j] * theta
     }
 
     /// Whether the method guarantees the limits between knots (the phase plane) or

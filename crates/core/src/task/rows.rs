@@ -1,0 +1,141 @@
+//! The constraint rows a task contributes, one writer per kind (toppra's one class
+//! per constraint): [`TorqueRows`] (rigid body, armature and the arm's share of the
+//! object's wrench), [`FrictionRows`] (viscous and Coulomb, onto the torque rows) and
+//! [`GraspForceRows`] (the grasp force along the object's axes). Each writes the
+//! canonical coefficients `a·s̈ + b·ṡ² + c + d·ṡ` and the free-variable (internal
+//! force) coefficients of its own rows at one node, from the [`NodeTerms`] the task's
+//! sampling computed there; the rows' order is [`super::Task::labels`]'s. A new kind of
+//! limit (velocity, acceleration, Cartesian) is a new writer here.
+
+use crate::math::{JVec, Jacobian, Mat3, Vec6};
+use crate::robot::Robot;
+use crate::topp::Constraints;
+
+/// One arm at one node: what its rows are made of.
+pub(crate) struct ArmTerms<'a> {
+    pub robot: &'a Robot,
+    /// Chain indices of the moving joints, in row order.
+    pub joints: &'a [usize],
+    /// World Jacobian at the tool point.
+    pub jacobian: &'a Jacobian,
+    /// Joint-space torque coefficients of the arm's own motion: (of s̈, of ṡ², rest).
+    pub rigid: &'a [JVec; 3],
+    /// q'(s).
+    pub dq: &'a JVec,
+    /// The wrench the arm applies at its grasp: (of s̈, of ṡ², rest).
+    pub share: [&'a Vec6; 3],
+    /// The wrench it applies for each unit internal force.
+    pub internal: &'a [Vec6],
+}
+
+/// The node's rows of `cons` (and of the internal-force coefficients), for writers.
+pub(crate) struct NodeRows<'a> {
+    pub cons: &'a mut Constraints,
+    /// Free-variable coefficients, node-major: `[(i·k + row)·m + j]`.
+    pub internal: &'a mut [f64],
+    /// Number of internal forces m.
+    pub m: usize,
+    /// The node.
+    pub i: usize,
+}
+
+impl NodeRows<'_> {
+    fn index(&self, row: usize) -> usize {
+        self.cons.index(self.i, row)
+    }
+
+    /// Sets row `row`'s a, b, c and its internal-force coefficients.
+    fn set(&mut self, row: usize, abc: [f64; 3], internal: impl Iterator<Item = f64>) {
+        let idx = self.index(row);
+        self.cons.a[idx] = abc[0];
+        self.cons.b[idx] = abc[1];
+        self.cons.c[idx] = abc[2];
+        for (e, v) in self.internal[idx * self.m..(idx + 1) * self.m].iter_mut().zip(internal) {
+            *e = v;
+        }
+    }
+}
+
+/// Joint torques: τ = rigid-body terms + Jᵀ·(the arm's share of the object's wrench).
+pub(crate) struct TorqueRows;
+
+impl TorqueRows {
+    /// Writes the arm's rows from `first` on; returns the next free row.
+    pub fn write(arm: &ArmTerms, rows: &mut NodeRows, first: usize) -> usize {
+        let mut row = first;
+        for &j in arm.joints {
+            let col = arm.jacobian.column(j);
+            let abc = [0, 1, 2].map(|t| arm.rigid[t][j] + col.dot(arm.share[t]));
+            rows.set(row, abc, arm.internal.iter().map(|w| col.dot(w)));
+            row += 1;
+        }
+        row
+    }
+}
+
+/// Joint friction on the torque rows: viscous d = B·G²·q'(s) at every node; the
+/// Coulomb torque, whose sign follows q̇, once the whole path is sampled
+/// ([`FrictionRows::coulomb`]).
+pub(crate) struct FrictionRows;
+
+impl FrictionRows {
+    /// Writes the viscous coefficient of the arm's torque rows from `first` on.
+    pub fn viscous(arm: &ArmTerms, rows: &mut NodeRows, first: usize) {
+        for (r, &j) in arm.joints.iter().enumerate() {
+            let idx = rows.index(first + r);
+            rows.cons.d[idx] = arm.robot.links[j].viscous_torque(arm.dq[j]);
+        }
+    }
+
+    /// Folds the Coulomb torque f = (moving +, moving −) of torque row `row` into the
+    /// constraints along the path. Away from joint reversals the motion's direction is
+    /// that of q'(s) (ṡ ≥ 0), so c takes the friction of that sign; at the rest ends
+    /// this is the ṡ → 0⁺ limit. At nodes next to a reversal of q' the sign is unknown
+    /// between them: c stays rigid-body and the bounds tighten so both signs fit
+    /// (lo − f⁻ ≤ τ_rigid ≤ hi − f⁺).
+    pub fn coulomb(cons: &mut Constraints, row: usize, f: (f64, f64), dq: impl Fn(usize) -> f64) {
+        let k = cons.k;
+        let n = cons.nodes();
+        let sign = |i: usize| {
+            let v = dq(i);
+            if v > 0.0 {
+                1
+            } else if v < 0.0 {
+                -1
+            } else {
+                0
+            }
+        };
+        for i in 0..n {
+            let si = sign(i);
+            let reversal = (i > 0 && sign(i - 1) != si) || (i + 1 < n && sign(i + 1) != si);
+            let idx = i * k + row;
+            if reversal {
+                cons.hi[idx] -= f.0;
+                cons.lo[idx] -= f.1;
+            } else if si > 0 {
+                cons.c[idx] += f.0;
+            } else if si < 0 {
+                cons.c[idx] += f.1;
+            }
+        }
+    }
+}
+
+/// The force an arm's grasp carries, along each axis of the object frame (the
+/// object's rotation `rot` at the node).
+pub(crate) struct GraspForceRows;
+
+impl GraspForceRows {
+    /// Writes the three rows of an arm whose grasp wrench is `share` (of s̈, of ṡ², rest)
+    /// and `internal` per unit internal force, from `first` on; returns the next free row.
+    pub fn write(share: [&Vec6; 3], internal: &[Vec6], rot: &Mat3, rows: &mut NodeRows, first: usize) -> usize {
+        let rt = rot.transpose();
+        let local = |w: &Vec6| rt * w.fixed_rows::<3>(0);
+        let (f1, f2, f3) = (local(share[0]), local(share[1]), local(share[2]));
+        for axis in 0..3 {
+            rows.set(first + axis, [f1[axis], f2[axis], f3[axis]], internal.iter().map(|w| local(w)[axis]));
+        }
+        first + 3
+    }
+}
