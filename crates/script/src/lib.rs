@@ -5,6 +5,7 @@ pub mod alloc;
 pub mod api;
 pub mod engine;
 mod path;
+mod values;
 
 use api::{PathSpec, TaskBuilder};
 use cotopp::task::{ObjectPath, Task};
@@ -60,16 +61,31 @@ pub(crate) fn describe_plain(e: &EvalAltResult) -> String {
             return format!("{kind} grows past the script's limit of {most} {unit}");
         }
         EvalAltResult::ErrorTooManyModules(..) => return format!("more than {} modules imported", limits::MODULES),
+        // A registered function's error or a script's `throw`: its message as given.
+        EvalAltResult::ErrorRuntime(value, _) if !value.is_unit() => return value.to_string(),
         _ => {}
     }
-    let s = e.to_string();
-    let s = match s.rfind(" (line ") {
-        Some(i) if s.ends_with(')') => s[..i].to_string(),
-        _ => s,
-    };
-    // Rhai prefixes every error thrown from Rust, at every level it passes:
-    // "Runtime error: arm 2: Runtime error: base …" says nothing the position doesn't.
-    s.replace("Runtime error: ", "")
+    // Rhai's own errors: the message without the " (position)" its Display appends
+    // (the caller reports the position as file:line:col).
+    let inner = innermost(e);
+    let text = inner.to_string();
+    let pos = inner.position();
+    match text.strip_suffix(&format!(" ({pos})")) {
+        Some(message) if !pos.is_none() => message.to_string(),
+        _ => text,
+    }
+}
+
+/// [`describe`] with the script position it happened at, for errors reported away
+/// from the script's own load (a path function failing while the plan samples it).
+pub(crate) fn describe_at(e: &EvalAltResult, budget: &engine::Budget) -> String {
+    let msg = describe(e, budget);
+    // Where the failing call is: inside the function if Rhai knows, else the call site.
+    let at = [innermost(e).position(), e.position()].into_iter().find(|p| p.line().is_some());
+    match at {
+        Some(p) => format!("{msg} (line {}, column {})", p.line().unwrap_or(0), p.position().unwrap_or(0)),
+        None => msg,
+    }
 }
 
 /// The error inside Rhai's wrappers for errors in functions and modules.
@@ -82,9 +98,21 @@ pub(crate) fn innermost(e: &EvalAltResult) -> &EvalAltResult {
     }
 }
 
+/// The innermost position of `e` inside `file`: through calls of functions defined
+/// there (their source is the file), not into imported modules (reported at the call).
+fn own_position(e: &EvalAltResult, file: &str) -> rhai::Position {
+    match e {
+        EvalAltResult::ErrorInFunctionCall(_, source, inner, pos) if source.is_empty() || source == file => {
+            let deeper = own_position(inner, file);
+            if deeper.is_none() { *pos } else { deeper }
+        }
+        other => other.position(),
+    }
+}
+
 fn located(file: &str, e: &EvalAltResult, budget: &engine::Budget) -> ScriptError {
     // The innermost position inside this file is where the user must look.
-    let pos = e.position();
+    let pos = own_position(e, file);
     match (pos.line(), pos.position()) {
         (Some(line), col) => {
             ScriptError::At { file: file.into(), line, col: col.unwrap_or(0), msg: describe(e, budget) }

@@ -1,6 +1,7 @@
 //! A path defined by a script function of s, evaluated on jets so that dP/ds and
 //! d²P/ds² are exact. The function is called once per grid point.
 
+use crate::values::as_jet;
 use cotopp::task::jet::{Jet, JetRot};
 use cotopp::task::segments::point_from_jets;
 use cotopp::task::{ObjectPath, PathPoint};
@@ -13,14 +14,6 @@ pub struct ScriptPath {
     pub f: FnPtr,
     /// The task's allowance of operations, memory and output (the engine's hooks spend it).
     pub budget: Arc<crate::engine::Budget>,
-}
-
-/// A number or jet from a script value.
-pub fn as_jet(d: &Dynamic) -> Option<Jet> {
-    if let Some(j) = d.clone().try_cast::<Jet>() {
-        return Some(j);
-    }
-    d.as_float().ok().or_else(|| d.as_int().ok().map(|i| i as f64)).map(Jet::constant)
 }
 
 /// Converts what a path function returns: `#{ position: [x, y, z], rotation: R }`
@@ -51,7 +44,7 @@ pub fn to_point(v: Dynamic) -> Result<PathPoint, String> {
         Some(r) => {
             if let Some(j) = r.clone().try_cast::<JetRot>() {
                 j
-            } else if let Some(c) = r.clone().try_cast::<crate::api::Rotation>() {
+            } else if let Some(c) = r.clone().try_cast::<crate::values::Rotation>() {
                 JetRot::constant(&c.0)
             } else {
                 return Err(format!("the path's rotation is a {}, not a rotation", r.type_name()));
@@ -73,7 +66,7 @@ impl ObjectPath for ScriptPath {
     fn eval(&self, s: f64) -> Result<PathPoint, String> {
         self.budget.begin_run();
         let out: Dynamic =
-            self.f.call(&self.engine, &self.ast, (Jet::var(s),)).map_err(|e| super::describe(&e, &self.budget))?;
+            self.f.call(&self.engine, &self.ast, (Jet::var(s),)).map_err(|e| super::describe_at(&e, &self.budget))?;
         to_point(out)
     }
 
@@ -100,7 +93,7 @@ impl ObjectPath for ScriptPath {
                 // A stopped run (budget spent) is final: re-running point by point
                 // would only spend more.
                 Err(e) if matches!(super::innermost(&e), rhai::EvalAltResult::ErrorTerminated(..)) => {
-                    return Err((chunk[0], super::describe(&e, &self.budget)));
+                    return Err((chunk[0], super::describe_at(&e, &self.budget)));
                 }
                 // Find which s failed, with the function's own message.
                 Err(_) => {

@@ -224,3 +224,24 @@ fn grasp_force_limit_is_read_and_checked() {
         assert!(e.contains("bad.rhai:3:") && e.contains("grasp_force_limit must be a positive number"), "{e}");
     }
 }
+
+/// An error inside a function the script defines is reported where it happens, not
+/// where the function is called; Rhai's own wording comes without its "(line …)"
+/// suffix and a registered function's message without "Runtime error:".
+#[test]
+fn errors_inside_script_functions_name_their_own_line() {
+    match script_err("fn f(x) {\n    undefined_fn(x)\n}\nf(1)\n") {
+        ScriptError::At { line, col, msg, .. } => {
+            assert_eq!((line, col), (2, 5), "{msg}");
+            assert_eq!(msg, "Function not found: undefined_fn (i64)");
+        }
+        other => panic!("{other:?}"),
+    }
+    match script_err("fn make() { sphere(-1.0, 0.15) }\nlet o = make();\n") {
+        ScriptError::At { line, msg, .. } => {
+            assert_eq!(line, 1, "{msg}");
+            assert_eq!(msg, "mass must be > 0, got -1");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -1,0 +1,119 @@
+//! Robots: DH links, the presets, locked joints and tool frames.
+
+use crate::values::{Res, Rotation, err, keys, mat3, num, numbers, vec3};
+use cotopp::math::{Mat3, Vec3};
+use cotopp::robot::{Link, Robot, puma560, puma560_3dof};
+use rhai::{Array, Dynamic, Engine, Map};
+
+const LINK_KEYS: [&str; 16] = [
+    "d",
+    "a",
+    "alpha",
+    "offset",
+    "q_min",
+    "q_max",
+    "mass",
+    "com",
+    "inertia",
+    "jm",
+    "gear",
+    "viscous",
+    "coulomb",
+    "torque_limit",
+    "locked",
+    "name",
+];
+
+fn link(m: Map) -> Res<Link> {
+    let get = keys(&m, &LINK_KEYS, "link")?;
+    let f = |k: &str, default: Option<f64>| -> Res<f64> {
+        match (get(k), default) {
+            (Some(v), _) => num(v, k),
+            (None, Some(d)) => Ok(d),
+            (None, None) => err(format!("a link needs '{k}'")),
+        }
+    };
+    let coulomb = match get("coulomb") {
+        Some(v) => {
+            let c = numbers(v, "coulomb")?;
+            if c.len() != 2 {
+                return err("coulomb needs [positive-direction, negative-direction] torques");
+            }
+            (c[0], c[1])
+        }
+        None => (0.0, 0.0),
+    };
+    Ok(Link {
+        d: f("d", None)?,
+        a: f("a", None)?,
+        alpha: f("alpha", None)?,
+        offset: f("offset", Some(0.0))?,
+        q_min: f("q_min", Some(f64::NEG_INFINITY)).or_else(|_| err("q_min must be a number"))?,
+        q_max: f("q_max", Some(f64::INFINITY))?,
+        mass: f("mass", Some(0.0))?,
+        com: get("com").map_or(Ok(Vec3::zeros()), |v| vec3(v, "com"))?,
+        inertia: get("inertia").map_or(Ok(Mat3::zeros()), |v| mat3(v, "inertia"))?,
+        jm: f("jm", Some(0.0))?,
+        gear: f("gear", Some(1.0))?,
+        viscous: f("viscous", Some(0.0))?,
+        coulomb_pos: coulomb.0,
+        coulomb_neg: coulomb.1,
+        torque_limit: f("torque_limit", Some(f64::INFINITY))?,
+        locked: get("locked").map(|v| num(v, "locked")).transpose()?,
+    })
+}
+
+pub(super) fn preset(name: &str) -> Res<Robot> {
+    match name {
+        "puma560" => Ok(puma560()),
+        "puma560-3dof" | "puma560_3dof" => Ok(puma560_3dof()),
+        other => err(format!("unknown robot preset '{other}' (known: puma560, puma560-3dof)")),
+    }
+}
+
+/// Registers the robot functions.
+pub(super) fn register(e: &mut Engine) {
+    e.register_fn("puma560", puma560);
+    e.register_fn("puma560_3dof", puma560_3dof);
+    e.register_fn("preset", |name: &str| preset(name));
+    e.register_fn("robot", |name: &str, links: Array| -> Res<Robot> {
+        let mut ls = Vec::new();
+        for (k, l) in links.into_iter().enumerate() {
+            let Some(m) = l.try_cast::<Map>() else {
+                return err(format!("link {} must be a map #{{ d: .., a: .., alpha: .., … }}", k + 1));
+            };
+            ls.push(link(m).map_err(|e| format!("link {}: {}", k + 1, crate::describe_plain(&e)))?);
+        }
+        let r = Robot {
+            name: name.into(),
+            links: ls,
+            base_position: Vec3::zeros(),
+            base_rotation: Mat3::identity(),
+            tool_position: Vec3::zeros(),
+            tool_rotation: Mat3::identity(),
+        };
+        r.validate().map_err(|e| e.to_string())?;
+        Ok(r)
+    });
+    e.register_fn("lock", |r: Robot, joint: i64, value: f64| -> Res<Robot> {
+        let mut r = r;
+        let n = r.dof() as i64;
+        if joint < 1 || joint > n {
+            return err(format!("joint {joint} does not exist: '{}' has joints 1..{n}", r.name));
+        }
+        r.links[(joint - 1) as usize].locked = Some(value);
+        Ok(r)
+    });
+    e.register_fn("tool", |r: Robot, p: Array| -> Res<Robot> {
+        let mut r = r;
+        r.tool_position = vec3(&Dynamic::from(p), "tool position")?;
+        Ok(r)
+    });
+    e.register_fn("tool", |r: Robot, p: Array, rot: Rotation| -> Res<Robot> {
+        let mut r = r;
+        r.tool_position = vec3(&Dynamic::from(p), "tool position")?;
+        r.tool_rotation = rot.0;
+        Ok(r)
+    });
+    e.register_get("joints", |r: &mut Robot| r.dof() as i64);
+}

@@ -1,0 +1,122 @@
+//! The task a script builds: `task(..)`, its arms, object, path and range.
+
+use crate::values::{Res, Rotation, err, keys, num, numbers, vec3};
+use cotopp::math::{JVec, Mat3, Vec3};
+use cotopp::robot::Robot;
+use cotopp::task::segments::{NativePath, Segment};
+use cotopp::task::{Arm, Grasp, Object};
+use rhai::{Array, Dynamic, Engine, FnPtr, Map};
+
+/// What a script assigns to `task.path`.
+#[derive(Clone)]
+pub enum PathSpec {
+    Script(FnPtr),
+    /// Boxed: a native path is large, a function pointer small.
+    Native(Box<NativePath>),
+}
+
+/// The task a script builds; turned into a [`cotopp::task::Task`] after the run.
+#[derive(Clone, Default)]
+pub struct TaskBuilder {
+    pub name: String,
+    pub arms: Vec<Arm>,
+    pub object: Option<Object>,
+    pub path: Option<PathSpec>,
+    pub s_start: Option<f64>,
+    pub s_end: Option<f64>,
+    pub sd_start: f64,
+    pub sd_end: f64,
+    pub friction: bool,
+    pub gravity: Option<Vec3>,
+}
+
+fn arm(m: Map) -> Res<Arm> {
+    let get = keys(&m, &["robot", "base", "base_rotation", "seed", "grasp", "grasp_force_limit"], "arm")?;
+    let robot: Robot = get("robot")
+        .and_then(|v| v.clone().try_cast::<Robot>())
+        .map_or_else(|| err("an arm needs 'robot' (e.g. puma560_3dof())"), Ok)?;
+    let base = get("base").map_or(Ok(Vec3::zeros()), |v| vec3(v, "base"))?;
+    let base_rot = match get("base_rotation") {
+        None => Mat3::identity(),
+        Some(v) => v
+            .clone()
+            .try_cast::<Rotation>()
+            .map_or_else(|| err("base_rotation must be a rotation (rot_z(..), rpy(..), …)"), |r| Ok(r.0))?,
+    };
+    let grasp = get("grasp")
+        .and_then(|v| v.clone().try_cast::<Grasp>())
+        .map_or_else(|| err("an arm needs 'grasp' (point_grasp(..) or rigid_grasp(..))"), Ok)?;
+    let seed_v = get("seed").map_or(Ok(vec![]), |v| numbers(v, "seed"))?;
+    let n = robot.dof();
+    let active = robot.active_joints();
+    let seed: JVec = if seed_v.len() == n {
+        let mut q = JVec::zeros();
+        for (j, v) in seed_v.iter().enumerate() {
+            q[j] = *v;
+        }
+        robot.expand(&active.iter().map(|&j| q[j]).collect::<Vec<_>>())
+    } else if seed_v.len() == active.len() {
+        robot.expand(&seed_v)
+    } else if seed_v.is_empty() {
+        robot.expand(&vec![0.0; active.len()])
+    } else {
+        return err(format!(
+            "the seed has {} values; the robot has {} joints, {} of them moving",
+            seed_v.len(),
+            n,
+            active.len()
+        ));
+    };
+    let grasp_force_limit = match get("grasp_force_limit") {
+        None => None,
+        Some(v) => match v.as_float().ok().or_else(|| v.as_int().ok().map(|i| i as f64)) {
+            Some(f) if f > 0.0 && f.is_finite() => Some(f),
+            _ => return err(format!("grasp_force_limit must be a positive number of newtons, got {v}")),
+        },
+    };
+    Ok(Arm { robot: robot.with_base(base, base_rot), seed, grasp, grasp_force_limit })
+}
+
+/// Registers the task builder.
+pub(super) fn register(e: &mut Engine) {
+    e.register_fn("task", |name: &str| TaskBuilder { name: name.into(), ..Default::default() });
+    e.register_fn("add_arm", |t: &mut TaskBuilder, m: Map| -> Res<()> {
+        t.arms.push(arm(m).map_err(|e| format!("arm {}: {}", t.arms.len() + 1, crate::describe_plain(&e)))?);
+        Ok(())
+    });
+    e.register_set("object", |t: &mut TaskBuilder, o: Object| t.object = Some(o));
+    e.register_set("path", |t: &mut TaskBuilder, p: Dynamic| -> Res<()> {
+        let ty = p.type_name();
+        t.path = Some(if let Some(f) = p.clone().try_cast::<FnPtr>() {
+            PathSpec::Script(f)
+        } else if let Some(n) = p.clone().try_cast::<NativePath>() {
+            PathSpec::Native(Box::new(n))
+        } else if let Some(s) = p.try_cast::<Segment>() {
+            PathSpec::Native(Box::new(NativePath::compose(vec![s])?))
+        } else {
+            return err(format!(
+                "task.path must be a function |s| {{ .. }} or a path (line, arc, spline, compose); got a {ty}"
+            ));
+        });
+        Ok(())
+    });
+    e.register_set("name", |t: &mut TaskBuilder, n: &str| t.name = n.into());
+    for (key, setter) in [("s_start", 0), ("s_end", 1), ("sd_start", 2), ("sd_end", 3)] {
+        let f = move |t: &mut TaskBuilder, v: Dynamic| -> Res<()> {
+            let v = num(&v, key)?;
+            match setter {
+                0 => t.s_start = Some(v),
+                1 => t.s_end = Some(v),
+                2 => t.sd_start = v,
+                _ => t.sd_end = v,
+            }
+            Ok(())
+        };
+        e.register_set(key, f);
+    }
+    e.register_set("friction", |t: &mut TaskBuilder, on: bool| t.friction = on);
+    e.register_set("gravity", |t: &mut TaskBuilder, g: Array| -> Res<()> {
+        t.gravity = Some(vec3(&Dynamic::from(g), "gravity")?);
+        Ok(())
+    });
+}
