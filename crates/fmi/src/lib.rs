@@ -3,6 +3,8 @@
 //! feature (default), [`description`] writes modelDescription.xml and [`package`] the
 //! .fmu. The C ABI itself is the `cotopp-fmu` crate.
 
+#![warn(missing_docs)]
+
 #[cfg(feature = "package")]
 pub mod description;
 #[cfg(feature = "package")]

@@ -10,28 +10,37 @@ use std::path::{Path, PathBuf};
 
 /// The reference task as a script, for FMUs built without one.
 pub const REFERENCE_SCRIPT: &str = include_str!("../../../scripts/paper1989.rhai");
+/// Its file name in the FMU's resources/.
 pub const REFERENCE_NAME: &str = "paper1989.rhai";
-/// Where the binary finds its layout inside the FMU.
 
+/// Why an FMU could not be packaged.
 #[derive(Debug, thiserror::Error)]
 pub enum PackageError {
+    /// The task script does not load.
     #[error(transparent)]
     Script(#[from] cotopp_script::ScriptError),
+    /// A file to package cannot be read.
     #[error("cannot read {0}: {1}")]
     Read(PathBuf, std::io::Error),
+    /// The .fmu (or a resource) cannot be written.
     #[error("cannot write {0}: {1}")]
     Write(PathBuf, String),
+    /// The FMU's shared library is not built.
     #[error("the FMU library {0} does not exist; build it with `cargo build --release --workspace` (or pass --lib)")]
     NoLibrary(PathBuf),
+    /// The output would overwrite a file the FMU is made from.
     #[error("{0}")]
     Overwrite(String),
+    /// No FMI platform folder for this build.
     #[error("packaging for this platform is not supported (only linux64)")]
     Platform,
 }
 
 /// What was packaged.
 pub struct Packaged {
+    /// The .fmu written.
     pub path: PathBuf,
+    /// Its variables.
     pub layout: Layout,
     /// T of the default task, if it planned.
     pub duration: Option<f64>,

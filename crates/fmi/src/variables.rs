@@ -10,43 +10,64 @@ pub const LAYOUT_FILE: &str = "cotopp-fmu.json";
 /// What the packager records in `resources/cotopp-fmu.json` for the binary.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Layout {
+    /// The FMU's GUID ([`Layout::guid_for`]).
     pub guid: String,
     /// Default of the `task` parameter: a script in `resources/`.
     pub task: String,
     /// Per arm, the 1-based chain numbers of its moving joints.
     pub arms: Vec<Vec<usize>>,
+    /// modelName of the description.
     pub model_name: String,
 }
 
+/// An FMI 2.0 variable type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
+    /// fmi2Real.
     Real,
+    /// fmi2Integer.
     Integer,
+    /// fmi2Boolean.
     Boolean,
+    /// fmi2String.
     String,
 }
 
+/// One ScalarVariable of modelDescription.xml.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Variable {
+    /// Structured name (`arm1.q[2]`).
     pub name: String,
+    /// Its type.
     pub kind: Kind,
     /// Unique within its kind.
     pub vr: u32,
+    /// FMI causality (`output`, `parameter`, `calculatedParameter`).
     pub causality: &'static str,
+    /// FMI variability (`continuous`, `fixed`, `tunable`).
     pub variability: &'static str,
+    /// FMI initial (`exact`, `calculated`), if stated.
     pub initial: Option<&'static str>,
+    /// Start value, for parameters.
     pub start: Option<String>,
+    /// Unit, for Reals that have one.
     pub unit: Option<&'static str>,
+    /// What it is.
     pub description: String,
 }
 
 /// Value references of the fixed variables (Real outputs come first, 0..n_outputs).
 pub mod vr {
-    pub const GRID_POINTS: u32 = 0; // Integer
-    pub const DONE: u32 = 0; // Boolean
-    pub const TASK: u32 = 0; // String
-    pub const SOLVER: u32 = 1; // String
-    pub const LOAD_SHARING: u32 = 2; // String
+    /// Integer `gridPoints`.
+    pub const GRID_POINTS: u32 = 0;
+    /// Boolean `done`.
+    pub const DONE: u32 = 0;
+    /// String `task`.
+    pub const TASK: u32 = 0;
+    /// String `solver`.
+    pub const SOLVER: u32 = 1;
+    /// String `loadSharing`.
+    pub const LOAD_SHARING: u32 = 2;
 }
 
 /// Defaults of the tunable-before-initialisation parameters.

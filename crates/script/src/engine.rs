@@ -30,13 +30,21 @@ pub mod limits {
     /// Largest script or imported file \[bytes], and most lines and columns (Rhai
     /// counts positions in 16 bits).
     pub const FILE_BYTES: u64 = 4 << 20;
+    /// Most lines (and columns) of a script: Rhai counts positions in 16 bits.
     pub const FILE_LINES: usize = 65_535;
+    /// Deepest nesting of function calls.
     pub const CALL_LEVELS: usize = 48;
+    /// Deepest nesting of expressions at the top level…
     pub const EXPR_DEPTH: usize = 64;
+    /// …and inside functions.
     pub const FN_EXPR_DEPTH: usize = 48;
+    /// Longest string \[characters].
     pub const STRING_SIZE: usize = 100_000;
+    /// Largest array \[elements].
     pub const ARRAY_SIZE: usize = 100_000;
+    /// Largest map \[entries].
     pub const MAP_SIZE: usize = 10_000;
+    /// Most modules a task may import.
     pub const MODULES: usize = 32;
 }
 

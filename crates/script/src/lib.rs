@@ -1,27 +1,61 @@
 //! Task scripts in Rhai: robots, placement, object, grasps and path, defined without
 //! recompiling. A script ends with the task it builds (`task(..)` configured).
+//!
+//! ```
+//! let task = cotopp_script::load_str(
+//!     r#"
+//!     let t = task("lift");
+//!     t.object = sphere(1.0, 0.15);
+//!     t.add_arm(#{ robot: puma560_3dof(), seed: deg([69, -9, -196]), grasp: point_grasp([0.0, 0.0, 0.0]) });
+//!     t.path = |s| #{ position: [0.3, 0.3, 0.22 + 0.05 * s] };
+//!     t
+//!     "#,
+//!     "lift.rhai",
+//!     None,
+//! )?;
+//! let p = cotopp::plan(&task, &cotopp::PlanOptions::default())?;
+//! assert!(p.duration() > 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+#![warn(missing_docs)]
 
 pub mod alloc;
-pub mod api;
+pub(crate) mod api;
 pub mod engine;
 mod path;
 mod values;
 
 use api::{PathSpec, TaskBuilder};
 use cotopp::task::{ObjectPath, Task};
+use path::ScriptPath;
 use rhai::EvalAltResult;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-pub use path::ScriptPath;
-
 /// A script that cannot be turned into a task, with where and why.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum ScriptError {
+    /// At a place in a script file.
     #[error("{file}:{line}:{col}: {msg}")]
-    At { file: String, line: usize, col: usize, msg: String },
+    At {
+        /// The script or imported file.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        col: usize,
+        /// What is wrong.
+        msg: String,
+    },
+    /// About a file as a whole (unreadable, too large, no task at its end).
     #[error("{file}: {msg}")]
-    File { file: String, msg: String },
+    File {
+        /// The script or imported file.
+        file: String,
+        /// What is wrong.
+        msg: String,
+    },
 }
 
 /// A Rhai error's message without Rhai's own "(line …, position …)" suffix; a run
@@ -124,6 +158,7 @@ fn located(file: &str, e: &EvalAltResult, budget: &engine::Budget) -> ScriptErro
 /// How a script is loaded: where its `print` goes.
 #[derive(Clone)]
 pub struct LoadOptions {
+    /// Where the script's `print` and `debug` output goes (capped per plan).
     pub print: engine::PrintSink,
 }
 
@@ -136,7 +171,9 @@ impl Default for LoadOptions {
 /// A loaded task and the files it was read from (the script first, then every
 /// imported file, canonical): outputs must not overwrite them.
 pub struct Loaded {
+    /// The task the script built.
     pub task: Task,
+    /// The script and every file it imported, canonical.
     pub sources: Vec<PathBuf>,
 }
 

@@ -8,7 +8,7 @@ use cotopp::task::{ObjectPath, PathPoint};
 use rhai::{AST, Dynamic, Engine, FnPtr};
 use std::sync::Arc;
 
-pub struct ScriptPath {
+pub(crate) struct ScriptPath {
     pub engine: Arc<Engine>,
     pub ast: Arc<AST>,
     pub f: FnPtr,
@@ -18,7 +18,7 @@ pub struct ScriptPath {
 
 /// Converts what a path function returns: `#{ position: [x, y, z], rotation: R }`
 /// (rotation optional) or just `[x, y, z]`.
-pub fn to_point(v: Dynamic) -> Result<PathPoint, String> {
+pub(crate) fn to_point(v: Dynamic) -> Result<PathPoint, String> {
     let (pos, rot) = if let Some(map) = v.clone().try_cast::<rhai::Map>() {
         for k in map.keys() {
             if k != "position" && k != "rotation" {

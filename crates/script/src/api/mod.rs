@@ -7,7 +7,7 @@ mod paths;
 mod robots;
 mod task;
 
-pub use task::{PathSpec, TaskBuilder};
+pub(crate) use task::{PathSpec, TaskBuilder};
 
 use crate::values::Rotation;
 use cotopp::robot::Robot;
@@ -17,7 +17,7 @@ use cotopp::task::{Grasp, Object};
 use rhai::Engine;
 
 /// Registers the whole task API.
-pub fn register(e: &mut Engine) {
+pub(crate) fn register(e: &mut Engine) {
     e.register_type_with_name::<Jet>("Jet")
         .register_type_with_name::<JetRot>("PathRotation")
         .register_type_with_name::<Rotation>("Rotation")

@@ -9,7 +9,7 @@ use rhai::{Array, Dynamic, Engine, FnPtr, Map};
 
 /// What a script assigns to `task.path`.
 #[derive(Clone)]
-pub enum PathSpec {
+pub(crate) enum PathSpec {
     Script(FnPtr),
     /// Boxed: a native path is large, a function pointer small.
     Native(Box<NativePath>),
@@ -17,7 +17,7 @@ pub enum PathSpec {
 
 /// The task a script builds; turned into a [`cotopp::task::Task`] after the run.
 #[derive(Clone, Default)]
-pub struct TaskBuilder {
+pub(crate) struct TaskBuilder {
     pub name: String,
     pub arms: Vec<Arm>,
     pub object: Option<Object>,
