@@ -1,8 +1,12 @@
 //! Shared math types. Every vector is in the world frame unless its doc says otherwise.
 
+#![warn(missing_docs)]
+
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
+/// A 3-vector (world frame unless stated).
 pub type Vec3 = Vector3<f64>;
+/// A 3×3 matrix (rotations, inertias).
 pub type Mat3 = Matrix3<f64>;
 
 /// Most joints a chain may have (locked ones included).
@@ -13,6 +17,7 @@ pub type JVec = SVector<f64, MAX_JOINTS>;
 pub type Jacobian = SMatrix<f64, 6, MAX_JOINTS>;
 /// A task-space vector (linear part first, then angular).
 pub type Vec6 = SVector<f64, 6>;
+/// A 6×6 matrix.
 pub type Mat6 = SMatrix<f64, 6, 6>;
 
 /// Cross-product matrix: `skew(r) * f == r.cross(&f)`.

@@ -4,6 +4,8 @@
 //! either the old file or the new one, never a mix or a truncated one. Targets that
 //! exist and are not regular files (`/dev/stdout`, a FIFO) are written in place.
 
+#![warn(missing_docs)]
+
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -12,7 +14,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 #[derive(Debug, thiserror::Error)]
 #[error("cannot write {}: {source}", path.display())]
 pub struct WriteError {
+    /// The file.
     pub path: PathBuf,
+    /// Why.
     #[source]
     pub source: io::Error,
 }

@@ -1,6 +1,8 @@
 //! A solved task: the time-optimal trajectory, sampled at any t with every arm's
 //! q, q̇, q̈, τ and the object's position.
 
+#![warn(missing_docs)]
+
 mod audit;
 pub mod layout;
 mod refine;
@@ -35,6 +37,7 @@ pub struct PlanOptions {
     pub torque_scale: f64,
     /// Phase plane (default) or reachability analysis.
     pub algorithm: Solver,
+    /// How the arms share the object's wrench: min-norm (W⁺, default) or optimal.
     pub load_sharing: LoadSharing,
     /// Settings of the phase-plane solver.
     pub solver: topp::Options,
@@ -52,22 +55,54 @@ impl Default for PlanOptions {
     }
 }
 
+/// Why no plan is reported.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
+    /// The task cannot be sampled (its path, an arm's IK, a grasp).
     #[error(transparent)]
     Task(#[from] TaskError),
+    /// The time-optimal solver failed: the message in the task's words, and the cause.
     #[error("{0}")]
     Topp(String, #[source] ToppError),
+    /// A planning option is out of range.
     #[error("invalid option: {0}")]
     Option(#[from] OptionError),
+    /// An arm at or too near a singular configuration: its joint path cannot be resolved.
     #[error("arm {arm} near s = {s:.6}: the joint path's derivatives grow faster than any grid can follow (|dq/ds| reaches {} rad per unit s, Jacobian conditioning {}): the arm is at or too near a singular configuration there; keep the path away from it", crate::math::human(*dq), crate::math::human(*conditioning))]
-    Singular { arm: usize, s: f64, dq: f64, conditioning: f64 },
+    Singular {
+        /// Arm number (1-based).
+        arm: usize,
+        /// Where.
+        s: f64,
+        /// Largest |dq/ds| there \[rad].
+        dq: f64,
+        /// Jacobian conditioning (smallest over largest singular value).
+        conditioning: f64,
+    },
+    /// The plan failed its final audit ([`Plan::audit`]).
     #[error("the plan fails its final audit at t = {} s (s = {s:.6}): {what}; no plan is reported ({hint})", crate::math::human(*t))]
-    Audit { t: f64, s: f64, what: String, hint: &'static str },
+    Audit {
+        /// When \[s].
+        t: f64,
+        /// Where.
+        s: f64,
+        /// What fails.
+        what: String,
+        /// The likely cause.
+        hint: &'static str,
+    },
+    /// The plan breaks a limit between grid points and no solver can stand in.
     #[error(
         "the plan breaks a limit: {what} reaches {ratio:.6} of its limit at s = {s:.6} (between grid points), and the reachability solver cannot stand in (viscous friction); try a finer grid"
     )]
-    Unverified { what: String, s: f64, ratio: f64 },
+    Unverified {
+        /// The limit (arm, joint or grasp axis).
+        what: String,
+        /// Where.
+        s: f64,
+        /// |value| over the limit.
+        ratio: f64,
+    },
 }
 
 /// A planning option out of range. The library says what is wrong; the CLI and the
@@ -86,7 +121,14 @@ pub enum OptionError {
         MEMORY_BUDGET >> 30,
         bytes_per_node.div_ceil(1024)
     )]
-    Grid { grid: usize, most: usize, bytes_per_node: usize },
+    Grid {
+        /// The intervals asked for.
+        grid: usize,
+        /// The most this task can have.
+        most: usize,
+        /// Memory per grid node \[bytes].
+        bytes_per_node: usize,
+    },
     /// A sample interval that is not a finite positive number.
     #[error("the sample interval must be > 0 and finite, got {}", crate::math::human(*.0))]
     SampleInterval(f64),
@@ -98,15 +140,28 @@ pub enum OptionError {
         crate::math::human(*duration),
         crate::math::human(*least)
     )]
-    TooManySamples { dt: f64, count: f64, duration: f64, least: f64 },
+    TooManySamples {
+        /// The interval asked for \[s].
+        dt: f64,
+        /// The samples it would give.
+        count: f64,
+        /// The plan's T \[s].
+        duration: f64,
+        /// The smallest interval accepted \[s].
+        least: f64,
+    },
 }
 
 /// Which option an [`OptionError`] concerns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlanOption {
+    /// [`PlanOptions::grid`].
     Grid,
+    /// [`PlanOptions::torque_scale`].
     TorqueScale,
+    /// [`PlanOptions::algorithm`].
     Solver,
+    /// The sample interval of [`Plan::sample_times`].
     SampleInterval,
 }
 
@@ -148,9 +203,13 @@ struct GridPoint {
 /// One arm at one instant; vectors over the arm's moving joints.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ArmSample {
+    /// Joint positions \[rad].
     pub q: Vec<f64>,
+    /// Joint velocities \[rad/s].
     pub qd: Vec<f64>,
+    /// Joint accelerations \[rad/s²].
     pub qdd: Vec<f64>,
+    /// Feed-forward joint torques \[N m].
     pub tau: Vec<f64>,
     /// Wrench the arm applies to the object at its grasp (force \[N], moment [N m]).
     pub wrench: [f64; 6],
@@ -159,11 +218,17 @@ pub struct ArmSample {
 /// The plan at one instant.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PlanSample {
+    /// Time \[s].
     pub t: f64,
+    /// Path parameter.
     pub s: f64,
+    /// ṡ \[1/s].
     pub sd: f64,
+    /// s̈ \[1/s²].
     pub sdd: f64,
+    /// Every arm, in the task's order.
     pub arms: Vec<ArmSample>,
+    /// The object's centre of mass, world frame \[m].
     pub object: [f64; 3],
     /// Constraint rows (see [`Plan::labels`]) at their torque limit.
     pub active: Vec<usize>,
@@ -172,19 +237,31 @@ pub struct PlanSample {
 /// A stretch of s where one joint sits at its torque limit.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Saturation {
+    /// Arm number (1-based).
     pub arm: usize,
     /// Joint number (grasp-force axis 1–3 when `kind` is a grasp force).
     pub joint: usize,
+    /// A joint torque or a grasp force.
     pub kind: RowKind,
+    /// Where the stretch starts.
     pub s_from: f64,
+    /// Where it ends.
     pub s_to: f64,
 }
 
+/// A time-optimal plan that passed its final audit: the task, its sampled path
+/// dynamics, the profile ṡ(s) and its timing law s(t). Sample it at any t
+/// ([`Plan::sample`], [`Plan::write_outputs`]).
 pub struct Plan {
+    /// The task planned.
     pub task: Task,
+    /// Its path dynamics on the (refined) grid.
     pub dynamics: PathDynamics,
+    /// The time-optimal ṡ(s).
     pub profile: Profile,
+    /// s(t) along the profile.
     pub trajectory: Trajectory,
+    /// Where planning spent its time.
     pub timing: Timing,
     /// Why the plan was made otherwise than asked (the phase-plane solver failed or
     /// its plan broke a limit between knots, and the reachability solver stood in).
@@ -411,14 +488,17 @@ impl Plan {
         worst
     }
 
+    /// The travel time T \[s].
     pub fn duration(&self) -> f64 {
         self.trajectory.duration
     }
 
+    /// The profile's switching points.
     pub fn switches(&self) -> &[SwitchPoint] {
         &self.profile.switches
     }
 
+    /// What each constraint row is (arm, joint or grasp axis, limit).
     pub fn labels(&self) -> &[ConstraintLabel] {
         &self.dynamics.labels
     }

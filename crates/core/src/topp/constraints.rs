@@ -33,13 +33,21 @@ pub fn lagrange_weights(xs: &[f64], at: f64) -> [f64; 4] {
 /// Coefficient arrays are node-major: `a[i * k + j]` is constraint j at node i.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Constraints {
+    /// The grid, strictly increasing.
     pub s: Vec<f64>,
+    /// Number K of constraints per node.
     pub k: usize,
+    /// Coefficients of s̈.
     pub a: Vec<f64>,
+    /// Coefficients of ṡ².
     pub b: Vec<f64>,
+    /// Terms without s̈ or ṡ (gravity, Coulomb friction away from reversals).
     pub c: Vec<f64>,
+    /// Coefficients of ṡ (viscous friction; zero without).
     pub d: Vec<f64>,
+    /// Lower bounds.
     pub lo: Vec<f64>,
+    /// Upper bounds.
     pub hi: Vec<f64>,
     /// Number m of free variables λ (0: none).
     pub m: usize,
@@ -54,26 +62,39 @@ pub struct Constraints {
 /// Coefficients of all K constraints at one value of s.
 #[derive(Clone, Copy, Debug)]
 pub struct View<'a> {
+    /// Coefficients of s̈.
     pub a: &'a [f64],
+    /// Coefficients of ṡ².
     pub b: &'a [f64],
+    /// Terms without s̈ or ṡ (gravity, Coulomb friction away from reversals).
     pub c: &'a [f64],
+    /// Coefficients of ṡ (viscous friction; zero without).
     pub d: &'a [f64],
+    /// Lower bounds.
     pub lo: &'a [f64],
+    /// Upper bounds.
     pub hi: &'a [f64],
 }
 
 /// Owned coefficients at one s (interpolated between nodes).
 #[derive(Clone, Debug, Default)]
 pub struct Point {
+    /// Coefficients of s̈.
     pub a: Vec<f64>,
+    /// Coefficients of ṡ².
     pub b: Vec<f64>,
+    /// Terms without s̈ or ṡ (gravity, Coulomb friction away from reversals).
     pub c: Vec<f64>,
+    /// Coefficients of ṡ (viscous friction; zero without).
     pub d: Vec<f64>,
+    /// Lower bounds.
     pub lo: Vec<f64>,
+    /// Upper bounds.
     pub hi: Vec<f64>,
 }
 
 impl Point {
+    /// Borrows it as a [`View`].
     pub fn view(&self) -> View<'_> {
         View { a: &self.a, b: &self.b, c: &self.c, d: &self.d, lo: &self.lo, hi: &self.hi }
     }

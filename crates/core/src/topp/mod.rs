@@ -1,6 +1,8 @@
 //! Time-optimal path parameterisation on the canonical constraint form.
 //! Independent of robots: it sees coefficient arrays along s, nothing else.
 
+#![warn(missing_docs)]
+
 mod bounds;
 mod constraints;
 mod lp2;
@@ -69,20 +71,57 @@ impl Solver {
 /// Why no time-optimal profile could be produced.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum ToppError {
+    /// The constraint arrays are inconsistent (sizes, order, NaN).
     #[error("invalid constraint data: {0}")]
     BadInput(String),
+    /// Some constraint cannot be met even at rest.
     #[error("infeasible even at rest at s = {s}: constraint {constraint} cannot be met with ṡ = 0")]
-    InfeasibleAtRest { s: f64, constraint: usize },
+    InfeasibleAtRest {
+        /// Where.
+        s: f64,
+        /// Which constraint.
+        constraint: usize,
+    },
+    /// A boundary speed above the maximum velocity curve.
     #[error("the boundary velocity ṡ = {sd} at s = {s} exceeds the maximum velocity curve ({sd_max})")]
-    BoundaryVelocity { s: f64, sd: f64, sd_max: f64 },
+    BoundaryVelocity {
+        /// Where.
+        s: f64,
+        /// The speed asked for.
+        sd: f64,
+        /// The most the constraints allow there.
+        sd_max: f64,
+    },
+    /// No profile gets past s: ṡ would have to fall to zero.
     #[error("the path cannot be traversed: ṡ falls to zero at s = {s}")]
-    Stalled { s: f64 },
+    Stalled {
+        /// Where.
+        s: f64,
+    },
+    /// The end speed cannot be reached.
     #[error("cannot reach the final velocity ṡ = {sd} at s = {s}")]
-    FinalVelocity { s: f64, sd: f64 },
+    FinalVelocity {
+        /// The end of the path.
+        s: f64,
+        /// The speed asked for.
+        sd: f64,
+    },
+    /// The phase-plane search found no switching point where one must be.
     #[error("no switching point found on the maximum velocity curve for s in [{from}, {to}]")]
-    NoSwitchPoint { from: f64, to: f64 },
+    NoSwitchPoint {
+        /// Start of the stretch searched.
+        from: f64,
+        /// Its end.
+        to: f64,
+    },
+    /// Viscous terms given to the reachability solver.
     #[error("constraint {constraint} has a term linear in ṡ (viscous friction) at s = {s}: {REACHABILITY_FORM}")]
-    LinearInSpeed { s: f64, constraint: usize },
+    LinearInSpeed {
+        /// Where first.
+        s: f64,
+        /// Which constraint.
+        constraint: usize,
+    },
     /// A broken invariant of the solver itself, not of its input: a bug to report.
     #[error("internal error of the time-optimal solver ({0}); please report it with the task")]
     Internal(&'static str),

@@ -5,6 +5,7 @@
 use super::phase_plane::Curve;
 use serde::Serialize;
 
+/// What kind of switching point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SwitchKind {
@@ -35,18 +36,24 @@ impl std::fmt::Display for SwitchKind {
 /// A switching point of the profile: where it changes from one bound to the other.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct SwitchPoint {
+    /// Where.
     pub s: f64,
     /// ṡ at the switch.
     pub sd: f64,
+    /// What kind.
     pub kind: SwitchKind,
 }
 
 /// A corner of the optimal profile: x = ṡ² and s̈ on either side.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Knot {
+    /// Where.
     pub s: f64,
+    /// ṡ² there.
     pub x: f64,
+    /// s̈ just before.
     pub u_left: f64,
+    /// s̈ just after.
     pub u_right: f64,
 }
 
@@ -56,6 +63,7 @@ pub struct Profile {
     /// x = ṡ² and s̈ at every corner; the profile between them is the solver's curve
     /// (integrated for the phase plane, constant s̈ per stage for reachability).
     pub knots: Vec<Knot>,
+    /// Its switching points.
     pub switches: Vec<SwitchPoint>,
     /// Maximum velocity curve (as x = ṡ²) at the grid nodes; ∞ where unbounded.
     pub mvc: Vec<f64>,

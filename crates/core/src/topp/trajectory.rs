@@ -9,9 +9,13 @@ use serde::Serialize;
 /// s, ṡ, s̈ at one instant.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct Sample {
+    /// Time \[s].
     pub t: f64,
+    /// Path parameter.
     pub s: f64,
+    /// ṡ \[1/s].
     pub sd: f64,
+    /// s̈ \[1/s²].
     pub sdd: f64,
 }
 
@@ -27,6 +31,7 @@ struct Segment {
 #[derive(Clone, Debug, Serialize)]
 pub struct Trajectory {
     segments: Vec<Segment>,
+    /// The travel time T \[s].
     pub duration: f64,
     s_end: f64,
 }
@@ -124,6 +129,7 @@ pub fn eval_quintic(c: &[f64; 6], tau: f64) -> (f64, f64, f64) {
 }
 
 impl Trajectory {
+    /// s(t) along `p`: ṡ² integrated in time between the knots.
     pub fn from_profile(p: &Profile) -> Result<Self, ToppError> {
         let k = &p.knots;
         let mut segments = Vec::with_capacity(k.len());

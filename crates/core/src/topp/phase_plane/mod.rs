@@ -38,6 +38,7 @@ impl Default for Options {
     }
 }
 
+/// Which bound an integral curve follows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum CurveKind {
     /// s̈ = α(s, ṡ): maximum acceleration.
@@ -52,7 +53,9 @@ pub enum CurveKind {
 /// One integral curve in the phase plane, points in increasing s.
 #[derive(Clone, Debug, Serialize)]
 pub struct Curve {
+    /// The bound it follows.
     pub kind: CurveKind,
+    /// Its points' s, increasing.
     pub s: Vec<f64>,
     /// x = ṡ² at each point.
     pub x: Vec<f64>,
