@@ -30,6 +30,8 @@
 //! # Ok::<(), cotopp::PlanError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 pub use plan::{Column, Layout, LoadSharing, Plan, PlanError, PlanOptions, PlanSample, plan};
 pub use task::Task;
 pub use topp::Solver;

@@ -1,7 +1,5 @@
 //! Shared math types. Every vector is in the world frame unless its doc says otherwise.
 
-#![warn(missing_docs)]
-
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// A 3-vector (world frame unless stated).

@@ -4,8 +4,6 @@
 //! either the old file or the new one, never a mix or a truncated one. Targets that
 //! exist and are not regular files (`/dev/stdout`, a FIFO) are written in place.
 
-#![warn(missing_docs)]
-
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};

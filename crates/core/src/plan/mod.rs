@@ -1,8 +1,6 @@
 //! A solved task: the time-optimal trajectory, sampled at any t with every arm's
 //! q, q̇, q̈, τ and the object's position.
 
-#![warn(missing_docs)]
-
 mod audit;
 pub mod layout;
 mod refine;

@@ -64,10 +64,13 @@ pub struct Chain {
 pub struct ChainFrames {
     /// Axis of joint k (unit), and its point o_k (origin of J_k).
     pub axis: [Vec3; MAX_JOINTS],
+    /// …and its point o_k on the axis.
     pub org: [Vec3; MAX_JOINTS],
     /// Rotation of body frame B_k.
     pub rot: [Mat3; MAX_JOINTS],
+    /// Rotation of the tool frame.
     pub tool_rot: Mat3,
+    /// The tool point.
     pub tool_pos: Vec3,
 }
 
@@ -154,6 +157,7 @@ impl Chain {
         self.joints.len()
     }
 
+    /// Whether no joint moves.
     pub fn is_empty(&self) -> bool {
         self.joints.is_empty()
     }

@@ -16,6 +16,7 @@ pub struct MassGeometry {
     pub inertia: [Mat3; MAX_JOINTS],
 }
 
+/// Centres of mass and inertias of every link in world axes, at the frames `f`.
 pub fn mass_geometry(robot: &Robot, f: &Frames) -> MassGeometry {
     let mut g = MassGeometry { com: [Vec3::zeros(); MAX_JOINTS], inertia: [Mat3::zeros(); MAX_JOINTS] };
     for (j, l) in robot.links.iter().enumerate() {

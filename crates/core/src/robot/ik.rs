@@ -9,11 +9,14 @@ use crate::math::{JVec, Jacobian, Mat3, Mat6, Vec3, Vec6, rotation_vector};
 /// What the tool must reach: a point (3 task coordinates) or a full pose (6).
 #[derive(Clone, Copy, Debug)]
 pub enum Target {
+    /// A tool point (position only).
     Point(Vec3),
+    /// A tool pose: position and rotation.
     Pose(Vec3, Mat3),
 }
 
 impl Target {
+    /// Task coordinates it constrains: 3 or 6.
     pub fn dim(&self) -> usize {
         match self {
             Target::Point(_) => 3,
@@ -36,17 +39,44 @@ impl Target {
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
+/// Why the inverse kinematics found no configuration.
 pub enum IkError {
     #[error(
         "no inverse-kinematics solution: residual {residual:.3e} after {iterations} iterations (target out of reach?)"
     )]
-    NoConvergence { residual: f64, iterations: usize },
+    /// Newton's iteration did not converge.
+    NoConvergence {
+        /// The task error left.
+        residual: f64,
+        /// Iterations spent.
+        iterations: usize,
+    },
     #[error("the Jacobian is singular (conditioning {conditioning:.2e})")]
-    Singular { conditioning: f64 },
+    /// The Jacobian has no inverse there.
+    Singular {
+        /// Its conditioning.
+        conditioning: f64,
+    },
     #[error("joint {joint} at {value_deg:.3}° is outside its limits [{min_deg:.1}°, {max_deg:.1}°]")]
-    JointLimit { joint: usize, value_deg: f64, min_deg: f64, max_deg: f64 },
+    /// The solution leaves a joint's range.
+    JointLimit {
+        /// 1-based joint number.
+        joint: usize,
+        /// Its position [°].
+        value_deg: f64,
+        /// Its lower limit [°].
+        min_deg: f64,
+        /// Its upper limit [°].
+        max_deg: f64,
+    },
     #[error("the arm has {active} moving joints but the grasp constrains {task} task coordinates; they must be equal")]
-    Dimension { active: usize, task: usize },
+    /// Moving joints and task coordinates differ in number.
+    Dimension {
+        /// Moving joints.
+        active: usize,
+        /// Task coordinates.
+        task: usize,
+    },
 }
 
 /// The square task Jacobian (task rows × moving joints), factored once. Both factor
@@ -139,6 +169,7 @@ impl TaskSolve {
         q
     }
 
+    /// Task coordinates (rows).
     pub fn dim(&self) -> usize {
         self.m
     }
@@ -165,8 +196,11 @@ impl Default for IkOptions {
 /// [`solve_in`] they hold the frames, the Jacobian and its factors at the solution.
 #[derive(Default)]
 pub struct IkData {
+    /// The chain's frames at the solution.
     pub frames: ChainFrames,
+    /// Its world Jacobian there.
     pub jacobian: Jacobian,
+    /// The factored task Jacobian there.
     pub solve: TaskSolve,
 }
 

@@ -8,11 +8,15 @@ use crate::math::{JVec, Jacobian, MAX_JOINTS, Mat3, Vec3};
 /// Index 0 is the base frame, index i the frame of link i (i = 1..=n).
 #[derive(Clone, Debug)]
 pub struct Frames {
+    /// Number of links.
     pub n: usize,
+    /// Rotation of frame i.
     pub rot: [Mat3; MAX_JOINTS + 1],
+    /// Origin of frame i.
     pub org: [Vec3; MAX_JOINTS + 1],
     /// Tool frame orientation and point.
     pub tool_rot: Mat3,
+    /// The tool point.
     pub tool_pos: Vec3,
 }
 
@@ -66,8 +70,11 @@ pub fn jacobian(robot: &Robot, f: &Frames) -> Jacobian {
 /// `w[i]`, `wd[i]`: angular velocity and acceleration of link i (index 0 = base);
 /// `acc[i]`: linear acceleration of the origin of frame i.
 pub struct Motion {
+    /// Angular velocities.
     pub w: [Vec3; MAX_JOINTS + 1],
+    /// Angular accelerations.
     pub wd: [Vec3; MAX_JOINTS + 1],
+    /// Linear accelerations of the frame origins.
     pub acc: [Vec3; MAX_JOINTS + 1],
 }
 

@@ -18,6 +18,7 @@ pub struct Link {
     pub offset: f64,
     /// Joint position limits \[rad].
     pub q_min: f64,
+    /// …and upper limit.
     pub q_max: f64,
     /// Link mass \[kg].
     pub mass: f64,
@@ -34,6 +35,7 @@ pub struct Link {
     /// Coulomb friction at the motor for positive / negative motor speed [N m]
     /// (`coulomb_pos > 0 > coulomb_neg`); joint side `|gear|·coulomb`.
     pub coulomb_pos: f64,
+    /// …for negative motor speed (≤ 0).
     pub coulomb_neg: f64,
     /// Symmetric joint torque limit [N m]; `f64::INFINITY` for none.
     pub torque_limit: f64,
@@ -109,13 +111,17 @@ impl IntoIterator for ActiveJoints {
 /// A serial chain of revolute joints placed in the world.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Robot {
+    /// Its name, in messages.
     pub name: String,
+    /// Its links, base to tool.
     pub links: Vec<Link>,
     /// Base frame in the world: position \[m] and rotation.
     pub base_position: Vec3,
+    /// Base rotation in the world.
     pub base_rotation: Mat3,
     /// Tool frame relative to the last link frame.
     pub tool_position: Vec3,
+    /// Tool rotation relative to the last link frame.
     pub tool_rotation: Mat3,
 }
 
@@ -123,13 +129,34 @@ pub struct Robot {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ModelError {
     #[error("robot '{0}' has no joints")]
+    /// A robot with no links.
     Empty(String),
     #[error("robot '{name}' has {n} joints; at most {MAX_JOINTS} are supported")]
-    TooManyJoints { name: String, n: usize },
+    /// More links than the planner supports.
+    TooManyJoints {
+        /// The robot.
+        name: String,
+        /// Its links.
+        n: usize,
+    },
     #[error("robot '{name}', joint {joint}: {what}")]
-    BadJoint { name: String, joint: usize, what: String },
+    /// A link's parameter is out of range.
+    BadJoint {
+        /// The robot.
+        name: String,
+        /// 1-based joint (0: the robot as a whole).
+        joint: usize,
+        /// What is wrong.
+        what: String,
+    },
     #[error("robot '{name}': its {frame} is not finite or not a rotation (RᵀR ≠ I or det R < 0)")]
-    BadFrame { name: String, frame: &'static str },
+    /// The base or tool frame is not a finite rotation.
+    BadFrame {
+        /// The robot.
+        name: String,
+        /// Which frame.
+        frame: &'static str,
+    },
 }
 
 /// A finite position and a finite proper rotation.
@@ -194,6 +221,7 @@ impl Robot {
         Ok(())
     }
 
+    /// Number of links (moving and locked).
     pub fn dof(&self) -> usize {
         self.links.len()
     }

@@ -19,9 +19,11 @@ use std::sync::Arc;
 /// One arm of the task: the robot (placed by its base pose), its IK seed and its grasp.
 #[derive(Clone, Debug)]
 pub struct Arm {
+    /// The robot, placed by its base pose.
     pub robot: Robot,
     /// Initial guess for the inverse kinematics at s_start, full chain \[rad].
     pub seed: JVec,
+    /// How it holds the object.
     pub grasp: Grasp,
     /// Largest force the grasp may carry along each axis of the object frame \[N]
     /// (|f_x|, |f_y|, |f_z| ≤ limit); `None`: only the torque limits bound it.
@@ -31,14 +33,21 @@ pub struct Arm {
 /// Everything that defines a planning problem.
 #[derive(Clone)]
 pub struct Task {
+    /// Its name, in messages and outputs.
     pub name: String,
+    /// The arms, in order (arm 1 first).
     pub arms: Vec<Arm>,
+    /// The object carried.
     pub object: Object,
+    /// The object's path, a function of s.
     pub path: Arc<dyn ObjectPath>,
+    /// Where the motion starts on the path.
     pub s_start: f64,
+    /// Where it ends.
     pub s_end: f64,
-    /// Boundary path speeds ṡ [1/s] (0 for rest to rest).
+    /// Boundary path speeds ṡ \[1/s] (0 for rest to rest): at the start…
     pub sd_start: f64,
+    /// …and at the end.
     pub sd_end: f64,
     /// Viscous and Coulomb joint friction on or off.
     pub friction: bool,
@@ -47,48 +56,143 @@ pub struct Task {
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
+/// Why a task cannot be sampled.
 pub enum TaskError {
     #[error("the task has no arms")]
+    /// A task without arms.
     NoArms,
     #[error("arm {arm}: {source}")]
-    Model { arm: usize, source: ModelError },
+    /// An arm's robot description is unusable.
+    Model {
+        /// Arm number (1-based).
+        arm: usize,
+        /// Why.
+        source: ModelError,
+    },
     #[error("arm {arm}: {what}")]
-    Arm { arm: usize, what: String },
+    /// An arm's setup is wrong (grasp, seed, limits).
+    Arm {
+        /// Arm number (1-based).
+        arm: usize,
+        /// What is wrong.
+        what: String,
+    },
     #[error("arm {arm} at s = {s:.6}: {source}")]
-    Ik { arm: usize, s: f64, source: IkError },
+    /// An arm's inverse kinematics fails on the path.
+    Ik {
+        /// Arm number (1-based).
+        arm: usize,
+        /// Where.
+        s: f64,
+        /// Why.
+        source: IkError,
+    },
     #[error(
         "arm {arm} at s = {s:.6}: the joint path jumps by {jump:.3} rad between grid points (a singularity or a change of IK branch)"
     )]
-    Jump { arm: usize, s: f64, jump: f64 },
+    /// An arm's joint path jumps between grid points.
+    Jump {
+        /// Arm number (1-based).
+        arm: usize,
+        /// Where.
+        s: f64,
+        /// By how much \[rad].
+        jump: f64,
+    },
     #[error("at s = {s:.6} the object needs a wrench the grasps cannot apply (residual {residual:.3e})")]
-    Ungraspable { s: f64, residual: f64 },
+    /// The grasps cannot apply the object's wrench.
+    Ungraspable {
+        /// Where.
+        s: f64,
+        /// The part of the wrench left over.
+        residual: f64,
+    },
     #[error("the path is not finite at s = {s}")]
-    BadPath { s: f64 },
+    /// The path is NaN or infinite.
+    BadPath {
+        /// Where.
+        s: f64,
+    },
     #[error("the path failed at s = {s}: {msg}")]
-    PathFailed { s: f64, msg: String },
+    /// The path function failed.
+    PathFailed {
+        /// Where.
+        s: f64,
+        /// Its message.
+        msg: String,
+    },
     #[error("the path jumps at s = {s:.6}: its {part} changes by {} {unit} at once (a discontinuity the object cannot follow); make the path continuous there", crate::math::human(*size))]
-    PathJump { s: f64, part: &'static str, unit: &'static str, size: f64 },
+    /// The path jumps in value.
+    PathJump {
+        /// Where.
+        s: f64,
+        /// Position or orientation.
+        part: &'static str,
+        /// Unit of `size`.
+        unit: &'static str,
+        /// The jump.
+        size: f64,
+    },
     #[error(
         "the path has a corner at s = {s:.6}: its {part} derivative jumps from {} to {} (a tangent break: the object would have to stop there); round the corner, or plan [s_start, {s:.6}] and [{s:.6}, s_end] as two tasks that stop there",
         crate::math::human_vec(before),
         crate::math::human_vec(after)
     )]
-    PathCorner { s: f64, part: &'static str, before: [f64; 3], after: [f64; 3] },
+    /// The path's tangent breaks (a corner or a reversal).
+    PathCorner {
+        /// Where.
+        s: f64,
+        /// Position or orientation.
+        part: &'static str,
+        /// The derivative before.
+        before: [f64; 3],
+        /// The derivative after.
+        after: [f64; 3],
+    },
     #[error(
         "the path's derivatives do not match its values at s = {s:.6}: its {part} changes at {} {unit} per unit s, but its jets say {} (is the path built from `s.value`, or from a function that drops derivatives?)",
         crate::math::human_vec(values),
         crate::math::human_vec(jets)
     )]
-    PathJets { s: f64, part: &'static str, unit: &'static str, jets: [f64; 3], values: [f64; 3] },
+    /// The path's derivatives disagree with its values.
+    PathJets {
+        /// Where first seen.
+        s: f64,
+        /// Position or orientation.
+        part: &'static str,
+        /// Unit of the values.
+        unit: &'static str,
+        /// What the jets say, per unit s.
+        jets: [f64; 3],
+        /// What the values say, per unit s.
+        values: [f64; 3],
+    },
     #[error(
         "the path varies faster than its check can resolve after s = {s:.6} (its derivatives disagree with its values on a finer and finer grid); smooth it or give a finer grid"
     )]
-    PathUnresolved { s: f64 },
+    /// The path check could not settle within its budget.
+    PathUnresolved {
+        /// Where it stopped.
+        s: f64,
+    },
     #[error("s = {} is outside the path, which runs over [0, {}]: set s_start and s_end inside it", crate::math::human(*s), crate::math::human(*length))]
-    OutsidePath { s: f64, length: f64 },
+    /// s_start or s_end outside a native path.
+    OutsidePath {
+        /// The s given.
+        s: f64,
+        /// The path's length.
+        length: f64,
+    },
     #[error("the s range [{start}, {end}] is empty")]
-    EmptyRange { start: f64, end: f64 },
+    /// s_end is not after s_start.
+    EmptyRange {
+        /// s_start.
+        start: f64,
+        /// s_end.
+        end: f64,
+    },
     #[error("invalid task: {0}")]
+    /// Anything else wrong with the task.
     Invalid(String),
 }
 
@@ -109,7 +213,9 @@ pub struct ConstraintLabel {
     pub arm: usize,
     /// 1-based joint number in the arm's chain (axis 1–3 for a grasp force).
     pub joint: usize,
+    /// The limit (torque \[N m] or force \[N]).
     pub limit: f64,
+    /// A torque or a grasp force.
     pub kind: RowKind,
 }
 
@@ -127,9 +233,11 @@ impl std::fmt::Display for ConstraintLabel {
 /// One arm's joint path at the grid nodes (full chain vectors).
 #[derive(Clone, Debug, Default)]
 pub struct JointPath {
+    /// q at each node.
     pub q: Vec<JVec>,
-    /// dq/ds, d²q/ds².
+    /// dq/ds…
     pub dq: Vec<JVec>,
+    /// …and d²q/ds².
     pub ddq: Vec<JVec>,
     /// The Jacobian's Hadamard ratio at each node (1: orthogonal columns, 0: singular).
     pub conditioning: Vec<f64>,
@@ -138,8 +246,11 @@ pub struct JointPath {
 /// The task sampled on the grid: what the solver needs and what the plan reports.
 #[derive(Clone, Debug)]
 pub struct PathDynamics {
+    /// The grid.
     pub s: Vec<f64>,
+    /// Every arm's joint path.
     pub joints: Vec<JointPath>,
+    /// What each constraint row is.
     pub labels: Vec<ConstraintLabel>,
     /// The solver's view: every joint torque as a·s̈ + b·ṡ² + c + d·ṡ within its limits,
     /// Coulomb friction folded into c (for ṡ > 0) except next to a joint reversal,
@@ -197,9 +308,13 @@ impl PathDynamics {
 /// Motion and torque of one arm at one instant (full chain vectors).
 #[derive(Clone, Debug)]
 pub struct ArmState {
+    /// Joint positions.
     pub q: JVec,
+    /// Joint velocities.
     pub qd: JVec,
+    /// Joint accelerations.
     pub qdd: JVec,
+    /// Joint torques.
     pub tau: JVec,
 }
 

@@ -17,6 +17,7 @@ pub enum Grasp {
 }
 
 impl Grasp {
+    /// The grasp point in the object frame.
     pub fn position(&self) -> Vec3 {
         match self {
             Grasp::Point(p) | Grasp::Rigid(p, _) => *p,
@@ -102,6 +103,7 @@ pub struct GraspMap {
 }
 
 impl GraspMap {
+    /// The grasp map of these grasps (W, its pseudo-inverse and null space).
     pub fn new(grasps: &[Grasp]) -> Self {
         let cols: usize = grasps.iter().map(|g| g.dim()).sum();
         let mut w = DMatrix::zeros(6, cols);

@@ -8,8 +8,11 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 /// f(s), f'(s), f''(s).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Jet {
+    /// f(s).
     pub v: f64,
+    /// f'(s).
     pub d: f64,
+    /// f''(s).
     pub dd: f64,
 }
 
@@ -19,6 +22,7 @@ impl Jet {
         Self { v: s, d: 1.0, dd: 0.0 }
     }
 
+    /// A constant: c, 0, 0.
     pub fn constant(c: f64) -> Self {
         Self { v: c, d: 0.0, dd: 0.0 }
     }
@@ -29,27 +33,33 @@ impl Jet {
         Self { v: f, d: f1 * self.d, dd: f2 * self.d * self.d + f1 * self.dd }
     }
 
+    /// sin f.
     pub fn sin(self) -> Self {
         let (s, c) = self.v.sin_cos();
         self.chain(s, c, -s)
     }
+    /// cos f.
     pub fn cos(self) -> Self {
         let (s, c) = self.v.sin_cos();
         self.chain(c, -s, -c)
     }
+    /// tan f.
     pub fn tan(self) -> Self {
         let t = self.v.tan();
         let sec2 = 1.0 + t * t;
         self.chain(t, sec2, 2.0 * t * sec2)
     }
+    /// √f.
     pub fn sqrt(self) -> Self {
         let r = self.v.sqrt();
         self.chain(r, 0.5 / r, -0.25 / (r * self.v))
     }
+    /// eᶠ.
     pub fn exp(self) -> Self {
         let e = self.v.exp();
         self.chain(e, e, e)
     }
+    /// ln f.
     pub fn ln(self) -> Self {
         self.chain(self.v.ln(), 1.0 / self.v, -1.0 / (self.v * self.v))
     }
@@ -65,35 +75,43 @@ impl Jet {
         let f2 = if p == 1.0 { 0.0 } else { p * (p - 1.0) * pw(p - 2.0) };
         self.chain(pw(p), p * pw(p - 1.0), f2)
     }
+    /// f to the power p (itself a jet).
     pub fn pow(self, p: Jet) -> Self {
         if p.d == 0.0 && p.dd == 0.0 {
             return self.powf(p.v);
         }
         (self.ln() * p).exp()
     }
+    /// asin f.
     pub fn asin(self) -> Self {
         let q = 1.0 - self.v * self.v;
         self.chain(self.v.asin(), 1.0 / q.sqrt(), self.v / q.powf(1.5))
     }
+    /// acos f.
     pub fn acos(self) -> Self {
         let q = 1.0 - self.v * self.v;
         self.chain(self.v.acos(), -1.0 / q.sqrt(), -self.v / q.powf(1.5))
     }
+    /// atan f.
     pub fn atan(self) -> Self {
         let q = 1.0 + self.v * self.v;
         self.chain(self.v.atan(), 1.0 / q, -2.0 * self.v / (q * q))
     }
+    /// sinh f.
     pub fn sinh(self) -> Self {
         self.chain(self.v.sinh(), self.v.cosh(), self.v.sinh())
     }
+    /// cosh f.
     pub fn cosh(self) -> Self {
         self.chain(self.v.cosh(), self.v.sinh(), self.v.cosh())
     }
+    /// tanh f.
     pub fn tanh(self) -> Self {
         let t = self.v.tanh();
         let s2 = 1.0 - t * t;
         self.chain(t, s2, -2.0 * t * s2)
     }
+    /// |f| (its derivative's sign at 0 is that of f').
     pub fn abs(self) -> Self {
         if self.v < 0.0 { -self } else { self }
     }
@@ -107,6 +125,7 @@ impl Jet {
         let dd = (num.d * r2j.v - num.v * r2j.d) / (r2j.v * r2j.v);
         Jet { v: self.v.atan2(x.v), d: d1, dd }
     }
+    /// 1/f.
     pub fn recip(self) -> Self {
         let r = 1.0 / self.v;
         self.chain(r, -r * r, 2.0 * r * r * r)
@@ -170,6 +189,7 @@ pub fn split_vec(p: &JetVec) -> (Vec3, Vec3, Vec3) {
 pub struct JetRot(pub [[Jet; 3]; 3]);
 
 impl JetRot {
+    /// A constant rotation.
     pub fn constant(m: &Mat3) -> Self {
         let mut r = [[Jet::default(); 3]; 3];
         for (i, row) in r.iter_mut().enumerate() {
@@ -189,12 +209,15 @@ impl JetRot {
             _ => [[c, -s, z], [s, c, z], [z, z, o]],
         })
     }
+    /// Rotation about x by the angle a(s).
     pub fn rot_x(a: Jet) -> Self {
         Self::axis(a, 0)
     }
+    /// Rotation about y by a(s).
     pub fn rot_y(a: Jet) -> Self {
         Self::axis(a, 1)
     }
+    /// Rotation about z by a(s).
     pub fn rot_z(a: Jet) -> Self {
         Self::axis(a, 2)
     }

@@ -6,9 +6,11 @@ use std::f64::consts::PI;
 /// Pose of the object frame at one s, with derivatives in s (world frame).
 #[derive(Clone, Copy, Debug)]
 pub struct PathPoint {
-    /// P_o(s), dP_o/ds, d²P_o/ds² \[m].
+    /// P_o(s) \[m]…
     pub pos: Vec3,
+    /// …dP_o/ds…
     pub dpos: Vec3,
+    /// …and d²P_o/ds².
     pub ddpos: Vec3,
     /// Rot(s): object orientation in the world.
     pub rot: Mat3,
@@ -21,6 +23,7 @@ pub struct PathPoint {
 /// A path of the object frame over s ∈ [s_start, s_end]. Fallible: a scripted path
 /// can fail at some s, and that must reach the user as an error naming s.
 pub trait ObjectPath: Send + Sync {
+    /// The path's point and jets at s, or why it fails there.
     fn eval(&self, s: f64) -> Result<PathPoint, String>;
 
     /// The s interval the path is defined on, if it has one (native paths: [0, length]);
@@ -49,6 +52,7 @@ pub trait ObjectPath: Send + Sync {
 pub struct PaperPath;
 
 impl PaperPath {
+    /// The path at s (never fails).
     pub fn point(&self, s: f64) -> PathPoint {
         let w = PI / 3.0;
         let (sn, cs) = (w * s).sin_cos();

@@ -11,21 +11,30 @@ use crate::math::{Mat3, Vec3, rotation_vector};
 /// A position curve over s ∈ [0, length()].
 #[derive(Clone, Debug)]
 pub enum Segment {
+    /// A straight line from `a` to `b`.
     Line {
+        /// Start.
         a: Vec3,
+        /// End.
         b: Vec3,
     },
     /// Rotating `start` (a point) about the axis through `center` by `angle` \[rad].
     Arc {
+        /// Centre of the arc.
         center: Vec3,
+        /// Its start point.
         start: Vec3,
+        /// Rotation axis (unit).
         axis: Vec3,
+        /// Angle swept \[rad].
         angle: f64,
     },
+    /// A C² cubic spline through waypoints.
     Spline(Spline3),
 }
 
 impl Segment {
+    /// A line from a to b (distinct).
     pub fn line(a: Vec3, b: Vec3) -> Result<Self, String> {
         if (b - a).norm() == 0.0 {
             return Err("a line needs two distinct points".into());
@@ -33,6 +42,7 @@ impl Segment {
         Ok(Segment::Line { a, b })
     }
 
+    /// An arc: `start` turned about the axis through `center` by `angle`.
     pub fn arc(center: Vec3, start: Vec3, axis: Vec3, angle: f64) -> Result<Self, String> {
         let r = start - center;
         if axis.norm() == 0.0 || r.norm() == 0.0 || angle == 0.0 || !angle.is_finite() {
@@ -45,6 +55,7 @@ impl Segment {
         Ok(Segment::Arc { center, start, axis, angle })
     }
 
+    /// Arc length \[m].
     pub fn length(&self) -> f64 {
         match self {
             Segment::Line { a, b } => (b - a).norm(),
@@ -86,6 +97,7 @@ pub struct Spline1 {
 }
 
 impl Spline1 {
+    /// The natural cubic spline through (t_k, y_k).
     pub fn new(t: Vec<f64>, y: Vec<f64>) -> Self {
         let n = t.len();
         let mut m = vec![0.0; n];
@@ -132,6 +144,7 @@ pub struct Spline3 {
 }
 
 impl Spline3 {
+    /// The C² spline through `points`, parameterised by chord length.
     pub fn new(points: &[Vec3]) -> Result<Self, String> {
         if points.len() < 2 {
             return Err(format!("a spline needs at least 2 waypoints, got {}", points.len()));
@@ -148,10 +161,12 @@ impl Spline3 {
         Ok(Self { length: *t.last().unwrap(), axes: [axis(0), axis(1), axis(2)] })
     }
 
+    /// Its length (chord-length parameter at the end) \[m].
     pub fn length(&self) -> f64 {
         self.length
     }
 
+    /// Position, first and second derivative at s.
     pub fn eval(&self, s: f64) -> (Vec3, Vec3, Vec3) {
         let e = [self.axes[0].eval(s), self.axes[1].eval(s), self.axes[2].eval(s)];
         (Vec3::new(e[0].0, e[1].0, e[2].0), Vec3::new(e[0].1, e[1].1, e[2].1), Vec3::new(e[0].2, e[1].2, e[2].2))
@@ -161,6 +176,7 @@ impl Spline3 {
 /// Orientation along a path, as a function of u = s / length ∈ [0, 1].
 #[derive(Clone, Debug)]
 pub enum Orientation {
+    /// A fixed orientation.
     Constant(Mat3),
     /// Constant angular velocity from one orientation to the other (shortest way).
     Slerp(Mat3, Vec3),
@@ -169,10 +185,12 @@ pub enum Orientation {
 }
 
 impl Orientation {
+    /// From a to b at constant angular velocity.
     pub fn slerp(a: Mat3, b: Mat3) -> Self {
         Orientation::Slerp(a, rotation_vector(&(a.transpose() * b)))
     }
 
+    /// A C² rotation spline through the keys.
     pub fn spline(keys: &[Mat3]) -> Result<Self, String> {
         if keys.len() < 2 {
             return Err(format!("a rotation spline needs at least 2 key orientations, got {}", keys.len()));
@@ -213,6 +231,7 @@ impl Orientation {
 pub struct NativePath {
     segments: Vec<(f64, Segment)>,
     length: f64,
+    /// How the orientation follows the path.
     pub orientation: Orientation,
 }
 
@@ -253,6 +272,7 @@ impl NativePath {
         Ok(Self { segments, length: offset, orientation: Orientation::Constant(Mat3::identity()) })
     }
 
+    /// Total length \[m].
     pub fn length(&self) -> f64 {
         self.length
     }

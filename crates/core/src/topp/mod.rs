@@ -1,8 +1,6 @@
 //! Time-optimal path parameterisation on the canonical constraint form.
 //! Independent of robots: it sees coefficient arrays along s, nothing else.
 
-#![warn(missing_docs)]
-
 mod bounds;
 mod constraints;
 mod lp2;

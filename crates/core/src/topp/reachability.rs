@@ -34,9 +34,10 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppE
     solve_with(c, x_start, x_end, false)
 }
 
-/// [`solve`], optionally with every stage as a general LP even where λ could be
-/// projected out (to cross-check the projection in tests).
-#[doc(hidden)]
+/// [`solve`], with `general_lp` choosing how a stage with one free variable is
+/// solved: projected exactly onto (s̈, ṡ²) by Fourier–Motzkin (`false`, what
+/// [`solve`] does), or as a general LP (`true`: slower, the independent cross-check
+/// of the projection).
 pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -> Result<Profile, ToppError> {
     c.validate()?;
     if !(x_start >= 0.0 && x_end >= 0.0 && x_start.is_finite() && x_end.is_finite()) {
