@@ -540,14 +540,12 @@ impl Task {
         let mut internal_rows = vec![0.0; s.len() * k * m_int];
         let mut internal_wrench = Vec::with_capacity(s.len() * na * m_int);
         let mut iw = vec![vec![Vec6::zeros(); na]; m_int];
-        let ik_opt = IkOptions::default();
         let chains: Vec<Chain> = self.arms.iter().map(|a| Chain::new(&a.robot)).collect();
         let mut ik_data = IkData::default();
         let mut geo = BodyGeometry::default();
         let mut w1 = vec![Vec6::zeros(); na];
         let mut w2 = vec![Vec6::zeros(); na];
         let mut w3 = vec![Vec6::zeros(); na];
-        let m = self.object.mass;
         let mut object = Vec::with_capacity(s.len());
         for (i, &si) in s.iter().enumerate() {
             let p = points[i];
@@ -558,11 +556,7 @@ impl Task {
                 });
             }
             object.push([p.pos, p.dpos, p.ddpos]);
-            // Object wrench coefficients (eq. 12, corrected), inertia in world axes.
-            let d_w = p.rot * self.object.inertia * p.rot.transpose();
-            let f1 = wrench(p.dpos * m, d_w * p.omega);
-            let f2 = wrench(p.ddpos * m, d_w * p.domega + p.omega.cross(&(d_w * p.omega)));
-            let f3 = wrench(-self.gravity * m, Vec3::zeros());
+            let [f1, f2, f3] = self.object_wrench_terms(&p);
             let misses = gmap.distribute_each(&p.rot, [&f1, &f2, &f3], [&mut w1, &mut w2, &mut w3]);
             for (f, miss) in [&f1, &f2, &f3].into_iter().zip(misses) {
                 if miss.norm() > 1e-9 * (1.0 + f.norm()) {
@@ -583,28 +577,8 @@ impl Task {
                 let robot = &arm.robot;
                 let tg = arm_target(&arm.grasp, &p);
                 let jp = &mut joints[a];
-                let start = if i == 0 { arm.seed } else { predict(jp, &s, i) };
                 let chain = &chains[a];
-                let ik_err = |source| TaskError::Ik { arm: a + 1, s: si, source };
-                let q = match ik::solve_in(chain, &tg.target, &start, &ik_opt, &mut ik_data) {
-                    Ok(q) if i == 0 => q,
-                    Ok(q) => {
-                        let jump = (q - start).amax();
-                        let step = (q - jp.q[i - 1]).amax();
-                        if jump > 0.05 + 0.5 * step {
-                            // The prediction landed on another IK branch: follow the arm instead.
-                            self.follow_ik(a, chain, jp, s[i - 1], si, &tg.target, &mut ik_data)
-                                .ok_or(TaskError::Jump { arm: a + 1, s: si, jump })?
-                        } else {
-                            q
-                        }
-                    }
-                    Err(e) if i == 0 => return Err(ik_err(e)),
-                    // A coarse grid step may be too long for the prediction: walk there.
-                    Err(e) => {
-                        self.follow_ik(a, chain, jp, s[i - 1], si, &tg.target, &mut ik_data).ok_or_else(|| ik_err(e))?
-                    }
-                };
+                let q = self.arm_ik(a, chain, jp, &s, i, &tg.target, &mut ik_data)?;
                 let (fr, jac, ts) = (&ik_data.frames, &ik_data.jacobian, &ik_data.solve);
                 let dq = ts.solve(&tg.dx);
                 let (bl, ba) = chain.velocity_product(fr, &dq);
@@ -639,19 +613,10 @@ impl Task {
         }
         let c_rigid = cons.c.clone();
         let mut coulomb = vec![(0.0, 0.0); k];
-        let mut row_joint = Vec::with_capacity(k);
-        let mut row = 0;
-        for (a, arm) in self.arms.iter().enumerate() {
-            for j in arm.robot.active_joints() {
-                row_joint.push(j);
-                if self.friction {
-                    let l = &arm.robot.links[j];
-                    coulomb[row] = (l.coulomb(1.0), l.coulomb(-1.0));
-                    FrictionRows::coulomb(&mut cons, row, coulomb[row], |i| joints[a].dq[i][j]);
-                }
-                row += 1;
-            }
+        if self.friction {
+            FrictionRows::fold_coulomb(self, &joints, &mut cons, &mut coulomb);
         }
+        let mut row_joint: Vec<usize> = self.arms.iter().flat_map(|arm| arm.robot.active_joints()).collect();
         row_joint.resize(k, 0);
         Ok(PathDynamics {
             s,
@@ -668,6 +633,62 @@ impl Task {
             internal_wrench,
             torque_rows,
         })
+    }
+
+    /// Object wrench coefficients (eq. 12, corrected; inertia in world axes): the
+    /// wrench the arms must apply is f1·s̈ + f2·ṡ² + f3 (cf. [`Task::object_wrench`],
+    /// which evaluates it directly for the audit).
+    fn object_wrench_terms(&self, p: &PathPoint) -> [Vec6; 3] {
+        let m = self.object.mass;
+        let d_w = p.rot * self.object.inertia * p.rot.transpose();
+        [
+            wrench(p.dpos * m, d_w * p.omega),
+            wrench(p.ddpos * m, d_w * p.domega + p.omega.cross(&(d_w * p.omega))),
+            wrench(-self.gravity * m, Vec3::zeros()),
+        ]
+    }
+
+    /// Arm `a`'s configuration at node i reaching `target`: from its seed at the
+    /// first node, else from the joint path's prediction; if that lands on another IK
+    /// branch or fails (a coarse step), by continuation from the previous node.
+    /// Leaves `ik_data` factored at the solution.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the arm, its chain and path so far, the grid position and the buffers"
+    )]
+    fn arm_ik(
+        &self,
+        a: usize,
+        chain: &Chain,
+        jp: &JointPath,
+        s: &[f64],
+        i: usize,
+        target: &Target,
+        ik_data: &mut IkData,
+    ) -> Result<JVec, TaskError> {
+        let si = s[i];
+        let start = if i == 0 { self.arms[a].seed } else { predict(jp, s, i) };
+        let ik_err = |source| TaskError::Ik { arm: a + 1, s: si, source };
+        match ik::solve_in(chain, target, &start, &IkOptions::default(), ik_data) {
+            Ok(q) if i == 0 => Ok(q),
+            Ok(q) => {
+                let jump = (q - start).amax();
+                let step = (q - jp.q[i - 1]).amax();
+                if jump > 0.05 + 0.5 * step {
+                    // The prediction landed on another IK branch: follow the arm instead.
+                    self.follow_ik(a, chain, jp, s[i - 1], si, target, ik_data).ok_or(TaskError::Jump {
+                        arm: a + 1,
+                        s: si,
+                        jump,
+                    })
+                } else {
+                    Ok(q)
+                }
+            }
+            Err(e) if i == 0 => Err(ik_err(e)),
+            // A coarse grid step may be too long for the prediction: walk there.
+            Err(e) => self.follow_ik(a, chain, jp, s[i - 1], si, target, ik_data).ok_or_else(|| ik_err(e)),
+        }
     }
 
     /// Inverse kinematics at `s1` by continuation from the arm's last node at `s0`:

@@ -87,6 +87,25 @@ impl FrictionRows {
         }
     }
 
+    /// Folds every moving joint's Coulomb torque into its torque row along the path
+    /// ([`FrictionRows::coulomb`]), recording (moving +, moving −) per row in `coulomb`.
+    pub fn fold_coulomb(
+        task: &super::Task,
+        joints: &[super::JointPath],
+        cons: &mut Constraints,
+        coulomb: &mut [(f64, f64)],
+    ) {
+        let mut row = 0;
+        for (a, arm) in task.arms.iter().enumerate() {
+            for j in arm.robot.active_joints() {
+                let l = &arm.robot.links[j];
+                coulomb[row] = (l.coulomb(1.0), l.coulomb(-1.0));
+                Self::coulomb(cons, row, coulomb[row], |i| joints[a].dq[i][j]);
+                row += 1;
+            }
+        }
+    }
+
     /// Folds the Coulomb torque f = (moving +, moving −) of torque row `row` into the
     /// constraints along the path. Away from joint reversals the motion's direction is
     /// that of q'(s) (ṡ ≥ 0), so c takes the friction of that sign; at the rest ends
