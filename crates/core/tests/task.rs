@@ -107,26 +107,36 @@ fn torque_coefficients_equal_a_direct_evaluation() {
                 for (sd, sdd) in [(0.7, 3.1), (5.0, -40.0), (2.2, 0.0)] {
                     let guess: Vec<_> = pd.joints.iter().map(|j| j.q[i]).collect();
                     let states = task.evaluate(pd.s[i], sd, sdd, &guess, &[]).unwrap();
+                    // The sampled rows evaluated at the node, as the plan evaluates them.
+                    let mut rows = vec![0.0; c.k];
+                    pd.rows_at(&pd.at(i, pd.s[i]), sd, sdd, 0..c.k, &mut rows);
                     let mut row = 0;
                     for (a, arm) in task.arms.iter().enumerate() {
                         for j in arm.robot.active_joints() {
                             let idx = i * c.k + row;
                             let dq = pd.joints[a].dq[i][j];
-                            let coul = if dq > 0.0 { pd.coulomb[row].0 } else { pd.coulomb[row].1 };
-                            let tau = c.a[idx] * sdd + c.b[idx] * sd * sd + pd.c_rigid[idx] + coul + c.d[idx] * sd;
+                            let coul = if dq > 0.0 { pd.coulomb(row).0 } else { pd.coulomb(row).1 };
+                            let tau = c.a[idx] * sdd + c.b[idx] * sd * sd + pd.rigid_c(i, row) + coul + c.d[idx] * sd;
                             // Away from reversals the solver's c already holds that Coulomb term;
                             // at one, its bounds are tightened by both signs instead.
                             let rev = (c.hi[idx] - pd.labels[row].limit).abs() > 0.0;
                             if rev {
-                                assert_eq!(c.c[idx], pd.c_rigid[idx]);
-                                assert!((c.hi[idx] - (pd.labels[row].limit - pd.coulomb[row].0)).abs() < 1e-12);
-                                assert!((c.lo[idx] - (-pd.labels[row].limit - pd.coulomb[row].1)).abs() < 1e-12);
+                                assert_eq!(c.c[idx], pd.rigid_c(i, row));
+                                assert!((c.hi[idx] - (pd.labels[row].limit - pd.coulomb(row).0)).abs() < 1e-12);
+                                assert!((c.lo[idx] - (-pd.labels[row].limit - pd.coulomb(row).1)).abs() < 1e-12);
                             } else {
                                 assert!(
-                                    (c.c[idx] - (pd.c_rigid[idx] + if friction { coul } else { 0.0 })).abs() < 1e-12
+                                    (c.c[idx] - (pd.rigid_c(i, row) + if friction { coul } else { 0.0 })).abs() < 1e-12
                                 );
                             }
                             let direct = states[a].tau[j];
+                            assert!(
+                                (rows[row] - direct).abs() < 1e-9 * (1.0 + direct.abs()),
+                                "rows_at, arm {} joint {}: {} vs {direct}",
+                                a + 1,
+                                j + 1,
+                                rows[row]
+                            );
                             assert!(
                                 (tau - direct).abs() < 1e-9 * (1.0 + direct.abs()),
                                 "{} friction={friction} arm {a} joint {j}: {tau} vs {direct}",
@@ -148,7 +158,7 @@ fn the_object_wrench_is_carried_by_both_arms() {
     // minimum-norm split only in the vertical-force/tilt-moment subspace.
     let task = paper1989();
     let pd = task.sample(10, 1.0).unwrap();
-    let w3: Vec<Vec6> = pd.grasp_wrench.iter().map(|g| g[0][2]).collect();
+    let w3: Vec<Vec6> = (0..2).map(|a| pd.grasp_wrench_terms(a, 0)[2]).collect();
     let fz = w3[0][2] + w3[1][2];
     assert!((fz - 9.81).abs() < 1e-12, "{fz}");
     // Moment balance about the COM: r1 × f1 + r2 × f2 = 0 (the object is not spun).

@@ -9,7 +9,7 @@ pub use audit::TOLERANCE as AUDIT_TOLERANCE;
 pub use layout::{Column, Layout};
 
 use crate::math::{JVec, Vec6};
-use crate::task::{ConstraintLabel, PathDynamics, RowKind, Task, TaskError};
+use crate::task::{ConstraintLabel, GridPoint, PathDynamics, RowKind, Task, TaskError};
 use crate::topp::{self, Profile, Sample, Solver, SwitchPoint, ToppError, Trajectory};
 
 /// How the object's wrench is split between the arms.
@@ -190,13 +190,6 @@ pub const VERIFY_TOLERANCE: f64 = 1e-3;
 
 /// Relative closeness to a torque limit that counts as "at the limit".
 pub const ACTIVE_TOLERANCE: f64 = 1e-6;
-
-/// A value of s on the grid: its interval i and the cubic weights `w` there.
-struct GridPoint {
-    i: usize,
-    s: f64,
-    w: (usize, usize, [f64; 4]),
-}
 
 /// One arm at one instant; vectors over the arm's moving joints.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -413,14 +406,6 @@ fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
     }
 }
 
-/// Quintic Hermite through value, slope and curvature at both ends of [0, h]:
-/// value, first and second derivative at τ.
-#[inline]
-#[allow(clippy::too_many_arguments, reason = "the six end conditions of a quintic, named as in its formula")]
-fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau: f64) -> (f64, f64, f64) {
-    topp::eval_quintic(&topp::quintic(h, y0, d0, dd0, y1, d1, dd1), tau)
-}
-
 impl Plan {
     fn new(
         task: &Task,
@@ -503,33 +488,8 @@ impl Plan {
 
     /// Joint path of every arm at s: (q, dq/ds, d²q/ds²), quintic Hermite between nodes.
     pub fn joint_path(&self, s: f64) -> Vec<(JVec, JVec, JVec)> {
-        let c = &self.dynamics.constraints;
-        let i = c.interval(s);
-        let h = c.s[i + 1] - c.s[i];
-        let tau = s - c.s[i];
-        self.dynamics
-            .joints
-            .iter()
-            .map(|jp| {
-                let mut out = (JVec::zeros(), JVec::zeros(), JVec::zeros());
-                for j in 0..crate::math::MAX_JOINTS {
-                    let (y, d, dd) = hermite5(
-                        h,
-                        jp.q[i][j],
-                        jp.dq[i][j],
-                        jp.ddq[i][j],
-                        jp.q[i + 1][j],
-                        jp.dq[i + 1][j],
-                        jp.ddq[i + 1][j],
-                        tau,
-                    );
-                    out.0[j] = y;
-                    out.1[j] = d;
-                    out.2[j] = dd;
-                }
-                out
-            })
-            .collect()
+        let i = self.dynamics.constraints.interval(s);
+        (0..self.dynamics.joints.len()).map(|a| self.dynamics.joint_at(a, i, s)).collect()
     }
 
     /// Constraint rows `rows` (torques, or grasp-force components) at (s, ṡ, s̈), s at
@@ -541,58 +501,16 @@ impl Plan {
     fn rows_in(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let d = &self.dynamics;
         let c = &d.constraints;
-        let &GridPoint { i, s, w: (i0, nw, wt) } = g;
-        let x = sd * sd;
-        let out = &mut out[..rows.len()];
-        out.fill(0.0);
-        for (p, w) in wt.iter().enumerate().take(nw) {
-            let r = c.range(i0 + p, rows.clone());
-            let coefs = c.a[r.clone()].iter().zip(&c.b[r.clone()]).zip(&d.c_rigid[r.clone()]);
-            for (o, ((a, b), cr)) in out.iter_mut().zip(coefs) {
-                *o += w * (a * sdd + b * x + cr);
-            }
-            // The viscous terms exist only with friction.
-            if self.task.friction {
-                for (o, dd) in out.iter_mut().zip(&c.d[r]) {
-                    *o += w * dd * sd;
-                }
-            }
-        }
+        let &GridPoint { i, s, w } = g;
+        let (i0, nw, wt) = w;
+        d.rows_at(g, sd, sdd, rows.clone(), out);
         if c.m > 0 && !self.profile.internal().is_empty() {
             let stage = self.stage_in(i, s);
-            for (o, row) in out.iter_mut().zip(rows.clone()) {
+            for (o, row) in out.iter_mut().zip(rows) {
                 for j in 0..c.m {
                     let e: f64 = (0..nw).map(|p| wt[p] * c.free(i0 + p, row)[j]).sum();
                     *o += e * self.internal(stage, j);
                 }
-            }
-        }
-        if sd > 0.0 || sdd != 0.0 {
-            let h = c.s[i + 1] - c.s[i];
-            for (o, row) in out.iter_mut().zip(rows) {
-                let (pos, neg) = d.coulomb[row];
-                if (pos, neg) == (0.0, 0.0) {
-                    continue;
-                }
-                let (jp, j) = (&d.joints[d.labels[row].arm - 1], d.row_joint[row]);
-                let dq = hermite5(
-                    h,
-                    jp.q[i][j],
-                    jp.dq[i][j],
-                    jp.ddq[i][j],
-                    jp.q[i + 1][j],
-                    jp.dq[i + 1][j],
-                    jp.ddq[i + 1][j],
-                    s - c.s[i],
-                )
-                .1;
-                *o += if dq > 0.0 {
-                    pos
-                } else if dq < 0.0 {
-                    neg
-                } else {
-                    0.0
-                };
             }
         }
     }
@@ -612,7 +530,7 @@ impl Plan {
     /// s with its grid interval i and the interpolation weights there (computed once
     /// for every row and wrench evaluated at s).
     fn grid_point(&self, i: usize, s: f64) -> GridPoint {
-        GridPoint { i, s, w: self.dynamics.constraints.weights_in(i, s) }
+        self.dynamics.at(i, s)
     }
 
     /// Stage (grid interval) of s and the fraction θ across it.
@@ -636,17 +554,11 @@ impl Plan {
     /// [`Plan::grasp_wrench`] at a [`GridPoint`].
     fn grasp_wrench_in(&self, g: &GridPoint, a: usize, sd: f64, sdd: f64) -> Vec6 {
         let d = &self.dynamics;
-        let c = &d.constraints;
-        let &GridPoint { i, s, w: (i0, nw, wt) } = g;
+        let &GridPoint { i, s, w } = g;
+        let (i0, nw, wt) = w;
         let stage = self.stage_in(i, s);
-        let m = c.m;
-        let mut wr = Vec6::zeros();
-        for p in 0..nw {
-            let node = i0 + p;
-            let [w1, w2, w3] = &d.grasp_wrench[a][node];
-            wr += (w1 * sdd + w2 * sd * sd + w3) * wt[p];
-        }
-        for j in 0..m {
+        let mut wr = d.grasp_wrench_at(a, g, sd, sdd);
+        for j in 0..d.constraints.m {
             let l = self.internal(stage, j);
             for p in 0..nw {
                 wr += d.internal_wrench(i0 + p, a)[j] * (l * wt[p]);
@@ -714,50 +626,25 @@ impl Plan {
         let c = &d.constraints;
         let s = s.clamp(self.task.s_start, self.task.s_end);
         let i = c.interval(s);
-        let h = c.s[i + 1] - c.s[i];
-        let tau = s - c.s[i];
         let g = self.grid_point(i, s);
         out[0] = s;
         out[1] = sd;
         out[2] = sdd;
         let mut row = 0;
         for (a, arm) in self.task.arms.iter().enumerate() {
-            let jp = &d.joints[a];
             let cols = self.layout.arm(a);
             let n = cols.joints;
+            let (q, dq, ddq) = d.joint_at(a, i, s);
             for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
-                let (q, dq, ddq) = hermite5(
-                    h,
-                    jp.q[i][j],
-                    jp.dq[i][j],
-                    jp.ddq[i][j],
-                    jp.q[i + 1][j],
-                    jp.dq[i + 1][j],
-                    jp.ddq[i + 1][j],
-                    tau,
-                );
-                out[cols.q + jj] = q;
-                out[cols.qd() + jj] = dq * sd;
-                out[cols.qdd() + jj] = dq * sdd + ddq * sd * sd;
+                out[cols.q + jj] = q[j];
+                out[cols.qd() + jj] = dq[j] * sd;
+                out[cols.qdd() + jj] = dq[j] * sdd + ddq[j] * sd * sd;
             }
             self.rows_in(&g, sd, sdd, row..row + n, &mut out[cols.tau()..cols.tau() + n]);
             row += n;
         }
-        let ob = &d.object;
         let o = self.layout.object();
-        for r in 0..3 {
-            out[o + r] = hermite5(
-                h,
-                ob[i][0][r],
-                ob[i][1][r],
-                ob[i][2][r],
-                ob[i + 1][0][r],
-                ob[i + 1][1][r],
-                ob[i + 1][2][r],
-                tau,
-            )
-            .0;
-        }
+        out[o..o + 3].copy_from_slice(d.object_at(i, s).as_slice());
         for a in 0..self.task.arms.len() {
             let f = self.grasp_wrench_in(&g, a, sd, sdd);
             let o = self.layout.force(a);

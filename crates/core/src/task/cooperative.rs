@@ -257,32 +257,181 @@ pub struct PathDynamics {
     /// where c is rigid-body only and the bounds are tightened for both signs.
     pub constraints: Constraints,
     /// c without Coulomb friction (node-major like `constraints.c`).
-    pub c_rigid: Vec<f64>,
+    pub(crate) c_rigid: Vec<f64>,
     /// Joint-side Coulomb torque (moving +, moving −) of every row; zero without friction.
-    pub coulomb: Vec<(f64, f64)>,
+    pub(crate) coulomb: Vec<(f64, f64)>,
     /// Chain index of every row's joint (its arm is `labels[k].arm`).
-    pub row_joint: Vec<usize>,
+    pub(crate) row_joint: Vec<usize>,
     /// Object path at the nodes: position, dP/ds, d²P/ds² (for sampling without re-evaluating it).
-    pub object: Vec<[Vec3; 3]>,
+    pub(crate) object: Vec<[Vec3; 3]>,
     /// Per arm, per node: wrench coefficients (w1, w2, w3) so that the wrench the arm
     /// applies at its grasp is w1·s̈ + w2·ṡ² + w3 (world frame; force, then moment).
-    pub grasp_wrench: Vec<Vec<[Vec6; 3]>>,
+    pub(crate) grasp_wrench: Vec<Vec<[Vec6; 3]>>,
     /// Number m of internal forces (null space of W): 1 for two point grasps, 6 for two rigid ones.
-    pub internal_dim: usize,
+    pub(crate) internal_dim: usize,
     /// Every row's coefficients of the internal forces λ, node-major like
     /// `Constraints::e`; the optimal load sharing hands them to the solver.
-    pub internal_rows: Vec<f64>,
+    pub(crate) internal_rows: Vec<f64>,
     /// Wrench each arm applies for a unit internal force j at node i:
     /// `internal_wrench[(i * arms + a) * m + j]` (world frame).
-    pub internal_wrench: Vec<Vec6>,
-    /// Number of torque rows (the grasp-force rows follow them).
-    pub torque_rows: usize,
+    pub(crate) internal_wrench: Vec<Vec6>,
+    /// Joint friction on: the rows carry viscous (d) and Coulomb terms.
+    pub(crate) friction: bool,
 }
 
 /// A grid, the path at its nodes, and the intervals that bracket a curvature break.
 type CheckedPath = (Vec<f64>, Vec<PathPoint>, Vec<usize>);
 
+/// A value of s on the sampled grid: its interval i and the interpolation weights
+/// there ([`Constraints::weights_in`]), found once for every row and wrench
+/// evaluated at s.
+#[derive(Clone, Copy, Debug)]
+pub struct GridPoint {
+    /// The grid interval [s_i, s_{i+1}] that holds s.
+    pub i: usize,
+    /// s itself.
+    pub s: f64,
+    /// (first node, nodes, weights) of the interpolation stencil.
+    pub w: (usize, usize, [f64; 4]),
+}
+
 impl PathDynamics {
+    /// The grid point of s in interval i.
+    pub fn at(&self, i: usize, s: f64) -> GridPoint {
+        GridPoint { i, s, w: self.constraints.weights_in(i, s) }
+    }
+
+    /// Arm `a`'s joint path at s in grid interval i: (q, dq/ds, d²q/ds²), full chain,
+    /// quintic Hermite between the nodes.
+    pub fn joint_at(&self, a: usize, i: usize, s: f64) -> (JVec, JVec, JVec) {
+        let (jp, h, tau) = (&self.joints[a], self.s[i + 1] - self.s[i], s - self.s[i]);
+        let mut out = (JVec::zeros(), JVec::zeros(), JVec::zeros());
+        for j in 0..crate::math::MAX_JOINTS {
+            let (y, d, dd) = crate::topp::hermite5(
+                h,
+                jp.q[i][j],
+                jp.dq[i][j],
+                jp.ddq[i][j],
+                jp.q[i + 1][j],
+                jp.dq[i + 1][j],
+                jp.ddq[i + 1][j],
+                tau,
+            );
+            (out.0[j], out.1[j], out.2[j]) = (y, d, dd);
+        }
+        out
+    }
+
+    /// The object's position at s in grid interval i (quintic Hermite of the path's
+    /// nodes, so sampling needs no path evaluation).
+    pub fn object_at(&self, i: usize, s: f64) -> Vec3 {
+        let (ob, h, tau) = (&self.object, self.s[i + 1] - self.s[i], s - self.s[i]);
+        Vec3::from_fn(|r, _| {
+            crate::topp::hermite5(
+                h,
+                ob[i][0][r],
+                ob[i][1][r],
+                ob[i][2][r],
+                ob[i + 1][0][r],
+                ob[i + 1][1][r],
+                ob[i + 1][2][r],
+                tau,
+            )
+            .0
+        })
+    }
+
+    /// Constraint rows `rows` at the grid point `g` and (ṡ, s̈), into `out`, without
+    /// internal forces:
+    /// the coefficients interpolated, plus Coulomb friction of the sign of
+    /// q̇_j = q'_j(s)·ṡ. At the instants the motion starts or stops (ṡ = 0, s̈ ≠ 0)
+    /// that is the one-sided limit from inside the motion; holding at rest
+    /// (ṡ = s̈ = 0) carries no Coulomb term.
+    pub fn rows_at(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
+        let c = &self.constraints;
+        let &GridPoint { i, s, w: (i0, nw, wt) } = g;
+        let x = sd * sd;
+        let out = &mut out[..rows.len()];
+        out.fill(0.0);
+        for (p, w) in wt.iter().enumerate().take(nw) {
+            let r = c.range(i0 + p, rows.clone());
+            let coefs = c.a[r.clone()].iter().zip(&c.b[r.clone()]).zip(&self.c_rigid[r.clone()]);
+            for (o, ((a, b), cr)) in out.iter_mut().zip(coefs) {
+                *o += w * (a * sdd + b * x + cr);
+            }
+            // The viscous terms exist only with friction.
+            if self.friction {
+                for (o, dd) in out.iter_mut().zip(&c.d[r]) {
+                    *o += w * dd * sd;
+                }
+            }
+        }
+        if sd > 0.0 || sdd != 0.0 {
+            for (o, row) in out.iter_mut().zip(rows) {
+                let (pos, neg) = self.coulomb[row];
+                if (pos, neg) == (0.0, 0.0) {
+                    continue;
+                }
+                let dq = self.joint_rate(self.labels[row].arm - 1, self.row_joint[row], i, s);
+                *o += if dq > 0.0 {
+                    pos
+                } else if dq < 0.0 {
+                    neg
+                } else {
+                    0.0
+                };
+            }
+        }
+    }
+
+    /// q'_j(s) of arm `a`'s chain joint j, in grid interval i.
+    fn joint_rate(&self, a: usize, j: usize, i: usize, s: f64) -> f64 {
+        let (jp, h) = (&self.joints[a], self.s[i + 1] - self.s[i]);
+        crate::topp::hermite5(
+            h,
+            jp.q[i][j],
+            jp.dq[i][j],
+            jp.ddq[i][j],
+            jp.q[i + 1][j],
+            jp.dq[i + 1][j],
+            jp.ddq[i + 1][j],
+            s - self.s[i],
+        )
+        .1
+    }
+
+    /// The wrench arm `a` applies at its grasp (world frame, force then moment) for
+    /// (ṡ, s̈) at the grid point `g`, without internal forces.
+    pub fn grasp_wrench_at(&self, a: usize, g: &GridPoint, sd: f64, sdd: f64) -> Vec6 {
+        let (i0, nw, wt) = g.w;
+        let mut wr = Vec6::zeros();
+        for p in 0..nw {
+            let [w1, w2, w3] = &self.grasp_wrench[a][i0 + p];
+            wr += (w1 * sdd + w2 * sd * sd + w3) * wt[p];
+        }
+        wr
+    }
+
+    /// The wrench coefficients (of s̈, of ṡ², rest) arm `a` applies at node i.
+    pub fn grasp_wrench_terms(&self, a: usize, i: usize) -> &[Vec6; 3] {
+        &self.grasp_wrench[a][i]
+    }
+
+    /// Row `row`'s c at node i without Coulomb friction.
+    pub fn rigid_c(&self, i: usize, row: usize) -> f64 {
+        self.c_rigid[self.constraints.index(i, row)]
+    }
+
+    /// Row `row`'s joint-side Coulomb torque (moving +, moving −); zero without friction.
+    pub fn coulomb(&self, row: usize) -> (f64, f64) {
+        self.coulomb[row]
+    }
+
+    /// Number m of internal forces (the null space of W).
+    pub fn internal_dim(&self) -> usize {
+        self.internal_dim
+    }
+
     /// The wrench arm `a` applies at its grasp for each unit internal force, at node i.
     pub fn internal_wrench(&self, i: usize, a: usize) -> &[Vec6] {
         let at = (i * self.joints.len() + a) * self.internal_dim;
@@ -517,7 +666,6 @@ impl Task {
         for l in labels.iter_mut().filter(|l| l.kind == RowKind::Torque) {
             l.limit *= torque_scale;
         }
-        let torque_rows = labels.iter().filter(|l| l.kind == RowKind::Torque).count();
         let hi: Vec<f64> = labels.iter().map(|l| l.limit).collect();
         let lo: Vec<f64> = hi.iter().map(|v| -v).collect();
         let k = labels.len();
@@ -631,7 +779,7 @@ impl Task {
             internal_dim: m_int,
             internal_rows,
             internal_wrench,
-            torque_rows,
+            friction: self.friction,
         })
     }
 

@@ -11,7 +11,7 @@ pub mod reference;
 mod rows;
 pub mod segments;
 
-pub use cooperative::{Arm, ArmState, ConstraintLabel, JointPath, PathDynamics, RowKind, Task, TaskError};
+pub use cooperative::{Arm, ArmState, ConstraintLabel, GridPoint, JointPath, PathDynamics, RowKind, Task, TaskError};
 pub use grasp::{Grasp, GraspMap};
 pub use object::Object;
 pub use path::{ObjectPath, PathPoint};

@@ -209,3 +209,11 @@ fn eval(seg: &Segment, tau: f64) -> Sample {
     let (s, sd, sdd) = eval_quintic(&seg.c, tau);
     Sample { t: seg.t0 + tau, s, sd, sdd }
 }
+
+/// Quintic Hermite through value, slope and curvature at both ends of [0, h]:
+/// value, first and second derivative at τ.
+#[inline]
+#[allow(clippy::too_many_arguments, reason = "the six end conditions of a quintic, named as in its formula")]
+pub fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau: f64) -> (f64, f64, f64) {
+    eval_quintic(&quintic(h, y0, d0, dd0, y1, d1, dd1), tau)
+}
