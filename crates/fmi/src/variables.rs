@@ -56,6 +56,20 @@ pub struct Variable {
     pub description: String,
 }
 
+/// Where the Real variables sit: the outputs (value references 0..outputs), then
+/// `duration`, `torqueScale` and `startTime`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reals {
+    /// Number of Real outputs.
+    pub outputs: usize,
+    /// Value reference of `duration`.
+    pub duration: u32,
+    /// Value reference of `torqueScale`.
+    pub torque_scale: u32,
+    /// Value reference of `startTime`.
+    pub start_time: u32,
+}
+
 /// Value references of the fixed variables (Real outputs come first, 0..n_outputs).
 pub mod vr {
     /// Integer `gridPoints`.
@@ -90,17 +104,23 @@ impl Layout {
         self.real_outputs() + 3
     }
 
+    /// The Real value references, worked out once (an FMU's every get and set reads them).
+    pub fn reals(&self) -> Reals {
+        let n = self.real_outputs();
+        Reals { outputs: n, duration: n as u32, torque_scale: n as u32 + 1, start_time: n as u32 + 2 }
+    }
+
     /// Value reference of `duration` (right after the outputs).
     pub fn vr_duration(&self) -> u32 {
-        self.real_outputs() as u32
+        self.reals().duration
     }
     /// Value reference of `torqueScale`.
     pub fn vr_torque_scale(&self) -> u32 {
-        self.real_outputs() as u32 + 1
+        self.reals().torque_scale
     }
     /// Value reference of `startTime`.
     pub fn vr_start_time(&self) -> u32 {
-        self.real_outputs() as u32 + 2
+        self.reals().start_time
     }
 
     /// Every variable, in modelDescription order.

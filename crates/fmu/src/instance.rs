@@ -70,6 +70,8 @@ pub struct Instance {
     pub logging: bool,
     resources: PathBuf,
     pub layout: Layout,
+    /// The layout's Real value references (read by every get and set).
+    reals: cotopp_fmi::variables::Reals,
     params: Params,
     t_start: f64,
     time: f64,
@@ -133,6 +135,7 @@ impl Instance {
             log: Log { logger: cb.logger, env: cb.component_environment },
             logging,
             resources,
+            reals: layout.reals(),
             layout,
             params,
             t_start: 0.0,
@@ -156,8 +159,8 @@ impl Instance {
     }
 
     fn sync_params(&mut self) {
-        self.outputs[self.layout.vr_torque_scale() as usize] = self.params.torque_scale;
-        self.outputs[self.layout.vr_start_time() as usize] = self.params.start_time;
+        self.outputs[self.reals.torque_scale as usize] = self.params.torque_scale;
+        self.outputs[self.reals.start_time as usize] = self.params.start_time;
     }
 
     fn require(&self, ok: &[Phase], what: &str) -> Res<()> {
@@ -233,7 +236,7 @@ impl Instance {
     /// output follows the plan either way.
     fn ensure_plan(&mut self) -> Res<Arc<Plan>> {
         let p = self.plan_for(&self.params)?;
-        self.outputs[self.layout.vr_duration() as usize] = p.duration();
+        self.outputs[self.reals.duration as usize] = p.duration();
         self.plan = Some((self.params.clone(), p.clone()));
         Ok(p)
     }
@@ -282,7 +285,7 @@ impl Instance {
 
     fn update_outputs(&mut self) {
         if let Some((_, p)) = &self.plan {
-            let n = self.layout.real_outputs();
+            let n = self.reals.outputs;
             self.done = p.write_outputs(self.time - self.params.start_time, &mut self.outputs[..n]);
         }
     }
@@ -337,10 +340,10 @@ impl Instance {
     }
 
     pub fn get_real(&mut self, r: u32) -> Res<f64> {
-        if r == self.layout.vr_torque_scale() || r == self.layout.vr_start_time() {
+        if r == self.reals.torque_scale || r == self.reals.start_time {
             return Ok(self.outputs[r as usize]);
         }
-        if r > self.layout.vr_duration() {
+        if r > self.reals.duration {
             return Err(format!("unknown Real value reference {r}"));
         }
         self.outputs_ready()?;
@@ -377,13 +380,13 @@ impl Instance {
     }
 
     pub fn set_real(&mut self, r: u32, v: f64) -> Res<()> {
-        if r == self.layout.vr_torque_scale() {
+        if r == self.reals.torque_scale {
             self.settable("torqueScale")?;
             if !(v > 0.0 && v.is_finite()) {
                 return Err(format!("torqueScale must be finite and > 0, got {v}"));
             }
             self.params.torque_scale = v;
-        } else if r == self.layout.vr_start_time() {
+        } else if r == self.reals.start_time {
             self.settable("startTime")?;
             if !v.is_finite() {
                 return Err(format!("startTime must be finite, got {v}"));
@@ -473,7 +476,7 @@ impl Instance {
         self.phase = s.phase;
         self.plan = plan;
         self.sync_params();
-        let duration = self.layout.vr_duration() as usize;
+        let duration = self.reals.duration as usize;
         match &self.plan {
             Some((p, plan)) if *p == self.params => self.outputs[duration] = plan.duration(),
             // The outputs and the duration read 0 until a plan exists.

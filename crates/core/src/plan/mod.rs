@@ -489,7 +489,8 @@ impl Plan {
     /// Joint path of every arm at s: (q, dq/ds, d²q/ds²), quintic Hermite between nodes.
     pub fn joint_path(&self, s: f64) -> Vec<(JVec, JVec, JVec)> {
         let i = self.dynamics.constraints.interval(s);
-        (0..self.dynamics.joints.len()).map(|a| self.dynamics.joint_at(a, i, s)).collect()
+        let all: Vec<usize> = (0..crate::math::MAX_JOINTS).collect();
+        (0..self.dynamics.joints.len()).map(|a| self.dynamics.joint_at(a, i, s, &all)).collect()
     }
 
     /// Constraint rows `rows` (torques, or grasp-force components) at (s, ṡ, s̈), s at
@@ -634,8 +635,9 @@ impl Plan {
         for (a, arm) in self.task.arms.iter().enumerate() {
             let cols = self.layout.arm(a);
             let n = cols.joints;
-            let (q, dq, ddq) = d.joint_at(a, i, s);
-            for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
+            let active = arm.robot.active_joints();
+            let (q, dq, ddq) = d.joint_at(a, i, s, &active);
+            for (jj, &j) in active.iter().enumerate() {
                 out[cols.q + jj] = q[j];
                 out[cols.qd() + jj] = dq[j] * sd;
                 out[cols.qdd() + jj] = dq[j] * sdd + ddq[j] * sd * sd;

@@ -301,12 +301,12 @@ impl PathDynamics {
         GridPoint { i, s, w: self.constraints.weights_in(i, s) }
     }
 
-    /// Arm `a`'s joint path at s in grid interval i: (q, dq/ds, d²q/ds²), full chain,
-    /// quintic Hermite between the nodes.
-    pub fn joint_at(&self, a: usize, i: usize, s: f64) -> (JVec, JVec, JVec) {
+    /// Arm `a`'s joint path at s in grid interval i: (q, dq/ds, d²q/ds²) of the chain
+    /// joints `joints` (the others left 0), quintic Hermite between the nodes.
+    pub fn joint_at(&self, a: usize, i: usize, s: f64, joints: &[usize]) -> (JVec, JVec, JVec) {
         let (jp, h, tau) = (&self.joints[a], self.s[i + 1] - self.s[i], s - self.s[i]);
         let mut out = (JVec::zeros(), JVec::zeros(), JVec::zeros());
-        for j in 0..crate::math::MAX_JOINTS {
+        for &j in joints {
             let (y, d, dd) = crate::topp::hermite5(
                 h,
                 jp.q[i][j],
