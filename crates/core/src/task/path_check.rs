@@ -57,6 +57,15 @@ impl Part {
             Part::Orientation => "rad",
         }
     }
+
+    /// This part at both ends of [a, b]: value at a, value at b, derivative at a and at
+    /// b (for the orientation the values are 0 and the rotation vector of R_b·R_aᵀ).
+    fn ends(self, a: &PathPoint, b: &PathPoint) -> (Vec3, Vec3, Vec3, Vec3) {
+        match self {
+            Part::Position => (a.pos, b.pos, a.dpos, b.dpos),
+            Part::Orientation => (Vec3::zeros(), rotation_vector(&(b.rot * a.rot.transpose())), a.omega, b.omega),
+        }
+    }
 }
 
 /// Residuals of one interval, per part: (value residual, tangent residual, badness).
@@ -181,7 +190,7 @@ fn follow(
             }
         }
         // A passing interval is only followed while its P'' jump persists.
-        if !fails && (cv == 0 || looked || depth >= DEPTH) {
+        if !fails && (cv == 0 || looked) {
             continue;
         }
         let fo = if fails && parent.is_some_and(|(p, _)| first_order(&r, &p)) { fo + 1 } else { 0 };
@@ -190,6 +199,11 @@ fn follow(
         }
         let mid = 0.5 * (a.0 + b.0);
         if depth >= DEPTH || mid <= a.0 || mid >= b.0 {
+            // As narrow as it gets: a failure here is final; a passing interval only
+            // followed for its P'' jump just ends.
+            if !fails {
+                continue;
+            }
             return Err(classify(a, b, &r, parent.as_ref().map(|(p, _)| p)));
         }
         let m = (mid, spend(path, mid, budget, a.0)?);
@@ -268,10 +282,7 @@ fn first_order(r: &[Residual; 2], parent: &[Residual; 2]) -> bool {
 /// The jets of `part` disagree with its values over [a, b] (named by a: where the
 /// disagreement is first seen).
 fn jets_error(a: (f64, PathPoint), b: (f64, PathPoint), part: Part) -> TaskError {
-    let (va, vb, da, db) = match part {
-        Part::Position => (a.1.pos, b.1.pos, a.1.dpos, b.1.dpos),
-        Part::Orientation => (Vec3::zeros(), rotation_vector(&(b.1.rot * a.1.rot.transpose())), a.1.omega, b.1.omega),
-    };
+    let (va, vb, da, db) = part.ends(&a.1, &b.1);
     let from_values = (vb - va) / (b.0 - a.0);
     let jets = (da + db) * 0.5;
     TaskError::PathJets {
@@ -290,10 +301,7 @@ fn classify(a: (f64, PathPoint), b: (f64, PathPoint), r: &[Residual; 2], parent:
     let k = part as usize;
     let s = 0.5 * (a.0 + b.0);
     let prev = parent.map(|p| p[k]).unwrap_or(res);
-    let (va, vb, da, db) = match part {
-        Part::Position => (a.1.pos, b.1.pos, a.1.dpos, b.1.dpos),
-        Part::Orientation => (Vec3::zeros(), rotation_vector(&(b.1.rot * a.1.rot.transpose())), a.1.omega, b.1.omega),
-    };
+    let (va, vb, da, db) = part.ends(&a.1, &b.1);
     // A jump leaves the value residual as it was on the parent (twice as wide); a
     // tangent break keeps the tangent residual (its value residual depends on where
     // in the interval the corner lies, so it is no evidence either way); anything
