@@ -489,7 +489,7 @@ impl Plan {
     /// Joint path of every arm at s: (q, dq/ds, d²q/ds²), quintic Hermite between nodes.
     pub fn joint_path(&self, s: f64) -> Vec<(JVec, JVec, JVec)> {
         let i = self.dynamics.constraints.interval(s);
-        let all: Vec<usize> = (0..crate::math::MAX_JOINTS).collect();
+        let all: [usize; crate::math::MAX_JOINTS] = std::array::from_fn(|j| j);
         (0..self.dynamics.joints.len()).map(|a| self.dynamics.joint_at(a, i, s, &all)).collect()
     }
 
@@ -632,11 +632,12 @@ impl Plan {
         out[1] = sd;
         out[2] = sdd;
         let mut row = 0;
-        for (a, arm) in self.task.arms.iter().enumerate() {
+        for a in 0..self.task.arms.len() {
             let cols = self.layout.arm(a);
             let n = cols.joints;
-            let active = arm.robot.active_joints();
-            let (q, dq, ddq) = d.joint_at(a, i, s, &active);
+            // The arm's torque rows name its moving joints (no allocation on this path).
+            let active = d.row_joints(row..row + n);
+            let (q, dq, ddq) = d.joint_at(a, i, s, active);
             for (jj, &j) in active.iter().enumerate() {
                 out[cols.q + jj] = q[j];
                 out[cols.qd() + jj] = dq[j] * sd;

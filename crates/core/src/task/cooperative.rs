@@ -372,7 +372,8 @@ impl PathDynamics {
                 if (pos, neg) == (0.0, 0.0) {
                     continue;
                 }
-                let dq = self.joint_rate(self.labels[row].arm - 1, self.row_joint[row], i, s);
+                let j = self.row_joint[row];
+                let dq = self.joint_at(self.labels[row].arm - 1, i, s, &[j]).1[j];
                 *o += if dq > 0.0 {
                     pos
                 } else if dq < 0.0 {
@@ -382,22 +383,6 @@ impl PathDynamics {
                 };
             }
         }
-    }
-
-    /// q'_j(s) of arm `a`'s chain joint j, in grid interval i.
-    fn joint_rate(&self, a: usize, j: usize, i: usize, s: f64) -> f64 {
-        let (jp, h) = (&self.joints[a], self.s[i + 1] - self.s[i]);
-        crate::topp::hermite5(
-            h,
-            jp.q[i][j],
-            jp.dq[i][j],
-            jp.ddq[i][j],
-            jp.q[i + 1][j],
-            jp.dq[i + 1][j],
-            jp.ddq[i + 1][j],
-            s - self.s[i],
-        )
-        .1
     }
 
     /// The wrench arm `a` applies at its grasp (world frame, force then moment) for
@@ -410,6 +395,12 @@ impl PathDynamics {
             wr += (w1 * sdd + w2 * sd * sd + w3) * wt[p];
         }
         wr
+    }
+
+    /// Chain indices of the joints of constraint rows `rows` (torque rows: one arm's
+    /// moving joints, in order).
+    pub fn row_joints(&self, rows: std::ops::Range<usize>) -> &[usize] {
+        &self.row_joint[rows]
     }
 
     /// The wrench coefficients (of s̈, of ṡ², rest) arm `a` applies at node i.
