@@ -10,6 +10,7 @@
 
 mod common;
 
+use common::rng::Rng;
 use cotopp::math::{Mat3, Vec3, rot_z};
 use cotopp::plan::{PlanOptions, plan};
 use cotopp::task::path::{FnPath, PathPoint};
@@ -27,30 +28,17 @@ const GRID: usize = 400;
 /// coarser grid.
 const TOL: f64 = 5e-3;
 
-/// xorshift64*: reproducible, no dependency (the same generator as tests/campaign.rs).
-struct Rng(u64);
+/// Random vectors for the paths and defects.
+trait Vectors {
+    fn vec(&mut self, lo: f64, hi: f64) -> Vec3;
+    /// A random direction scaled to `len`.
+    fn dir(&mut self, len: f64) -> Vec3;
+}
 
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545F4914F6CDD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-    /// Log-uniform in [a, b].
-    fn log(&mut self, a: f64, b: f64) -> f64 {
-        (a.ln() + (b.ln() - a.ln()) * self.next()).exp()
-    }
-    fn sign(&mut self) -> f64 {
-        if self.next() < 0.5 { -1.0 } else { 1.0 }
-    }
+impl Vectors for Rng {
     fn vec(&mut self, lo: f64, hi: f64) -> Vec3 {
         Vec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
     }
-    /// A random direction scaled to `len`.
     fn dir(&mut self, len: f64) -> Vec3 {
         loop {
             let v = self.vec(-1.0, 1.0);

@@ -7,6 +7,7 @@
 mod common;
 
 use common::audit::audit;
+use common::rng::Rng;
 use cotopp::math::{Vec3, rot_z};
 use cotopp::plan::{Plan, PlanOptions, plan};
 use cotopp::task::path::{FnPath, PathPoint};
@@ -23,31 +24,18 @@ const PP_TOL: f64 = 1e-3;
 /// Reachability at N = 1000: constraints met at stage ends, O(h²) inside.
 const RA_TOL: f64 = 5e-3;
 
-/// xorshift64*: reproducible, no dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545F4914F6CDD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-    fn vec(&mut self, lo: [f64; 3], hi: [f64; 3]) -> Vec3 {
-        Vec3::new(self.range(lo[0], hi[0]), self.range(lo[1], hi[1]), self.range(lo[2], hi[2]))
-    }
+/// A random vector with components in [lo, hi].
+fn vec_in(rng: &mut Rng, lo: [f64; 3], hi: [f64; 3]) -> Vec3 {
+    Vec3::new(rng.range(lo[0], hi[0]), rng.range(lo[1], hi[1]), rng.range(lo[2], hi[2]))
 }
 
 /// P(s) = P0 + (P1 − P0)s + A sin(πs) + B sin(2πs), Rot(s) = Rz(θ0 + θ1 s): smooth,
 /// exact derivatives, end points in the region both arms reach in the reference task.
 fn random_path(rng: &mut Rng) -> impl Fn(f64) -> PathPoint + Send + Sync + 'static {
-    let p0 = rng.vec([0.15, 0.20, 0.10], [0.45, 0.55, 0.40]);
-    let p1 = rng.vec([0.15, 0.20, 0.10], [0.45, 0.55, 0.40]);
-    let a = rng.vec([-0.08; 3], [0.08; 3]);
-    let b = rng.vec([-0.04; 3], [0.04; 3]);
+    let p0 = vec_in(rng, [0.15, 0.20, 0.10], [0.45, 0.55, 0.40]);
+    let p1 = vec_in(rng, [0.15, 0.20, 0.10], [0.45, 0.55, 0.40]);
+    let a = vec_in(rng, [-0.08; 3], [0.08; 3]);
+    let b = vec_in(rng, [-0.04; 3], [0.04; 3]);
     let (th0, th1) = (rng.range(-0.3, 0.3), rng.range(-0.6, 0.6));
     move |s: f64| {
         let (s1, c1) = (PI * s).sin_cos();

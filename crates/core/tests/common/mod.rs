@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod audit;
+pub mod rng;
 
 /// Coefficients (a, b, c, d) of every constraint at one s.
 pub type Coeffs = Vec<[f64; 4]>;
