@@ -528,12 +528,6 @@ impl Plan {
         (0..self.dynamics.constraints.m).map(|j| self.internal(stage, j)).collect()
     }
 
-    /// s with its grid interval i and the interpolation weights there (computed once
-    /// for every row and wrench evaluated at s).
-    fn grid_point(&self, i: usize, s: f64) -> GridPoint {
-        self.dynamics.at(i, s)
-    }
-
     /// Stage (grid interval) of s and the fraction θ across it.
     fn stage(&self, s: f64) -> (usize, f64) {
         self.stage_in(self.dynamics.constraints.interval(s), s)
@@ -549,7 +543,7 @@ impl Plan {
     /// its share of the object's wrench plus the internal forces, the node
     /// coefficients interpolated like the torques' (cubic Lagrange, O(h⁴)).
     pub fn grasp_wrench(&self, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
-        self.grasp_wrench_in(&self.grid_point(self.dynamics.constraints.interval(s), s), a, sd, sdd)
+        self.grasp_wrench_in(&self.dynamics.at(self.dynamics.constraints.interval(s), s), a, sd, sdd)
     }
 
     /// [`Plan::grasp_wrench`] at a [`GridPoint`].
@@ -583,7 +577,7 @@ impl Plan {
 
     /// [`Plan::torques_into`] with the interval i of s known.
     fn torques_in(&self, i: usize, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
-        self.rows_in(&self.grid_point(i, s), sd, sdd, 0..self.dynamics.constraints.k, out);
+        self.rows_in(&self.dynamics.at(i, s), sd, sdd, 0..self.dynamics.constraints.k, out);
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
@@ -627,7 +621,7 @@ impl Plan {
         let c = &d.constraints;
         let s = s.clamp(self.task.s_start, self.task.s_end);
         let i = c.interval(s);
-        let g = self.grid_point(i, s);
+        let g = self.dynamics.at(i, s);
         out[0] = s;
         out[1] = sd;
         out[2] = sdd;
