@@ -145,25 +145,30 @@ impl Plan {
                         ),
                     ));
                 }
-                if st.tau[j].abs() > lim * (1.0 + TOLERANCE) {
+                // At rest (ṡ = 0) friction is static: anywhere within the Coulomb values,
+                // so the written torque may differ from the re-evaluated one (which has
+                // none) by up to those, and is the one that must be within the limit.
+                let (pos, neg) = if sd > 0.0 { (0.0, 0.0) } else { self.dynamics.coulomb(row) };
+                let need = out.tau[jj].clamp(st.tau[j] + neg.min(pos), st.tau[j] + neg.max(pos));
+                if need.abs() > lim * (1.0 + TOLERANCE) {
                     return Err(self.fail(
                         t,
                         s,
                         format!(
                             "{label} needs {} N m (re-evaluated from the motion), beyond its limit of {} N m",
-                            human(st.tau[j]),
+                            human(need),
                             human(lim)
                         ),
                     ));
                 }
-                if (out.tau[jj] - st.tau[j]).abs() > TOLERANCE * lim {
+                if (out.tau[jj] - need).abs() > TOLERANCE * lim {
                     return Err(self.fail(
                         t,
                         s,
                         format!(
                             "{label}'s torque is written as {} N m, but the motion needs {} N m",
                             human(out.tau[jj]),
-                            human(st.tau[j])
+                            human(need)
                         ),
                     ));
                 }

@@ -496,9 +496,7 @@ impl Plan {
     /// Constraint rows `rows` (torques, or grasp-force components) at (s, ṡ, s̈), s at
     /// grid point `g`, into `out` (one entry per row): coefficients cubic-interpolated
     /// between nodes, plus the plan's internal forces, plus Coulomb friction of the sign
-    /// of q̇_j = q'_j(s)·ṡ. At the instants the motion starts or stops (ṡ = 0, s̈ ≠ 0)
-    /// that is the one-sided limit from inside the motion; holding at rest
-    /// (ṡ = s̈ = 0) carries no Coulomb term.
+    /// of q̇_j = q'_j(s)·ṡ, none where q̇_j = 0 ([`PathDynamics::rows_at`]).
     fn rows_in(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let d = &self.dynamics;
         let c = &d.constraints;

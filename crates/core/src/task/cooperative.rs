@@ -344,9 +344,8 @@ impl PathDynamics {
     /// Constraint rows `rows` at the grid point `g` and (ṡ, s̈), into `out`, without
     /// internal forces:
     /// the coefficients interpolated, plus Coulomb friction of the sign of
-    /// q̇_j = q'_j(s)·ṡ. At the instants the motion starts or stops (ṡ = 0, s̈ ≠ 0)
-    /// that is the one-sided limit from inside the motion; holding at rest
-    /// (ṡ = s̈ = 0) carries no Coulomb term.
+    /// q̇_j = q'_j(s)·ṡ; at rest (ṡ = 0) static friction, none unless the limits need
+    /// it ([`FrictionRows::at_rest`]).
     pub fn rows_at(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let c = &self.constraints;
         let &GridPoint { i, s, w: (i0, nw, wt) } = g;
@@ -366,22 +365,28 @@ impl PathDynamics {
                 }
             }
         }
-        if sd > 0.0 || sdd != 0.0 {
-            for (o, row) in out.iter_mut().zip(rows) {
-                let (pos, neg) = self.coulomb[row];
-                if (pos, neg) == (0.0, 0.0) {
-                    continue;
-                }
-                let j = self.row_joint[row];
-                let dq = self.joint_at(self.labels[row].arm - 1, i, s, &[j]).1[j];
-                *o += if dq > 0.0 {
-                    pos
-                } else if dq < 0.0 {
-                    neg
-                } else {
-                    0.0
-                };
+        for (o, row) in out.iter_mut().zip(rows) {
+            let (pos, neg) = self.coulomb[row];
+            if (pos, neg) == (0.0, 0.0) {
+                continue;
             }
+            let j = self.row_joint[row];
+            let dq = self.joint_at(self.labels[row].arm - 1, i, s, &[j]).1[j];
+            let moving = if dq > 0.0 {
+                pos
+            } else if dq < 0.0 {
+                neg
+            } else {
+                0.0
+            };
+            *o += if sd > 0.0 {
+                moving
+            } else {
+                // At rest: static friction, at the node nearest s (a rest end is a node).
+                let node = if s - c.s[i] <= c.s[i + 1] - s { i } else { i + 1 };
+                let idx = c.index(node, row);
+                FrictionRows::at_rest(*o, moving, c.lo[idx], c.hi[idx])
+            };
         }
     }
 
@@ -459,13 +464,13 @@ pub struct ArmState {
 }
 
 /// Target, and task-space first and second derivatives in s, of one arm's tool.
-struct ArmTarget {
-    target: Target,
-    dx: Vec6,
+pub(super) struct ArmTarget {
+    pub target: Target,
+    pub dx: Vec6,
     ddx: Vec6,
 }
 
-fn arm_target(grasp: &Grasp, p: &PathPoint) -> ArmTarget {
+pub(super) fn arm_target(grasp: &Grasp, p: &PathPoint) -> ArmTarget {
     let r = p.rot * grasp.position();
     let pos = p.pos + r;
     let dpos = p.dpos + p.omega.cross(&r);
@@ -638,8 +643,24 @@ impl Task {
     }
 
     /// [`Task::sample_at`] on a grid refined from an earlier sampling, whose curvature
-    /// breaks (`known`, from [`PathDynamics::break_brackets`]) are nodes of `s`.
+    /// breaks and joint reversals (`known`, from [`PathDynamics::break_brackets`]) are
+    /// nodes of `s`. With friction, joint reversals not bracketed yet are located and
+    /// bracketed ([`super::reversal`]), and the grid sampled again with them.
     pub fn resample(&self, s: Vec<f64>, known: &[(f64, f64)], torque_scale: f64) -> Result<PathDynamics, TaskError> {
+        let d = self.resample_once(s, known, torque_scale)?;
+        if !self.friction {
+            return Ok(d);
+        }
+        let found = super::reversal::unbracketed(self, &d);
+        if found.is_empty() {
+            return Ok(d);
+        }
+        let mut brackets = d.break_brackets();
+        brackets.extend_from_slice(&found);
+        self.resample_once(super::reversal::with_brackets(&d.s, &found), &brackets, torque_scale)
+    }
+
+    fn resample_once(&self, s: Vec<f64>, known: &[(f64, f64)], torque_scale: f64) -> Result<PathDynamics, TaskError> {
         self.validate()?;
         let ok = s.len() >= 3
             && s[0] == self.s_start
@@ -954,17 +975,9 @@ impl Task {
             let pos = p.pos + rel;
             let vel = p.dpos * sd + w.cross(&rel);
             let acc = acc_o + wd.cross(&rel) + w.cross(&w.cross(&rel));
-            let vel_per_s = p.dpos + p.omega.cross(&rel);
-            let (target, xd, xdd, xd_per_s) = match arm.grasp {
-                Grasp::Point(_) => (
-                    Target::Point(pos),
-                    wrench(vel, Vec3::zeros()),
-                    wrench(acc, Vec3::zeros()),
-                    wrench(vel_per_s, Vec3::zeros()),
-                ),
-                Grasp::Rigid(_, r_oi) => {
-                    (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd), wrench(vel_per_s, p.omega))
-                }
+            let (target, xd, xdd) = match arm.grasp {
+                Grasp::Point(_) => (Target::Point(pos), wrench(vel, Vec3::zeros()), wrench(acc, Vec3::zeros())),
+                Grasp::Rigid(_, r_oi) => (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd)),
             };
             let err = |source| TaskError::Ik { arm: a + 1, s, source };
             let q = ik::solve(robot, &target, &guess[a], &IkOptions::default()).map_err(err)?;
@@ -976,22 +989,10 @@ impl Task {
             let qdd = ts.solve(&(xdd - wrench(bl, ba)));
             let geo = mass_geometry(robot, &fr);
             let mut tau = rnea(robot, &fr, &geo, &qd, &qdd, &self.gravity);
-            if self.friction {
-                // At the instant the motion starts or stops (ṡ = 0, s̈ ≠ 0) the torque is
-                // its one-sided limit from inside the motion: kinetic friction in the
-                // direction of q'(s). Holding at rest (s̈ = 0 too) has none.
-                let dir = if sd > 0.0 {
-                    qd
-                } else if sdd != 0.0 {
-                    ts.solve(&xd_per_s)
-                } else {
-                    JVec::zeros()
-                };
-                let mut fr_tau = friction(robot, &qd);
-                for j in robot.active_joints() {
-                    fr_tau[j] = robot.links[j].viscous_torque(qd[j]) + robot.links[j].coulomb(dir[j]);
-                }
-                tau += fr_tau;
+            if self.friction && sd > 0.0 {
+                // Friction of the moving joints only (the model's); at rest (ṡ = 0) it
+                // is static, anywhere within the Coulomb values: the caller's to bound.
+                tau += friction(robot, &qd);
             }
             for j in robot.active_joints() {
                 tau[j] += jac.column(j).dot(&shares[a]);

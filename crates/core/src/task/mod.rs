@@ -8,6 +8,7 @@ mod object;
 pub mod path;
 pub(crate) mod path_check;
 pub mod reference;
+mod reversal;
 mod rows;
 pub mod segments;
 

@@ -107,11 +107,13 @@ impl FrictionRows {
     }
 
     /// Folds the Coulomb torque f = (moving +, moving −) of torque row `row` into the
-    /// constraints along the path. Away from joint reversals the motion's direction is
-    /// that of q'(s) (ṡ ≥ 0), so c takes the friction of that sign; at the rest ends
-    /// this is the ṡ → 0⁺ limit. At nodes next to a reversal of q' the sign is unknown
-    /// between them: c stays rigid-body and the bounds tighten so both signs fit
-    /// (lo − f⁻ ≤ τ_rigid ≤ hi − f⁺).
+    /// constraints along the path. The motion's direction is that of q'(s) (ṡ > 0
+    /// inside the motion), so c takes the friction of that sign — at a rest end its
+    /// limit from inside the motion, on either side of a joint reversal that is
+    /// bracketed ([`super::reversal`]; its two nodes are a break of `cons`). Where the
+    /// sign changes between two nodes that are not a bracket (a reversal that could
+    /// not be located) it is unknown between them: c stays rigid-body and the bounds
+    /// tighten so both signs fit (lo − f⁻ ≤ τ_rigid ≤ hi − f⁺).
     pub fn coulomb(cons: &mut Constraints, row: usize, f: (f64, f64), dq: impl Fn(usize) -> f64) {
         let k = cons.k;
         let n = cons.nodes();
@@ -125,9 +127,11 @@ impl FrictionRows {
                 0
             }
         };
+        let bracket = |i: usize| cons.breaks.binary_search(&i).is_ok();
         for i in 0..n {
             let si = sign(i);
-            let reversal = (i > 0 && sign(i - 1) != si) || (i + 1 < n && sign(i + 1) != si);
+            let reversal =
+                (i > 0 && sign(i - 1) != si && !bracket(i - 1)) || (i + 1 < n && sign(i + 1) != si && !bracket(i));
             let idx = i * k + row;
             if reversal {
                 cons.hi[idx] -= f.0;
@@ -138,6 +142,18 @@ impl FrictionRows {
                 cons.c[idx] += f.1;
             }
         }
+    }
+
+    /// The friction of a joint at rest (q̇ = 0), whose torque without it is `tau`,
+    /// and which the motion around the instant moves with friction `moving` (the
+    /// kinetic value of q'(s)'s sign). Static friction is set-valued: anything between
+    /// 0 and `moving` holds the joint in the motion's direction. The model's friction
+    /// acts on moving joints only, so the answer is 0 unless that puts the torque
+    /// outside [lo, hi]; then the value nearest 0 that keeps it within (`moving`
+    /// itself does: the solver met the limits with it).
+    pub fn at_rest(tau: f64, moving: f64, lo: f64, hi: f64) -> f64 {
+        let (fmin, fmax) = (moving.min(0.0).max(lo - tau), moving.max(0.0).min(hi - tau));
+        if fmin > fmax { moving } else { 0.0f64.clamp(fmin, fmax) }
     }
 }
 

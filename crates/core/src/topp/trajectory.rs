@@ -168,6 +168,7 @@ impl Trajectory {
             let last = self.segments.last().unwrap();
             let mut smp = eval(last, last.dt);
             smp.t = t;
+            smp.sd = smp.sd.max(0.0);
             if t > self.duration {
                 smp.sd = 0.0;
                 smp.sdd = 0.0;
@@ -178,6 +179,8 @@ impl Trajectory {
         let i = self.segments.partition_point(|seg| seg.t0 <= tc).saturating_sub(1);
         let seg = &self.segments[i];
         let mut smp = eval(seg, tc - seg.t0);
+        // ṡ ≥ 0: a rest end's quintic may round to −1e-17, which is rest.
+        smp.sd = smp.sd.max(0.0);
         smp.t = t;
         if t < 0.0 {
             smp.sd = 0.0;

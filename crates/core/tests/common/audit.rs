@@ -36,7 +36,14 @@ pub fn audit(p: &Plan, m: usize) -> Audit {
         for (a, arm) in task.arms.iter().enumerate() {
             for (jj, j) in arm.robot.active_joints().into_iter().enumerate() {
                 let lim = p.labels()[row].limit;
-                let tau = states[a].tau[j];
+                // At rest (ṡ = 0) friction is static, anywhere between the Coulomb values:
+                // the re-evaluated torque is that set, and the one nearest the written is
+                // what the written must match and keep within the limit.
+                let l = &arm.robot.links[j];
+                let (neg, pos) =
+                    if task.friction && smp.sd == 0.0 { (l.coulomb(-1.0), l.coulomb(1.0)) } else { (0.0, 0.0) };
+                let rigid = states[a].tau[j];
+                let tau = smp.arms[a].tau[jj].clamp(rigid + neg.min(pos), rigid + neg.max(pos));
                 out.worst = out.worst.max(tau.abs() / lim);
                 any |= tau.abs() >= lim * (1.0 - 1e-3);
                 out.gap = out.gap.max((smp.arms[a].tau[jj] - tau).abs() / lim);
