@@ -3,6 +3,13 @@
 
 use super::*;
 
+/// Halvings of an inconsistent step at most ([`Solver::substeps`]): 64 substeps.
+const SUBSTEP_DEPTH: u32 = 6;
+
+/// How far inside its step (relative) a step off the grid nodes reads its start's
+/// coefficients (see [`Solver::rk4_between`]): far below the step's error.
+const NUDGE: f64 = 1e-9;
+
 impl Solver<'_> {
     /// One RK4 step of dx/ds = 2u over [s0, s1] (either direction).
     /// One RK4 step; also returns u at the step's start (k1 / 2).
@@ -31,7 +38,9 @@ impl Solver<'_> {
             return self.rest_step(kind, s0, s1);
         }
         let (mut p0, mut pm, mut p1) = (Point::default(), Point::default(), Point::default());
-        self.c.interpolate(s0, &mut p0);
+        // The start's coefficients a hair inside the step: a curve that starts on a kink
+        // of the MVC (a switching point) follows the field of the side it moves into.
+        self.c.interpolate(s0 + NUDGE * (s1 - s0), &mut p0);
         self.c.interpolate(0.5 * (s0 + s1), &mut pm);
         self.c.interpolate(s1, &mut p1);
         self.rk4(kind, &p0.view(), &pm.view(), &p1.view(), s1 - s0, x0, None).0
@@ -133,20 +142,126 @@ impl Solver<'_> {
         (u1.is_finite() && (dx - trap).abs() <= 0.25 * (dx.abs() + trap.abs()) + 1e-9 * (1.0 + x0)).then_some((u1, k1))
     }
 
-    /// The step (s0, x0) → s1 in 8 consistent substeps, or None.
-    pub(super) fn substeps(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> Option<f64> {
-        const PARTS: usize = 8;
-        let mut x = x0;
-        for k in 0..PARTS {
-            let (a, b) = (s0 + (s1 - s0) * k as f64 / PARTS as f64, s0 + (s1 - s0) * (k + 1) as f64 / PARTS as f64);
-            let ua = self.field_at(kind, a, x);
-            let xb = self.rk4_between(kind, a, x, b);
-            if !(xb >= 0.0) || self.consistent(kind, a, x, ua, b, xb, None).is_none() {
-                return None;
+    /// A step (s0, x0, u0) → s1 whose RK4 result x1 contradicts its end slopes because
+    /// the active constraint changes inside it: the corner where it does (tried with the
+    /// constraint active at x1 and at the Euler estimate), if both parts are consistent.
+    /// Returns (corner s, x, u, x at s1) and the constraint active at s1.
+    #[allow(clippy::type_complexity, reason = "one step's start and end")]
+    pub(super) fn sharp_corner(
+        &mut self,
+        kind: CurveKind,
+        (s0, x0, u0, k0, node0): (f64, f64, f64, Option<usize>, Option<usize>),
+        (s1, x1, node1): (f64, f64, Option<usize>),
+    ) -> Option<((f64, f64, f64, f64), usize)> {
+        let k0 = k0.unwrap_or_else(|| self.field_at_k(kind, s0, x0, node0).1);
+        let euler = x0 + 2.0 * u0 * (s1 - s0);
+        for xt in [x1, euler] {
+            if !(xt >= 0.0) {
+                continue;
             }
-            x = xb;
+            let k1 = self.field_at_k(kind, s1, xt, node1).1;
+            let Some(c @ (sc, xc, uc, xe)) = self.handover(kind, (s0, x0, k0), (s1, k1)) else { continue };
+            if !(xe >= 0.0) || !self.under_mvc(sc, xc) || !self.under_mvc(s1, xe) {
+                continue;
+            }
+            if self.consistent(kind, s0, x0, u0, sc, xc, node0).is_none() {
+                continue;
+            }
+            if let Some((_, k_end)) = self.consistent(kind, sc, xc, uc, s1, xe, node1) {
+                return Some((c, k_end));
+            }
         }
-        Some(x)
+        None
+    }
+
+    /// One backward-Euler step x1 = x0 + 2·(s1 − s0)·u(s1, x1), solved by bisection on
+    /// [0, MVC(s1)]; None if no root lies there (the curve leaves the feasible region).
+    fn backward_euler(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> Option<f64> {
+        let h = s1 - s0;
+        let top = self.mvc_at(s1) * (1.0 + self.opt.mvc_tolerance);
+        let r = |sv: &mut Self, x: f64| x - x0 - 2.0 * h * sv.field_at(kind, s1, x);
+        let (mut a, mut b) = (0.0, top);
+        let (ra, rb) = (r(self, a), r(self, b));
+        if !(ra.is_finite() && rb.is_finite()) || ra * rb > 0.0 {
+            return None;
+        }
+        let up = rb > 0.0;
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            if (r(self, m) > 0.0) == up {
+                b = m;
+            } else {
+                a = m;
+            }
+        }
+        Some(0.5 * (a + b))
+    }
+
+    /// Whether (s, x) lies on or under the MVC, within its tolerance.
+    pub(super) fn under_mvc(&mut self, s: f64, x: f64) -> bool {
+        x <= self.mvc_at(s) * (1.0 + self.opt.mvc_tolerance)
+    }
+
+    /// The step (s0, x0) → s1 where one RK4 step is not consistent: halved, and each
+    /// half taken whole, across a located corner ([`Solver::sharp_corner`]) or halved
+    /// again, `depth` times at most (stiff stretches next to a zero-inertia row, where
+    /// the field changes fast with x, and corners inside the step). The points reached
+    /// after s0, the last at s1; None where even the finest step is inconsistent.
+    pub(super) fn substeps(
+        &mut self,
+        kind: CurveKind,
+        s0: f64,
+        x0: f64,
+        s1: f64,
+        depth: u32,
+    ) -> Option<Vec<(f64, f64)>> {
+        let mut out = Vec::new();
+        self.substeps_into(kind, (s0, x0), s1, depth, &mut out)?;
+        Some(out)
+    }
+
+    fn substeps_into(
+        &mut self,
+        kind: CurveKind,
+        (s0, x0): (f64, f64),
+        s1: f64,
+        depth: u32,
+        out: &mut Vec<(f64, f64)>,
+    ) -> Option<()> {
+        let (u0, k0) = self.field_at_k(kind, s0 + NUDGE * (s1 - s0), x0, None);
+        let x1 = self.rk4_between(kind, s0, x0, s1);
+        if x1 >= 0.0
+            && self.under_mvc(s1, x1)
+            && let Some((_, k1)) = self.consistent(kind, s0, x0, u0, s1, x1, None)
+        {
+            if let Some((sc, xc, _, xe)) = self.handover(kind, (s0, x0, k0), (s1, k1)) {
+                if !(xe >= 0.0 && self.under_mvc(sc, xc) && self.under_mvc(s1, xe)) {
+                    return None;
+                }
+                out.extend([(sc, xc), (s1, xe)]);
+            } else {
+                out.push((s1, x1));
+            }
+            return Some(());
+        }
+        if let Some(((sc, xc, _, xe), _)) =
+            self.sharp_corner(kind, (s0, x0, u0, Some(k0), None), (s1, x1.max(0.0), None))
+        {
+            out.extend([(sc, xc), (s1, xe)]);
+            return Some(());
+        }
+        if depth == 0 {
+            // The finest step, still inconsistent: stiff (a row of almost zero inertia
+            // is active, its bound on s̈ changes fast with x). Backward Euler is stable
+            // there and lands on the slow curve the stiff field pulls towards.
+            let xe = self.backward_euler(kind, s0, x0, s1)?;
+            out.push((s1, xe));
+            return Some(());
+        }
+        let mid = 0.5 * (s0 + s1);
+        self.substeps_into(kind, (s0, x0), mid, depth - 1, out)?;
+        let xm = out.last()?.1;
+        self.substeps_into(kind, (mid, xm), s1, depth - 1, out)
     }
 
     /// A step that starts at rest (x = 0). There x ≈ 2u·|s − s0| and √x (viscous
@@ -242,6 +357,7 @@ impl Solver<'_> {
         // check computed them already.
         let mut here: Option<(f64, usize)> = None;
         while !at_boundary(next) {
+            self.work += 1;
             let s1 = c.s[next];
             let h = s1 - prev_s;
             // Next to rest s̈ changes fastest in time (s ∝ t², and the step from rest is
@@ -269,7 +385,7 @@ impl Solver<'_> {
                     None => {
                         let mut p0 = Point::default();
                         let mut pm = Point::default();
-                        c.interpolate(prev_s, &mut p0);
+                        c.interpolate(prev_s + NUDGE * h, &mut p0);
                         c.interpolate(0.5 * (prev_s + s1), &mut pm);
                         let (u0, k0) = self.field_k(kind, &p0.view(), xc);
                         (self.rk4(kind, &p0.view(), &pm.view(), &c.node(next), h, xc, Some(u0)).0, u0, Some(k0))
@@ -284,14 +400,28 @@ impl Solver<'_> {
             // nothing (next to a zero-inertia point it even flips sign) and the step's
             // result contradicts its own end slopes. Retry in substeps; if the field
             // stays inconsistent, the curve cannot go on feasibly: it meets the MVC.
+            let mut corner = None;
+            let mut subdivided = false;
             let (xn, k_next) = if xc == 0.0 {
                 (xn, None)
             } else if let Some((u1, k1)) = self.consistent(kind, prev_s, xc, u_prev, s1, xn, Some(next)) {
                 here = Some((u1, k1));
                 (xn, Some(k1))
+            } else if let Some((c, k1)) =
+                self.sharp_corner(kind, (prev_s, xc, u_prev, k_prev, prev_node), (s1, xn, Some(next)))
+            {
+                // The step was inconsistent because the active constraint changes inside
+                // it, sharply: on either side of the corner it is smooth.
+                corner = Some(c);
+                (c.3, Some(k1))
             } else {
-                match self.substeps(kind, prev_s, xc, s1) {
-                    Some(v) => (v, None),
+                match self.substeps(kind, prev_s, xc, s1, SUBSTEP_DEPTH) {
+                    // Only the end is kept: the points inside, as knots, move T by 1e-7
+                    // next to a zero-inertia point (tests/solver.rs, convergence).
+                    Some(pts) => {
+                        subdivided = true;
+                        (pts.last().unwrap().1, None)
+                    }
                     None => {
                         end = End::HitMvc(next);
                         break;
@@ -302,9 +432,16 @@ impl Solver<'_> {
             // locate it and integrate to it and on from it, so the curve has a point
             // exactly there (RK4 across a corner loses its order, and interpolants
             // between points would round the corner off).
-            let k0 = k_prev.unwrap_or_else(|| self.field_at_k(kind, prev_s, xc, prev_node).1);
-            let k1 = k_next.unwrap_or_else(|| self.field_at_k(kind, s1, xn, Some(next)).1);
-            let (xn, u_prev) = match self.handover(kind, (prev_s, xc, k0), (s1, k1)) {
+            let found = if subdivided {
+                None
+            } else {
+                corner.or_else(|| {
+                    let k0 = k_prev.unwrap_or_else(|| self.field_at_k(kind, prev_s, xc, prev_node).1);
+                    let k1 = k_next.unwrap_or_else(|| self.field_at_k(kind, s1, xn, Some(next)).1);
+                    self.handover(kind, (prev_s, xc, k0), (s1, k1))
+                })
+            };
+            let (xn, u_prev) = match found {
                 Some((sc, xk, uk, xe)) => {
                     here = None;
                     u.push(u_prev);

@@ -117,7 +117,14 @@ struct Solver<'a> {
     scratch: Point,
     /// Some constraint has a ṡ-linear (viscous) term.
     viscous: bool,
+    /// Integration steps taken so far (the search's budget, [`WORK_PER_NODE`]).
+    work: usize,
 }
+
+/// Integration steps the search may take per grid node before it gives up (an error
+/// the plan answers with the reachability solver): keeps the solve linear in N where
+/// no candidate switching point is accepted and each is integrated back far.
+const WORK_PER_NODE: usize = 64;
 
 /// Finds the time-optimal profile for `lo ≤ a·s̈ + b·ṡ² + c + d·ṡ ≤ hi` from
 /// ṡ(s_0)² = `x_start` to ṡ(s_N)² = `x_end`.
@@ -220,6 +227,9 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
                 let to = b_first.max(from + 1).min(n);
                 let mut accepted = None;
                 for (sigma, kind) in sv.candidates(from, to) {
+                    if sv.work > WORK_PER_NODE * c.nodes() {
+                        break;
+                    }
                     // Progress: a switching point whose forward curve met the MVC at
                     // once must not be taken again; the next one lies further on.
                     if sigma <= last_switch + 1e-12 * (1.0 + sigma.abs()) {
@@ -281,6 +291,7 @@ impl<'a> Solver<'a> {
             opt,
             scratch: Point::default(),
             viscous: c.d.iter().any(|&d| d != 0.0),
+            work: 0,
         })
     }
 

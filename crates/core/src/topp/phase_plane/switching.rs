@@ -41,7 +41,16 @@ impl Solver<'_> {
         for i in from + 1..=to {
             let gi = node_g(self, i);
             if prev > 0.0 && gi <= 0.0 && self.mvc[i - 1].is_finite() && self.mvc[i].is_finite() {
+                // The node values of g see the MVC's slope over half an interval each
+                // side: a kink of the MVC just past node i (where the active pair of
+                // constraints changes) shows between i − 1 and i. Bracket the sign change
+                // of g itself, one interval either way.
                 let (mut a, mut b) = (c.s[i - 1], c.s[i]);
+                if self.g(b) > 0.0 && i < to {
+                    (a, b) = (c.s[i], c.s[i + 1]);
+                } else if self.g(a) <= 0.0 && i >= 2 && i - 2 >= from {
+                    (a, b) = (c.s[i - 2], c.s[i - 1]);
+                }
                 for _ in 0..40 {
                     let m = 0.5 * (a + b);
                     if self.g(m) > 0.0 {
