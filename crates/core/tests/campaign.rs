@@ -7,13 +7,12 @@
 mod common;
 
 use common::audit::audit;
+use common::paths::random_path;
 use common::rng::Rng;
-use cotopp::math::{Vec3, rot_z};
 use cotopp::plan::{Plan, PlanOptions, plan};
-use cotopp::task::path::{FnPath, PathPoint};
+use cotopp::task::path::FnPath;
 use cotopp::task::reference::paper1989;
 use cotopp::topp::Solver;
-use std::f64::consts::PI;
 use std::sync::Arc;
 
 const PATHS: usize = 1000;
@@ -23,33 +22,6 @@ const GRID: usize = 1000;
 const PP_TOL: f64 = 1e-3;
 /// Reachability at N = 1000: constraints met at stage ends, O(h²) inside.
 const RA_TOL: f64 = 5e-3;
-
-/// A random vector with components in [lo, hi].
-fn vec_in(rng: &mut Rng, lo: [f64; 3], hi: [f64; 3]) -> Vec3 {
-    Vec3::new(rng.range(lo[0], hi[0]), rng.range(lo[1], hi[1]), rng.range(lo[2], hi[2]))
-}
-
-/// P(s) = P0 + (P1 − P0)s + A sin(πs) + B sin(2πs), Rot(s) = Rz(θ0 + θ1 s): smooth,
-/// exact derivatives, end points in the region both arms reach in the reference task.
-fn random_path(rng: &mut Rng) -> impl Fn(f64) -> PathPoint + Send + Sync + 'static {
-    let p0 = vec_in(rng, [0.15, 0.20, 0.10], [0.45, 0.55, 0.40]);
-    let p1 = vec_in(rng, [0.15, 0.20, 0.10], [0.45, 0.55, 0.40]);
-    let a = vec_in(rng, [-0.08; 3], [0.08; 3]);
-    let b = vec_in(rng, [-0.04; 3], [0.04; 3]);
-    let (th0, th1) = (rng.range(-0.3, 0.3), rng.range(-0.6, 0.6));
-    move |s: f64| {
-        let (s1, c1) = (PI * s).sin_cos();
-        let (s2, c2) = (2.0 * PI * s).sin_cos();
-        PathPoint {
-            pos: p0 + (p1 - p0) * s + a * s1 + b * s2,
-            dpos: (p1 - p0) + a * (PI * c1) + b * (2.0 * PI * c2),
-            ddpos: a * (-PI * PI * s1) + b * (-4.0 * PI * PI * s2),
-            rot: rot_z(th0 + th1 * s),
-            omega: Vec3::new(0.0, 0.0, th1),
-            domega: Vec3::zeros(),
-        }
-    }
-}
 
 fn finite(p: &Plan) -> bool {
     p.duration().is_finite()
@@ -94,6 +66,9 @@ fn random_paths_plan_honestly_or_fail_clearly() {
             (Ok(pp), Ok(ra)) => {
                 n.planned += 1;
                 n.fallbacks += usize::from(pp.fallback.is_some());
+                if let Some(f) = &pp.fallback {
+                    eprintln!("path {k}: {f}");
+                }
                 assert!(finite(&pp) && finite(&ra), "path {k}: NaN in the output");
                 let (a, b) = (audit(&pp, 300), audit(&ra, 300));
                 if a.worst > 1.0 + PP_TOL || b.worst > 1.0 + RA_TOL {
@@ -151,5 +126,8 @@ fn random_paths_plan_honestly_or_fail_clearly() {
     eprintln!("over the torque tolerance: {:?}", n.over);
     assert!(n.over.is_empty(), "plans that break the limits: {:?}", n.over);
     assert!(n.planned > PATHS / 4, "too few paths plan: {n:?}");
+    // 40 of 745 needed the stand-in before stiff steps and MVC kinks were handled (11
+    // now: a limit exceeded by 0.1–1 % between knots, or the audit); the goal is none.
+    assert!(n.fallbacks <= 11, "the reachability solver stood in {} times: {n:?}", n.fallbacks);
     assert!(n.disagreed <= PATHS / 100, "{n:?}");
 }

@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod audit;
+pub mod paths;
 pub mod rng;
 
 /// Coefficients (a, b, c, d) of every constraint at one s.
