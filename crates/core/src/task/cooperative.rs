@@ -345,7 +345,7 @@ impl PathDynamics {
     /// internal forces:
     /// the coefficients interpolated, plus Coulomb friction of the sign of
     /// q̇_j = q'_j(s)·ṡ; at rest (ṡ = 0) static friction, none unless the limits need
-    /// it ([`FrictionRows::at_rest`]).
+    /// it (the least static friction that keeps the limit).
     pub fn rows_at(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let c = &self.constraints;
         let &GridPoint { i, s, w: (i0, nw, wt) } = g;
@@ -645,7 +645,7 @@ impl Task {
     /// [`Task::sample_at`] on a grid refined from an earlier sampling, whose curvature
     /// breaks and joint reversals (`known`, from [`PathDynamics::break_brackets`]) are
     /// nodes of `s`. With friction, joint reversals not bracketed yet are located and
-    /// bracketed ([`super::reversal`]), and the grid sampled again with them.
+    /// bracketed (two nodes a millionth of a step apart), and the grid sampled again.
     pub fn resample(&self, s: Vec<f64>, known: &[(f64, f64)], torque_scale: f64) -> Result<PathDynamics, TaskError> {
         let d = self.resample_once(s, known, torque_scale)?;
         if !self.friction {
