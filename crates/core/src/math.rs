@@ -49,6 +49,44 @@ pub fn rot_y(angle: f64) -> Mat3 {
     Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 
+/// The root of `f` between (a, fa) and (b, fb) of opposite signs (b < a allowed), to
+/// `tol` in s: regula falsi with the Illinois modification (superlinear, and
+/// bracketing like bisection, which it falls back to). None if `f` fails or is not
+/// finite on the way.
+pub fn bracketed_root(
+    mut f: impl FnMut(f64) -> Option<f64>,
+    (mut a, mut fa): (f64, f64),
+    (mut b, mut fb): (f64, f64),
+    tol: f64,
+) -> Option<f64> {
+    let mut kept = 0i8;
+    for _ in 0..100 {
+        if (b - a).abs() <= tol {
+            break;
+        }
+        let secant = (a * fb - b * fa) / (fb - fa);
+        let m = if (secant - a) * (secant - b) < 0.0 { secant } else { 0.5 * (a + b) };
+        let fm = f(m).filter(|v| v.is_finite())?;
+        if fm == 0.0 {
+            return Some(m);
+        }
+        if (fm > 0.0) == (fa > 0.0) {
+            (a, fa) = (m, fm);
+            if kept == 1 {
+                fb *= 0.5;
+            }
+            kept = 1;
+        } else {
+            (b, fb) = (m, fm);
+            if kept == -1 {
+                fa *= 0.5;
+            }
+            kept = -1;
+        }
+    }
+    Some(0.5 * (a + b))
+}
+
 /// A number as a person writes it in a message: up to 6 significant digits, no
 /// trailing zeros, an exponent outside [1e-3, 1e7) (`1e300`, `9.76e-5`, `0.02`, `NaN`).
 pub fn human(x: f64) -> String {
@@ -107,6 +145,16 @@ pub fn rotation_vector(r: &Mat3) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bracketed_root_of_a_cubic_either_way_round() {
+        let f = |x: f64| Some((x - 0.3) * (1.0 + x * x));
+        for (a, b) in [(0.0, 1.0), (1.0, 0.0)] {
+            let r = bracketed_root(f, (a, f(a).unwrap()), (b, f(b).unwrap()), 1e-14).unwrap();
+            assert!((r - 0.3).abs() < 1e-13, "{r}");
+        }
+        assert_eq!(bracketed_root(|_| Some(f64::NAN), (0.0, -1.0), (1.0, 1.0), 1e-14), None);
+    }
 
     #[test]
     fn numbers_read_as_a_person_writes_them() {

@@ -9,6 +9,7 @@
 //! takes any value between the two, so nothing else is asked of it.
 
 use super::cooperative::{PathDynamics, Task, arm_target};
+use crate::math::bracketed_root;
 use crate::robot::chain::Chain;
 use crate::robot::ik::{self, IkData, IkOptions};
 
@@ -48,7 +49,8 @@ pub(crate) fn unbracketed(task: &Task, d: &PathDynamics) -> Vec<(f64, f64)> {
                     ik::solve_in(&chain, &tg.target, &guess, &IkOptions::default(), &mut data).ok()?;
                     Some(data.solve.solve(&tg.dx)[j])
                 };
-                if let Some(r) = root(&mut rate, (s[i], v0), (s[i + 1], v1)) {
+                let tol = (s[i + 1] - s[i]) * 2f64.powi(-44);
+                if let Some(r) = bracketed_root(&mut rate, (s[i], v0), (s[i + 1], v1), tol) {
                     roots.push((r, i));
                 }
             }
@@ -73,42 +75,6 @@ pub(crate) fn unbracketed(task: &Task, d: &PathDynamics) -> Vec<(f64, f64)> {
     out
 }
 
-/// The root of `f` between (a, fa) and (b, fb) of opposite signs, to 2⁻⁴⁴ of b − a
-/// (Illinois regula falsi: superlinear, and bracketing like bisection).
-fn root(
-    f: &mut impl FnMut(f64) -> Option<f64>,
-    (mut a, mut fa): (f64, f64),
-    (mut b, mut fb): (f64, f64),
-) -> Option<f64> {
-    let tol = (b - a) * 2f64.powi(-44);
-    let mut kept = 0i8;
-    for _ in 0..100 {
-        if b - a <= tol {
-            break;
-        }
-        let secant = (a * fb - b * fa) / (fb - fa);
-        let m = if secant > a && secant < b { secant } else { 0.5 * (a + b) };
-        let fm = f(m)?;
-        if fm == 0.0 {
-            return Some(m);
-        }
-        if (fm > 0.0) == (fa > 0.0) {
-            (a, fa) = (m, fm);
-            if kept == 1 {
-                fb *= 0.5;
-            }
-            kept = 1;
-        } else {
-            (b, fb) = (m, fm);
-            if kept == -1 {
-                fa *= 0.5;
-            }
-            kept = -1;
-        }
-    }
-    Some(0.5 * (a + b))
-}
-
 /// The grid `s` with each bracket's ends as nodes and no node strictly inside one.
 pub(crate) fn with_brackets(s: &[f64], brackets: &[(f64, f64)]) -> Vec<f64> {
     let inside = |x: f64| brackets.iter().any(|&(l, r)| x > l && x < r);
@@ -122,14 +88,6 @@ pub(crate) fn with_brackets(s: &[f64], brackets: &[(f64, f64)]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn root_of_a_cubic_to_the_bracket_tolerance() {
-        let mut f = |x: f64| Some((x - 0.3) * (1.0 + x * x));
-        let (f0, f1) = (f(0.0).unwrap(), f(1.0).unwrap());
-        let r = root(&mut f, (0.0, f0), (1.0, f1)).unwrap();
-        assert!((r - 0.3).abs() < 1e-13, "{r}");
-    }
 
     #[test]
     fn brackets_become_nodes_and_empty_their_inside() {

@@ -76,41 +76,9 @@ impl Solver<'_> {
             return None;
         }
         // The root of the (smooth) gap to 2⁻⁴⁰ of the step, below rounding of s for
-        // any grid: regula falsi with the Illinois modification (superlinear, and
-        // bracketing like bisection, which it falls back to).
-        let ((mut a, mut fa), (mut b, mut fb)) = ((s0, g0), (s1, g1));
+        // any grid.
         let tol = (s1 - s0).abs() * 2f64.powi(-40);
-        let mut kept = 0i8;
-        for _ in 0..100 {
-            if (b - a).abs() <= tol {
-                break;
-            }
-            let secant = (a * fb - b * fa) / (fb - fa);
-            let inside = (secant - a) * (secant - b) < 0.0;
-            let m = if inside { secant } else { 0.5 * (a + b) };
-            let fm = gap(self, m).0;
-            if !fm.is_finite() {
-                return None;
-            }
-            if fm == 0.0 {
-                (a, b) = (m, m);
-                break;
-            }
-            if fm * fa > 0.0 {
-                (a, fa) = (m, fm);
-                if kept == 1 {
-                    fb *= 0.5;
-                }
-                kept = 1;
-            } else {
-                (b, fb) = (m, fm);
-                if kept == -1 {
-                    fa *= 0.5;
-                }
-                kept = -1;
-            }
-        }
-        let sc = 0.5 * (a + b);
+        let sc = crate::math::bracketed_root(|sg| Some(gap(self, sg).0), (s0, g0), (s1, g1), tol)?;
         let eps = 1e-9 * (s1 - s0).abs();
         if (sc - s0).abs() <= eps || (s1 - sc).abs() <= eps {
             return None;
