@@ -170,66 +170,36 @@ impl Solver<'_> {
         x <= self.mvc_at(s) * (1.0 + self.opt.mvc_tolerance)
     }
 
-    /// The step (s0, x0) → s1 where one RK4 step is not consistent: halved, and each
-    /// half taken whole, across a located corner ([`Solver::sharp_corner`]) or halved
-    /// again, `depth` times at most (stiff stretches next to a zero-inertia row, where
-    /// the field changes fast with x, and corners inside the step). The points reached
-    /// after s0, the last at s1; None where even the finest step is inconsistent.
-    pub(super) fn substeps(
-        &mut self,
-        kind: CurveKind,
-        s0: f64,
-        x0: f64,
-        s1: f64,
-        depth: u32,
-    ) -> Option<Vec<(f64, f64)>> {
-        let mut out = Vec::new();
-        self.substeps_into(kind, (s0, x0), s1, depth, &mut out)?;
-        Some(out)
-    }
-
-    fn substeps_into(
-        &mut self,
-        kind: CurveKind,
-        (s0, x0): (f64, f64),
-        s1: f64,
-        depth: u32,
-        out: &mut Vec<(f64, f64)>,
-    ) -> Option<()> {
+    /// x at s1 from (s0, x0) where one RK4 step is not consistent: the step halved,
+    /// and each half taken whole, across a located corner ([`Solver::sharp_corner`]) or
+    /// halved again, `depth` times at most (stiff stretches next to a zero-inertia row,
+    /// where the field changes fast with x, and corners inside the step); None where
+    /// even the finest step cannot go on under the MVC.
+    pub(super) fn substeps(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64, depth: u32) -> Option<f64> {
         let (u0, k0) = self.field_at_k(kind, s0 + NUDGE * (s1 - s0), x0, None);
         let x1 = self.rk4_between(kind, s0, x0, s1);
         if x1 >= 0.0
             && self.under_mvc(s1, x1)
             && let Some((_, k1)) = self.consistent(kind, s0, x0, u0, s1, x1, None)
         {
-            if let Some((sc, xc, _, xe)) = self.handover(kind, (s0, x0, k0), (s1, k1)) {
-                if !(xe >= 0.0 && self.under_mvc(sc, xc) && self.under_mvc(s1, xe)) {
-                    return None;
-                }
-                out.extend([(sc, xc), (s1, xe)]);
-            } else {
-                out.push((s1, x1));
-            }
-            return Some(());
+            return match self.handover(kind, (s0, x0, k0), (s1, k1)) {
+                Some((sc, xc, _, xe)) => (xe >= 0.0 && self.under_mvc(sc, xc) && self.under_mvc(s1, xe)).then_some(xe),
+                None => Some(x1),
+            };
         }
-        if let Some(((sc, xc, _, xe), _)) =
-            self.sharp_corner(kind, (s0, x0, u0, Some(k0), None), (s1, x1.max(0.0), None))
+        if let Some(((_, _, _, xe), _)) = self.sharp_corner(kind, (s0, x0, u0, Some(k0), None), (s1, x1.max(0.0), None))
         {
-            out.extend([(sc, xc), (s1, xe)]);
-            return Some(());
+            return Some(xe);
         }
         if depth == 0 {
             // The finest step, still inconsistent: stiff (a row of almost zero inertia
             // is active, its bound on s̈ changes fast with x). Backward Euler is stable
             // there and lands on the slow curve the stiff field pulls towards.
-            let xe = self.backward_euler(kind, s0, x0, s1)?;
-            out.push((s1, xe));
-            return Some(());
+            return self.backward_euler(kind, s0, x0, s1);
         }
         let mid = 0.5 * (s0 + s1);
-        self.substeps_into(kind, (s0, x0), mid, depth - 1, out)?;
-        let xm = out.last()?.1;
-        self.substeps_into(kind, (mid, xm), s1, depth - 1, out)
+        let xm = self.substeps(kind, s0, x0, mid, depth - 1)?;
+        self.substeps(kind, mid, xm, s1, depth - 1)
     }
 
     /// A step that starts at rest (x = 0). There x ≈ 2u·|s − s0| and √x (viscous
@@ -386,9 +356,9 @@ impl Solver<'_> {
                 match self.substeps(kind, prev_s, xc, s1, SUBSTEP_DEPTH) {
                     // Only the end is kept: the points inside, as knots, move T by 1e-7
                     // next to a zero-inertia point (tests/solver.rs, convergence).
-                    Some(pts) => {
+                    Some(xe) => {
                         subdivided = true;
-                        (pts.last().unwrap().1, None)
+                        (xe, None)
                     }
                     None => {
                         end = End::HitMvc(next);
