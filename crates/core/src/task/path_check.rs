@@ -223,10 +223,10 @@ fn spend(path: &dyn ObjectPath, s: f64, budget: &mut usize, from: f64) -> Result
     eval(path, s)
 }
 
-/// Width of a located curvature break's bracket, relative to the interval it was
-/// found in: small enough that no output sample of the plan falls inside in practice,
-/// wide enough that the solvers see an ordinary (if short) interval.
-const BRACKET: f64 = 1e-6;
+/// Width of a located curvature break's (or joint reversal's) bracket, relative to
+/// the interval it was found in: small enough that no output sample of the plan falls
+/// inside in practice, wide enough that the solvers see an ordinary (if short) interval.
+pub(crate) const BRACKET: f64 = 1e-6;
 
 /// The largest jump of P'' (or of dω'/ds) across [a, b].
 fn curvature_jump(a: &PathPoint, b: &PathPoint) -> f64 {

@@ -9,13 +9,10 @@
 //! takes any value between the two, so nothing else is asked of it.
 
 use super::cooperative::{PathDynamics, Task, arm_target};
+use super::path_check::BRACKET;
 use crate::math::bracketed_root;
 use crate::robot::chain::Chain;
 use crate::robot::ik::{self, IkData, IkOptions};
-
-/// Width of a reversal's bracket, relative to the grid interval it lies in (as a
-/// curvature break's).
-pub(crate) const BRACKET: f64 = 1e-6;
 
 /// The brackets (l, r) of every joint reversal of `d` that is not bracketed yet:
 /// the sign of q'_j differs between two nodes that are not a break's bracket. Roots
