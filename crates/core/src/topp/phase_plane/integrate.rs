@@ -330,7 +330,10 @@ impl Solver<'_> {
                     }
                 }
             };
-            if !(xn >= 0.0) {
+            // A stall: x falls below zero, as the field at the step's start says it does
+            // (an RK4 result below zero from inner stages above the MVC is the guard's
+            // case below, not a stall).
+            if !(xn >= 0.0) && (xc == 0.0 || !(xc + 2.0 * u_prev * h > 0.0)) {
                 end = End::Stalled(prev_s);
                 break;
             }

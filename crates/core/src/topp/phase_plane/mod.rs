@@ -226,28 +226,43 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
             Step::Search(from) => {
                 let to = b_first.max(from + 1).min(n);
                 let mut accepted = None;
-                for (sigma, kind) in sv.candidates(from, to) {
-                    if sv.work > WORK_PER_NODE * c.nodes() {
-                        break;
-                    }
-                    // Progress: a switching point whose forward curve met the MVC at
-                    // once must not be taken again; the next one lies further on.
-                    if sigma <= last_switch + 1e-12 * (1.0 + sigma.abs()) {
-                        continue;
-                    }
-                    let x_sw = sv.switch_height(sigma) * (1.0 - opt.start_below);
-                    if !x_sw.is_finite() {
-                        continue;
-                    }
-                    // A zero-inertia point is passed along its singular arc: the field
-                    // is singular there, so the curves start a grid step away from it.
-                    let bridge = if kind == SwitchKind::Singular { sv.singular_bridge(sigma, x_sw) } else { None };
-                    let (s_b, x_b) = bridge.as_ref().map_or((sigma, x_sw), |br| (br.s[0], br.x[0]));
-                    let (mut b, bend) = sv.integrate(CurveKind::Decel, s_b, x_b, &curves, None);
-                    if let End::Crossed(_) = bend {
-                        b.origin = Some(kind);
+                // First the candidates whose forward curve goes under the MVC: one whose
+                // forward curve meets it at once is a switching point only where nothing
+                // further on is (it moves the search one node, and its backward curve
+                // may run far back: a crawl along the MVC costs O(N²)). Those come second.
+                let mut deferred = Vec::new();
+                for strict in [true, false] {
+                    let list = if strict { sv.candidates(from, to) } else { std::mem::take(&mut deferred) };
+                    for (sigma, kind) in list {
+                        if sv.work > WORK_PER_NODE * c.nodes() {
+                            break;
+                        }
+                        // Progress: a switching point whose forward curve met the MVC at
+                        // once must not be taken again; the next one lies further on.
+                        if sigma <= last_switch + 1e-12 * (1.0 + sigma.abs()) {
+                            continue;
+                        }
+                        let x_sw = sv.switch_height(sigma) * (1.0 - opt.start_below);
+                        if !x_sw.is_finite() {
+                            continue;
+                        }
+                        // A zero-inertia point is passed along its singular arc: the field
+                        // is singular there, so the curves start a grid step away from it.
+                        let bridge = if kind == SwitchKind::Singular { sv.singular_bridge(sigma, x_sw) } else { None };
                         let (s_f, x_f) = bridge.as_ref().map_or((sigma, x_sw), |br| (br.s[2], br.x[2]));
-                        accepted = Some((b, bridge, s_f, x_f, kind));
+                        if strict && sv.meets_mvc_at_once(s_f, x_f) {
+                            deferred.push((sigma, kind));
+                            continue;
+                        }
+                        let (s_b, x_b) = bridge.as_ref().map_or((sigma, x_sw), |br| (br.s[0], br.x[0]));
+                        let (mut b, bend) = sv.integrate(CurveKind::Decel, s_b, x_b, &curves, None);
+                        if let End::Crossed(_) = bend {
+                            b.origin = Some(kind);
+                            accepted = Some((b, bridge, s_f, x_f, kind));
+                            break;
+                        }
+                    }
+                    if accepted.is_some() {
                         break;
                     }
                 }
@@ -329,6 +344,21 @@ impl<'a> Solver<'a> {
         let u = self.field_k(kind, &p.view(), x);
         self.scratch = p;
         u
+    }
+
+    /// Whether the forward curve from (s, x) rises above the MVC within its first step,
+    /// where it cannot slide along it.
+    fn meets_mvc_at_once(&mut self, s: f64, x: f64) -> bool {
+        let c = self.c;
+        let next = match self.node_index(s) {
+            Some(i) => i + 1,
+            None => c.interval(s) + 1,
+        };
+        if next >= c.nodes() {
+            return false;
+        }
+        let (_, end) = self.integrate_until(CurveKind::Accel, s, x, &[], None, Some(next));
+        matches!(end, End::HitMvc(i) if self.slide_rate(i).is_none())
     }
 
     fn mvc_at(&mut self, s: f64) -> f64 {
