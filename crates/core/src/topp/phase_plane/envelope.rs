@@ -100,8 +100,26 @@ impl Solver<'_> {
                 knots.push(Knot { s, x, u_left: u, u_right: u });
             }
         }
-        // Honesty check: the envelope never rises above the MVC beyond the tolerance.
+        // Across a break's bracket (a millionth of a step where the coefficients are the
+        // blend of two sides) the field can jump inside, from one side's to the other's
+        // (the friction of a reversing joint). Where the two nodes' s̈ then contradict
+        // the change of x across the bracket (the integrator's trapezoid test), the
+        // profile's s̈ there is its mean: a timing law through the nodes' own would bend
+        // s̈ far outside both to cover the bracket.
         let c = self.c;
+        for &b in &c.breaks {
+            let k = knots.partition_point(|k| k.s < c.s[b]);
+            if k + 1 < knots.len() && knots[k].s == c.s[b] && knots[k + 1].s == c.s[b + 1] {
+                let (l, r) = (&knots[k], &knots[k + 1]);
+                let (dx, trap) = (r.x - l.x, (r.s - l.s) * (l.u_right + r.u_left));
+                if (dx - trap).abs() > 0.25 * (dx.abs() + trap.abs()) {
+                    let mean = 0.5 * dx / (r.s - l.s);
+                    knots[k].u_right = mean;
+                    knots[k + 1].u_left = mean;
+                }
+            }
+        }
+        // Honesty check: the envelope never rises above the MVC beyond the tolerance.
         for (i, &s) in c.s.iter().enumerate() {
             let k = knots.partition_point(|k| k.s < s - 1e-13);
             if let Some(kn) = knots.get(k)
