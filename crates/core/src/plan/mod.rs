@@ -298,7 +298,9 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let clock = std::time::Instant::now();
     let mut dynamics = refine::resolve_joint_paths(task, task.sample(opt.grid, opt.torque_scale)?, opt.torque_scale)?;
     let mut timing = Timing { coefficients: clock.elapsed().as_secs_f64(), ..Timing::default() };
-    let can_stand_in = opt.algorithm == Solver::PhasePlane && !task.friction;
+    // The reachability solver takes Coulomb friction (a term of c), not viscous (of ṡ).
+    let viscous = dynamics.constraints.d.iter().any(|&d| d != 0.0);
+    let can_stand_in = opt.algorithm == Solver::PhasePlane && !viscous;
     let (why, refused) = match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing) {
         Ok((profile, trajectory)) => {
             let mut p = Plan::new(task, dynamics, profile, trajectory, timing, None);

@@ -345,7 +345,8 @@ impl PathDynamics {
     /// internal forces:
     /// the coefficients interpolated, plus Coulomb friction of the sign of
     /// q̇_j = q'_j(s)·ṡ; at rest (ṡ = 0) static friction, none unless the limits need
-    /// it (the least static friction that keeps the limit).
+    /// it (the least static friction that keeps the limit); inside a joint reversal's
+    /// bracket the blend of its two sides (static friction too).
     pub fn rows_at(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let c = &self.constraints;
         let &GridPoint { i, s, w: (i0, nw, wt) } = g;
@@ -365,19 +366,31 @@ impl PathDynamics {
                 }
             }
         }
+        // Inside a break's bracket (a millionth of a step; at a joint reversal q'_j passes
+        // zero there, the joint is at its reversal and its friction static) the friction
+        // is the blend of the two sides the solver planned with.
+        let bracket = s > c.s[i] && s < c.s[i + 1] && c.breaks.binary_search(&i).is_ok();
         for (o, row) in out.iter_mut().zip(rows) {
             let (pos, neg) = self.coulomb[row];
             if (pos, neg) == (0.0, 0.0) {
                 continue;
             }
             let j = self.row_joint[row];
-            let dq = self.joint_at(self.labels[row].arm - 1, i, s, &[j]).1[j];
-            let moving = if dq > 0.0 {
-                pos
-            } else if dq < 0.0 {
-                neg
+            let arm = self.labels[row].arm - 1;
+            let of = |dq: f64| {
+                if dq > 0.0 {
+                    pos
+                } else if dq < 0.0 {
+                    neg
+                } else {
+                    0.0
+                }
+            };
+            let moving = if bracket {
+                let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
+                (1.0 - th) * of(self.joints[arm].dq[i][j]) + th * of(self.joints[arm].dq[i + 1][j])
             } else {
-                0.0
+                of(self.joint_at(arm, i, s, &[j]).1[j])
             };
             *o += if sd > 0.0 {
                 moving
