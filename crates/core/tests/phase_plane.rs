@@ -9,11 +9,13 @@ mod common;
 use common::audit::audit;
 use common::paths::random_path;
 use common::rng::Rng;
+use cotopp::math::{Mat3, Vec3};
 use cotopp::plan::{PlanOptions, plan};
 use cotopp::task::Task;
-use cotopp::task::path::FnPath;
+use cotopp::task::path::{FnPath, PathPoint};
 use cotopp::task::reference::paper1989;
 use cotopp::topp::Solver;
+use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// Path k of the random-path campaign (`tests/campaign.rs`), on the reference task.
@@ -126,4 +128,43 @@ fn rest_instants_report_static_friction() {
             }
         }
     }
+}
+
+/// A path that weaves sideways three times and up and down twice: with friction its
+/// joints reverse 40 times. The search used to crawl along the MVC one node per
+/// switching point (each integrated back far: O(N²)) and end with no switching point
+/// found; a step whose RK4 result fell below zero from inner stages above the MVC was
+/// taken for a stall; inside a reversal's bracket the plan's own check read a friction
+/// sign the solver had not planned with. Coulomb friction only, so that the
+/// reachability solver checks T (Richardson from N = 1000 and 4000, ratio 4).
+#[test]
+fn many_joint_reversals_plan_by_the_phase_plane() {
+    let mut task = paper1989();
+    task.name = "weave".into();
+    task.friction = true;
+    for arm in &mut task.arms {
+        for l in &mut arm.robot.links {
+            l.viscous = 0.0;
+        }
+    }
+    task.path = Arc::new(FnPath(|s: f64| {
+        let (w1, w2) = (6.0 * PI, 4.0 * PI);
+        PathPoint {
+            pos: Vec3::new(0.22 + 0.11 * s, 0.4 + 0.05 * (w1 * s).sin(), 0.22 + 0.03 * (w2 * s).cos()),
+            dpos: Vec3::new(0.11, 0.05 * w1 * (w1 * s).cos(), -0.03 * w2 * (w2 * s).sin()),
+            ddpos: Vec3::new(0.0, -0.05 * w1 * w1 * (w1 * s).sin(), -0.03 * w2 * w2 * (w2 * s).cos()),
+            rot: Mat3::identity(),
+            omega: Vec3::zeros(),
+            domega: Vec3::zeros(),
+        }
+    }));
+    let d = task.sample(4000, 1.0).unwrap();
+    assert!(d.constraints.breaks.len() >= 30, "{} brackets", d.constraints.breaks.len());
+    let t = duration(&task, 4000, Solver::PhasePlane);
+    let (r1, r4) = (duration(&task, 1000, Solver::Reachability), duration(&task, 4000, Solver::Reachability));
+    let extrapolated = r4 + (r4 - r1) / 3.0;
+    assert!(((t - extrapolated) / t).abs() < 1e-4, "T = {t}, reachability {r1}, {r4}: {extrapolated}");
+    let p = plan(&task, &PlanOptions { grid: 4000, ..Default::default() }).unwrap();
+    let a = audit(&p, 300);
+    assert!(a.worst < 1.0 + 1e-3 && a.newton < 1e-6, "re-evaluated {a:?}");
 }
