@@ -131,7 +131,7 @@ fn rest_instants_report_static_friction() {
 }
 
 /// A path that weaves sideways three times and up and down twice: with friction its
-/// joints reverse 40 times. The search used to crawl along the MVC one node per
+/// joints reverse 35 times at N = 4000. The search used to crawl along the MVC one node per
 /// switching point (each integrated back far: O(N²)) and end with no switching point
 /// found; a step whose RK4 result fell below zero from inner stages above the MVC was
 /// taken for a stall; inside a reversal's bracket the plan's own check read a friction
