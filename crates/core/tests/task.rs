@@ -109,7 +109,7 @@ fn torque_coefficients_equal_a_direct_evaluation() {
                     let states = task.evaluate(pd.s[i], sd, sdd, &guess, &[]).unwrap();
                     // The sampled rows evaluated at the node, as the plan evaluates them.
                     let mut rows = vec![0.0; c.k];
-                    pd.rows_at(&pd.at(i, pd.s[i]), sd, sdd, 0..c.k, &mut rows);
+                    pd.rows_at(&pd.at(i, pd.s[i]), sd, sdd, 0..c.k, &[], &mut rows);
                     let mut row = 0;
                     for (a, arm) in task.arms.iter().enumerate() {
                         for j in arm.robot.active_joints() {

@@ -360,11 +360,14 @@ fn solver_and_load_sharing_parameters_and_grasp_forces() {
         assert!((v[fz[0]] + v[fz[1]] - 9.81).abs() < 1e-9, "t = {t}: {} + {}", v[fz[0]], v[fz[1]]);
     }
     fmu.free(c);
-    // Optimal sharing with the phase-plane solver: initialisation fails and says why.
+    // Optimal sharing with the phase-plane solver (two point grasps: one internal force).
     let c = fmu.instantiate("s2", &layout.guid, &file_uri(&dir));
     assert_eq!(fmu.set_string(c, vr::LOAD_SHARING, "optimal"), Status::Ok);
-    assert_eq!(fmu.init(c, 0.0), Status::Error);
-    assert!(logged("needs the reachability solver (parameter solver = \"reachability\")"));
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    let opt = cotopp::plan::PlanOptions { load_sharing: cotopp::plan::LoadSharing::Optimal, ..Default::default() };
+    let (_, d) = fmu.get_real(c, &[layout.vr_duration()]);
+    assert_eq!(d[0], cotopp::plan::plan(&task, &opt).unwrap().duration());
+    assert!(d[0] < plan.duration(), "the phase plane's optimal sharing is faster than reachability's");
     fmu.free(c);
 }
 

@@ -17,6 +17,11 @@ t.add_arm(#{ robot: puma560_3dof(), base: [0.0, 1.0, 0.0], seed: deg([-60, -19, 
 "#;
 const PAPER_PATH: &str = "t.path = |s| #{ position: [0.11 * s + 0.22, 0.33 * sin(PI() * s / 3.0) + 0.22, 0.22], rotation: rot_z(PI() * s / 6.0) };\n";
 
+/// A script shipped in `scripts/`.
+fn shipped(name: &str) -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts").join(name)).unwrap()
+}
+
 /// (id, expected fragment) of every non-FMI row of the table.
 fn rows() -> Vec<(String, String)> {
     let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/bad-input.md")).unwrap();
@@ -39,6 +44,7 @@ fn run(id: &str, src: &str, opt: PlanOptions, extra: &[(&str, &str)]) -> String 
     let dir = std::env::temp_dir().join(format!("cotopp-catalogue-{}", std::process::id())).join("scripts");
     std::fs::create_dir_all(&dir).unwrap();
     for (name, text) in extra {
+        std::fs::create_dir_all(dir.join(name).parent().unwrap()).unwrap();
         std::fs::write(dir.join(name), text).unwrap();
     }
     let path = dir.join(format!("{id}.rhai"));
@@ -209,9 +215,9 @@ fn cases() -> BTreeMap<&'static str, String> {
         "optimal-phase-plane",
         run(
             "optimal-phase-plane",
-            &task_with(PAPER_PATH),
+            &shipped("paper1989-6dof.rhai"),
             PlanOptions { load_sharing: LoadSharing::Optimal, ..d() },
-            &[],
+            &[("lib/paper.rhai", &shipped("lib/paper.rhai"))],
         ),
     );
     add(

@@ -75,7 +75,10 @@ fn optimal_sharing_is_faster_and_honest() {
         eprintln!("{}: optimal sharing saves {:.2} %", task.name, 100.0 * (1.0 - op.duration() / mn.duration()));
         assert!(op.duration() < mn.duration(), "{}: {} vs {}", task.name, op.duration(), mn.duration());
         // The internal force is used: somewhere the grasp forces differ from W⁺·F_o.
-        let used = (0..100).any(|k| op.internal_forces(k as f64 / 100.0).iter().any(|l| l.abs() > 1.0));
+        let used = (0..100).any(|k| {
+            let smp = op.sample(op.duration() * k as f64 / 100.0);
+            op.internal_forces(smp.s, smp.sd, smp.sdd).iter().any(|l| l.abs() > 1.0)
+        });
         assert!(used, "{}: no internal force anywhere", task.name);
     }
 }
@@ -122,6 +125,7 @@ fn peak_grasp_force(p: &Plan) -> f64 {
 #[test]
 fn grasp_force_limits_hold_and_cost_time() {
     for (algorithm, sharing) in [
+        (Solver::PhasePlane, LoadSharing::Optimal),
         (Solver::Reachability, LoadSharing::Optimal),
         (Solver::Reachability, LoadSharing::MinNorm),
         (Solver::PhasePlane, LoadSharing::MinNorm),
@@ -150,12 +154,64 @@ fn grasp_force_limits_hold_and_cost_time() {
 }
 
 #[test]
-fn optimal_sharing_needs_the_reachability_solver() {
-    let e = plan(&paper1989(), &PlanOptions { load_sharing: LoadSharing::Optimal, ..Default::default() })
+fn optimal_sharing_in_the_phase_plane_converges_like_min_norm() {
+    // The internal force projected out of the constraints (Fourier–Motzkin), the
+    // phase plane plans optimal sharing to O(h⁴): T at N = 1000 against N = 8000, and
+    // against reachability's Richardson extrapolation (first order: 2·T(2N) − T(N)),
+    // an independent solver.
+    for (task, friction) in [
+        (paper1989(), false),
+        (paper1989(), true),
+        (script("straight-carry.rhai"), true),
+        (script("round-the-corner.rhai"), false),
+        (script("round-the-corner.rhai"), true),
+    ] {
+        let mut task = task;
+        task.friction = friction;
+        let what = format!("{}{}", task.name, if friction { " with friction" } else { "" });
+        let pp = |n| {
+            let p = make(&task, n, Solver::PhasePlane, LoadSharing::Optimal);
+            assert!(p.fallback.is_none(), "{what}: {:?}", p.fallback);
+            p
+        };
+        let (coarse, fine) = (pp(1000), pp(8000));
+        let gap = (coarse.duration() - fine.duration()).abs() / fine.duration();
+        let a = audit(&coarse, 8000);
+        eprintln!(
+            "{what}: T = {:.9} s (N = 8000: {:.9}), gap {gap:.1e}, worst |τ|/τmax − 1 = {:.1e}, Newton–Euler {:.1e}",
+            coarse.duration(),
+            fine.duration(),
+            a.worst - 1.0,
+            a.newton
+        );
+        assert!(gap < 1e-6, "{what}: {gap}");
+        // With viscous friction ṡ² has an s^{3/2} term next to rest that the first
+        // knots' cubic cannot carry: measured 3.8e-5 (paper1989) and 5.7e-5
+        // (round-the-corner, at s = 6.7e-4) there; min-norm 1.9e-5 (tests/reference.rs).
+        let tol = if friction { 1e-4 } else { 1e-6 };
+        assert!(a.worst <= 1.0 + tol && a.newton < 1e-8 && a.gap < 1e-5, "{what}: {a:?}");
+        if !friction {
+            let ra = |n| make(&task, n, Solver::Reachability, LoadSharing::Optimal).duration();
+            let (r1, r2) = (ra(4000), ra(8000));
+            let richardson = 2.0 * r2 - r1;
+            eprintln!("{what}: reachability {r1:.9} / {r2:.9}, Richardson {richardson:.9}");
+            assert!(r2 > fine.duration(), "{what}: reachability {r2} below the phase plane");
+            // Richardson leaves reachability's O(h²): measured 3.1e-6 (paper1989).
+            assert!((richardson - fine.duration()).abs() < 1e-5 * fine.duration(), "{what}: {richardson}");
+        }
+        // Faster than min-norm sharing.
+        let mn = make(&task, 1000, Solver::PhasePlane, LoadSharing::MinNorm).duration();
+        assert!(coarse.duration() < mn, "{what}: {} vs min-norm {mn}", coarse.duration());
+    }
+}
+
+#[test]
+fn optimal_sharing_with_rigid_grasps_needs_the_reachability_solver() {
+    let e = plan(&paper1989_6dof(), &PlanOptions { load_sharing: LoadSharing::Optimal, ..Default::default() })
         .err()
         .unwrap()
         .to_string();
-    assert!(e.contains("reachability"), "{e}");
+    assert!(e.contains("6 internal forces") && e.contains("reachability"), "{e}");
     let mut t = paper1989();
     t.friction = true;
     let e = plan(&t, &PlanOptions { algorithm: Solver::Reachability, ..Default::default() }).err().unwrap().to_string();

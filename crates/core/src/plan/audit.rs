@@ -112,7 +112,7 @@ impl Plan {
         let smp = self.sample(t);
         let (s, sd, sdd) = (smp.s, smp.sd, smp.sdd);
         let guess: Vec<_> = self.joint_path(s).iter().map(|j| j.0).collect();
-        let lambda = self.internal_forces(s);
+        let lambda = self.internal_forces(s, sd, sdd);
         let states = task
             .evaluate(s, sd, sdd, &guess, &lambda)
             .map_err(|e| self.fail(t, s, format!("its motion cannot be re-evaluated: {e}")))?;

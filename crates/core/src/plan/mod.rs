@@ -10,7 +10,7 @@ pub use layout::{Column, Layout};
 
 use crate::math::{JVec, Vec6};
 use crate::task::{ConstraintLabel, GridPoint, PathDynamics, RowKind, Task, TaskError};
-use crate::topp::{self, Profile, Sample, Solver, SwitchPoint, ToppError, Trajectory};
+use crate::topp::{self, Profile, Solver, SwitchPoint, ToppError, Trajectory};
 
 /// How the object's wrench is split between the arms.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -110,9 +110,12 @@ pub enum OptionError {
     /// [`PlanOptions::torque_scale`] is not a finite positive number.
     #[error("torque scale must be > 0, got {}", crate::math::human(*.0))]
     TorqueScale(f64),
-    /// Optimal load sharing asked of the phase-plane solver.
-    #[error("optimal load sharing needs the reachability solver")]
-    SharingNeedsReachability,
+    /// Optimal load sharing asked of the phase-plane solver with more than one
+    /// internal force.
+    #[error(
+        "optimal load sharing with {0} internal forces (rigid grasps) needs the reachability solver; the phase-plane solver takes one (two point grasps)"
+    )]
+    SharingNeedsReachability(usize),
     /// More grid intervals than [`MAX_GRID`] or than fit [`MEMORY_BUDGET`].
     #[error(
         "a grid of {grid} intervals is more than this task can plan within its memory budget of {} GiB (about {} KB per node): at most {most}",
@@ -168,7 +171,7 @@ impl OptionError {
     pub fn option(&self) -> PlanOption {
         match self {
             OptionError::TorqueScale(_) => PlanOption::TorqueScale,
-            OptionError::SharingNeedsReachability => PlanOption::Solver,
+            OptionError::SharingNeedsReachability(_) => PlanOption::Solver,
             OptionError::Grid { .. } => PlanOption::Grid,
             OptionError::SampleInterval(_) | OptionError::TooManySamples { .. } => PlanOption::SampleInterval,
         }
@@ -286,8 +289,8 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
         return Err(OptionError::TorqueScale(opt.torque_scale).into());
     }
-    if opt.load_sharing == LoadSharing::Optimal && opt.algorithm != Solver::Reachability {
-        return Err(OptionError::SharingNeedsReachability.into());
+    if opt.load_sharing == LoadSharing::Optimal && opt.algorithm != Solver::Reachability && task.internal_dim() > 1 {
+        return Err(OptionError::SharingNeedsReachability(task.internal_dim()).into());
     }
     task.path.begin_plan();
     let per_node = task.bytes_per_node();
@@ -451,15 +454,11 @@ impl Plan {
         let mut worst: Option<(usize, f64, f64)> = None;
         let mut row = vec![0.0; c.k];
         let allowed: Vec<f64> = self.dynamics.labels.iter().map(|l| l.limit * (1.0 + VERIFY_TOLERANCE)).collect();
-        // s rises along the motion, so the grid interval only moves on.
-        let mut i = 0;
         for seg in 0..tr.segment_count() {
             for f in [0.25, 0.5, 0.75] {
                 let smp = tr.sample_in(seg, f);
-                while i + 2 < c.nodes() && smp.s > c.s[i + 1] {
-                    i += 1;
-                }
-                self.torques_in(i, smp.s, smp.sd, smp.sdd, &mut row);
+                let (g, sd, sdd) = self.state(smp.s, smp.sd, smp.sdd);
+                self.rows_in(&g, sd, sdd, 0..c.k, &mut row);
                 for (k, (v, lim)) in row.iter().zip(&allowed).enumerate() {
                     if v.abs() > *lim {
                         let ratio = v.abs() / self.dynamics.labels[k].limit;
@@ -495,45 +494,91 @@ impl Plan {
         (0..self.dynamics.joints.len()).map(|a| self.dynamics.joint_at(a, i, s, &all)).collect()
     }
 
+    /// What the plan writes at a point (s, ṡ, s̈) of its trajectory: the grid point and
+    /// (ṡ, s̈). Inside a break's bracket (a millionth of a step around a curvature break
+    /// or a joint reversal) the torques and s̈ of the time-optimal motion jump; there
+    /// the state is the nearer node's, with the s̈ the profile has on that side, so
+    /// both sides of the jump are written as the solver planned them.
+    fn state(&self, s: f64, sd: f64, sdd: f64) -> (GridPoint, f64, f64) {
+        let c = &self.dynamics.constraints;
+        let i = c.interval(s);
+        if !(s > c.s[i] && s < c.s[i + 1] && c.breaks.binary_search(&i).is_ok()) {
+            return (self.dynamics.at(i, s), sd, sdd);
+        }
+        let left = s - c.s[i] <= c.s[i + 1] - s;
+        let node = if left { i } else { i + 1 };
+        let knots = &self.profile.knots;
+        let k = knots.partition_point(|k| k.s < c.s[node]);
+        // The side's own s̈, outside the bracket (inside it the timing law may take
+        // the mean, phase_plane::envelope).
+        let sdd = match knots.get(k) {
+            Some(kn) if kn.s == c.s[node] => {
+                if left {
+                    kn.u_left
+                } else {
+                    kn.u_right
+                }
+            }
+            _ => sdd,
+        };
+        (self.dynamics.at(i, c.s[node]), sd, sdd)
+    }
+
     /// Constraint rows `rows` (torques, or grasp-force components) at (s, ṡ, s̈), s at
     /// grid point `g`, into `out` (one entry per row): coefficients cubic-interpolated
     /// between nodes, plus the plan's internal forces, plus Coulomb friction of the sign
     /// of q̇_j = q'_j(s)·ṡ, none where q̇_j = 0 ([`PathDynamics::rows_at`]).
     fn rows_in(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
+        self.dynamics.rows_at(g, sd, sdd, rows, &self.internal_in(g, sd, sdd), out);
+    }
+
+    /// The internal forces λ at (s, ṡ, s̈), s at grid point `g` (none for min-norm
+    /// sharing). One internal force (two point grasps) is chosen at every instant:
+    /// the least |λ| that keeps every row within its limit
+    /// ([`topp::projection::least_free`]), so the limits hold wherever the
+    /// solver's profile allows some λ, between knots too. At rest each row's static
+    /// friction may take up its share (see [`PathDynamics::rows_at`]).
+    /// Several (rigid grasps, only the reachability solver) are linear across each
+    /// stage between the values the solver chose at its ends.
+    fn internal_in(&self, g: &GridPoint, sd: f64, sdd: f64) -> smallvec::SmallVec<[f64; 6]> {
         let d = &self.dynamics;
         let c = &d.constraints;
-        let &GridPoint { i, s, w } = g;
-        let (i0, nw, wt) = w;
-        d.rows_at(g, sd, sdd, rows.clone(), out);
-        if c.m > 0 && !self.profile.internal().is_empty() {
-            let stage = self.stage_in(i, s);
-            for (o, row) in out.iter_mut().zip(rows) {
-                for j in 0..c.m {
-                    let e: f64 = (0..nw).map(|p| wt[p] * c.free(i0 + p, row)[j]).sum();
-                    *o += e * self.internal(stage, j);
+        match c.m {
+            0 => smallvec::SmallVec::new(),
+            1 => {
+                type Rows = smallvec::SmallVec<[f64; 32]>;
+                let k = c.k;
+                let mut tau = Rows::from_elem(0.0, k);
+                d.rows_without_coulomb(g, sd, sdd, 0..k, &[], &mut tau);
+                let (i0, nw, wt) = g.w;
+                let e: Rows = (0..k).map(|row| (0..nw).map(|p| wt[p] * c.free(i0 + p, row)[0]).sum()).collect();
+                let (mut lo, mut hi): (Rows, Rows) = d.labels.iter().map(|l| (-l.limit, l.limit)).unzip();
+                for row in 0..k {
+                    let moving = d.coulomb_at(g, row);
+                    if sd > 0.0 {
+                        tau[row] += moving;
+                    } else {
+                        // Static friction anywhere between 0 and `moving` widens the bounds.
+                        lo[row] -= moving.max(0.0);
+                        hi[row] -= moving.min(0.0);
+                    }
                 }
+                smallvec::smallvec![topp::projection::least_free(&tau, &e, &lo, &hi)]
+            }
+            m => {
+                let stage = self.stage_in(g.i, g.s);
+                (0..m).map(|j| self.profile.internal_force(stage.0, stage.1, j, m)).collect()
             }
         }
     }
 
-    /// Internal force λ_j within stage `(i, θ)` (θ ∈ [0, 1] across it): linear between
-    /// the values the solver chose at the stage's two ends; 0 for min-norm sharing.
-    fn internal(&self, (i, th): (usize, f64), j: usize) -> f64 {
-        self.profile.internal_force(i, th, j, self.dynamics.constraints.m)
+    /// The internal forces λ at (s, ṡ, s̈) (empty for min-norm sharing).
+    pub fn internal_forces(&self, s: f64, sd: f64, sdd: f64) -> Vec<f64> {
+        let g = self.dynamics.at(self.dynamics.constraints.interval(s), s);
+        self.internal_in(&g, sd, sdd).to_vec()
     }
 
-    /// The internal forces λ at s (empty for min-norm sharing).
-    pub fn internal_forces(&self, s: f64) -> Vec<f64> {
-        let stage = self.stage(s);
-        (0..self.dynamics.constraints.m).map(|j| self.internal(stage, j)).collect()
-    }
-
-    /// Stage (grid interval) of s and the fraction θ across it.
-    fn stage(&self, s: f64) -> (usize, f64) {
-        self.stage_in(self.dynamics.constraints.interval(s), s)
-    }
-
-    /// [`Plan::stage`] with the interval i of s known.
+    /// Stage (grid interval i, which holds s) and the fraction θ across it.
     fn stage_in(&self, i: usize, s: f64) -> (usize, f64) {
         let c = &self.dynamics.constraints;
         (i, ((s - c.s[i]) / (c.s[i + 1] - c.s[i])).clamp(0.0, 1.0))
@@ -543,18 +588,16 @@ impl Plan {
     /// its share of the object's wrench plus the internal forces, the node
     /// coefficients interpolated like the torques' (cubic Lagrange, O(h⁴)).
     pub fn grasp_wrench(&self, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
-        self.grasp_wrench_in(&self.dynamics.at(self.dynamics.constraints.interval(s), s), a, sd, sdd)
+        let g = self.dynamics.at(self.dynamics.constraints.interval(s), s);
+        self.grasp_wrench_in(&g, a, sd, sdd, &self.internal_in(&g, sd, sdd))
     }
 
     /// [`Plan::grasp_wrench`] at a [`GridPoint`].
-    fn grasp_wrench_in(&self, g: &GridPoint, a: usize, sd: f64, sdd: f64) -> Vec6 {
+    fn grasp_wrench_in(&self, g: &GridPoint, a: usize, sd: f64, sdd: f64, lambda: &[f64]) -> Vec6 {
         let d = &self.dynamics;
-        let &GridPoint { i, s, w } = g;
-        let (i0, nw, wt) = w;
-        let stage = self.stage_in(i, s);
+        let (i0, nw, wt) = g.w;
         let mut wr = d.grasp_wrench_at(a, g, sd, sdd);
-        for j in 0..d.constraints.m {
-            let l = self.internal(stage, j);
+        for (j, l) in lambda.iter().enumerate() {
             for p in 0..nw {
                 wr += d.internal_wrench(i0 + p, a)[j] * (l * wt[p]);
             }
@@ -616,15 +659,14 @@ impl Plan {
     /// `layout().len()` long), without allocating: the FMU's step, the CSV's rows and
     /// the core of [`Plan::sample`]. Returns whether the motion is complete (t ≥ T).
     pub fn write_outputs(&self, t: f64, out: &mut [f64]) -> bool {
-        let Sample { s, sd, sdd, .. } = self.trajectory.sample(t);
+        let smp = self.trajectory.sample(t);
         let d = &self.dynamics;
-        let c = &d.constraints;
-        let s = s.clamp(self.task.s_start, self.task.s_end);
-        let i = c.interval(s);
-        let g = self.dynamics.at(i, s);
-        out[0] = s;
+        let (g, sd, sdd) = self.state(smp.s.clamp(self.task.s_start, self.task.s_end), smp.sd, smp.sdd);
+        let GridPoint { i, s, .. } = g;
+        out[0] = smp.s.clamp(self.task.s_start, self.task.s_end);
         out[1] = sd;
         out[2] = sdd;
+        let lambda = self.internal_in(&g, sd, sdd);
         let mut row = 0;
         for a in 0..self.task.arms.len() {
             let cols = self.layout.arm(a);
@@ -637,13 +679,13 @@ impl Plan {
                 out[cols.qd() + jj] = dq[j] * sd;
                 out[cols.qdd() + jj] = dq[j] * sdd + ddq[j] * sd * sd;
             }
-            self.rows_in(&g, sd, sdd, row..row + n, &mut out[cols.tau()..cols.tau() + n]);
+            d.rows_at(&g, sd, sdd, row..row + n, &lambda, &mut out[cols.tau()..cols.tau() + n]);
             row += n;
         }
         let o = self.layout.object();
         out[o..o + 3].copy_from_slice(d.object_at(i, s).as_slice());
         for a in 0..self.task.arms.len() {
-            let f = self.grasp_wrench_in(&g, a, sd, sdd);
+            let f = self.grasp_wrench_in(&g, a, sd, sdd, &lambda);
             let o = self.layout.force(a);
             out[o..o + 3].copy_from_slice(&[f[0], f[1], f[2]]);
         }

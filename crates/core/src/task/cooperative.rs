@@ -341,15 +341,51 @@ impl PathDynamics {
         })
     }
 
-    /// Constraint rows `rows` at the grid point `g` and (ṡ, s̈), into `out`, without
-    /// internal forces:
-    /// the coefficients interpolated, plus Coulomb friction of the sign of
-    /// q̇_j = q'_j(s)·ṡ; at rest (ṡ = 0) static friction, none unless the limits need
-    /// it (the least static friction that keeps the limit); inside a joint reversal's
-    /// bracket the blend of its two sides (static friction too).
-    pub fn rows_at(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
+    /// Constraint rows `rows` at the grid point `g` and (ṡ, s̈) with the internal
+    /// forces `lambda` (empty: none), into `out`: the coefficients interpolated, plus
+    /// Coulomb friction of the sign of q̇_j = q'_j(s)·ṡ ([`PathDynamics::coulomb_at`]);
+    /// at rest (ṡ = 0) static friction, none unless the limits need it (the least
+    /// static friction that keeps the limit).
+    pub fn rows_at(
+        &self,
+        g: &GridPoint,
+        sd: f64,
+        sdd: f64,
+        rows: std::ops::Range<usize>,
+        lambda: &[f64],
+        out: &mut [f64],
+    ) {
+        self.rows_without_coulomb(g, sd, sdd, rows.clone(), lambda, out);
         let c = &self.constraints;
-        let &GridPoint { i, s, w: (i0, nw, wt) } = g;
+        let &GridPoint { i, s, .. } = g;
+        for (o, row) in out.iter_mut().zip(rows) {
+            let moving = self.coulomb_at(g, row);
+            if moving == 0.0 {
+                continue;
+            }
+            *o += if sd > 0.0 {
+                moving
+            } else {
+                // At rest: static friction, at the node nearest s (a rest end is a node).
+                let node = if s - c.s[i] <= c.s[i + 1] - s { i } else { i + 1 };
+                let idx = c.index(node, row);
+                FrictionRows::at_rest(*o, moving, c.lo[idx], c.hi[idx])
+            };
+        }
+    }
+
+    /// [`PathDynamics::rows_at`] without Coulomb friction (viscous friction included).
+    pub fn rows_without_coulomb(
+        &self,
+        g: &GridPoint,
+        sd: f64,
+        sdd: f64,
+        rows: std::ops::Range<usize>,
+        lambda: &[f64],
+        out: &mut [f64],
+    ) {
+        let c = &self.constraints;
+        let (i0, nw, wt) = g.w;
         let x = sd * sd;
         let out = &mut out[..rows.len()];
         out.fill(0.0);
@@ -365,41 +401,42 @@ impl PathDynamics {
                     *o += w * dd * sd;
                 }
             }
-        }
-        // Inside a break's bracket (a millionth of a step; at a joint reversal q'_j passes
-        // zero there, the joint is at its reversal and its friction static) the friction
-        // is the blend of the two sides the solver planned with.
-        let bracket = s > c.s[i] && s < c.s[i + 1] && c.breaks.binary_search(&i).is_ok();
-        for (o, row) in out.iter_mut().zip(rows) {
-            let (pos, neg) = self.coulomb[row];
-            if (pos, neg) == (0.0, 0.0) {
-                continue;
-            }
-            let j = self.row_joint[row];
-            let arm = self.labels[row].arm - 1;
-            let of = |dq: f64| {
-                if dq > 0.0 {
-                    pos
-                } else if dq < 0.0 {
-                    neg
-                } else {
-                    0.0
+            for (o, row) in out.iter_mut().zip(rows.clone()) {
+                for (l, e) in lambda.iter().zip(c.free(i0 + p, row)) {
+                    *o += w * e * l;
                 }
-            };
-            let moving = if bracket {
-                let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
-                (1.0 - th) * of(self.joints[arm].dq[i][j]) + th * of(self.joints[arm].dq[i + 1][j])
+            }
+        }
+    }
+
+    /// Row `row`'s Coulomb friction at the grid point `g` for forward motion: that of
+    /// the sign of q'_j(s) (none where it is 0). Inside a break's bracket (a millionth
+    /// of a step; at a joint reversal q'_j passes zero there, the joint is at its
+    /// reversal and its friction static) the blend of the two sides the solver
+    /// planned with.
+    pub fn coulomb_at(&self, g: &GridPoint, row: usize) -> f64 {
+        let (pos, neg) = self.coulomb[row];
+        if (pos, neg) == (0.0, 0.0) {
+            return 0.0;
+        }
+        let c = &self.constraints;
+        let &GridPoint { i, s, .. } = g;
+        let j = self.row_joint[row];
+        let arm = self.labels[row].arm - 1;
+        let of = |dq: f64| {
+            if dq > 0.0 {
+                pos
+            } else if dq < 0.0 {
+                neg
             } else {
-                of(self.joint_at(arm, i, s, &[j]).1[j])
-            };
-            *o += if sd > 0.0 {
-                moving
-            } else {
-                // At rest: static friction, at the node nearest s (a rest end is a node).
-                let node = if s - c.s[i] <= c.s[i + 1] - s { i } else { i + 1 };
-                let idx = c.index(node, row);
-                FrictionRows::at_rest(*o, moving, c.lo[idx], c.hi[idx])
-            };
+                0.0
+            }
+        };
+        if s > c.s[i] && s < c.s[i + 1] && c.breaks.binary_search(&i).is_ok() {
+            let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
+            (1.0 - th) * of(self.joints[arm].dq[i][j]) + th * of(self.joints[arm].dq[i + 1][j])
+        } else {
+            of(self.joint_at(arm, i, s, &[j]).1[j])
         }
     }
 
@@ -627,12 +664,18 @@ impl Task {
         v
     }
 
+    /// Number m of internal forces of the grasps (the null space of the grasp map): 0
+    /// for one arm, 1 for two point grasps, 6 for two rigid ones.
+    pub fn internal_dim(&self) -> usize {
+        GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>()).internal_dim()
+    }
+
     /// Bytes one grid node of [`Task::sample`] takes, with the solver's and the plan's
     /// per-node data (an upper estimate: measured 1.8 KB for the reference task,
     /// 3.4 KB with rigid grasps).
     pub fn bytes_per_node(&self) -> usize {
         let k = self.labels().len();
-        let m = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>()).internal_dim();
+        let m = self.internal_dim();
         let na = self.arms.len();
         let floats = 1 + 7 * k + 2 * k * m + na * (4 * crate::math::MAX_JOINTS + 18 + 6 * m) + 33;
         (8 * floats + 256) * 3 / 2

@@ -6,6 +6,7 @@ mod constraints;
 mod lp2;
 pub mod phase_plane;
 pub mod profile;
+pub mod projection;
 pub mod reachability;
 mod trajectory;
 
@@ -20,10 +21,11 @@ pub use trajectory::{Sample, Trajectory, eval_quintic, hermite5, quintic};
 #[serde(rename_all = "kebab-case")]
 pub enum Solver {
     /// Integration of the phase plane with switching points (the paper's method):
-    /// exact for viscous friction, constraints met between nodes to O(h⁴).
+    /// exact for viscous friction, constraints met between nodes to O(h⁴); takes one
+    /// free variable (optimal sharing between two point grasps).
     #[default]
     PhasePlane,
-    /// Reachability analysis (TOPP-RA): takes free variables (optimal load sharing).
+    /// Reachability analysis (TOPP-RA): takes any number of free variables.
     Reachability,
 }
 
@@ -41,8 +43,19 @@ pub trait TimeOptimal {
 pub struct PhasePlane(pub Options);
 
 impl TimeOptimal for PhasePlane {
+    /// With one free variable, on the constraints it is projected out of
+    /// ([`projection`]); errors then name the first original row of the pair.
     fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
-        phase_plane::solve(c, x_start, x_end, &self.0)
+        match projection::project_one(c) {
+            None if c.m == 0 => phase_plane::solve(c, x_start, x_end, &self.0),
+            None => Err(ToppError::FreeVariables { m: c.m }),
+            Some(p) => phase_plane::solve(&p.constraints, x_start, x_end, &self.0).map_err(|e| match e {
+                ToppError::InfeasibleAtRest { s, constraint } => {
+                    ToppError::InfeasibleAtRest { s, constraint: p.rows[constraint].0 }
+                }
+                other => other,
+            }),
+        }
     }
 }
 
@@ -119,6 +132,14 @@ pub enum ToppError {
         s: f64,
         /// Which constraint.
         constraint: usize,
+    },
+    /// More free variables than the phase-plane solver takes.
+    #[error(
+        "the phase-plane solver takes one free variable (the internal force of two point grasps), not {m}; use the reachability solver"
+    )]
+    FreeVariables {
+        /// How many there are.
+        m: usize,
     },
     /// A broken invariant of the solver itself, not of its input: a bug to report.
     #[error("internal error of the time-optimal solver ({0}); please report it with the task")]

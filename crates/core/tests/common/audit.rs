@@ -10,6 +10,8 @@ use cotopp::task::RowKind;
 pub struct Audit {
     /// Worst re-evaluated |τ|/τmax.
     pub worst: f64,
+    /// Where: (t, s).
+    pub worst_at: (f64, f64),
     /// Fraction of instants with some joint within 1e-3 of its limit.
     pub bang: f64,
     /// Worst gap between the plan's own torque and the re-evaluation, per limit.
@@ -29,7 +31,7 @@ pub fn audit(p: &Plan, m: usize) -> Audit {
         let t = p.duration() * i as f64 / m as f64;
         let smp = p.sample(t);
         let guess: Vec<_> = p.joint_path(smp.s).iter().map(|j| j.0).collect();
-        let lambda = p.internal_forces(smp.s);
+        let lambda = p.internal_forces(smp.s, smp.sd, smp.sdd);
         let states = task.evaluate(smp.s, smp.sd, smp.sdd, &guess, &lambda).unwrap();
         let mut any = false;
         let mut row = 0;
@@ -44,7 +46,10 @@ pub fn audit(p: &Plan, m: usize) -> Audit {
                     if task.friction && smp.sd == 0.0 { (l.coulomb(-1.0), l.coulomb(1.0)) } else { (0.0, 0.0) };
                 let rigid = states[a].tau[j];
                 let tau = smp.arms[a].tau[jj].clamp(rigid + neg.min(pos), rigid + neg.max(pos));
-                out.worst = out.worst.max(tau.abs() / lim);
+                if tau.abs() / lim > out.worst {
+                    out.worst = tau.abs() / lim;
+                    out.worst_at = (t, smp.s);
+                }
                 any |= tau.abs() >= lim * (1.0 - 1e-3);
                 out.gap = out.gap.max((smp.arms[a].tau[jj] - tau).abs() / lim);
                 row += 1;
