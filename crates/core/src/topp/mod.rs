@@ -48,6 +48,14 @@ impl TimeOptimal for PhasePlane {
     fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
         match projection::project_one(c) {
             None if c.m == 0 => phase_plane::solve(c, x_start, x_end, &self.0),
+            None if c.m == 1 => {
+                // Some node where the free variable enters no constraint at all.
+                let i = (0..c.nodes()).find(|&i| c.e[i * c.k..(i + 1) * c.k].iter().all(|&e| e == 0.0));
+                Err(ToppError::BadInput(format!(
+                    "the free variable enters no constraint at s = {}, so the phase plane cannot project it out; use the reachability solver",
+                    i.map_or(f64::NAN, |i| c.s[i])
+                )))
+            }
             None => Err(ToppError::FreeVariables { m: c.m }),
             Some(p) => phase_plane::solve(&p.constraints, x_start, x_end, &self.0).map_err(|e| match e {
                 ToppError::InfeasibleAtRest { s, constraint } => {

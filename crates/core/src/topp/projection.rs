@@ -156,6 +156,19 @@ mod tests {
     }
 
     #[test]
+    fn a_node_where_lambda_enters_no_row_is_refused_by_name() {
+        use crate::topp::{PhasePlane, TimeOptimal, ToppError};
+        let mut c = two_rows();
+        c.e[3] = 0.0;
+        c.e[4] = 0.0;
+        assert!(project_one(&c).is_none());
+        match PhasePlane::default().solve(&c, 0.0, 0.0) {
+            Err(ToppError::BadInput(m)) => assert!(m.contains("at s = 0.5") && m.contains("reachability"), "{m}"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
     fn least_free_is_zero_when_zero_will_do() {
         let (e, lo, hi) = ([1.0, -1.0], [-1.0, -2.0], [1.0, 3.0]);
         assert_eq!(least_free(&[0.5, 0.0], &e, &lo, &hi), 0.0);
