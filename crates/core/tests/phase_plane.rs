@@ -168,3 +168,63 @@ fn many_joint_reversals_plan_by_the_phase_plane() {
     let a = audit(&p, 300);
     assert!(a.worst < 1.0 + 1e-3 && a.newton < 1e-6, "re-evaluated {a:?}");
 }
+
+/// The reference arms and object on a vertical path z(s) from `z` (values and two
+/// derivatives), turned about z by `turn(s)` (likewise).
+fn vertical(name: &str, z: fn(f64) -> [f64; 3], turn: fn(f64) -> [f64; 3]) -> Task {
+    let mut task = paper1989();
+    task.name = name.into();
+    task.path = Arc::new(FnPath(move |s: f64| {
+        let ([z, dz, ddz], [a, da, dda]) = (z(s), turn(s));
+        PathPoint {
+            pos: Vec3::new(0.3, 0.4, z),
+            dpos: Vec3::new(0.0, 0.0, dz),
+            ddpos: Vec3::new(0.0, 0.0, ddz),
+            rot: Mat3::new(a.cos(), -a.sin(), 0.0, a.sin(), a.cos(), 0.0, 0.0, 0.0, 1.0),
+            omega: Vec3::new(0.0, 0.0, da),
+            domega: Vec3::new(0.0, 0.0, dda),
+        }
+    }));
+    task
+}
+
+/// Folds: the object goes straight up 0.1 m and straight back down, so its path
+/// velocity and every torque's s̈ coefficient vanish at the top. The phase plane
+/// passes the fold along a singular arc at the one ṡ its torques allow there. T does
+/// not depend on how s runs along the path, so three parameterisations must agree,
+/// with the fold on a node and off it, and with the sum of the two halves planned as
+/// separate rest-to-rest motions on a regular parameterisation (the independent
+/// answer: each half ends at rest where its path speed is not zero).
+#[test]
+fn folds_are_passed_exactly() {
+    let still = |_s: f64| [0.0, 0.0, 0.0];
+    let up = vertical("up", |s| [0.22 + 0.1 * s, 0.1, 0.0], still);
+    let down = vertical("down", |s| [0.32 - 0.1 * s, -0.1, 0.0], still);
+    let halves = duration(&up, 4000, Solver::PhasePlane) + duration(&down, 4000, Solver::PhasePlane);
+    let parabola = vertical("parabola", |s| [0.22 + 0.4 * s * (1.0 - s), 0.4 * (1.0 - 2.0 * s), -0.8], still);
+    let sine = vertical(
+        "sine",
+        |s| [0.22 + 0.1 * (PI * s).sin(), 0.1 * PI * (PI * s).cos(), -0.1 * PI * PI * (PI * s).sin()],
+        still,
+    );
+    for task in [&parabola, &sine] {
+        // N = 1000 puts the fold on a node (exactly zero velocity for the parabola,
+        // 10⁻¹⁷ for the sine); N = 999 puts it between two, where it is located.
+        for grid in [1000, 999] {
+            let t = duration(task, grid, Solver::PhasePlane);
+            eprintln!("{} (N = {grid}): T = {t:.9} s, halves {halves:.9} s", task.name);
+            assert!(((t - halves) / halves).abs() < 1e-8, "{} (N = {grid}): {t} vs halves {halves}", task.name);
+        }
+        let a = audit(&plan(task, &PlanOptions::default()).unwrap(), 2000);
+        assert!(a.worst < 1.0 + 1e-5 && a.newton < 1e-8, "{}: re-evaluated {a:?}", task.name);
+    }
+    // The object also turns to and fro about the vertical: its angular velocity
+    // vanishes at the same fold. Against a 16× finer grid.
+    let turning = vertical(
+        "turning",
+        |s| [0.22 + 0.1 * (PI * s).sin(), 0.1 * PI * (PI * s).cos(), -0.1 * PI * PI * (PI * s).sin()],
+        |s| [0.3 * (PI * s).sin(), 0.3 * PI * (PI * s).cos(), -0.3 * PI * PI * (PI * s).sin()],
+    );
+    let (t, fine) = (duration(&turning, 999, Solver::PhasePlane), duration(&turning, 16_000, Solver::PhasePlane));
+    assert!(((t - fine) / fine).abs() < 1e-7 && t > halves, "turning: {t} vs {fine} (N = 16000)");
+}

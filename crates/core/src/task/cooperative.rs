@@ -952,14 +952,24 @@ impl Task {
     /// intervals that bracket a break (these and the `known` ones).
     fn checked_path(&self, mut s: Vec<f64>, known: &[(f64, f64)]) -> Result<CheckedPath, TaskError> {
         let mut brackets = known.to_vec();
-        let mut first = true;
+        let (mut first, mut folds_found) = (true, false);
         loop {
-            let points = self.path.eval_many(&s).map_err(|(s, msg)| TaskError::PathFailed { s, msg })?;
+            let mut points = self.path.eval_many(&s).map_err(|(s, msg)| TaskError::PathFailed { s, msg })?;
             if let Some(i) = points.iter().position(|p| !super::path_check::finite(p)) {
                 return Err(TaskError::BadPath { s: s[i] });
             }
             let found = super::path_check::check(&*self.path, &s, &points)?;
             if found.is_empty() {
+                // Folds become nodes (once: then they are), where the velocity is zero.
+                let folds = if folds_found { Vec::new() } else { super::fold::locate(&*self.path, &s, &points) };
+                if !folds.is_empty() {
+                    s.extend(folds);
+                    s.sort_by(f64::total_cmp);
+                    s.dedup();
+                    folds_found = true;
+                    continue;
+                }
+                super::fold::snap(&mut points);
                 let mut breaks: Vec<usize> = brackets
                     .iter()
                     .filter_map(|&(l, r)| {

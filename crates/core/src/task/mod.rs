@@ -2,6 +2,7 @@
 //! solver's constraint coefficients.
 
 mod cooperative;
+mod fold;
 pub mod grasp;
 pub mod jet;
 mod object;

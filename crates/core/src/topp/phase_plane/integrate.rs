@@ -451,6 +451,14 @@ impl Solver<'_> {
         (xr - xl) / (sr - sl)
     }
 
+    /// Whether node i is a fold: every row's inertia vanishes there (the path's
+    /// velocity does: the object reverses along it). Only ṡ² is bounded there (by the
+    /// object's acceleration P″·ṡ²), usually far below the MVC on either side, where
+    /// the field is stiff: a region above that value next to the fold cannot be left.
+    pub(super) fn is_fold(&self, i: usize) -> bool {
+        self.c.node(i).a.iter().all(|&a| a == 0.0)
+    }
+
     /// s̈ needed to follow the MVC at node i, if the torques allow it there.
     pub(super) fn slide_rate(&self, i: usize) -> Option<f64> {
         let x = self.mvc[i];
@@ -473,6 +481,11 @@ impl Solver<'_> {
         let mut cv = Curve { kind: CurveKind::Slide, s: vec![], x: vec![], u: vec![], origin: None };
         let mut end = End::Boundary;
         for j in first..=n {
+            // A fold is passed at its own MVC, lower than its neighbours': a switch point.
+            if j > first && self.is_fold(j) {
+                end = End::HitMvc(j);
+                break;
+            }
             let x = self.mvc[j];
             let u = 0.5 * self.node_slope(j);
             cv.s.push(c.s[j]);

@@ -64,6 +64,13 @@ impl Solver<'_> {
             }
             prev = gi;
         }
+        // Folds: the profile passes them at their own MVC, along a singular arc.
+        for i in from..=to {
+            if self.is_fold(i) && self.mvc[i].is_finite() {
+                out.push((c.s[i], SwitchKind::Singular));
+            }
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
         for i in from..=to {
             out.push((c.s[i], SwitchKind::Tangent));
         }

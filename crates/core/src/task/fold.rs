@@ -1,0 +1,80 @@
+//! Folds: points where the object's path velocity (P′, ω′) vanishes, as where it goes
+//! straight up and back down. There every joint's q′ vanishes and so does every
+//! torque's coefficient of s̈: only ṡ² is bounded (through the object's acceleration
+//! P″·ṡ²), usually far below the maximum velocity curve on either side, and the
+//! phase plane passes the fold along a singular arc at exactly that value
+//! (`topp::phase_plane`). The solver sees a fold only at a node whose inertias are
+//! exactly zero: each fold is located (a root of the velocity's component along its
+//! direction before it), made a node, and its velocity set to zero there, which the
+//! root has to rounding.
+
+use super::path::{ObjectPath, PathPoint};
+use crate::math::bracketed_root;
+
+/// Length that weighs the angular velocity against the linear one \[m]: any scale
+/// of a task's size will do, only the zero matters.
+const LENGTH: f64 = 1.0;
+
+/// |P′| + L·|ω′|: the path's speed per unit ṡ.
+fn speed(p: &PathPoint) -> f64 {
+    p.dpos.norm() + LENGTH * p.omega.norm()
+}
+
+/// Whether node i of the evaluated `points` is a fold: its speed is nothing next to
+/// its neighbours' (a located root has 10⁻¹³ of theirs; a smooth path's nodes are
+/// all alike).
+fn is_fold(points: &[PathPoint], i: usize) -> bool {
+    let v = speed(&points[i]);
+    let near = |j: Option<usize>| j.and_then(|j| points.get(j)).map(speed);
+    let (l, r) = (near(i.checked_sub(1)), near(Some(i + 1)));
+    let least = match (l, r) {
+        (Some(l), Some(r)) => l.min(r),
+        (Some(x), None) | (None, Some(x)) => x,
+        (None, None) => return false,
+    };
+    v <= 1e-9 * least
+}
+
+/// The projection of the velocity at `p` on the velocity `v0`.
+fn along(p: &PathPoint, v0: &PathPoint) -> f64 {
+    p.dpos.dot(&v0.dpos) + LENGTH * LENGTH * p.omega.dot(&v0.omega)
+}
+
+/// Folds strictly between the nodes `s` (with their `points`): where the velocity
+/// turns against its direction at the interval's start, the root of its component
+/// along that direction, if the whole velocity vanishes there.
+pub(crate) fn locate(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint]) -> Vec<f64> {
+    let mut out = Vec::new();
+    for i in 0..s.len() - 1 {
+        let (p0, p1) = (&points[i], &points[i + 1]);
+        if is_fold(points, i) || is_fold(points, i + 1) {
+            continue;
+        }
+        let (f0, f1) = (along(p0, p0), along(p1, p0));
+        if !(f1 < 0.0) {
+            continue;
+        }
+        let f = |x: f64| path.eval(x).ok().map(|p| along(&p, p0));
+        let tol = (s[i + 1] - s[i]) * 2f64.powi(-44);
+        let Some(r) = bracketed_root(f, (s[i], f0), (s[i + 1], f1), tol) else { continue };
+        if r <= s[i] || r >= s[i + 1] {
+            continue;
+        }
+        // A fold only if all of the velocity vanishes there, not just this component
+        // (a tight turn reverses the direction too).
+        if path.eval(r).is_ok_and(|p| speed(&p) <= 1e-6 * speed(p0).min(speed(p1))) {
+            out.push(r);
+        }
+    }
+    out
+}
+
+/// Sets the velocity of every fold node to exactly zero.
+pub(crate) fn snap(points: &mut [PathPoint]) {
+    for i in 0..points.len() {
+        if is_fold(points, i) {
+            points[i].dpos.fill(0.0);
+            points[i].omega.fill(0.0);
+        }
+    }
+}
