@@ -218,6 +218,24 @@ fn folds_are_passed_exactly() {
         let a = audit(&plan(task, &PlanOptions::default()).unwrap(), 2000);
         assert!(a.worst < 1.0 + 1e-5 && a.newton < 1e-8, "{}: re-evaluated {a:?}", task.name);
     }
+    // A path that ends (or starts) at the fold: the object is at rest there whatever
+    // ṡ is, and the plan is the upper (lower) half's.
+    let mut top = parabola.clone();
+    top.s_end = 0.5;
+    let mut from_top = parabola.clone();
+    from_top.s_start = 0.5;
+    for (task, half) in [(&top, &up), (&from_top, &down)] {
+        let (t, want) = (duration(task, 1000, Solver::PhasePlane), duration(half, 4000, Solver::PhasePlane));
+        assert!(((t - want) / want).abs() < 1e-8, "ends at the fold: {t} vs {want}");
+        let p = plan(task, &PlanOptions::default()).unwrap();
+        let a = audit(&p, 2000);
+        assert!(a.worst < 1.0 + 1e-5 && a.newton < 1e-8, "ends at the fold: re-evaluated {a:?}");
+        // Every joint at rest at both ends.
+        for t in [0.0, p.duration()] {
+            let smp = p.sample(t);
+            assert!(smp.arms.iter().all(|arm| arm.qd.iter().all(|v| v.abs() < 1e-9)), "t = {t}: {:?}", smp.arms);
+        }
+    }
     // The object also turns to and fro about the vertical: its angular velocity
     // vanishes at the same fold. Against a 16× finer grid.
     let turning = vertical(

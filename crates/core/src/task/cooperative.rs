@@ -191,6 +191,14 @@ pub enum TaskError {
         /// s_end.
         end: f64,
     },
+    #[error(
+        "the path folds back at s = {s:.6} (its velocity is zero there, and every joint reverses at once), which the planner does not handle with joint friction yet; plan it without friction"
+    )]
+    /// A fold of the path (zero velocity, every joint reversing) with friction on.
+    FoldWithFriction {
+        /// Where.
+        s: f64,
+    },
     #[error("invalid task: {0}")]
     /// Anything else wrong with the task.
     Invalid(String),
@@ -969,7 +977,11 @@ impl Task {
                     folds_found = true;
                     continue;
                 }
-                super::fold::snap(&mut points);
+                if let Some(i) = super::fold::snap(&mut points)
+                    && self.friction
+                {
+                    return Err(TaskError::FoldWithFriction { s: s[i] });
+                }
                 let mut breaks: Vec<usize> = brackets
                     .iter()
                     .filter_map(|&(l, r)| {

@@ -69,12 +69,12 @@ pub(crate) fn locate(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint]) -> 
     out
 }
 
-/// Sets the velocity of every fold node to exactly zero.
-pub(crate) fn snap(points: &mut [PathPoint]) {
-    for i in 0..points.len() {
-        if is_fold(points, i) {
-            points[i].dpos.fill(0.0);
-            points[i].omega.fill(0.0);
-        }
+/// Sets the velocity of every fold node to exactly zero; the first fold node, if any.
+pub(crate) fn snap(points: &mut [PathPoint]) -> Option<usize> {
+    let folds: Vec<usize> = (0..points.len()).filter(|&i| is_fold(points, i)).collect();
+    for &i in &folds {
+        points[i].dpos.fill(0.0);
+        points[i].omega.fill(0.0);
     }
+    folds.first().copied()
 }

@@ -132,7 +132,7 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
     c.validate()?;
     if c.m > 0 {
         return Err(ToppError::BadInput(
-            "the phase-plane solver cannot choose free variables (optimal load sharing); use the reachability solver"
+            "phase_plane::solve takes no free variables: project one out first (topp::projection, as topp::PhasePlane does), or use the reachability solver"
                 .into(),
         ));
     }
@@ -146,14 +146,34 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
             return Err(ToppError::BoundaryVelocity { s: c.s[i], sd: x.sqrt(), sd_max: sv.mvc[i].sqrt() });
         }
     }
+    // A rest end at a fold (every inertia zero there, so every velocity q′·ṡ is zero
+    // whatever ṡ is) is reached at no cost from any ṡ up to the MVC there: s̈ is
+    // unbounded next to it, so ṡ can fall to zero in no time at all. The profile
+    // ends at the MVC, along the fold's singular arc.
+    let mut arcs = Vec::new();
+    let mut boundary = |sv: &mut Solver, i: usize, x: f64| -> (f64, f64) {
+        if x == 0.0
+            && sv.is_fold(i)
+            && let Some(br) = sv.singular_bridge(c.s[i], sv.mvc[i])
+        {
+            let inner = if i == 0 { br.s.len() - 1 } else { 0 };
+            let start = (br.s[inner], br.x[inner]);
+            arcs.push(br);
+            return start;
+        }
+        (c.s[i], x)
+    };
+    let (s_first, x_first) = boundary(&mut sv, 0, x_start);
+    let (s_last, x_last) = boundary(&mut sv, n, x_end);
     // The end curve is integrated back to the middle first: in the common case the
     // start curve meets it there and its left half is never needed.
-    let (b_end, mut end) = sv.integrate_until(CurveKind::Decel, c.s[n], x_end, &[], None, Some(n / 2));
+    let (b_end, mut end) = sv.integrate_until(CurveKind::Decel, s_last, x_last, &[], None, Some(n / 2));
     if let End::Stalled(s) = end {
         return Err(ToppError::Stalled { s });
     }
     let mut curves = vec![b_end];
-    let (f0, f0_end) = sv.integrate(CurveKind::Accel, c.s[0], x_start, &[], Some(&curves[0]));
+    curves.extend(arcs);
+    let (f0, f0_end) = sv.integrate(CurveKind::Accel, s_first, x_first, &[], Some(&curves[0]));
     let crossed_beyond = matches!(f0_end, End::Crossed(i) if i > n / 2);
     if end == End::Paused && !crossed_beyond {
         // Resume the end curve from where it paused: against the start curve when they
@@ -248,7 +268,11 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
                         }
                         // A zero-inertia point is passed along its singular arc: the field
                         // is singular there, so the curves start a grid step away from it.
-                        let bridge = if kind == SwitchKind::Singular { sv.singular_bridge(sigma, x_sw) } else { None };
+                        let bridge = if kind == SwitchKind::Singular {
+                            sv.singular_bridge(sigma, x_sw).filter(|br| br.s.len() == 3)
+                        } else {
+                            None
+                        };
                         let (s_f, x_f) = bridge.as_ref().map_or((sigma, x_sw), |br| (br.s[2], br.x[2]));
                         if strict && sv.meets_mvc_at_once(s_f, x_f) {
                             deferred.push((sigma, kind));

@@ -102,13 +102,16 @@ impl Solver<'_> {
     /// inertia a_k changes sign there stays at its bound, so differentiating
     /// a·u + b·x + c + d·√x along x' = 2u at a = 0 gives the only admissible s̈:
     /// u* = −(b′x + c′ + d′√x) / (a′ + 2b + d/√x). Returned as a three-point curve
-    /// (σ − h, σ, σ + h) with constant u*, when the torques allow u* at both ends.
+    /// (σ − h, σ, σ + h) with constant u*, when the torques allow u* at both ends; at
+    /// an end of the grid (a fold there) only its inner half, two points.
     pub(super) fn singular_bridge(&mut self, sigma: f64, x_star: f64) -> Option<Curve> {
         let c = self.c;
         let i = c.interval(sigma);
         let h = c.s[i + 1] - c.s[i];
+        let (first, last) = (c.s[0], *c.s.last().unwrap());
         let (s_b, s_f) = (sigma - h, sigma + h);
-        if s_b < c.s[0] || s_f > *c.s.last().unwrap() {
+        let inside = |v: f64| v >= first && v <= last;
+        if !(inside(s_b) || inside(s_f)) || (!inside(s_b) && sigma != first) || (!inside(s_f) && sigma != last) {
             return None;
         }
         let e = 1e-3 * h;
@@ -137,7 +140,7 @@ impl Solver<'_> {
             return None;
         }
         let (x_b, x_f) = (x_star - 2.0 * u * h, x_star + 2.0 * u * h);
-        for (sv, xv) in [(s_b, x_b), (s_f, x_f)] {
+        for (sv, xv) in [(s_b, x_b), (s_f, x_f)].into_iter().filter(|p| inside(p.0)) {
             if !(xv > 0.0) || xv > self.mvc_at(sv) {
                 return None;
             }
@@ -148,11 +151,13 @@ impl Solver<'_> {
                 return None;
             }
         }
+        let pts: Vec<(f64, f64)> =
+            [(s_b, x_b), (sigma, x_star), (s_f, x_f)].into_iter().filter(|p| inside(p.0)).collect();
         Some(Curve {
             kind: CurveKind::Slide,
-            s: vec![s_b, sigma, s_f],
-            x: vec![x_b, x_star, x_f],
-            u: vec![u; 3],
+            s: pts.iter().map(|p| p.0).collect(),
+            x: pts.iter().map(|p| p.1).collect(),
+            u: vec![u; pts.len()],
             origin: Some(SwitchKind::Singular),
         })
     }
