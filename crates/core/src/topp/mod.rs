@@ -112,7 +112,7 @@ pub enum ToppError {
         sd_max: f64,
     },
     /// No profile gets past s: ṡ would have to fall to zero.
-    #[error("the path cannot be traversed: ṡ falls to zero at s = {s}")]
+    #[error("the path cannot be traversed: ṡ falls to zero at s = {s:.6}")]
     Stalled {
         /// Where.
         s: f64,
@@ -126,7 +126,7 @@ pub enum ToppError {
         sd: f64,
     },
     /// The phase-plane search found no switching point where one must be.
-    #[error("no switching point found on the maximum velocity curve for s in [{from}, {to}]")]
+    #[error("no switching point found on the maximum velocity curve for s in [{from:.6}, {to:.6}]")]
     NoSwitchPoint {
         /// Start of the stretch searched.
         from: f64,
