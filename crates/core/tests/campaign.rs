@@ -126,8 +126,9 @@ fn random_paths_plan_honestly_or_fail_clearly() {
     eprintln!("over the torque tolerance: {:?}", n.over);
     assert!(n.over.is_empty(), "plans that break the limits: {:?}", n.over);
     assert!(n.planned > PATHS / 4, "too few paths plan: {n:?}");
-    // 40 of 745 needed the stand-in before stiff steps and MVC kinks were handled (11
-    // now: a limit exceeded by 0.1–1 % between knots, or the audit); the goal is none.
-    assert!(n.fallbacks <= 11, "the reachability solver stood in {} times: {n:?}", n.fallbacks);
+    // 40 of 745 needed the stand-in before stiff steps, MVC kinks and singular
+    // switching points were handled (1 now: a limit exceeded by 0.16 % between knots
+    // next to a singular point, path 849); the goal is none.
+    assert!(n.fallbacks <= 1, "the reachability solver stood in {} times: {n:?}", n.fallbacks);
     assert!(n.disagreed <= PATHS / 100, "{n:?}");
 }

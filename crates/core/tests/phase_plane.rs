@@ -66,6 +66,26 @@ fn stiff_rows_and_mvc_kinks_plan_without_the_stand_in() {
     }
 }
 
+/// Campaign paths 28 and 91: singular (zero-inertia) switching points. On 91 the
+/// switching point was classified on the interval its search started in, not the one
+/// it ended in, so it was taken as a tangent one and its curves started in the
+/// singular field. On 28 the singular arc was bridged by a straight line over a whole
+/// grid step, where the arc curves: the torque at its bound left its limit by 1 %
+/// inside; the bridge is an eighth of a step now. Each at N = 500, 1000 and 1500,
+/// grids that put the singular point in different places between nodes.
+#[test]
+fn singular_switching_points_plan_without_the_stand_in() {
+    for k in [28, 91] {
+        let task = campaign_task(k);
+        converged(&task, 2e-5);
+        let fine = duration(&task, 16_000, Solver::PhasePlane);
+        for grid in [500, 1500] {
+            let t = duration(&task, grid, Solver::PhasePlane);
+            assert!(((t - fine) / fine).abs() < 1e-7, "{}: T = {t} at N = {grid}, {fine} at N = 16000", task.name);
+        }
+    }
+}
+
 /// With Coulomb friction the torque jumps where a joint reverses. Each reversal is
 /// located and bracketed by two nodes, so the rows on either side carry their own
 /// friction. Before, the rows next to a reversal were tightened for both signs, which

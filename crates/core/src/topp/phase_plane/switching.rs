@@ -3,6 +3,13 @@
 
 use super::*;
 
+/// Half-width of a singular bridge, in grid steps. The bridge is a straight line in
+/// the phase plane where the singular arc curves: the torque at its bound departs
+/// from it by O(width²) inside (1 % over a whole step, campaign path 28), and the
+/// curves that start at its ends take the field's stiffness next to the singular
+/// point in halved steps.
+const BRIDGE: f64 = 0.125;
+
 impl Solver<'_> {
     /// g(s) = 2·u(s, x_mvc(s)) − x_mvc'(s): positive where backward curves from the
     /// MVC go under it, negative where forward ones do.
@@ -59,8 +66,10 @@ impl Solver<'_> {
                         b = m;
                     }
                 }
+                // Classified on the interval that holds it (the bracket may have moved).
                 let sigma = 0.5 * (a + b);
-                out.push((sigma, self.classify(i - 1, i)));
+                let at = c.interval(sigma);
+                out.push((sigma, self.classify(at, at + 1)));
             }
             prev = gi;
         }
@@ -102,12 +111,13 @@ impl Solver<'_> {
     /// inertia a_k changes sign there stays at its bound, so differentiating
     /// a·u + b·x + c + d·√x along x' = 2u at a = 0 gives the only admissible s̈:
     /// u* = −(b′x + c′ + d′√x) / (a′ + 2b + d/√x). Returned as a three-point curve
-    /// (σ − h, σ, σ + h) with constant u*, when the torques allow u* at both ends; at
+    /// (σ − h, σ, σ + h), h = [`BRIDGE`] of the grid step, with constant u*, when the
+    /// torques allow u* at both ends; at
     /// an end of the grid (a fold there) only its inner half, two points.
     pub(super) fn singular_bridge(&mut self, sigma: f64, x_star: f64) -> Option<Curve> {
         let c = self.c;
         let i = c.interval(sigma);
-        let h = c.s[i + 1] - c.s[i];
+        let h = BRIDGE * (c.s[i + 1] - c.s[i]);
         let (first, last) = (c.s[0], *c.s.last().unwrap());
         let (s_b, s_f) = (sigma - h, sigma + h);
         let inside = |v: f64| v >= first && v <= last;
