@@ -127,8 +127,7 @@ fn random_paths_plan_honestly_or_fail_clearly() {
     assert!(n.over.is_empty(), "plans that break the limits: {:?}", n.over);
     assert!(n.planned > PATHS / 4, "too few paths plan: {n:?}");
     // 40 of 745 needed the stand-in before stiff steps, MVC kinks and singular
-    // switching points were handled (1 now: a limit exceeded by 0.16 % between knots
-    // next to a singular point, path 849); the goal is none.
-    assert!(n.fallbacks <= 1, "the reachability solver stood in {} times: {n:?}", n.fallbacks);
+    // switching points were handled (tests/phase_plane.rs has one of each); none now.
+    assert!(n.fallbacks == 0, "the reachability solver stood in {} times: {n:?}", n.fallbacks);
     assert!(n.disagreed <= PATHS / 100, "{n:?}");
 }

@@ -66,16 +66,19 @@ fn stiff_rows_and_mvc_kinks_plan_without_the_stand_in() {
     }
 }
 
-/// Campaign paths 28 and 91: singular (zero-inertia) switching points. On 91 the
-/// switching point was classified on the interval its search started in, not the one
-/// it ended in, so it was taken as a tangent one and its curves started in the
+/// Campaign paths 28, 91 and 849: singular (zero-inertia) switching points. On 91
+/// the switching point was classified on the interval its search started in, not the
+/// one it ended in, so it was taken as a tangent one and its curves started in the
 /// singular field. On 28 the singular arc was bridged by a straight line over a whole
 /// grid step, where the arc curves: the torque at its bound left its limit by 1 %
-/// inside; the bridge is an eighth of a step now. Each at N = 500, 1000 and 1500,
-/// grids that put the singular point in different places between nodes.
+/// inside; the bridge is an eighth of a step now. On 849 the bridge was refused
+/// because its s̈ lay 4·10⁻⁴ outside [β, α] at its end, where that row's inertia is
+/// almost zero and the torque moves by 10⁻⁸ of its range: the bridge is judged on the
+/// rows now. Each at N = 500, 1000 and 1500, grids that put the singular point in
+/// different places between nodes.
 #[test]
 fn singular_switching_points_plan_without_the_stand_in() {
-    for k in [28, 91] {
+    for k in [28, 91, 849] {
         let task = campaign_task(k);
         converged(&task, 2e-5);
         let fine = duration(&task, 16_000, Solver::PhasePlane);

@@ -86,12 +86,12 @@ impl Solver<'_> {
         out
     }
 
+    /// A zero-inertia point first (the MVC kinks there, which on a coarse grid can
+    /// look like a jump between the nodes), then a jump of the MVC, else a tangent.
     pub(super) fn classify(&self, i: usize, j: usize) -> SwitchKind {
         let c = self.c;
         let (xi, xj) = (self.mvc[i], self.mvc[j]);
-        if (xi - xj).abs() > 0.1 * xi.max(xj) {
-            return SwitchKind::Discontinuity;
-        }
+        let jump = (xi - xj).abs() > 0.1 * xi.max(xj);
         let (vi, vj) = (c.node(i), c.node(j));
         let x = xi.min(xj);
         for k in 0..c.k {
@@ -104,7 +104,7 @@ impl Solver<'_> {
                 }
             }
         }
-        SwitchKind::Tangent
+        if jump { SwitchKind::Discontinuity } else { SwitchKind::Tangent }
     }
 
     /// The singular arc through a zero-inertia point (σ, x*): the constraint k whose
@@ -150,14 +150,22 @@ impl Solver<'_> {
             return None;
         }
         let (x_b, x_f) = (x_star - 2.0 * u * h, x_star + 2.0 * u * h);
+        // The bridge's ends must keep every row within its bounds. Judged on the rows
+        // themselves, to a millionth of each one's range: next to the singular point
+        // a_k is small, so a u* a little outside [β, α] there (the line misses the
+        // curving arc by O(h²)) moves the torque by almost nothing.
         for (sv, xv) in [(s_b, x_b), (s_f, x_f)].into_iter().filter(|p| inside(p.0)) {
-            if !(xv > 0.0) || xv > self.mvc_at(sv) {
+            if !(xv > 0.0) {
                 return None;
             }
             c.interpolate(sv, &mut p);
-            let (beta, alpha) = accel_bounds(&p.view(), xv);
-            let tol = 1e-9 * (alpha.abs() + beta.abs() + u.abs());
-            if !(beta - tol <= u && u <= alpha + tol) {
+            let yv = xv.sqrt();
+            let within = (0..c.k).all(|j| {
+                let v = p.a[j] * u + p.b[j] * xv + p.c[j] + p.d[j] * yv;
+                let tol = 1e-6 * (p.hi[j] - p.lo[j]);
+                v <= p.hi[j] + tol && v >= p.lo[j] - tol
+            });
+            if !within {
                 return None;
             }
         }
