@@ -190,6 +190,19 @@ fn many_joint_reversals_plan_by_the_phase_plane() {
     let p = plan(&task, &PlanOptions { grid: 4000, ..Default::default() }).unwrap();
     let a = audit(&p, 300);
     assert!(a.worst < 1.0 + 1e-3 && a.newton < 1e-6, "re-evaluated {a:?}");
+    // N = 1000, with viscous friction too (phase plane only): next to a reversal where
+    // a row's inertia is almost zero the timing law between two knots missed the
+    // field by 0.34 % of a limit; the grid is now halved where the plan's own check
+    // finds that, and planned again.
+    for viscous in [false, true] {
+        let mut task = task.clone();
+        if viscous {
+            task.arms = paper1989().arms;
+        }
+        let (coarse, fine) = (duration(&task, 1000, Solver::PhasePlane), duration(&task, 4000, Solver::PhasePlane));
+        eprintln!("weave (viscous: {viscous}): T = {coarse:.9} s at N = 1000, {fine:.9} s at N = 4000");
+        assert!(((coarse - fine) / fine).abs() < 1e-6, "viscous {viscous}: {coarse} vs {fine}");
+    }
 }
 
 /// The reference arms and object on a vertical path z(s) from `z` (values and two

@@ -191,6 +191,22 @@ pub const MAX_SAMPLES: usize = 1_000_000;
 /// plan is refused (the phase plane meets the limits at its knots exactly).
 pub const VERIFY_TOLERANCE: f64 = 1e-3;
 
+/// Rounds in which a phase-plane plan that breaks a limit between its knots has the
+/// grid halved there and is planned again, before the stand-in (or an error).
+const CHECK_ROUNDS: usize = 3;
+
+/// Where a phase-plane plan's own torques break a limit between its knots.
+struct Violation {
+    /// The worst row…
+    row: usize,
+    /// …where…
+    s: f64,
+    /// …and by how much (|value| over the limit).
+    ratio: f64,
+    /// Every grid interval with an excess, increasing.
+    intervals: Vec<usize>,
+}
+
 /// Relative closeness to a torque limit that counts as "at the limit".
 pub const ACTIVE_TOLERANCE: f64 = 1e-6;
 
@@ -304,30 +320,49 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     // The reachability solver takes Coulomb friction (a term of c), not viscous (of ṡ).
     let viscous = dynamics.constraints.d.iter().any(|&d| d != 0.0);
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !viscous;
-    let (why, refused) = match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing) {
-        Ok((profile, trajectory)) => {
-            let mut p = Plan::new(task, dynamics, profile, trajectory, timing, None);
-            let verdict = match p.checked() {
-                None => match p.audited() {
-                    Ok(()) => return Ok(p),
-                    Err(e) => (format!("the phase-plane plan failed its audit: {e}"), e),
-                },
-                Some((k, s, ratio)) => {
-                    let what = p.dynamics.labels[k].to_string();
-                    let why = format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}");
-                    (why, PlanError::Unverified { what, s, ratio })
-                }
-            };
-            // The samples (refined) and the time spent go on to the stand-in.
-            (dynamics, timing) = (p.dynamics, p.timing);
-            verdict
+    let cap = (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / per_node);
+    let mut round = 0;
+    let (why, refused) = loop {
+        match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing) {
+            Ok((profile, trajectory)) => {
+                let mut p = Plan::new(task, dynamics, profile, trajectory, timing, None);
+                let verdict = match p.checked() {
+                    None => match p.audited() {
+                        Ok(()) => return Ok(p),
+                        Err(e) => (format!("the phase-plane plan failed its audit: {e}"), e),
+                    },
+                    // The timing law missed the field between knots (it changes fast
+                    // there: a row of almost zero inertia, a reversal): halve the grid
+                    // there and plan again.
+                    Some(v) if round < CHECK_ROUNDS && p.dynamics.s.len() < cap => {
+                        let d = &p.dynamics;
+                        let grid = refine::refined_grid(&d.s, &v.intervals, &d.constraints.breaks);
+                        let brackets = d.break_brackets();
+                        timing = p.timing;
+                        let clock = std::time::Instant::now();
+                        dynamics = task.resample(grid, &brackets, opt.torque_scale)?;
+                        timing.coefficients += clock.elapsed().as_secs_f64();
+                        round += 1;
+                        continue;
+                    }
+                    Some(Violation { row, s, ratio, .. }) => {
+                        let what = p.dynamics.labels[row].to_string();
+                        let why =
+                            format!("the phase-plane plan reached {ratio:.6} of the limit of {what} at s = {s:.6}");
+                        (why, PlanError::Unverified { what, s, ratio })
+                    }
+                };
+                // The samples (refined) and the time spent go on to the stand-in.
+                (dynamics, timing) = (p.dynamics, p.timing);
+                break verdict;
+            }
+            Err(PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })))
+                if can_stand_in =>
+            {
+                break (format!("the phase-plane solver failed: {msg}"), PlanError::Topp(msg, e));
+            }
+            Err(e) => return Err(e),
         }
-        Err(PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })))
-            if can_stand_in =>
-        {
-            (format!("the phase-plane solver failed: {msg}"), PlanError::Topp(msg, e))
-        }
-        Err(e) => return Err(e),
     };
     if !can_stand_in {
         return Err(refused);
@@ -427,8 +462,8 @@ impl Plan {
     /// timing-law segment) beyond [`VERIFY_TOLERANCE`], for phase-plane plans: the
     /// solver meets the limits at its knots, and this checks that the timing law
     /// between them does too. (Reachability plans meet them at the grid points only,
-    /// by construction.) Returns (row, s, |value|/limit).
-    fn violation(&self) -> Option<(usize, f64, f64)> {
+    /// by construction.)
+    fn violation(&self) -> Option<Violation> {
         self.profile.exact_between_knots().then(|| self.worst_between_knots()).flatten()
     }
 
@@ -441,17 +476,17 @@ impl Plan {
     }
 
     /// [`Plan::violation`], its time counted into `timing.solve`.
-    fn checked(&mut self) -> Option<(usize, f64, f64)> {
+    fn checked(&mut self) -> Option<Violation> {
         let clock = std::time::Instant::now();
         let v = self.violation();
         self.timing.solve += clock.elapsed().as_secs_f64();
         v
     }
 
-    fn worst_between_knots(&self) -> Option<(usize, f64, f64)> {
+    fn worst_between_knots(&self) -> Option<Violation> {
         let c = &self.dynamics.constraints;
         let tr = &self.trajectory;
-        let mut worst: Option<(usize, f64, f64)> = None;
+        let mut worst: Option<Violation> = None;
         let mut row = vec![0.0; c.k];
         let allowed: Vec<f64> = self.dynamics.labels.iter().map(|l| l.limit * (1.0 + VERIFY_TOLERANCE)).collect();
         for seg in 0..tr.segment_count() {
@@ -462,8 +497,12 @@ impl Plan {
                 for (k, (v, lim)) in row.iter().zip(&allowed).enumerate() {
                     if v.abs() > *lim {
                         let ratio = v.abs() / self.dynamics.labels[k].limit;
-                        if worst.is_none_or(|w| ratio > w.2) {
-                            worst = Some((k, smp.s, ratio));
+                        let w = worst.get_or_insert(Violation { row: k, s: smp.s, ratio, intervals: Vec::new() });
+                        if ratio > w.ratio {
+                            (w.row, w.s, w.ratio) = (k, smp.s, ratio);
+                        }
+                        if w.intervals.last() != Some(&g.i) {
+                            w.intervals.push(g.i);
                         }
                     }
                 }
