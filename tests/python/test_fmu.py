@@ -46,16 +46,21 @@ def cli_duration(*args):
     return float(next(line for line in out.splitlines() if line.startswith("T = ")).split()[2])
 
 
-def test_optimal_load_sharing_squeezes_and_obeys_newton(reference_fmu):
+# Reachability meets the limits at the grid nodes (see tests/load_sharing.rs); the
+# phase plane between them too, and it is exact: faster than reachability.
+@pytest.mark.parametrize("solver, tol", [("phase-plane", 1e-5), ("reachability", 1e-3)])
+def test_optimal_load_sharing_squeezes_and_obeys_newton(reference_fmu, solver, tol):
     # The object (1 kg) follows the reference path (docs/reference-task.md): P(s) = (0.11 s + 0.22, 0.33 sin(πs/3) + 0.22, 0.22).
-    start = {"solver": "reachability", "loadSharing": "optimal"}
+    start = {"solver": solver, "loadSharing": "optimal"}
     md = read_model_description(str(reference_fmu))
     record = [v.name for v in md.modelVariables if v.causality == "output"] + ["duration"]
     res = simulate_fmu(str(reference_fmu), output_interval=0.0005, stop_time=0.3, start_values=start, output=record)
     duration = res["duration"][-1]
     # The CLI prints T to 1e-9 s.
-    assert duration == pytest.approx(cli_duration("--solver", "reachability", "--load-sharing", "optimal"), abs=1e-9)
-    assert duration < cli_duration("--solver", "reachability") * 0.99
+    assert duration == pytest.approx(cli_duration("--solver", solver, "--load-sharing", "optimal"), abs=1e-9)
+    assert duration < cli_duration("--solver", solver) * 0.99
+    if solver == "phase-plane":
+        assert duration < cli_duration("--solver", "reachability", "--load-sharing", "optimal")
     s, sd, sdd = res["s"], res["sd"], res["sdd"]
     k = math.pi / 3
     acc = np.stack([0.11 * sdd, 0.33 * k * np.cos(k * s) * sdd - 0.33 * k * k * np.sin(k * s) * sd**2, 0.0 * s])
@@ -66,8 +71,7 @@ def test_optimal_load_sharing_squeezes_and_obeys_newton(reference_fmu):
     assert np.max(np.abs(res["arm1.f[2]"] - res["arm2.f[2]"])) > 10.0
     for name in [v for v in res.dtype.names if ".tau[" in v]:
         j = int(name.split("[")[1].rstrip("]"))
-        # Reachability meets the limits at the grid nodes; see tests/load_sharing.rs.
-        assert np.max(np.abs(res[name])) <= PUMA_LIMITS[j - 1] * (1 + 1e-3), name
+        assert np.max(np.abs(res[name])) <= PUMA_LIMITS[j - 1] * (1 + tol), name
 
 
 def test_simulation_equals_the_cli_plan(reference_fmu, reference_csv):
