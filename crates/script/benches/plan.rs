@@ -1,7 +1,9 @@
 //! Planning the reference task at N = 100, 1 000 and 10 000, split into the
 //! coefficient computation (IK, Newton–Euler, load split along the path) and the
 //! phase-plane solve (with timing); the reachability solver with min-norm and optimal
-//! load sharing at N = 1 000. `cargo bench --bench plan`.
+//! load sharing at N = 1 000; every shipped script, with and without friction and
+//! optimal sharing, at N = 1 000 and 12 000 (growth with N: no cliff).
+//! `cargo bench --bench plan` (`-- scaling` for the last alone).
 
 #[global_allocator]
 static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
@@ -78,5 +80,40 @@ fn reachability(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, script, reachability);
+/// The whole plan of every script in `scripts/`, with and without friction, min-norm
+/// and (with point grasps) optimal sharing, at N = 1 000 and 12 000: plan time must
+/// grow about linearly with N.
+fn scaling(c: &mut Criterion) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
+    let mut scripts: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "rhai"))
+        .collect();
+    scripts.sort();
+    let mut g = c.benchmark_group("scaling");
+    g.sample_size(10).warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(1));
+    for path in scripts {
+        let base = cotopp_script::load(&path).unwrap();
+        for friction in [false, true] {
+            let task = cotopp::task::Task { friction, ..base.clone() };
+            let mut sharings = vec![cotopp::plan::LoadSharing::MinNorm];
+            if task.internal_dim() == 1 {
+                sharings.push(cotopp::plan::LoadSharing::Optimal);
+            }
+            for load_sharing in sharings {
+                for grid in [1_000usize, 12_000] {
+                    let name = format!("{}{}/{load_sharing}", task.name, if friction { "+friction" } else { "" });
+                    let opt = cotopp::plan::PlanOptions { grid, load_sharing, ..Default::default() };
+                    g.bench_with_input(BenchmarkId::new(name, grid), &grid, |b, _| {
+                        b.iter(|| black_box(cotopp::plan::plan(&task, &opt).unwrap()))
+                    });
+                }
+            }
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, script, reachability, scaling);
 criterion_main!(benches);
