@@ -489,10 +489,15 @@ impl Plan {
         let mut worst: Option<Violation> = None;
         let mut row = vec![0.0; c.k];
         let allowed: Vec<f64> = self.dynamics.labels.iter().map(|l| l.limit * (1.0 + VERIFY_TOLERANCE)).collect();
+        // s rises along the motion, so the grid interval only moves on.
+        let mut i = 0;
         for seg in 0..tr.segment_count() {
             for f in [0.25, 0.5, 0.75] {
                 let smp = tr.sample_in(seg, f);
-                let (g, sd, sdd) = self.state(smp.s, smp.sd, smp.sdd);
+                while i + 2 < c.nodes() && smp.s > c.s[i + 1] {
+                    i += 1;
+                }
+                let (g, sd, sdd) = self.state_in(i, smp.s, smp.sd, smp.sdd);
                 self.rows_in(&g, sd, sdd, 0..c.k, &mut row);
                 for (k, (v, lim)) in row.iter().zip(&allowed).enumerate() {
                     if v.abs() > *lim {
@@ -539,8 +544,12 @@ impl Plan {
     /// the state is the nearer node's, with the s̈ the profile has on that side, so
     /// both sides of the jump are written as the solver planned them.
     fn state(&self, s: f64, sd: f64, sdd: f64) -> (GridPoint, f64, f64) {
+        self.state_in(self.dynamics.constraints.interval(s), s, sd, sdd)
+    }
+
+    /// [`Plan::state`] with the interval i of s known.
+    fn state_in(&self, i: usize, s: f64, sd: f64, sdd: f64) -> (GridPoint, f64, f64) {
         let c = &self.dynamics.constraints;
-        let i = c.interval(s);
         if !(s > c.s[i] && s < c.s[i + 1] && c.breaks.binary_search(&i).is_ok()) {
             return (self.dynamics.at(i, s), sd, sdd);
         }

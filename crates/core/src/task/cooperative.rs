@@ -409,9 +409,11 @@ impl PathDynamics {
                     *o += w * dd * sd;
                 }
             }
-            for (o, row) in out.iter_mut().zip(rows.clone()) {
-                for (l, e) in lambda.iter().zip(c.free(i0 + p, row)) {
-                    *o += w * e * l;
+            if !lambda.is_empty() {
+                for (o, row) in out.iter_mut().zip(rows.clone()) {
+                    for (l, e) in lambda.iter().zip(c.free(i0 + p, row)) {
+                        *o += w * e * l;
+                    }
                 }
             }
         }
