@@ -205,6 +205,28 @@ fn many_joint_reversals_plan_by_the_phase_plane() {
     }
 }
 
+/// A joint that does not move (the base joints on a vertical path: q′ is rounding,
+/// 10⁻¹⁷) must not look as if it reversed at every node: with friction that gave 260
+/// brackets, no switching point and, through the re-evaluation's own random signs,
+/// a failed audit. Its q′ is zero now, and its friction static (none needed).
+#[test]
+fn a_joint_that_does_not_move_has_no_reversals() {
+    let still = |_s: f64| [0.0, 0.0, 0.0];
+    for (name, z) in
+        [("up", (|s| [0.22 + 0.1 * s, 0.1, 0.0]) as fn(f64) -> [f64; 3]), ("down", |s| [0.32 - 0.1 * s, -0.1, 0.0])]
+    {
+        let mut task = vertical(name, z, still);
+        task.friction = true;
+        let d = task.sample(1000, 1.0).unwrap();
+        assert!(d.constraints.breaks.is_empty(), "{name}: {} brackets", d.constraints.breaks.len());
+        assert!(d.joints.iter().all(|jp| jp.dq.iter().all(|v| v[0] == 0.0)), "{name}: the base joints move");
+        let (t, fine) = (duration(&task, 1000, Solver::PhasePlane), duration(&task, 8000, Solver::PhasePlane));
+        assert!(((t - fine) / fine).abs() < 1e-7, "{name}: {t} vs {fine} at N = 8000");
+        let a = audit(&plan(&task, &PlanOptions::default()).unwrap(), 2000);
+        assert!(a.worst < 1.0 + 1e-4 && a.newton < 1e-8, "{name}: re-evaluated {a:?}");
+    }
+}
+
 /// The reference arms and object on a vertical path z(s) from `z` (values and two
 /// derivatives), turned about z by `turn(s)` (likewise).
 fn vertical(name: &str, z: fn(f64) -> [f64; 3], turn: fn(f64) -> [f64; 3]) -> Task {

@@ -249,7 +249,15 @@ pub struct JointPath {
     pub ddq: Vec<JVec>,
     /// The Jacobian's Hadamard ratio at each node (1: orthogonal columns, 0: singular).
     pub conditioning: Vec<f64>,
+    /// Chain joints that do not move along the whole path (their q′ is rounding, below
+    /// 10⁻¹⁰ of the arm's fastest, as the base joint on a vertical path): q′ is zero
+    /// at every node, and they have no kinetic friction and no reversals.
+    pub still: Vec<bool>,
 }
+
+/// A joint's |q′| over the arm's fastest up to which it does not move: far above the
+/// rounding of a still joint's rate (10⁻¹⁷), far below any motion.
+const STILL: f64 = 1e-10;
 
 /// The task sampled on the grid: what the solver needs and what the plan reports.
 #[derive(Clone, Debug)]
@@ -433,6 +441,9 @@ impl PathDynamics {
         let &GridPoint { i, s, .. } = g;
         let j = self.row_joint[row];
         let arm = self.labels[row].arm - 1;
+        if self.joints[arm].still[j] {
+            return 0.0;
+        }
         let of = |dq: f64| {
             if dq > 0.0 {
                 pos
@@ -754,6 +765,7 @@ impl Task {
         let nodes = s.len();
         let mut joints: Vec<JointPath> = (0..na)
             .map(|_| JointPath {
+                still: Vec::new(),
                 q: Vec::with_capacity(nodes),
                 dq: Vec::with_capacity(nodes),
                 ddq: Vec::with_capacity(nodes),
@@ -834,6 +846,20 @@ impl Task {
                 if arm.grasp_force_limit.is_some() {
                     let share = [&w1[a], &w2[a], &w3[a]];
                     row = GraspForceRows::write(share, &internal_wrench[unit_internal(a)], &p.rot, &mut rows, row);
+                }
+            }
+        }
+        // A joint that does not move (q′ ≡ 0 but for rounding, as the base joint on a
+        // vertical path) must not look as if it reversed at every node.
+        for jp in &mut joints {
+            let fastest = jp.dq.iter().map(|v| v.amax()).fold(0.0, f64::max);
+            jp.still =
+                (0..crate::math::MAX_JOINTS).map(|j| jp.dq.iter().all(|v| v[j].abs() <= STILL * fastest)).collect();
+            for v in &mut jp.dq {
+                for (x, &still) in v.iter_mut().zip(&jp.still) {
+                    if still {
+                        *x = 0.0;
+                    }
                 }
             }
         }
@@ -1072,7 +1098,12 @@ impl Task {
             if self.friction && sd > 0.0 {
                 // Friction of the moving joints only (the model's); at rest (ṡ = 0) it
                 // is static, anywhere within the Coulomb values: the caller's to bound.
-                tau += friction(robot, &qd);
+                // A joint whose rate is rounding next to the arm's fastest does not move
+                // ([`JointPath::still`]): static friction, none needed. (Pointwise, so
+                // only rounding: 10⁻¹⁴, not to catch a moving joint at its reversal.)
+                let still = 1e-14 * qd.amax();
+                let moving = qd.map(|v| if v.abs() <= still { 0.0 } else { v });
+                tau += friction(robot, &moving);
             }
             for j in robot.active_joints() {
                 tau[j] += jac.column(j).dot(&shares[a]);
