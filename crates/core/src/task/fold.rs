@@ -78,3 +78,62 @@ pub(crate) fn snap(points: &mut [PathPoint]) -> Option<usize> {
     }
     folds.first().copied()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Mat3, Vec3};
+    use crate::task::path::FnPath;
+
+    /// A point moving in the xy plane with velocity `v(s)` (position and acceleration
+    /// are not looked at).
+    fn planar(v: impl Fn(f64) -> [f64; 2] + Send + Sync) -> impl ObjectPath {
+        FnPath(move |s| {
+            let [x, y] = v(s);
+            PathPoint {
+                pos: Vec3::zeros(),
+                dpos: Vec3::new(x, y, 0.0),
+                ddpos: Vec3::zeros(),
+                rot: Mat3::identity(),
+                omega: Vec3::zeros(),
+                domega: Vec3::zeros(),
+            }
+        })
+    }
+
+    fn folds_of(path: &dyn ObjectPath, n: usize) -> Vec<f64> {
+        let s: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
+        let points: Vec<PathPoint> = s.iter().map(|&x| path.eval(x).unwrap()).collect();
+        locate(path, &s, &points)
+    }
+
+    #[test]
+    fn a_fold_is_located_and_a_tight_turn_is_not_one() {
+        // Straight out and back along x: the velocity 0.3 − s vanishes at s = 0.3.
+        let fold = planar(|s| [0.3 - s, 0.0]);
+        let found = folds_of(&fold, 7);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert!((found[0] - 0.3).abs() < 1e-12, "{found:?}");
+        // A U-turn within one interval at constant speed (the direction turns by π
+        // between s = 0.4 and 0.45): the velocity reverses but never vanishes.
+        let turn = planar(|s| {
+            let a = std::f64::consts::PI * ((s - 0.4) / 0.05).clamp(0.0, 1.0);
+            [a.cos(), a.sin()]
+        });
+        assert!(folds_of(&turn, 10).is_empty());
+        // Nor is one where only one component vanishes (it turns back in x, goes on in y).
+        let skew = planar(|s| [0.3 - s, 0.2]);
+        assert!(folds_of(&skew, 7).is_empty());
+    }
+
+    #[test]
+    fn snapping_zeroes_only_the_fold_node() {
+        let path = planar(|s| [0.5 - s, 0.0]);
+        let mut points: Vec<PathPoint> = [0.0, 0.25, 0.5, 0.75, 1.0].iter().map(|&x| path.eval(x).unwrap()).collect();
+        // Rounding at the fold, as a located root leaves it.
+        points[2].dpos.x = 1e-17;
+        assert_eq!(snap(&mut points), Some(2));
+        assert_eq!(points[2].dpos, Vec3::zeros());
+        assert!(points.iter().enumerate().all(|(i, p)| i == 2 || p.dpos.x != 0.0));
+    }
+}
