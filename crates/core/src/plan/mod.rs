@@ -320,7 +320,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     // The reachability solver takes Coulomb friction (a term of c), not viscous (of ṡ).
     let viscous = dynamics.constraints.d.iter().any(|&d| d != 0.0);
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !viscous;
-    let cap = (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / per_node);
+    let cap = refinement_cap(task, opt);
     let mut round = 0;
     let (why, refused) = loop {
         match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing) {
@@ -335,12 +335,9 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                     // there: a row of almost zero inertia, a reversal): halve the grid
                     // there and plan again.
                     Some(v) if round < CHECK_ROUNDS && p.dynamics.s.len() < cap => {
-                        let d = &p.dynamics;
-                        let grid = refine::refined_grid(&d.s, &v.intervals, &d.constraints.breaks);
-                        let brackets = d.break_brackets();
                         timing = p.timing;
                         let clock = std::time::Instant::now();
-                        dynamics = task.resample(grid, &brackets, opt.torque_scale)?;
+                        dynamics = refine::halved(task, &p.dynamics, &v.intervals, opt.torque_scale)?;
                         timing.coefficients += clock.elapsed().as_secs_f64();
                         round += 1;
                         continue;
@@ -374,6 +371,12 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     Ok(p)
 }
 
+/// The most nodes refinement may reach: 8× those asked for (256 for coarse grids),
+/// within the memory budget.
+fn refinement_cap(task: &Task, opt: &PlanOptions) -> usize {
+    (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / task.bytes_per_node())
+}
+
 /// Solves sampled path dynamics with `algorithm`, refining the grid where the
 /// coefficients curve too fast for it (`dynamics` becomes the refined sampling, so
 /// a stand-in solver can start from it); the time spent is added to `timing`.
@@ -387,9 +390,7 @@ fn solve_on(
     let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let mut round = 0;
-    // Refinement: at most 8× the nodes asked for (256 for coarse grids), within the
-    // memory budget.
-    let cap = (8 * (opt.grid + 1)).max(256).min(MEMORY_BUDGET / task.bytes_per_node());
+    let cap = refinement_cap(task, opt);
     let solver = algorithm.with(&opt.solver);
     let profile = loop {
         if opt.load_sharing == LoadSharing::Optimal {
@@ -414,11 +415,7 @@ fn solve_on(
         }
         round += 1;
         let clock = std::time::Instant::now();
-        *dynamics = task.resample(
-            refine::refined_grid(&dynamics.s, &rough, &dynamics.constraints.breaks),
-            &dynamics.break_brackets(),
-            opt.torque_scale,
-        )?;
+        *dynamics = refine::halved(task, dynamics, &rough, opt.torque_scale)?;
         timed(&mut timing.coefficients, clock);
     };
     let clock = std::time::Instant::now();

@@ -8,7 +8,7 @@
 
 use super::PlanError;
 use crate::task::path_check::joint_badness;
-use crate::task::{PathDynamics, Task};
+use crate::task::{PathDynamics, Task, TaskError};
 use crate::topp::Profile;
 use crate::topp::lagrange_weights;
 
@@ -54,7 +54,7 @@ pub fn resolve_joint_paths(task: &Task, mut d: PathDynamics, torque_scale: f64) 
             return Ok(d);
         }
         let intervals: Vec<usize> = rough.iter().map(|r| r.1).collect();
-        d = task.resample(refined_grid(&d.s, &intervals, &d.constraints.breaks), &d.break_brackets(), torque_scale)?;
+        d = halved(task, &d, &intervals, torque_scale)?;
     }
     match unresolved(&d, JOINT_REFUSE).into_iter().max_by(|x, y| x.2.total_cmp(&y.2)) {
         None => Ok(d),
@@ -141,6 +141,11 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
         }
     }
     out
+}
+
+/// `d`'s task sampled again on [`refined_grid`] of its grid, its breaks kept.
+pub fn halved(task: &Task, d: &PathDynamics, flagged: &[usize], torque_scale: f64) -> Result<PathDynamics, TaskError> {
+    task.resample(refined_grid(&d.s, flagged, &d.constraints.breaks), &d.break_brackets(), torque_scale)
 }
 
 /// The grid with every flagged interval, and its neighbours, halved; never the
