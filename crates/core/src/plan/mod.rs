@@ -547,7 +547,7 @@ impl Plan {
     /// [`Plan::state`] with the interval i of s known.
     fn state_in(&self, i: usize, s: f64, sd: f64, sdd: f64) -> (GridPoint, f64, f64) {
         let c = &self.dynamics.constraints;
-        if !(s > c.s[i] && s < c.s[i + 1] && c.breaks.binary_search(&i).is_ok()) {
+        if !c.inside_break(i, s) {
             return (self.dynamics.at(i, s), sd, sdd);
         }
         let left = s - c.s[i] <= c.s[i + 1] - s;

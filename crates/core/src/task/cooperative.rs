@@ -453,7 +453,7 @@ impl PathDynamics {
                 0.0
             }
         };
-        if s > c.s[i] && s < c.s[i + 1] && c.breaks.binary_search(&i).is_ok() {
+        if c.inside_break(i, s) {
             let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
             (1.0 - th) * of(self.joints[arm].dq[i][j]) + th * of(self.joints[arm].dq[i + 1][j])
         } else {

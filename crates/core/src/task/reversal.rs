@@ -22,7 +22,6 @@ use crate::robot::ik::{self, IkData, IkOptions};
 pub(crate) fn unbracketed(task: &Task, d: &PathDynamics) -> Vec<(f64, f64)> {
     let s = &d.s;
     let n = s.len();
-    let breaks = &d.constraints.breaks;
     let mut roots: Vec<(f64, usize)> = Vec::new();
     let mut data = IkData::default();
     for (a, arm) in task.arms.iter().enumerate() {
@@ -35,7 +34,7 @@ pub(crate) fn unbracketed(task: &Task, d: &PathDynamics) -> Vec<(f64, f64)> {
             }
             for i in 0..n - 1 {
                 let (v0, v1) = (jp.dq[i][j], jp.dq[i + 1][j]);
-                if !(v0 * v1 < 0.0) || breaks.binary_search(&i).is_ok() {
+                if !(v0 * v1 < 0.0) || d.constraints.is_break(i) {
                     continue;
                 }
                 // q'_j between the nodes, by IK from node i's Taylor prediction.

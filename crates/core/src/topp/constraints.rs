@@ -293,6 +293,17 @@ impl Constraints {
         (i0, m, lagrange_weights(&self.s[i0..i0 + m], s))
     }
 
+    /// Whether interval i is a break's bracket.
+    pub fn is_break(&self, i: usize) -> bool {
+        self.breaks.binary_search(&i).is_ok()
+    }
+
+    /// Whether s lies strictly inside interval i and that is a break's bracket (where
+    /// the coefficients jump from one side's to the other's).
+    pub fn inside_break(&self, i: usize, s: f64) -> bool {
+        s > self.s[i] && s < self.s[i + 1] && self.is_break(i)
+    }
+
     /// First and last node of the smooth segment that holds interval i (between the
     /// breaks around it; a break interval is a segment of its own two nodes).
     pub fn segment(&self, i: usize) -> (usize, usize) {
