@@ -192,6 +192,7 @@ fn cases() -> BTreeMap<&'static str, String> {
             &[],
         ),
     );
+    add("still-path", run("still-path", &task_with("t.path = |s| [0.3, 0.4, 0.22];\n"), d(), &[]));
     add(
         "fold-friction",
         run(

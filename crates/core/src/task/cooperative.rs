@@ -192,6 +192,18 @@ pub enum TaskError {
         end: f64,
     },
     #[error(
+        "the path does not move: its velocity (position and orientation per unit s) is zero all along [{}, {}]",
+        crate::math::human(*start),
+        crate::math::human(*end)
+    )]
+    /// A path whose velocity is zero at every grid point: nothing to plan.
+    StillPath {
+        /// s_start.
+        start: f64,
+        /// s_end.
+        end: f64,
+    },
+    #[error(
         "the path folds back at s = {s:.6} (its velocity is zero there, and every joint reverses at once), which the planner does not handle with joint friction yet; plan it without friction"
     )]
     /// A fold of the path (zero velocity, every joint reversing) with friction on.
@@ -1004,6 +1016,9 @@ impl Task {
                     s.dedup();
                     folds_found = true;
                     continue;
+                }
+                if super::fold::still(&points) {
+                    return Err(TaskError::StillPath { start: s[0], end: s[s.len() - 1] });
                 }
                 if let Some(i) = super::fold::snap(&mut points)
                     && self.friction

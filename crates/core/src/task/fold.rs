@@ -69,6 +69,11 @@ pub(crate) fn locate(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint]) -> 
     out
 }
 
+/// Whether the path does not move at all: zero velocity at every node.
+pub(crate) fn still(points: &[PathPoint]) -> bool {
+    points.iter().all(|p| speed(p) == 0.0)
+}
+
 /// Sets the velocity of every fold node to exactly zero; the first fold node, if any.
 pub(crate) fn snap(points: &mut [PathPoint]) -> Option<usize> {
     let folds: Vec<usize> = (0..points.len()).filter(|&i| is_fold(points, i)).collect();
