@@ -73,12 +73,11 @@ struct PlanArgs {
     #[arg(long)]
     json: Option<PathBuf>,
     /// The time-optimal solver: phase-plane (switching points; exact with viscous
-    /// friction) or reachability (TOPP-RA; needed for --load-sharing optimal with rigid grasps).
+    /// friction) or reachability (TOPP-RA; first-order in the grid, Coulomb friction only).
     #[arg(long, default_value_t = cotopp::topp::Solver::PhasePlane)]
     solver: cotopp::topp::Solver,
     /// Split of the object's wrench: min-norm (W⁺, the paper's) or optimal
-    /// (internal forces chosen to minimise T; with rigid grasps, six of them, it needs
-    /// --solver reachability).
+    /// (internal forces chosen to minimise T: one with point grasps, six with rigid ones).
     #[arg(long, default_value_t = cotopp::plan::LoadSharing::MinNorm)]
     load_sharing: cotopp::plan::LoadSharing,
     /// Write the solver's constraint coefficients (a, b, c, d, bounds at every grid

@@ -89,7 +89,6 @@ fn bad_options_fail_with_a_message() {
     // The library says what is wrong; the CLI names its own flag for it.
     for (args, flag) in [
         (vec!["plan", "--torque-scale=-1"], "(--torque-scale)"),
-        (vec!["plan", "--six-joint", "--load-sharing", "optimal"], "(--solver reachability)"),
         (vec!["plan", "--grid", "18446744073709551615"], "(--grid)"),
     ] {
         let err = String::from_utf8_lossy(&cotopp(&args).stderr).into_owned();

@@ -204,7 +204,7 @@ impl Layout {
             vr::LOAD_SHARING,
             "min-norm".into(),
             None,
-            "split of the object's wrench: min-norm (pseudo-inverse) or optimal (internal forces chosen to minimise T; with rigid grasps needs solver = reachability)",
+            "split of the object's wrench: min-norm (pseudo-inverse) or optimal (internal forces chosen to minimise T)",
         ));
         v.push(Variable {
             name: "done".into(),

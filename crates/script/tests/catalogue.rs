@@ -222,10 +222,10 @@ fn cases() -> BTreeMap<&'static str, String> {
         ),
     );
     add(
-        "optimal-phase-plane",
+        "optimal-too-many-rows",
         run(
-            "optimal-phase-plane",
-            &shipped("paper1989-6dof.rhai"),
+            "optimal-too-many-rows",
+            &shipped("paper1989-6dof.rhai").replace("r_o),\n", "r_o),\n    grasp_force_limit: 150.0,\n"),
             PlanOptions { load_sharing: LoadSharing::Optimal, ..d() },
             &[("lib/paper.rhai", &shipped("lib/paper.rhai"))],
         ),

@@ -84,14 +84,30 @@ fn optimal_sharing_is_faster_and_honest() {
 }
 
 #[test]
-fn six_joint_optimal_sharing_through_the_general_lp() {
-    // Rigid grasps: six internal forces (squeeze, shear, twist), one LP per stage.
+fn six_joint_optimal_sharing_is_faster_and_honest_with_reachability() {
+    // Rigid grasps: six internal forces (squeeze, shear, twist).
     let task = paper1989_6dof();
     let mn = make(&task, 200, Solver::Reachability, LoadSharing::MinNorm);
     let op = make(&task, 200, Solver::Reachability, LoadSharing::Optimal);
     check(&op, "paper1989-6dof optimal (N = 200)");
     eprintln!("six-joint: optimal sharing saves {:.2} %", 100.0 * (1.0 - op.duration() / mn.duration()));
     assert!(op.duration() < mn.duration());
+}
+
+#[test]
+fn six_internal_forces_projected_match_the_general_lp() {
+    // The same constraints two ways: projected out (circuit rows, then the exact
+    // two-variable LPs) and kept as variables of one general LP per stage (microlp).
+    let task = paper1989_6dof();
+    let mut d = task.sample(80, 1.0).unwrap();
+    d.constraints = d.with_free_internal_forces();
+    assert_eq!(d.constraints.m, 6);
+    let t = |p: cotopp::topp::Profile| Trajectory::from_profile(&p).unwrap().duration;
+    let projected = t(cotopp::topp::TimeOptimal::solve(&cotopp::topp::Reachability, &d.constraints, 0.0, 0.0).unwrap());
+    let general = t(reachability::solve(&d.constraints, 0.0, 0.0).unwrap());
+    eprintln!("six-joint, N = 80: projected {projected:.9} s, general LP {general:.9} s");
+    // The general LP lowers each controllable set by 1e-8 (its tolerances).
+    assert!((projected - general).abs() < 1e-6 * general, "projected {projected} vs microlp {general}");
 }
 
 #[test]
@@ -208,12 +224,54 @@ fn optimal_sharing_in_the_phase_plane_converges_like_min_norm() {
 }
 
 #[test]
-fn optimal_sharing_with_rigid_grasps_needs_the_reachability_solver() {
-    let e = plan(&paper1989_6dof(), &PlanOptions { load_sharing: LoadSharing::Optimal, ..Default::default() })
-        .err()
-        .unwrap()
-        .to_string();
-    assert!(e.contains("6 internal forces") && e.contains("reachability"), "{e}");
+fn optimal_sharing_with_rigid_grasps_converges_in_the_phase_plane() {
+    // Six internal forces projected out of the constraints (circuit rows), the phase
+    // plane plans optimal sharing with rigid grasps to the order of min-norm plans:
+    // T at N = 1000 against N = 4000, and against reachability's Richardson
+    // extrapolation, an independent solver.
+    for (task, friction) in [
+        (paper1989_6dof(), false),
+        (paper1989_6dof(), true),
+        (script("lift-and-turn.rhai"), false),
+        (script("lift-and-turn.rhai"), true),
+    ] {
+        let mut task = task;
+        task.friction = friction;
+        let what = format!("{}{}", task.name, if friction { " with friction" } else { "" });
+        let pp = |n| {
+            let p = make(&task, n, Solver::PhasePlane, LoadSharing::Optimal);
+            assert!(p.fallback.is_none(), "{what}: {:?}", p.fallback);
+            p
+        };
+        let (coarse, fine) = (pp(1000), pp(4000));
+        let gap = (coarse.duration() - fine.duration()).abs() / fine.duration();
+        let a = audit(&coarse, 8000);
+        eprintln!(
+            "{what}: T = {:.9} s (N = 4000: {:.9}), gap {gap:.1e}, worst |τ|/τmax − 1 = {:.1e}, Newton–Euler {:.1e}",
+            coarse.duration(),
+            fine.duration(),
+            a.worst - 1.0,
+            a.newton
+        );
+        // Measured 1.5e-8 and 3.0e-8 without friction, 2.2e-7 and 3.8e-7 with.
+        assert!(gap < 2e-6, "{what}: {gap}");
+        let tol = if friction { 1e-4 } else { 1e-5 };
+        assert!(a.worst <= 1.0 + tol && a.newton < 1e-8 && a.gap < 1e-5, "{what}: {a:?}");
+        if !friction {
+            let ra = |n| make(&task, n, Solver::Reachability, LoadSharing::Optimal).duration();
+            let (r1, r2) = (ra(2000), ra(4000));
+            let richardson = 2.0 * r2 - r1;
+            eprintln!("{what}: reachability {r1:.9} / {r2:.9}, Richardson {richardson:.9}");
+            assert!(r2 > fine.duration(), "{what}: reachability {r2} below the phase plane");
+            assert!((richardson - fine.duration()).abs() < 2e-5 * fine.duration(), "{what}: {richardson}");
+        }
+        let mn = make(&task, 1000, Solver::PhasePlane, LoadSharing::MinNorm).duration();
+        assert!(coarse.duration() < mn, "{what}: {} vs min-norm {mn}", coarse.duration());
+    }
+}
+
+#[test]
+fn viscous_friction_needs_the_phase_plane() {
     let mut t = paper1989();
     t.friction = true;
     let e = plan(&t, &PlanOptions { algorithm: Solver::Reachability, ..Default::default() }).err().unwrap().to_string();

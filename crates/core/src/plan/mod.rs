@@ -110,12 +110,6 @@ pub enum OptionError {
     /// [`PlanOptions::torque_scale`] is not a finite positive number.
     #[error("torque scale must be > 0, got {}", crate::math::human(*.0))]
     TorqueScale(f64),
-    /// Optimal load sharing asked of the phase-plane solver with more than one
-    /// internal force.
-    #[error(
-        "optimal load sharing with {0} internal forces (rigid grasps) needs the reachability solver; the phase-plane solver takes one (two point grasps)"
-    )]
-    SharingNeedsReachability(usize),
     /// More grid intervals than [`MAX_GRID`] or than fit [`MEMORY_BUDGET`].
     #[error(
         "a grid of {grid} intervals is more than this task can plan within its memory budget of {} GiB (about {} KB per node): at most {most}",
@@ -171,7 +165,6 @@ impl OptionError {
     pub fn option(&self) -> PlanOption {
         match self {
             OptionError::TorqueScale(_) => PlanOption::TorqueScale,
-            OptionError::SharingNeedsReachability(_) => PlanOption::Solver,
             OptionError::Grid { .. } => PlanOption::Grid,
             OptionError::SampleInterval(_) | OptionError::TooManySamples { .. } => PlanOption::SampleInterval,
         }
@@ -305,9 +298,6 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
         return Err(OptionError::TorqueScale(opt.torque_scale).into());
     }
-    if opt.load_sharing == LoadSharing::Optimal && opt.algorithm != Solver::Reachability && task.internal_dim() > 1 {
-        return Err(OptionError::SharingNeedsReachability(task.internal_dim()).into());
-    }
     task.path.begin_plan();
     let per_node = task.bytes_per_node();
     if opt.grid > MAX_GRID || (opt.grid + 1).saturating_mul(per_node) > MEMORY_BUDGET {
@@ -322,8 +312,9 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !viscous;
     let cap = refinement_cap(task, opt);
     let mut round = 0;
+    let mut projected = None;
     let (why, refused) = loop {
-        match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing) {
+        match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing, &mut projected) {
             Ok((profile, trajectory)) => {
                 let mut p = Plan::new(task, dynamics, profile, trajectory, timing, None);
                 let verdict = match p.checked() {
@@ -364,7 +355,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     if !can_stand_in {
         return Err(refused);
     }
-    let (profile, trajectory) = solve_on(task, opt, Solver::Reachability, &mut dynamics, &mut timing)?;
+    let (profile, trajectory) = solve_on(task, opt, Solver::Reachability, &mut dynamics, &mut timing, &mut projected)?;
     let fallback = Some(format!("{why}; planned with the reachability solver instead"));
     let mut p = Plan::new(task, dynamics, profile, trajectory, timing, fallback);
     p.audited()?;
@@ -380,24 +371,53 @@ fn refinement_cap(task: &Task, opt: &PlanOptions) -> usize {
 /// Solves sampled path dynamics with `algorithm`, refining the grid where the
 /// coefficients curve too fast for it (`dynamics` becomes the refined sampling, so
 /// a stand-in solver can start from it); the time spent is added to `timing`.
+/// Several internal forces are projected out here rather than in the solver, so that
+/// each refinement (`projected`, across calls too) searches only its new nodes for
+/// the rows that bound ([`topp::projection::project_many_from`]).
 fn solve_on(
     task: &Task,
     opt: &PlanOptions,
     algorithm: Solver,
     dynamics: &mut PathDynamics,
     timing: &mut Timing,
+    projected: &mut Option<topp::projection::Projected>,
 ) -> Result<(Profile, Trajectory), PlanError> {
     let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let mut round = 0;
     let cap = refinement_cap(task, opt);
     let solver = algorithm.with(&opt.solver);
+    let mut kink_rounds = 0;
     let profile = loop {
         if opt.load_sharing == LoadSharing::Optimal {
             dynamics.constraints = dynamics.with_free_internal_forces();
         }
         let clock = std::time::Instant::now();
-        let solved = solver.solve(&dynamics.constraints, x0, x1);
+        let c = &dynamics.constraints;
+        let solved = match (c.m >= 2).then(|| topp::projection::project_many_from(c, projected.as_ref())) {
+            Some(Ok(p)) => {
+                // A node at every kink of a projected row (two rounds: the first
+                // leaves each kink within O(h²) of its node), before solving.
+                if kink_rounds < refine::KINK_ROUNDS
+                    && dynamics.s.len() < cap
+                    && let Some(d) = refine::with_nodes(task, dynamics, &p.kinks, opt.torque_scale)
+                {
+                    *projected = Some(p);
+                    kink_rounds += 1;
+                    timed(&mut timing.solve, clock);
+                    let clock = std::time::Instant::now();
+                    *dynamics = d?;
+                    timed(&mut timing.coefficients, clock);
+                    continue;
+                }
+                let solved = solver.solve(&p.constraints, x0, x1).map_err(|e| p.named(e));
+                *projected = Some(p);
+                solved
+            }
+            // Where they cannot be projected the solver says why (or, reachability,
+            // solves its general LP).
+            _ => solver.solve(c, x0, x1),
+        };
         let profile = solved.map_err(|e| {
             timed(&mut timing.solve, clock);
             PlanError::Topp(explain(&e, &dynamics.labels), e)
@@ -578,55 +598,53 @@ impl Plan {
     }
 
     /// The internal forces λ at (s, ṡ, s̈), s at grid point `g` (none for min-norm
-    /// sharing). One internal force (two point grasps) is chosen at every instant:
-    /// the least |λ| that keeps every row within its limit
-    /// ([`topp::projection::least_free`]), so the limits hold wherever the
-    /// solver's profile allows some λ, between knots too. At rest each row's static
-    /// friction may take up its share (see [`PathDynamics::rows_at`]).
-    /// Several (rigid grasps, only the reachability solver) are linear across each
-    /// stage between the values the solver chose at its ends.
+    /// sharing), chosen at every instant: the least |λ| that keeps every row within
+    /// its limit (one internal force, two point grasps: [`topp::projection::least_free`];
+    /// several, rigid grasps: [`topp::projection::least_norm`]), so the limits hold
+    /// wherever the solver's profile allows some λ, between knots too. At rest each
+    /// row's static friction may take up its share (see [`PathDynamics::rows_at`]).
     fn internal_in(&self, g: &GridPoint, sd: f64, sdd: f64) -> smallvec::SmallVec<[f64; 6]> {
+        type Rows = smallvec::SmallVec<[f64; 32]>;
         let d = &self.dynamics;
         let c = &d.constraints;
-        match c.m {
-            0 => smallvec::SmallVec::new(),
-            1 => {
-                type Rows = smallvec::SmallVec<[f64; 32]>;
-                let k = c.k;
-                let mut tau = Rows::from_elem(0.0, k);
-                d.rows_without_coulomb(g, sd, sdd, 0..k, &[], &mut tau);
-                let (i0, nw, wt) = g.w;
-                let e: Rows = (0..k).map(|row| (0..nw).map(|p| wt[p] * c.free(i0 + p, row)[0]).sum()).collect();
-                let (mut lo, mut hi): (Rows, Rows) = d.labels.iter().map(|l| (-l.limit, l.limit)).unzip();
-                for row in 0..k {
-                    let moving = d.coulomb_at(g, row);
-                    if sd > 0.0 {
-                        tau[row] += moving;
-                    } else {
-                        // Static friction anywhere between 0 and `moving` widens the bounds.
-                        lo[row] -= moving.max(0.0);
-                        hi[row] -= moving.min(0.0);
-                    }
+        let (k, m) = (c.k, c.m);
+        if m == 0 {
+            return smallvec::SmallVec::new();
+        }
+        let mut tau = Rows::from_elem(0.0, k);
+        d.rows_without_coulomb(g, sd, sdd, 0..k, &[], &mut tau);
+        let (i0, nw, wt) = g.w;
+        let mut e = smallvec::SmallVec::<[f64; 96]>::from_elem(0.0, k * m);
+        for row in 0..k {
+            for p in 0..nw {
+                for (l, v) in c.free(i0 + p, row).iter().enumerate() {
+                    e[row * m + l] += wt[p] * v;
                 }
-                smallvec::smallvec![topp::projection::least_free(&tau, &e, &lo, &hi)]
-            }
-            m => {
-                let stage = self.stage_in(g.i, g.s);
-                (0..m).map(|j| self.profile.internal_force(stage.0, stage.1, j, m)).collect()
             }
         }
+        let (mut lo, mut hi): (Rows, Rows) = d.labels.iter().map(|l| (-l.limit, l.limit)).unzip();
+        for row in 0..k {
+            let moving = d.coulomb_at(g, row);
+            if sd > 0.0 {
+                tau[row] += moving;
+            } else {
+                // Static friction anywhere between 0 and `moving` widens the bounds.
+                lo[row] -= moving.max(0.0);
+                hi[row] -= moving.min(0.0);
+            }
+        }
+        if m == 1 {
+            return smallvec::smallvec![topp::projection::least_free(&tau, &e, &lo, &hi)];
+        }
+        let mut lambda = smallvec::SmallVec::from_elem(0.0, m);
+        topp::projection::least_norm_widened(&tau, &e, &lo, &hi, &mut lambda);
+        lambda
     }
 
     /// The internal forces λ at (s, ṡ, s̈) (empty for min-norm sharing).
     pub fn internal_forces(&self, s: f64, sd: f64, sdd: f64) -> Vec<f64> {
         let g = self.dynamics.at(self.dynamics.constraints.interval(s), s);
         self.internal_in(&g, sd, sdd).to_vec()
-    }
-
-    /// Stage (grid interval i, which holds s) and the fraction θ across it.
-    fn stage_in(&self, i: usize, s: f64) -> (usize, f64) {
-        let c = &self.dynamics.constraints;
-        (i, ((s - c.s[i]) / (c.s[i + 1] - c.s[i])).clamp(0.0, 1.0))
     }
 
     /// The wrench arm `a` applies to the object at s (world frame, force then moment):

@@ -15,6 +15,9 @@ use crate::topp::lagrange_weights;
 /// Estimated torque error per limit above which an interval is refined.
 pub const TOLERANCE: f64 = 2e-6;
 
+/// Most rounds of nodes added at the kinks of projected rows.
+pub const KINK_ROUNDS: usize = 2;
+
 /// Most rounds of refinement by the torque error estimate.
 pub const ROUNDS: usize = 6;
 
@@ -146,6 +149,26 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
 /// `d`'s task sampled again on [`refined_grid`] of its grid, its breaks kept.
 pub fn halved(task: &Task, d: &PathDynamics, flagged: &[usize], torque_scale: f64) -> Result<PathDynamics, TaskError> {
     task.resample(refined_grid(&d.s, flagged, &d.constraints.breaks), &d.break_brackets(), torque_scale)
+}
+
+/// `d`'s task sampled again with nodes added at `at` (the kinks of projected rows,
+/// [`crate::topp::projection::Projected::kinks`]), except inside a break's bracket;
+/// `None` when none is added.
+pub fn with_nodes(
+    task: &Task,
+    d: &PathDynamics,
+    at: &[f64],
+    torque_scale: f64,
+) -> Option<Result<PathDynamics, TaskError>> {
+    let c = &d.constraints;
+    let mut grid = d.s.clone();
+    grid.extend(at.iter().copied().filter(|&x| !c.is_break(c.interval(x))));
+    if grid.len() == d.s.len() {
+        return None;
+    }
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    Some(task.resample(grid, &d.break_brackets(), torque_scale))
 }
 
 /// The grid with every flagged interval, and its neighbours, halved; never the

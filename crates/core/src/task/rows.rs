@@ -150,10 +150,11 @@ impl FrictionRows {
     /// 0 and `moving` holds the joint in the motion's direction. The model's friction
     /// acts on moving joints only, so the answer is 0 unless that puts the torque
     /// outside [lo, hi]; then the value nearest 0 that keeps it within (`moving`
-    /// itself does: the solver met the limits with it).
+    /// itself does: the solver met the limits with it). Where none does (a torque at
+    /// its limit to rounding), the one nearest to doing so.
     pub fn at_rest(tau: f64, moving: f64, lo: f64, hi: f64) -> f64 {
-        let (fmin, fmax) = (moving.min(0.0).max(lo - tau), moving.max(0.0).min(hi - tau));
-        if fmin > fmax { moving } else { 0.0f64.clamp(fmin, fmax) }
+        let wanted = if lo - tau <= hi - tau { 0.0f64.clamp(lo - tau, hi - tau) } else { 0.5 * (lo + hi) - tau };
+        wanted.clamp(moving.min(0.0), moving.max(0.0))
     }
 }
 

@@ -134,8 +134,33 @@ fn max_velocity_linear(v: &View) -> Result<f64, usize> {
             if a > 0.0 { ((b, c - v.hi[p]), (-b, v.lo[p] - c)) } else { ((-b, v.lo[p] - c), (b, c - v.hi[p])) };
         sides[p] = (up.0 * inv, up.1 * inv, dn.0 * inv, dn.1 * inv);
     }
-    // The smallest crossing −q0/q2 over the pairs, kept as a fraction (num, den) and
-    // compared by cross-multiplication: one division at the end, not one per pair.
+    let (num, den) = if k > PAIRWISE_UP_TO {
+        match first_crossing(v, &sides) {
+            Some(f) => f,
+            None => pairwise_crossing(v, &sides)?,
+        }
+    } else {
+        pairwise_crossing(v, &sides)?
+    };
+    if den > 0.0 {
+        x_max = x_max.min(num / den);
+    }
+    Ok(x_max)
+}
+
+/// Rows up to which [`max_velocity_linear`] compares every pair of sides (K² work); beyond,
+/// [`first_crossing`] walks the envelopes (K work per step, a few steps).
+const PAIRWISE_UP_TO: usize = 32;
+
+/// Each row's sides divided by |a|: (B, C) of the upper side with A > 0, then of the
+/// lower with A < 0.
+type Sides = [(f64, f64, f64, f64)];
+
+/// The smallest crossing −q0/q2 over the pairs of sides (up side of p, down side of
+/// q), as a fraction (num, den) compared by cross-multiplication: one division at
+/// the end, not one per pair. `Err(p)` names a side infeasible at rest.
+fn pairwise_crossing(v: &View, sides: &Sides) -> Result<(f64, f64), usize> {
+    let k = v.a.len();
     let (mut num, mut den) = (1.0, 0.0);
     for p in 0..k {
         if v.a[p] == 0.0 {
@@ -157,14 +182,72 @@ fn max_velocity_linear(v: &View) -> Result<f64, usize> {
             }
         }
     }
-    if den > 0.0 {
-        x_max = x_max.min(num / den);
+    Ok((num, den))
+}
+
+/// [`pairwise_crossing`] by Newton's method on F(x) = max_p (B⁺_p x + C⁺_p) +
+/// max_q (B⁻_q x + C⁻_q), the worst pair at x (convex, so the pairs are feasible on
+/// [0, x̄] and nowhere beyond). From the pair that is worst as x → ∞ (its crossing
+/// is beyond x̄), each step goes to the crossing of the pair worst at the current x:
+/// never below x̄ (every pair's crossing is at least x̄), falling, and exact once the
+/// pair repeats. `None` where rest is infeasible (the pairwise pass names the side)
+/// or the walk does not settle.
+fn first_crossing(v: &View, sides: &Sides) -> Option<(f64, f64)> {
+    let k = v.a.len();
+    let worst = |x: f64, up: bool| {
+        let mut best = (f64::NEG_INFINITY, usize::MAX);
+        for p in 0..k {
+            if v.a[p] == 0.0 {
+                continue;
+            }
+            let (b, c) = if up { (sides[p].0, sides[p].1) } else { (sides[p].2, sides[p].3) };
+            let val = if x.is_infinite() { b } else { b * x + c };
+            if val > best.0
+                || (x.is_infinite()
+                    && val == best.0
+                    && best.1 != usize::MAX
+                    && c > if up { sides[best.1].1 } else { sides[best.1].3 })
+            {
+                best = (val, p);
+            }
+        }
+        best.1
+    };
+    let (p0, q0) = (worst(0.0, true), worst(0.0, false));
+    if p0 == usize::MAX {
+        return Some((1.0, 0.0));
     }
-    Ok(x_max)
+    let (cp, cq) = (sides[p0].1, sides[q0].3);
+    if cp + cq > 1e-12 * (cp.abs() + cq.abs()) {
+        return None;
+    }
+    let crossing = |p: usize, q: usize| {
+        let (q2, q0) = (sides[p].0 + sides[q].2, sides[p].1 + sides[q].3);
+        (-q0.min(0.0), q2)
+    };
+    let (mut p, mut q) = (worst(f64::INFINITY, true), worst(f64::INFINITY, false));
+    let (mut num, mut den) = crossing(p, q);
+    if den <= 0.0 {
+        return Some((1.0, 0.0));
+    }
+    for _ in 0..64 {
+        let x = num / den;
+        let (np, nq) = (worst(x, true), worst(x, false));
+        if (np, nq) == (p, q) {
+            return Some((num, den));
+        }
+        let (n2, d2) = crossing(np, nq);
+        // Not lower (rounding at a tie): x is the crossing.
+        if d2 <= 0.0 || n2 * den >= num * d2 {
+            return Some((num, den));
+        }
+        (p, q, num, den) = (np, nq, n2, d2);
+    }
+    None
 }
 
 /// Smallest x > 0 with q2·x + q1·√x + q0 > 0, given q0 ≤ 0 (∞ if none).
-fn first_violation(q2: f64, q1: f64, q0: f64) -> f64 {
+pub(crate) fn first_violation(q2: f64, q1: f64, q0: f64) -> f64 {
     let q0 = q0.min(0.0);
     if q1 == 0.0 {
         // No viscous term: linear in x.
@@ -192,6 +275,50 @@ fn first_violation(q2: f64, q1: f64, q0: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_envelope_walk_finds_the_pairwise_crossing() {
+        let mut seed = 0x853c49e6748fea9bu64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut finite, mut walked) = (0, 0);
+        for case in 0..500 {
+            let k = 33 + (rnd().abs() * 90.0) as usize;
+            let mut rows = vec![vec![0.0; k]; 6];
+            for j in 0..k {
+                rows[0][j] = if rnd() > 0.9 { 0.0 } else { rnd() };
+                rows[1][j] = if case % 3 == 0 { rnd().abs() } else { rnd() };
+                rows[2][j] = 0.3 * rnd();
+                rows[4][j] = -1.0 - rnd().abs();
+                rows[5][j] = 1.0 + rnd().abs();
+            }
+            let v = View { a: &rows[0], b: &rows[1], c: &rows[2], d: &rows[3], lo: &rows[4], hi: &rows[5] };
+            let mut sides = vec![(0.0, 0.0, 0.0, 0.0); k];
+            for p in 0..k {
+                let (a, b, c) = (v.a[p], v.b[p], v.c[p]);
+                if a != 0.0 {
+                    let inv = 1.0 / a.abs();
+                    let (up, dn) = if a > 0.0 {
+                        ((b, c - v.hi[p]), (-b, v.lo[p] - c))
+                    } else {
+                        ((-b, v.lo[p] - c), (b, c - v.hi[p]))
+                    };
+                    sides[p] = (up.0 * inv, up.1 * inv, dn.0 * inv, dn.1 * inv);
+                }
+            }
+            let (n1, d1) = pairwise_crossing(&v, &sides).unwrap();
+            let Some((n2, d2)) = first_crossing(&v, &sides) else { continue };
+            walked += 1;
+            let (x1, x2) = (n1 / d1, n2 / d2);
+            assert!(x1 == x2 || (x1 - x2).abs() <= 1e-12 * x1.abs(), "case {case}: {x1} vs {x2}");
+            finite += x1.is_finite() as usize;
+        }
+        assert!(walked == 500 && finite > 300, "{walked} walked, {finite} finite");
+    }
 
     #[test]
     fn first_violation_matches_brute_force() {

@@ -58,6 +58,10 @@ pub struct Constraints {
     /// brackets of the path's curvature breaks. Interpolation never reaches across
     /// one; inside one it is linear.
     pub breaks: Vec<usize>,
+    /// Nodes (increasing) where the coefficients are continuous but kinked (a
+    /// projected row whose combination changes sign there): interpolation never
+    /// reaches across one.
+    pub kinks: Vec<usize>,
 }
 
 /// Coefficients of all K constraints at one value of s.
@@ -118,6 +122,7 @@ impl Constraints {
             m: 0,
             e: Vec::new(),
             breaks: Vec::new(),
+            kinks: Vec::new(),
         }
     }
 
@@ -305,19 +310,29 @@ impl Constraints {
     }
 
     /// First and last node of the smooth segment that holds interval i (between the
-    /// breaks around it; a break interval is a segment of its own two nodes).
+    /// breaks and kinks around it; a break interval is a segment of its own two nodes).
     pub fn segment(&self, i: usize) -> (usize, usize) {
         let last = self.s.len() - 1;
-        if self.breaks.is_empty() {
-            return (0, last);
+        let (mut lo, mut hi) = (0, last);
+        if !self.breaks.is_empty() {
+            // First break at or after i.
+            let at = self.breaks.partition_point(|&b| b < i);
+            if self.breaks.get(at) == Some(&i) {
+                return (i, i + 1);
+            }
+            lo = if at == 0 { 0 } else { self.breaks[at - 1] + 1 };
+            hi = self.breaks.get(at).copied().unwrap_or(last);
         }
-        // First break at or after i.
-        let at = self.breaks.partition_point(|&b| b < i);
-        if self.breaks.get(at) == Some(&i) {
-            return (i, i + 1);
+        if !self.kinks.is_empty() {
+            // Kinks at or before node i, and at or after node i + 1.
+            let at = self.kinks.partition_point(|&k| k <= i);
+            if at > 0 {
+                lo = lo.max(self.kinks[at - 1]);
+            }
+            if let Some(&k) = self.kinks.get(at) {
+                hi = hi.min(k);
+            }
         }
-        let lo = if at == 0 { 0 } else { self.breaks[at - 1] + 1 };
-        let hi = self.breaks.get(at).copied().unwrap_or(last);
         (lo, hi)
     }
 

@@ -43,27 +43,14 @@ pub trait TimeOptimal {
 pub struct PhasePlane(pub Options);
 
 impl TimeOptimal for PhasePlane {
-    /// With one free variable, on the constraints it is projected out of
-    /// ([`projection`]); errors then name the first original row of the pair.
+    /// With free variables, on the constraints they are projected out of
+    /// ([`projection`]); errors then name the first original row behind the row.
     fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
-        match projection::project_one(c) {
-            None if c.m == 0 => phase_plane::solve(c, x_start, x_end, &self.0),
-            None if c.m == 1 => {
-                // Some node where the free variable enters no constraint at all.
-                let i = (0..c.nodes()).find(|&i| c.e[i * c.k..(i + 1) * c.k].iter().all(|&e| e == 0.0));
-                Err(ToppError::BadInput(format!(
-                    "the free variable enters no constraint at s = {}, so the phase plane cannot project it out; use the reachability solver",
-                    i.map_or(f64::NAN, |i| c.s[i])
-                )))
-            }
-            None => Err(ToppError::FreeVariables { m: c.m }),
-            Some(p) => phase_plane::solve(&p.constraints, x_start, x_end, &self.0).map_err(|e| match e {
-                ToppError::InfeasibleAtRest { s, constraint } => {
-                    ToppError::InfeasibleAtRest { s, constraint: p.rows[constraint].0 }
-                }
-                other => other,
-            }),
+        if c.m == 0 {
+            return phase_plane::solve(c, x_start, x_end, &self.0);
         }
+        let p = projection::project(c)?;
+        phase_plane::solve(&p.constraints, x_start, x_end, &self.0).map_err(|e| p.named(e))
     }
 }
 
@@ -72,8 +59,17 @@ impl TimeOptimal for PhasePlane {
 pub struct Reachability;
 
 impl TimeOptimal for Reachability {
+    /// Several free variables are projected out first ([`projection::project_many`]),
+    /// leaving the exact two-variable LPs; where they cannot be, each stage is one
+    /// general LP over them. (One the solver projects itself, per node.)
     fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
-        reachability::solve(c, x_start, x_end)
+        if c.m < 2 {
+            return reachability::solve(c, x_start, x_end);
+        }
+        match projection::project_many(c) {
+            Ok(p) => reachability::solve(&p.constraints, x_start, x_end).map_err(|e| p.named(e)),
+            Err(_) => reachability::solve(c, x_start, x_end),
+        }
     }
 }
 
@@ -141,14 +137,12 @@ pub enum ToppError {
         /// Which constraint.
         constraint: usize,
     },
-    /// More free variables than the phase-plane solver takes.
+    /// Free variables that cannot be projected out of the constraints
+    /// ([`projection`]), which the phase plane needs.
     #[error(
-        "the phase-plane solver takes one free variable (the internal force of two point grasps), not {m}; use the reachability solver"
+        "the free variables (internal forces) cannot be projected out of the constraints: {0}; the reachability solver takes them as one general LP per stage"
     )]
-    FreeVariables {
-        /// How many there are.
-        m: usize,
-    },
+    CannotProject(String),
     /// A broken invariant of the solver itself, not of its input: a bug to report.
     #[error("internal error of the time-optimal solver ({0}); please report it with the task")]
     Internal(&'static str),

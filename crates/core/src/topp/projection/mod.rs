@@ -16,16 +16,58 @@
 //! ordinary constraint set without free variables: any solver takes it, the phase
 //! plane with all its handling of singular points and switching.
 
+pub mod circuits;
+mod envelope;
+pub mod least_norm;
+mod null_vectors;
+
+pub use circuits::{project_many, project_many_from};
+pub use least_norm::{least_norm, least_norm_widened};
+
+use super::ToppError;
 use super::constraints::Constraints;
 
-/// The rows of the projected set, each made of one or two original rows.
+/// The rows of the projected set, each made of one or more original rows.
 #[derive(Clone, Debug)]
 pub struct Projected {
     /// The constraints without free variables.
     pub constraints: Constraints,
-    /// Original rows behind each projected row: (j, None) for a row λ never enters,
-    /// (j, Some(l)) for the pair j < l.
-    pub rows: Vec<(usize, Option<usize>)>,
+    /// Original rows behind each projected row, increasing: one for a row λ never
+    /// enters, two for a pair (m = 1), the subset of a circuit row (m ≥ 2).
+    pub rows: Vec<Vec<usize>>,
+    /// Where a row's bound has a kink inside an interval, which interpolation rounds
+    /// off (several free variables; empty for one): a node there, a stencil boundary
+    /// ([`Constraints::kinks`]) once the kink is next to it, makes the set exact.
+    pub kinks: Vec<f64>,
+}
+
+impl Projected {
+    /// A solver error on the projected rows, in terms of the original ones (the first
+    /// row behind the row it names).
+    pub fn named(&self, e: ToppError) -> ToppError {
+        match e {
+            ToppError::InfeasibleAtRest { s, constraint } => {
+                ToppError::InfeasibleAtRest { s, constraint: self.rows[constraint][0] }
+            }
+            ToppError::LinearInSpeed { s, constraint } => {
+                ToppError::LinearInSpeed { s, constraint: self.rows[constraint][0] }
+            }
+            other => other,
+        }
+    }
+}
+
+/// Projects every free variable out of `c` (m ≥ 1): [`project_one`] for one,
+/// [`project_many`] for more; an error naming where it cannot.
+pub fn project(c: &Constraints) -> Result<Projected, ToppError> {
+    if c.m >= 2 {
+        return project_many(c);
+    }
+    project_one(c).ok_or_else(|| {
+        // Some node where the free variable enters no constraint at all.
+        let i = (0..c.nodes()).find(|&i| c.e[i * c.k..(i + 1) * c.k].iter().all(|&e| e == 0.0));
+        ToppError::CannotProject(format!("it enters no constraint at s = {:.6}", i.map_or(f64::NAN, |i| c.s[i])))
+    })
 }
 
 /// Projects the single free variable (m = 1) out of `c`; `None` unless m = 1, and
@@ -55,6 +97,7 @@ pub fn project_one(c: &Constraints) -> Option<Projected> {
         }
     }
     let kp = rows.len();
+    let behind = rows.iter().map(|&(j, l)| std::iter::once(j).chain(l).collect()).collect();
     let mut out = Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
     out.breaks = c.breaks.clone();
     for i in 0..n {
@@ -88,7 +131,7 @@ pub fn project_one(c: &Constraints) -> Option<Projected> {
             out.d[at] = comb(v.d);
         }
     }
-    Some(Projected { constraints: out, rows })
+    Some(Projected { constraints: out, rows: behind, kinks: Vec::new() })
 }
 
 /// The interval of λ that keeps every row `τ_j + e_j·λ` within [lo_j, hi_j] (rows
@@ -140,7 +183,7 @@ mod tests {
     #[test]
     fn projection_gives_the_bounds_of_the_lp_over_lambda() {
         let p = project_one(&two_rows()).unwrap();
-        assert_eq!(p.rows, vec![(2, None), (0, Some(1))]);
+        assert_eq!(p.rows, vec![vec![2], vec![0, 1]]);
         // By hand: adding the rows eliminates λ: 2u + x ∈ [−3, 4], so at x = 1
         // u ∈ [−2, 1.5]; and the MVC is x = 4 (the third row).
         let v = p.constraints.node(1);
@@ -163,7 +206,10 @@ mod tests {
         c.e[4] = 0.0;
         assert!(project_one(&c).is_none());
         match PhasePlane::default().solve(&c, 0.0, 0.0) {
-            Err(ToppError::BadInput(m)) => assert!(m.contains("at s = 0.5") && m.contains("reachability"), "{m}"),
+            Err(e @ ToppError::CannotProject(_)) => {
+                let m = e.to_string();
+                assert!(m.contains("at s = 0.500000") && m.contains("reachability"), "{m}");
+            }
             other => panic!("{other:?}"),
         }
     }

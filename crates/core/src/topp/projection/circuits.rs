@@ -1,0 +1,313 @@
+//! Several free variables (m ≥ 2, the six internal forces of rigid grasps) projected
+//! out exactly: the generalisation of the pair rows.
+//!
+//! With rows `lo_j ≤ r_j + e_jᵀλ ≤ hi_j`, λ ∈ Rᵐ, some λ meets them all iff every
+//! combination Σ y_j·(row j) with Σ y_j·e_j = 0 holds (Farkas), and it suffices to take
+//! the extreme ones: the *circuits* of E's rows, minimal dependent sets S with their
+//! null vector y (yᵀE_S = 0, unique up to scale). With E of rank ρ on the rows λ
+//! enters, every circuit lies in a (ρ+1)-subset whose null vector is unique, so
+//!
+//! ```text
+//!   Σ_{j∈S} y_j·r_j  ∈  Σ_{j∈S} y_j·[lo_j, hi_j]        for every (ρ+1)-subset S
+//! ```
+//!
+//! (interval arithmetic) is exactly the projection. For m = 1 these are the pair rows
+//! of [`super::project_one`]; for two six-joint arms C(12, 7) = 792 of them. Each is
+//! scaled like a pair row to bounds [−1, 1], its null vector's sign kept from node to
+//! node so that interpolation between nodes stays a blend of the same row
+//! (`null_vectors`).
+//!
+//! Most subsets never bound anything. At every node the rows that give α or β anywhere
+//! from rest to the node's maximum velocity curve, and those that end it, are kept
+//! (`envelope`); the rest are dropped: about 110 of 792 on the six-joint tasks. (Between
+//! nodes a dropped row could still bound by a hair; the plan's own check between knots,
+//! which solves for λ against the original rows, is what promises the limits.)
+
+use super::envelope::bounding;
+use super::null_vectors::{MAX_MOVING, NullVectors, rank};
+use super::{Projected, ToppError};
+use crate::topp::constraints::{Constraints, View};
+
+/// Nearest a kink comes to a node, in mean grid steps, before that node stands for it
+/// (the rounding it leaves is about that fraction of the one it had).
+pub const KINK_GAP: f64 = 1e-3;
+
+/// The most (ρ+1)-subsets projected (three arms with rigid grasps, C(18, 13) = 8 568, fit).
+pub const MAX_SUBSETS: usize = 20_000;
+
+/// Projects m ≥ 2 free variables out of `c`; an error where it cannot (the rank of
+/// the free variables' coefficients changes along s, or too many subsets).
+pub fn project_many(c: &Constraints) -> Result<Projected, ToppError> {
+    project_many_from(c, None)
+}
+
+/// [`project_many`] on a refinement of the grid `known` was projected on: its rows
+/// are kept and only the new nodes are searched for more (the costly part).
+pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<Projected, ToppError> {
+    let (k, m, n) = (c.k, c.m, c.nodes());
+    let moving: Vec<usize> = (0..k).filter(|&j| (0..n).any(|i| c.free(i, j).iter().any(|&e| e != 0.0))).collect();
+    let rank_at = |i: usize| rank(c, i, &moving);
+    let rho = if moving.is_empty() { 0 } else { rank_at(0) };
+    if let Some(i) = (1..n).find(|&i| rank_at(i) != rho) {
+        return Err(ToppError::CannotProject(format!(
+            "the {m} of them reach the constraints with rank {rho} at s = {:.6} but {} at s = {:.6}",
+            c.s[0],
+            rank_at(i),
+            c.s[i]
+        )));
+    }
+    let count = binomial(moving.len(), rho + 1);
+    if count > MAX_SUBSETS as f64 || moving.len() > MAX_MOVING {
+        return Err(ToppError::CannotProject(format!(
+            "{m} of them in {} constraints make {count} subsets of {}, more than the {MAX_SUBSETS} projected (at most {MAX_MOVING} constraints)",
+            moving.len(),
+            rho + 1
+        )));
+    }
+    let subsets = subsets_of(moving.len(), rho + 1);
+    let fixed: Vec<usize> = (0..k).filter(|j| !moving.contains(j)).collect();
+    let mut rows = NullVectors::new(&moving, subsets, rho + 1);
+    // First pass: which subsets bound anything at any node.
+    let mut keep = vec![false; rows.subsets.len()];
+    let kf = fixed.len();
+    let mut node = NodeRows::new(kf + rows.subsets.len());
+    let known_s: &[f64] = known.map_or(&[], |p| &p.constraints.s);
+    if let Some(p) = known {
+        for (q, sub) in rows.subsets.iter().enumerate() {
+            let orig: Vec<usize> = sub.iter().map(|&p| moving[p]).collect();
+            keep[q] = p.rows.contains(&orig);
+        }
+    }
+    for i in 0..n {
+        // A row's sign does not matter to which rows bound (its bounds are ±1), so
+        // nodes may be skipped here.
+        if known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_ok() {
+            continue;
+        }
+        node.fill(c, i, &fixed, &mut rows, None);
+        for q in bounding(&node.view()) {
+            if q >= kf {
+                keep[q - kf] = true;
+            }
+        }
+    }
+    // Second pass: the kept rows, recomputed in the same order (so with the same signs).
+    let kept: Vec<usize> = (0..keep.len()).filter(|&q| keep[q]).collect();
+    let mut rows = NullVectors::new(&moving, kept.iter().map(|&q| rows.subsets[q].clone()).collect(), rho + 1);
+    let kp = kf + kept.len();
+    let mut out = Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
+    out.breaks = c.breaks.clone();
+    let mut node = NodeRows::new(kp);
+    rows.kinks = Some(Vec::new());
+    for i in 0..n {
+        node.fill(c, i, &fixed, &mut rows, Some(&mut out));
+    }
+    // A kink next to a node (within KINK_GAP of the mean step) makes that node a
+    // stencil boundary; one farther inside an interval wants a node of its own.
+    let gap = KINK_GAP * (c.s[n - 1] - c.s[0]) / (n - 1) as f64;
+    let mut kinks = Vec::new();
+    for (prev, x) in rows.kinks.take().unwrap_or_default() {
+        if x - c.s[prev] < gap {
+            out.kinks.push(prev);
+        } else if c.s[prev + 1] - x < gap {
+            out.kinks.push(prev + 1);
+        } else {
+            kinks.push(x);
+        }
+    }
+    out.kinks.retain(|&i| i > 0 && i + 1 < n);
+    out.kinks.sort_unstable();
+    out.kinks.dedup();
+    kinks.sort_by(f64::total_cmp);
+    kinks.dedup_by(|a, b| *a - *b < gap);
+    let mut behind: Vec<Vec<usize>> = fixed.iter().map(|&j| vec![j]).collect();
+    behind.extend(rows.subsets.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
+    Ok(Projected { constraints: out, rows: behind, kinks })
+}
+
+/// One node's rows: the constraints λ never enters, then one per subset.
+struct NodeRows {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl NodeRows {
+    fn new(k: usize) -> Self {
+        let z = vec![0.0; k];
+        Self { a: z.clone(), b: z.clone(), c: z.clone(), d: z, lo: vec![-1.0; k], hi: vec![1.0; k] }
+    }
+
+    fn view(&self) -> View<'_> {
+        View { a: &self.a, b: &self.b, c: &self.c, d: &self.d, lo: &self.lo, hi: &self.hi }
+    }
+
+    /// Node i's rows, also written into `out` when given.
+    fn fill(
+        &mut self,
+        c: &Constraints,
+        i: usize,
+        fixed: &[usize],
+        rows: &mut NullVectors,
+        out: Option<&mut Constraints>,
+    ) {
+        let v = c.node(i);
+        for (p, &j) in fixed.iter().enumerate() {
+            (self.a[p], self.b[p], self.c[p], self.d[p]) = (v.a[j], v.b[j], v.c[j], v.d[j]);
+            (self.lo[p], self.hi[p]) = (v.lo[j], v.hi[j]);
+        }
+        let kf = fixed.len();
+        for q in 0..rows.subsets.len() {
+            let [a, b, cc, d] = rows.row(c, i, q);
+            let p = kf + q;
+            (self.a[p], self.b[p], self.c[p], self.d[p]) = (a, b, cc, d);
+        }
+        if let Some(out) = out {
+            let r = out.range(i, 0..out.k);
+            out.a[r.clone()].copy_from_slice(&self.a);
+            out.b[r.clone()].copy_from_slice(&self.b);
+            out.c[r.clone()].copy_from_slice(&self.c);
+            out.d[r.clone()].copy_from_slice(&self.d);
+            out.lo[r.clone()].copy_from_slice(&self.lo);
+            out.hi[r].copy_from_slice(&self.hi);
+        }
+    }
+}
+
+/// C(n, k), as a float (it only has to be compared with a cap).
+fn binomial(n: usize, k: usize) -> f64 {
+    (0..k.min(n)).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64).round()
+}
+
+/// Every `size`-subset of 0..n, in lexicographic order.
+fn subsets_of(n: usize, size: usize) -> Vec<Vec<usize>> {
+    if size > n {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    let mut idx: Vec<usize> = (0..size).collect();
+    loop {
+        out.push(idx.clone());
+        // The last index that can still move right.
+        let Some(p) = (0..size).rev().find(|&p| idx[p] < n - size + p) else {
+            return out;
+        };
+        idx[p] += 1;
+        for t in p + 1..size {
+            idx[t] = idx[t - 1] + 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::topp::{accel_bounds, max_velocity};
+    use microlp::{ComparisonOp, OptimizationDirection, Problem};
+
+    fn rng(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// Max (or min) of u, or max of x, over (u, x, λ) at node i by a general LP
+    /// (microlp), independent of the projection; `x` pins ṡ².
+    fn lp(c: &Constraints, i: usize, x: Option<f64>, goal: &str) -> Option<f64> {
+        let dir = if goal == "min u" { OptimizationDirection::Minimize } else { OptimizationDirection::Maximize };
+        let mut p = Problem::new(dir);
+        let u = p.add_var(if goal == "x" { 0.0 } else { 1.0 }, (-1e4, 1e4));
+        let xv = p.add_var(if goal == "x" { 1.0 } else { 0.0 }, x.map_or((0.0, 1e4), |x| (x, x)));
+        let lam: Vec<_> = (0..c.m).map(|_| p.add_var(0.0, (-1e4, 1e4))).collect();
+        let v = c.node(i);
+        for j in 0..c.k {
+            let mut row = vec![(u, v.a[j]), (xv, v.b[j])];
+            row.extend(lam.iter().zip(c.free(i, j)).map(|(&l, &e)| (l, e)));
+            p.add_constraint(&row[..], ComparisonOp::Le, v.hi[j] - v.c[j]);
+            p.add_constraint(&row[..], ComparisonOp::Ge, v.lo[j] - v.c[j]);
+        }
+        let out = p.solve().ok()?;
+        let s = out.solution()?;
+        Some(if goal == "x" { s[xv] } else { s[u] })
+    }
+
+    /// Random rows with m free variables, a few of which λ never enters, at 3 nodes.
+    fn random(rnd: &mut impl FnMut() -> f64, k: usize, m: usize) -> Constraints {
+        let mut c = Constraints::new(vec![0.0, 0.5, 1.0], vec![0.0; k], vec![0.0; k]);
+        c.m = m;
+        c.e = vec![0.0; 3 * k * m];
+        let fixed = (rnd().abs() * 2.0) as usize;
+        for i in 0..3 {
+            for j in 0..k {
+                let at = i * k + j;
+                c.a[at] = rnd();
+                c.b[at] = rnd().abs() + 0.1 * rnd();
+                c.c[at] = 0.3 * rnd();
+                c.lo[at] = -1.0 - rnd().abs();
+                c.hi[at] = 1.0 + rnd().abs();
+                for l in 0..m {
+                    c.e[at * m + l] = if j < fixed { 0.0 } else { rnd() };
+                }
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn projected_bounds_match_a_general_lp_on_random_rows() {
+        let mut rnd = rng(0x5851f42d4c957f2d);
+        let mut compared = 0;
+        for case in 0..120 {
+            let m = 2 + case % 3;
+            let k = m + 2 + (rnd().abs() * 5.0) as usize;
+            let c = random(&mut rnd, k, m);
+            let p = project_many(&c).unwrap();
+            let v = p.constraints.node(1);
+            let Ok(x_top) = max_velocity(&v) else {
+                assert!(lp(&c, 1, Some(0.0), "max u").is_none(), "case {case}: the LP is feasible at rest");
+                continue;
+            };
+            let lp_top = lp(&c, 1, None, "x").unwrap();
+            let tol = |a: f64| 1e-6 * (1.0 + a.abs());
+            assert!((x_top.min(1e4) - lp_top).abs() < tol(lp_top), "case {case}: MVC {x_top} vs LP {lp_top}");
+            for f in [0.0, 0.3, 0.7, 0.999] {
+                let x = f * x_top.min(1e4);
+                let (lo, hi) = accel_bounds(&v, x);
+                let (llo, lhi) = (lp(&c, 1, Some(x), "min u").unwrap(), lp(&c, 1, Some(x), "max u").unwrap());
+                assert!((hi.min(1e4) - lhi).abs() < tol(lhi), "case {case} x = {x}: α {hi} vs LP {lhi}");
+                assert!((lo.max(-1e4) - llo).abs() < tol(llo), "case {case} x = {x}: β {lo} vs LP {llo}");
+                compared += 1;
+            }
+        }
+        assert!(compared > 200, "{compared} compared");
+    }
+
+    #[test]
+    fn rows_lambda_never_enters_stay_as_they_are_and_a_rank_change_is_refused() {
+        let mut rnd = rng(0x2545f4914f6cdd1d);
+        let mut c = random(&mut rnd, 7, 3);
+        for i in 0..3 {
+            for l in 0..3 {
+                c.e[(i * 7) * 3 + l] = 0.0;
+            }
+        }
+        let p = project_many(&c).unwrap();
+        assert_eq!(p.rows[0], vec![0]);
+        assert_eq!(p.constraints.node(1).a[0], c.node(1).a[0]);
+        // Two free variables that act alike at the middle node only: rank 3, then 2.
+        for j in 0..7 {
+            let at = (7 + j) * 3;
+            c.e[at + 1] = c.e[at];
+        }
+        match project_many(&c) {
+            Err(ToppError::CannotProject(msg)) => assert!(msg.contains("rank 3") && msg.contains("s = 0.5"), "{msg}"),
+            other => panic!("{other:?}"),
+        }
+    }
+}

@@ -1,0 +1,293 @@
+//! The internal forces a plan writes with several of them: the least-norm λ ∈ Rᵐ with
+//! every row `lo_j ≤ τ_j + e_jᵀλ ≤ hi_j`, a strictly convex QP (unique, and so
+//! continuous along the motion: no jumps between LP vertices). Solved by the dual
+//! active-set method of Goldfarb & Idnani (1983), which with the identity Hessian
+//! starts at λ = 0 and adds the most violated side until none is: exact in a few
+//! steps for the dozen rows of two arms, and it needs no feasible start. Hand-written
+//! because it runs at every output sample and check point (thousands per plan), where a
+//! general QP or LP crate's set-up alone costs more than the solve.
+
+/// The most active-set changes before giving up (each adds or drops one side).
+const MAX_STEPS: usize = 200;
+
+/// λ of least Euclidean norm with `lo ≤ τ + E·λ ≤ hi` (E row-major, k × m) into `out`;
+/// `false` (and `out` unspecified) when there is none.
+pub fn least_norm(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64]) -> bool {
+    let (k, m) = (tau.len(), out.len());
+    // Sides nᵀλ ≥ b with unit n: the lower side of row j is (e_j, lo_j − τ_j), the
+    // upper (−e_j, τ_j − hi_j), both divided by |e_j|. Rows λ does not enter are skipped.
+    let mut norm = smallvec::SmallVec::<[f64; 32]>::new();
+    let mut scale = 0.0f64;
+    for j in 0..k {
+        let ej = &e[j * m..(j + 1) * m];
+        norm.push(ej.iter().map(|v| v * v).sum::<f64>().sqrt());
+        scale = scale.max((hi[j] - tau[j]).abs()).max((lo[j] - tau[j]).abs());
+    }
+    let tol = 1e-13 * scale.max(f64::MIN_POSITIVE);
+    // Side p is row p / 2's lower side when p is even, its upper side when odd.
+    let lower = |p: usize| p.is_multiple_of(2);
+    let normal = |p: usize, out: &mut [f64]| {
+        let j = p / 2;
+        let f = if lower(p) { 1.0 } else { -1.0 } / norm[j];
+        for t in 0..m {
+            out[t] = f * e[j * m + t];
+        }
+    };
+    let bound = |p: usize| {
+        let j = p / 2;
+        if lower(p) { (lo[j] - tau[j]) / norm[j] } else { (tau[j] - hi[j]) / norm[j] }
+    };
+    let slack = |p: usize, x: &[f64]| {
+        let j = p / 2;
+        let ex: f64 = (0..m).map(|t| e[j * m + t] * x[t]).sum::<f64>() / norm[j];
+        (if lower(p) { ex } else { -ex }) - bound(p)
+    };
+    let x = out;
+    x.iter_mut().for_each(|v| *v = 0.0);
+    let mut active: smallvec::SmallVec<[usize; 16]> = smallvec::SmallVec::new();
+    let mut mult: smallvec::SmallVec<[f64; 16]> = smallvec::SmallVec::new();
+    let mut np = vec![0.0; m];
+    let mut z = vec![0.0; m];
+    let mut basis = Basis::new(m);
+    for _ in 0..MAX_STEPS {
+        // The most violated side (each row's value once for both its sides).
+        let (mut p, mut worst) = (usize::MAX, -tol);
+        for j in (0..k).filter(|&j| norm[j] > 0.0) {
+            let ex: f64 = (0..m).map(|t| e[j * m + t] * x[t]).sum::<f64>() / norm[j];
+            for (side, sl) in [(2 * j, ex - bound(2 * j)), (2 * j + 1, -ex - bound(2 * j + 1))] {
+                if sl < worst {
+                    (p, worst) = (side, sl);
+                }
+            }
+        }
+        if p == usize::MAX {
+            return true;
+        }
+        normal(p, &mut np);
+        let mut u_p = 0.0;
+        loop {
+            basis.build(&active, &normal);
+            // Primal step direction z (n_p without its part in the active normals) and
+            // the change r of the active multipliers.
+            let r = basis.split(&np, &mut z);
+            let zn: f64 = z.iter().zip(&np).map(|(a, b)| a * b).sum();
+            let full = if zn > 1e-12 { -slack(p, x) / zn } else { f64::INFINITY };
+            let (mut part, mut drop) = (f64::INFINITY, usize::MAX);
+            for (q, &rq) in r.iter().enumerate() {
+                if rq > 1e-14 && mult[q] / rq < part {
+                    (part, drop) = (mult[q] / rq, q);
+                }
+            }
+            let t = full.min(part);
+            if !t.is_finite() {
+                return false;
+            }
+            if full.is_finite() {
+                for (xi, zi) in x.iter_mut().zip(&z) {
+                    *xi += t * zi;
+                }
+            }
+            for (mq, rq) in mult.iter_mut().zip(&r) {
+                *mq -= t * rq;
+            }
+            u_p += t;
+            if t == full {
+                active.push(p);
+                mult.push(u_p);
+                break;
+            }
+            active.remove(drop);
+            mult.remove(drop);
+        }
+    }
+    false
+}
+
+/// An orthonormal basis Q of the active sides' normals N = Q·R (modified Gram–Schmidt,
+/// twice for accuracy), rebuilt at each change: m ≤ 12, so cheaper than updating it.
+struct Basis {
+    m: usize,
+    q: Vec<f64>,
+    r: Vec<f64>,
+    cols: usize,
+}
+
+impl Basis {
+    fn new(m: usize) -> Self {
+        Self { m, q: vec![0.0; m * m], r: vec![0.0; m * m], cols: 0 }
+    }
+
+    fn build(&mut self, active: &[usize], normal: &impl Fn(usize, &mut [f64])) {
+        let m = self.m;
+        self.cols = active.len();
+        self.r.iter_mut().for_each(|v| *v = 0.0);
+        let mut v = vec![0.0; m];
+        for (c, &p) in active.iter().enumerate() {
+            normal(p, &mut v);
+            for _ in 0..2 {
+                for prev in 0..c {
+                    let qp = &self.q[prev * m..(prev + 1) * m];
+                    let h: f64 = qp.iter().zip(&v).map(|(a, b)| a * b).sum();
+                    self.r[prev * m + c] += h;
+                    for t in 0..m {
+                        v[t] -= h * qp[t];
+                    }
+                }
+            }
+            let len = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            self.r[c * m + c] = len;
+            for t in 0..m {
+                self.q[c * m + t] = if len > 0.0 { v[t] / len } else { 0.0 };
+            }
+        }
+    }
+
+    /// z = n − Q·Qᵀn (the part of n no active normal holds) and r with N·r = Q·Qᵀn.
+    fn split(&self, n: &[f64], z: &mut [f64]) -> smallvec::SmallVec<[f64; 16]> {
+        let m = self.m;
+        z.copy_from_slice(n);
+        let mut d = smallvec::SmallVec::<[f64; 16]>::from_elem(0.0, self.cols);
+        for _ in 0..2 {
+            for c in 0..self.cols {
+                let qc = &self.q[c * m..(c + 1) * m];
+                let h: f64 = qc.iter().zip(z.iter()).map(|(a, b)| a * b).sum();
+                d[c] += h;
+                for t in 0..m {
+                    z[t] -= h * qc[t];
+                }
+            }
+        }
+        // Back-substitution R·r = d (R upper triangular).
+        let mut r = d.clone();
+        for c in (0..self.cols).rev() {
+            let mut acc = d[c];
+            for c2 in c + 1..self.cols {
+                acc -= self.r[c * m + c2] * r[c2];
+            }
+            let diag = self.r[c * m + c];
+            r[c] = if diag > 0.0 { acc / diag } else { 0.0 };
+        }
+        r
+    }
+}
+
+/// [`least_norm`], and where no λ meets the rows (rounding, or the timing law between
+/// knots a hair outside the field), the one of the least uniform widening of every
+/// row's bounds (by a fraction of its range: doubled from 10⁻¹⁰ until one fits, then
+/// bisected to 1 % of itself) that lets one: the excess is spread over the rows that
+/// cause it.
+pub fn least_norm_widened(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64]) {
+    if least_norm(tau, e, lo, hi, out) {
+        return;
+    }
+    let (mut l2, mut h2) = (lo.to_vec(), hi.to_vec());
+    let mut fits = |grow: f64, out: &mut [f64]| {
+        for j in 0..tau.len() {
+            let w = (hi[j] - lo[j]).max(f64::MIN_POSITIVE);
+            (l2[j], h2[j]) = (lo[j] - grow * w, hi[j] + grow * w);
+        }
+        least_norm(tau, e, &l2, &h2, out)
+    };
+    let mut top = 1e-10;
+    while !fits(top, out) {
+        top *= 2.0;
+        if top > 1e3 {
+            out.iter_mut().for_each(|v| *v = 0.0);
+            return;
+        }
+    }
+    let mut bot = 0.5 * top;
+    while top - bot > 0.01 * top {
+        let mid = 0.5 * (bot + top);
+        if fits(mid, out) { top = mid } else { bot = mid }
+    }
+    fits(top, out);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rng(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// The KKT conditions of min ½|λ|² on the sides, checked independently: feasible,
+    /// and λ = Σ μ_p n_p with μ ≥ 0 on sides that are tight (found by non-negative
+    /// least squares over the tight sides, by brute force over their subsets).
+    fn is_optimal(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], x: &[f64]) -> bool {
+        let (k, m) = (tau.len(), x.len());
+        let mut tight = Vec::new();
+        for j in 0..k {
+            let v = tau[j] + (0..m).map(|t| e[j * m + t] * x[t]).sum::<f64>();
+            let tol = 1e-9 * (1.0 + hi[j].abs() + lo[j].abs());
+            if v < lo[j] - tol || v > hi[j] + tol {
+                return false;
+            }
+            if (v - lo[j]).abs() < tol {
+                tight.push((j, 1.0));
+            }
+            if (v - hi[j]).abs() < tol {
+                tight.push((j, -1.0));
+            }
+        }
+        // Some subset of the tight sides, with μ ≥ 0, gives λ exactly.
+        let xn = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        (0..1u32 << tight.len()).any(|mask| {
+            let cols: Vec<_> = tight.iter().enumerate().filter(|(b, _)| mask >> b & 1 == 1).map(|(_, t)| *t).collect();
+            let a = nalgebra::DMatrix::from_fn(m, cols.len(), |t, c| cols[c].1 * e[cols[c].0 * m + t]);
+            let b = nalgebra::DVector::from_column_slice(x);
+            if cols.is_empty() {
+                return xn < 1e-9;
+            }
+            let svd = a.clone().svd(true, true);
+            let Ok(mu) = svd.solve(&b, 1e-12) else { return false };
+            mu.iter().all(|&v| v >= -1e-9) && (a * mu - b).norm() < 1e-7 * (1.0 + xn)
+        })
+    }
+
+    #[test]
+    fn least_norm_meets_the_optimality_conditions_on_random_rows() {
+        let mut rnd = rng(0x2545f4914f6cdd1d);
+        let (mut solved, mut none) = (0, 0);
+        for case in 0..400 {
+            let m = 1 + case % 6;
+            let k = m + 1 + (rnd().abs() * 8.0) as usize;
+            let e: Vec<f64> = (0..k * m).map(|_| rnd()).collect();
+            let tau: Vec<f64> = (0..k).map(|_| 2.0 * rnd()).collect();
+            let lo: Vec<f64> = (0..k).map(|_| -0.5 - rnd().abs()).collect();
+            let hi: Vec<f64> = (0..k).map(|_| 0.5 + rnd().abs()).collect();
+            let mut x = vec![0.0; m];
+            if least_norm(&tau, &e, &lo, &hi, &mut x) {
+                assert!(is_optimal(&tau, &e, &lo, &hi, &x), "case {case}: {x:?}");
+                solved += 1;
+            } else {
+                // Infeasible: an LP (microlp) finds no λ either.
+                let mut lp = microlp::Problem::new(microlp::OptimizationDirection::Minimize);
+                let vars: Vec<_> = (0..m).map(|_| lp.add_var(0.0, (-1e6, 1e6))).collect();
+                for j in 0..k {
+                    let row: Vec<_> = (0..m).map(|t| (vars[t], e[j * m + t])).collect();
+                    lp.add_constraint(&row[..], microlp::ComparisonOp::Le, hi[j] - tau[j] + 1e-9);
+                    lp.add_constraint(&row[..], microlp::ComparisonOp::Ge, lo[j] - tau[j] - 1e-9);
+                }
+                assert!(lp.solve().is_err(), "case {case}: an LP finds a λ");
+                none += 1;
+            }
+        }
+        assert!(solved > 100 && none > 20, "{solved} solved, {none} infeasible");
+    }
+
+    #[test]
+    fn a_point_polytope_is_found() {
+        // λ₁ + λ₂ ∈ [1, 1], λ₁ − λ₂ ∈ [0, 3], λ₁ ∈ [0.5, 2], 2λ₁ − λ₂ ∈ [0.5, 0.5]: only (0.5, 0.5).
+        let e = [1.0, 1.0, 1.0, -1.0, 1.0, 0.0, 2.0, -1.0];
+        let mut x = [0.0; 2];
+        assert!(least_norm(&[0.0; 4], &e, &[1.0, 0.0, 0.5, 0.5], &[1.0, 3.0, 2.0, 0.5], &mut x));
+        assert!((x[0] - 0.5).abs() < 1e-12 && (x[1] - 0.5).abs() < 1e-12, "{x:?}");
+    }
+}

@@ -1,0 +1,339 @@
+//! The null vectors of every (ρ+1)-subset of the free variables' coefficient rows,
+//! node after node, from the minors of one matrix.
+//!
+//! The moving rows are written in the coordinates G of a basis B of ρ of them (row o
+//! outside B is e_o = Σ_b G_ob·e_b). A subset S = A ∪ C (A in B, C = c_1 < … < c_r
+//! outside it) leaves out D = B∖A = d_1 < … < d_{r−1}, and yᵀE_S = 0 reads
+//! Σ_t y_{c_t}·G[c_t, d] = 0 for d ∈ D, with y_a = −Σ_t y_{c_t}·G[c_t, a] for a ∈ A.
+//! Its solution is the generalised cross product:
+//!
+//! ```text
+//!   y_{c_t} = (−1)^t · det G[C∖c_t, D],     y_a = −(−1)^{#{d ∈ D : d < a}} · det G[C, D ∪ a]
+//! ```
+//!
+//! (the second by Laplace expansion). Every entry is a minor of G, and there are only
+//! C(|M|, ρ) of them (924 for two six-joint arms) against (ρ+1)·C(|M|, ρ+1) entries
+//! (5 544): all minors by expansion, each subset's row by look-up. The basis is kept from
+//! node to node (so are the subsets' look-ups) until it grows ill-conditioned.
+
+use crate::topp::constraints::Constraints;
+
+/// Relative size below which a pivot counts as zero in the elimination.
+const RANK_TOL: f64 = 1e-9;
+
+/// A basis whose coordinates grow beyond this many times their size where it was
+/// chosen is ill-conditioned there: chosen afresh. (Their size itself depends on the
+/// rows' units, not on conditioning.)
+const BASIS_GROWTH: f64 = 1e3;
+
+/// Kink rounding (in units of the row's half-width) above which a kink is reported.
+const KINK_TOL: f64 = 1e-7;
+
+/// Where one entry of a subset's null vector comes from: ± the minor at `minor`.
+#[derive(Clone, Copy)]
+struct Entry {
+    minor: u32,
+    negative: bool,
+}
+
+/// The subsets' rows, node after node, each null vector keeping its sign.
+pub struct NullVectors<'a> {
+    moving: &'a [usize],
+    /// The subsets, as positions in `moving`.
+    pub subsets: Vec<Vec<usize>>,
+    size: usize,
+    /// The last null vector of each subset (zero before the first).
+    last: Vec<f64>,
+    /// The basis (positions in `moving`) and the rows outside it; each row's place.
+    basis: Vec<usize>,
+    others: Vec<usize>,
+    place: Vec<(bool, usize)>,
+    /// Per subset, its entries in the order of its members.
+    entries: Vec<Entry>,
+    /// Minors of G, indexed (row mask over `others`) · 2^ρ + (column mask over `basis`).
+    minors: Vec<f64>,
+    /// Row masks over `others` and column masks over the basis, by number of bits.
+    row_masks: Vec<Vec<u32>>,
+    col_masks: Vec<Vec<u32>>,
+    g: Vec<f64>,
+    /// The node where each subset's `last` was taken.
+    last_node: Vec<Option<usize>>,
+    /// Where rows' coefficients change sign between nodes (see [`NullVectors::row`]),
+    /// when asked for: the node before, and s estimated linearly.
+    pub kinks: Option<Vec<(usize, f64)>>,
+    /// The largest coordinate where the basis was chosen.
+    g_scale: f64,
+    node: usize,
+}
+
+/// The most moving rows (the minors' table has 2^|M| entries).
+pub const MAX_MOVING: usize = 20;
+
+/// The masks of `n` bits, grouped by how many are set.
+fn masks_by_count(n: usize) -> Vec<Vec<u32>> {
+    let mut out = vec![Vec::new(); n + 1];
+    for m in 0u32..1 << n {
+        out[m.count_ones() as usize].push(m);
+    }
+    out
+}
+
+impl<'a> NullVectors<'a> {
+    /// For the free variables' rows `moving` of rank ρ = `size` − 1.
+    pub fn new(moving: &'a [usize], subsets: Vec<Vec<usize>>, size: usize) -> Self {
+        let nq = subsets.len();
+        Self {
+            moving,
+            last: vec![0.0; subsets.len() * size],
+            entries: vec![Entry { minor: 0, negative: false }; subsets.len() * size],
+            subsets,
+            size,
+            basis: Vec::new(),
+            others: Vec::new(),
+            place: vec![(false, 0); moving.len()],
+            minors: Vec::new(),
+            row_masks: Vec::new(),
+            col_masks: Vec::new(),
+            g: Vec::new(),
+            last_node: vec![None; nq],
+            kinks: None,
+            g_scale: f64::INFINITY,
+            node: usize::MAX,
+        }
+    }
+
+    /// Subset q's row at node i, (a, b, c, d) scaled to bounds [−1, 1]; all zero where
+    /// its null vector vanishes (the subset holds a smaller circuit, which others hold).
+    pub fn row(&mut self, c: &Constraints, i: usize, q: usize) -> [f64; 4] {
+        self.at_node(c, i);
+        let size = self.size;
+        let mut y = [0.0f64; 32];
+        let y = &mut y[..size];
+        for (t, e) in self.entries[q * size..(q + 1) * size].iter().enumerate() {
+            let v = self.minors[e.minor as usize];
+            y[t] = if e.negative { -v } else { v };
+        }
+        let big = y.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        if !(big > 0.0 && big.is_finite()) {
+            return [0.0; 4];
+        }
+        let last = &mut self.last[q * size..(q + 1) * size];
+        let dot: f64 = y.iter().zip(last.iter()).map(|(a, b)| a * b).sum();
+        let f = if dot < 0.0 { -1.0 / big } else { 1.0 / big };
+        y.iter_mut().for_each(|v| *v *= f);
+        let v = c.node(i);
+        let w: f64 = self.subsets[q]
+            .iter()
+            .zip(y.iter())
+            .map(|(&p, yj)| yj.abs() * 0.5 * (v.hi[self.moving[p]] - v.lo[self.moving[p]]))
+            .sum();
+        if w > 0.0 {
+            y.iter_mut().for_each(|v| *v /= w);
+            if let Some(kinks) = self.kinks.as_mut()
+                && let Some(prev) = self.last_node[q]
+            {
+                // A coefficient that changes sign inside the interval: the row's bound
+                // Σ|y_j|·rad_j has a kink there that interpolation from the nodes
+                // rounds off, by up to 2|y_i||y_{i+1}|/(|y_i| + |y_{i+1}|)·rad_j.
+                for (col, (&now, &then)) in y.iter().zip(last.iter()).enumerate() {
+                    if now * then < 0.0 {
+                        let j = self.moving[self.subsets[q][col]];
+                        let (a, b) = (then.abs(), now.abs());
+                        if 2.0 * a * b / (a + b) * 0.5 * (v.hi[j] - v.lo[j]) > KINK_TOL {
+                            kinks.push((prev, c.s[prev] + (c.s[i] - c.s[prev]) * a / (a + b)));
+                        }
+                    }
+                }
+            }
+            last.copy_from_slice(y);
+            self.last_node[q] = Some(i);
+        }
+        let (mut w, mut centre, mut out) = (0.0, 0.0, [0.0; 4]);
+        for (&p, &yj) in self.subsets[q].iter().zip(y.iter()) {
+            let j = self.moving[p];
+            w += yj.abs() * 0.5 * (v.hi[j] - v.lo[j]);
+            centre += yj * 0.5 * (v.hi[j] + v.lo[j]);
+            out[0] += yj * v.a[j];
+            out[1] += yj * v.b[j];
+            out[2] += yj * v.c[j];
+            out[3] += yj * v.d[j];
+        }
+        if w <= 0.0 {
+            // Every row of the subset pinned (lo = hi): no width to scale by.
+            return [0.0; 4];
+        }
+        out[2] -= centre;
+        out.map(|x| x / w)
+    }
+
+    /// G and its minors at node i; the basis chosen afresh (by pivoting, and the
+    /// subsets' look-ups with it) at the first node and wherever it is ill-conditioned.
+    fn at_node(&mut self, c: &Constraints, i: usize) {
+        if self.node == i {
+            return;
+        }
+        self.node = i;
+        if self.basis.is_empty() || !self.coordinates(c, i) {
+            self.choose_basis(c, i);
+            self.g_scale = f64::INFINITY;
+            self.coordinates(c, i);
+            self.g_scale = self.g.iter().fold(f64::MIN_POSITIVE, |s, v| s.max(v.abs()));
+        }
+        self.expand_minors();
+    }
+
+    /// G at node i in the current basis, by elimination of [E_B; E_O]ᵀ with the basis
+    /// columns first; `false` if the basis is singular or ill-conditioned there.
+    fn coordinates(&mut self, c: &Constraints, i: usize) -> bool {
+        let (m, rho) = (c.m, self.size - 1);
+        let order: Vec<usize> = self.basis.iter().chain(&self.others).copied().collect();
+        let nm = order.len();
+        let mut t = vec![0.0; m * nm];
+        for (col, &p) in order.iter().enumerate() {
+            for (l, &v) in c.free(i, self.moving[p]).iter().enumerate() {
+                t[l * nm + col] = v;
+            }
+        }
+        let (_, pivot_of) = reduce(&mut t, m, nm);
+        if (0..rho).any(|b| pivot_of[b] == usize::MAX) {
+            return false;
+        }
+        let no = self.others.len();
+        self.g.clear();
+        self.g.resize(no * rho, 0.0);
+        for o in 0..no {
+            for b in 0..rho {
+                let v = t[pivot_of[b] * nm + rho + o];
+                if v.abs() > BASIS_GROWTH * self.g_scale {
+                    return false;
+                }
+                self.g[o * rho + b] = v;
+            }
+        }
+        true
+    }
+
+    /// A basis of ρ moving rows by partial pivoting at node i, and every subset's
+    /// look-ups in it.
+    fn choose_basis(&mut self, c: &Constraints, i: usize) {
+        let (m, nm, rho) = (c.m, self.moving.len(), self.size - 1);
+        let mut t = vec![0.0; m * nm];
+        for (p, &j) in self.moving.iter().enumerate() {
+            for (l, &v) in c.free(i, j).iter().enumerate() {
+                t[l * nm + p] = v;
+            }
+        }
+        let (_, pivot_of) = reduce(&mut t, m, nm);
+        self.basis = (0..nm).filter(|&p| pivot_of[p] != usize::MAX).take(rho).collect();
+        self.others = (0..nm).filter(|p| !self.basis.contains(p)).collect();
+        for (b, &p) in self.basis.iter().enumerate() {
+            self.place[p] = (true, b);
+        }
+        for (o, &p) in self.others.iter().enumerate() {
+            self.place[p] = (false, o);
+        }
+        let size = self.size;
+        for (q, sub) in self.subsets.iter().enumerate() {
+            let (mut cmask, mut amask) = (0u32, 0u32);
+            for &p in sub {
+                match self.place[p] {
+                    (false, o) => cmask |= 1 << o,
+                    (true, b) => amask |= 1 << b,
+                }
+            }
+            let dmask = ((1u32 << rho) - 1) & !amask;
+            let mut t = 0usize;
+            for (col, &p) in sub.iter().enumerate() {
+                let e = &mut self.entries[q * size + col];
+                *e = match self.place[p] {
+                    (false, o) => {
+                        // y_{c_t} = (−1)^t det G[C∖c_t, D], t the rank of o within C.
+                        let entry = Entry { minor: (cmask & !(1 << o)) << rho | dmask, negative: !t.is_multiple_of(2) };
+                        t += 1;
+                        entry
+                    }
+                    (true, b) => {
+                        let below = (dmask & ((1 << b) - 1)).count_ones();
+                        Entry { minor: cmask << rho | dmask | 1 << b, negative: below.is_multiple_of(2) }
+                    }
+                };
+            }
+        }
+        self.minors = vec![0.0; 1 << (self.others.len() + rho)];
+        self.row_masks = masks_by_count(self.others.len());
+        self.col_masks = masks_by_count(rho);
+    }
+
+    /// Every minor det G[R, Q] (|R| = |Q|) by expansion along R's first row, order by order.
+    fn expand_minors(&mut self) {
+        let (no, rho) = (self.others.len(), self.size - 1);
+        let top = no.min(rho);
+        self.minors[0] = 1.0;
+        for k in 1..=top {
+            for &r in &self.row_masks[k] {
+                let first = r.trailing_zeros() as usize;
+                let rest = r & (r - 1);
+                for &q in &self.col_masks[k] {
+                    let (mut det, mut sign, mut bits) = (0.0, 1.0, q);
+                    while bits != 0 {
+                        let b = bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        let sub = (rest << rho | (q & !(1 << b))) as usize;
+                        det += sign * self.g[first * rho + b] * self.minors[sub];
+                        sign = -sign;
+                    }
+                    self.minors[(r << rho | q) as usize] = det;
+                }
+            }
+        }
+    }
+}
+
+/// The rank of the free variables' rows `moving` at node i.
+pub fn rank(c: &Constraints, i: usize, moving: &[usize]) -> usize {
+    let (m, nm) = (c.m, moving.len());
+    let mut t = vec![0.0; m * nm];
+    for (p, &j) in moving.iter().enumerate() {
+        for (l, &v) in c.free(i, j).iter().enumerate() {
+            t[l * nm + p] = v;
+        }
+    }
+    reduce(&mut t, m, nm).0
+}
+
+/// Gauss–Jordan elimination with partial pivoting of the `rows × cols` row-major
+/// matrix `a` in place: (rank, the pivot row of each column or `usize::MAX` for a
+/// free column). Pivots below [`RANK_TOL`] of the largest entry count as zero.
+fn reduce(a: &mut [f64], rows: usize, cols: usize) -> (usize, Vec<usize>) {
+    let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    let mut pivot_of = vec![usize::MAX; cols];
+    let mut r = 0;
+    for q in 0..cols {
+        if r == rows {
+            break;
+        }
+        let (best, size) =
+            (r..rows).map(|t| (t, a[t * cols + q].abs())).fold((r, -1.0), |b, x| if x.1 > b.1 { x } else { b });
+        if size <= RANK_TOL * scale || size == 0.0 {
+            continue;
+        }
+        for col in 0..cols {
+            a.swap(r * cols + col, best * cols + col);
+        }
+        let inv = 1.0 / a[r * cols + q];
+        for col in 0..cols {
+            a[r * cols + col] *= inv;
+        }
+        for t in 0..rows {
+            let f = a[t * cols + q];
+            if t != r && f != 0.0 {
+                for col in 0..cols {
+                    a[t * cols + col] -= f * a[r * cols + col];
+                }
+            }
+        }
+        pivot_of[q] = r;
+        r += 1;
+    }
+    (r, pivot_of)
+}
