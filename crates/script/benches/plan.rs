@@ -56,33 +56,62 @@ fn script(c: &mut Criterion) {
 
 /// The reachability solver on the reference task's coefficients (N = 1 000), without
 /// and with the internal force as a decision variable; the six-joint task's six
-/// internal forces through the general LP at N = 200.
+/// internal forces projected out (N = 1 000) and, for comparison, through the general
+/// LP (microlp, N = 200).
 fn reachability(c: &mut Criterion) {
     let mut g = c.benchmark_group("reachability");
     g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
-    let solve = |cons: &topp::Constraints| {
-        let p = topp::reachability::solve(cons, 0.0, 0.0).unwrap();
-        black_box(Trajectory::from_profile(&p).unwrap())
-    };
-    for (name, task, n) in
-        [("reference", paper1989(), 1000usize), ("six-joint", cotopp::task::reference::paper1989_6dof(), 200)]
-    {
-        let pd = task.sample(n, 1.0).unwrap();
-        let shared = pd.with_free_internal_forces();
-        if name == "reference" {
-            g.bench_function(BenchmarkId::new("min-norm", format!("{name}/{n}")), |b| {
-                b.iter(|| solve(&pd.constraints))
-            });
+    let timed = |p: topp::Profile| black_box(Trajectory::from_profile(&p).unwrap());
+    let pd = paper1989().sample(1000, 1.0).unwrap();
+    let shared = pd.with_free_internal_forces();
+    g.bench_function("min-norm/reference/1000", |b| {
+        b.iter(|| timed(topp::reachability::solve(&pd.constraints, 0.0, 0.0).unwrap()))
+    });
+    g.bench_function("optimal/reference/1000", |b| {
+        b.iter(|| timed(topp::reachability::solve(&shared, 0.0, 0.0).unwrap()))
+    });
+    g.sample_size(10);
+    let six = cotopp::task::reference::paper1989_6dof();
+    let rigid = six.sample(1000, 1.0).unwrap().with_free_internal_forces();
+    g.bench_function("optimal/six-joint/1000/projected", |b| {
+        b.iter(|| timed(topp::TimeOptimal::solve(&topp::Reachability, &rigid, 0.0, 0.0).unwrap()))
+    });
+    let rigid = six.sample(200, 1.0).unwrap().with_free_internal_forces();
+    g.bench_function("optimal/six-joint/200/general-lp", |b| {
+        b.iter(|| timed(topp::reachability::solve(&rigid, 0.0, 0.0).unwrap()))
+    });
+    g.finish();
+}
+
+/// Optimal sharing with rigid grasps (six internal forces projected out), the whole
+/// plan of the six-joint scripts at N = 1 000 and 4 000, with and without friction.
+fn rigid(c: &mut Criterion) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
+    let mut g = c.benchmark_group("rigid");
+    g.sample_size(10).warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(3));
+    for name in ["paper1989-6dof.rhai", "lift-and-turn.rhai"] {
+        let base = cotopp_script::load(&dir.join(name)).unwrap();
+        for friction in [false, true] {
+            let task = cotopp::task::Task { friction, ..base.clone() };
+            for grid in [1_000usize, 4_000] {
+                let opt = cotopp::plan::PlanOptions {
+                    grid,
+                    load_sharing: cotopp::plan::LoadSharing::Optimal,
+                    ..Default::default()
+                };
+                let id = format!("{}{}/optimal", task.name, if friction { "+friction" } else { "" });
+                g.bench_with_input(BenchmarkId::new(id, grid), &grid, |b, _| {
+                    b.iter(|| black_box(cotopp::plan::plan(&task, &opt).unwrap()))
+                });
+            }
         }
-        g.sample_size(10);
-        g.bench_function(BenchmarkId::new("optimal", format!("{name}/{n}")), |b| b.iter(|| solve(&shared)));
     }
     g.finish();
 }
 
 /// The whole plan of every script in `scripts/`, with and without friction, min-norm
 /// and (with point grasps) optimal sharing, at N = 1 000 and 12 000: plan time must
-/// grow about linearly with N.
+/// grow about linearly with N. (Rigid grasps' optimal sharing: [`rigid`].)
 fn scaling(c: &mut Criterion) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
     let mut scripts: Vec<_> = std::fs::read_dir(&dir)
@@ -115,5 +144,5 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, script, reachability, scaling);
+criterion_group!(benches, bench, script, reachability, rigid, scaling);
 criterion_main!(benches);

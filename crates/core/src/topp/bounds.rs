@@ -62,6 +62,11 @@ pub fn max_velocity(v: &View) -> Result<f64, usize> {
         return max_velocity_linear(v);
     }
     let k = v.a.len();
+    if k > PAIRWISE_UP_TO
+        && let Some(x) = screened_crossing(v)
+    {
+        return Ok(x);
+    }
     let mut x_max = f64::INFINITY;
     // Condition q2·x + q1·y + q0 ≤ 0 (y = √x) must hold on [0, x_max].
     let mut check = |q2: f64, q1: f64, q0: f64, mag: f64, who: usize| -> Result<(), usize> {
@@ -185,6 +190,131 @@ fn pairwise_crossing(v: &View, sides: &Sides) -> Result<(f64, f64), usize> {
     Ok((num, den))
 }
 
+/// [`max_velocity`] with viscous terms, many rows: the same pairs, but only those that
+/// can fail below a speed Y where some pair already fails (so x̄ ≤ Y²). With each side
+/// divided by |a|, pair (p, q) is f_p(y) + g_q(y) ≤ 0, and it holds on [0, Y] if
+/// max f_p + max g_q ≤ 0 there: a bound per side, so sorting the sides by it leaves
+/// the few pairs that need their exact first violation (computed as the pairwise loop
+/// does, so the answer is the same). `None` where rest is infeasible (the pairwise
+/// loop names the side) or no such Y is found.
+fn screened_crossing(v: &View) -> Option<f64> {
+    let k = v.a.len();
+    let mut x_max = f64::INFINITY;
+    // Sides with A > 0 (upper) and A < 0 (lower) of the rows with inertia, each as
+    // (B, D, C) of B y² + D y + C, divided by |a|.
+    let (mut up, mut down, mut rows) = (Vec::with_capacity(k), Vec::with_capacity(k), Vec::with_capacity(k));
+    for p in 0..k {
+        let (a, b, d, c) = (v.a[p], v.b[p], v.d[p], v.c[p]);
+        if a == 0.0 {
+            let mag = c.abs() + v.lo[p].abs().max(v.hi[p].abs());
+            for (q2, q1, q0) in [(b, d, c - v.hi[p]), (-b, -d, v.lo[p] - c)] {
+                if q0 > 1e-12 * mag {
+                    return None;
+                }
+                x_max = x_max.min(first_violation(q2, q1, q0));
+            }
+            continue;
+        }
+        let inv = 1.0 / a.abs();
+        let (hi_side, lo_side) = ([b, d, c - v.hi[p]], [-b, -d, v.lo[p] - c]);
+        let (u, l) = if a > 0.0 { (hi_side, lo_side) } else { (lo_side, hi_side) };
+        up.push(u.map(|t| t * inv));
+        down.push(l.map(|t| t * inv));
+        rows.push(p);
+    }
+    if rows.is_empty() {
+        return Some(x_max);
+    }
+    let val = |f: &[f64; 3], y: f64| (f[0] * y + f[1]) * y + f[2];
+    let worst = |y: f64| {
+        let (mut fu, mut pu, mut fd, mut pd) = (f64::NEG_INFINITY, 0, f64::NEG_INFINITY, 0);
+        for (i, (u, d)) in up.iter().zip(&down).enumerate() {
+            let (a, b) = (val(u, y), val(d, y));
+            if a > fu {
+                (fu, pu) = (a, i);
+            }
+            if b > fd {
+                (fd, pd) = (b, i);
+            }
+        }
+        (fu + fd, pu, pd)
+    };
+    // A speed where some pair fails, as low as Newton's steps on the failing pair get it.
+    let mut y = x_max.sqrt().min(1.0);
+    while worst(y).0 <= 0.0 {
+        y *= 2.0;
+        if y > 1e9 {
+            return None;
+        }
+    }
+    for _ in 0..16 {
+        let (_, pu, pd) = worst(y);
+        let f = [up[pu][0] + down[pd][0], up[pu][1] + down[pd][1], up[pu][2] + down[pd][2]];
+        let Some(r) = largest_root_below(f, y) else { break };
+        let next = r * (1.0 + 1e-9);
+        if next >= y || worst(next).0 <= 0.0 {
+            break;
+        }
+        y = next;
+    }
+    let top = |f: &[f64; 3]| {
+        let mut m = val(f, 0.0).max(val(f, y));
+        if f[0] < 0.0 {
+            let vertex = -f[1] / (2.0 * f[0]);
+            if vertex > 0.0 && vertex < y {
+                m = m.max(val(f, vertex));
+            }
+        }
+        m
+    };
+    let mu: Vec<f64> = up.iter().map(top).collect();
+    let md: Vec<f64> = down.iter().map(top).collect();
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    order.sort_by(|&i, &j| md[j].total_cmp(&md[i]));
+    for (i, &p) in rows.iter().enumerate() {
+        let ap = v.a[p];
+        let (bp, dp, cp) =
+            if ap > 0.0 { (v.b[p], v.d[p], v.c[p] - v.hi[p]) } else { (-v.b[p], -v.d[p], v.lo[p] - v.c[p]) };
+        let a_up = ap.abs();
+        for &jq in &order {
+            // The bound is exact to rounding; a margin keeps borderline pairs in.
+            if mu[i] + md[jq] <= -1e-9 * (mu[i].abs() + md[jq].abs()) {
+                break;
+            }
+            let q = rows[jq];
+            if q == p {
+                continue;
+            }
+            let aq = v.a[q];
+            let (bq, dq, cq) =
+                if aq > 0.0 { (-v.b[q], -v.d[q], v.lo[q] - v.c[q]) } else { (v.b[q], v.d[q], v.c[q] - v.hi[q]) };
+            let a_dn = -aq.abs();
+            let (q2, q1, q0) = (a_up * bq - a_dn * bp, a_up * dq - a_dn * dp, a_up * cq - a_dn * cp);
+            if q0 > 1e-12 * ((a_up * cq).abs() + (a_dn * cp).abs()) {
+                return None;
+            }
+            x_max = x_max.min(first_violation(q2, q1, q0));
+        }
+    }
+    Some(x_max)
+}
+
+/// The largest root in (0, below) of f[0] y² + f[1] y + f[2].
+fn largest_root_below(f: [f64; 3], below: f64) -> Option<f64> {
+    let (a, b, c) = (f[0], f[1], f[2]);
+    let roots: [f64; 2] = if a.abs() <= 1e-14 * (b.abs() + c.abs()) {
+        if b == 0.0 { return None } else { [-c / b, f64::NAN] }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let t = -0.5 * (b + b.signum() * disc.sqrt());
+        if t == 0.0 { [0.0, f64::NAN] } else { [t / a, c / t] }
+    };
+    roots.into_iter().filter(|&r| r > 0.0 && r < below).reduce(f64::max)
+}
+
 /// [`pairwise_crossing`] by Newton's method on F(x) = max_p (B⁺_p x + C⁺_p) +
 /// max_q (B⁻_q x + C⁻_q), the worst pair at x (convex, so the pairs are feasible on
 /// [0, x̄] and nowhere beyond). From the pair that is worst as x → ∞ (its crossing
@@ -275,6 +405,50 @@ pub(crate) fn first_violation(q2: f64, q1: f64, q0: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn screening_finds_the_pairwise_crossing_with_viscous_terms() {
+        let mut seed = 0x9e3779b97f4a7c15u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut screened = 0;
+        for case in 0..400 {
+            let k = 33 + (rnd().abs() * 90.0) as usize;
+            let mut rows = vec![vec![0.0; k]; 6];
+            for j in 0..k {
+                rows[0][j] = if rnd() > 0.95 { 0.0 } else { rnd() };
+                rows[1][j] = if case % 3 == 0 { rnd().abs() } else { rnd() };
+                rows[2][j] = 0.3 * rnd();
+                rows[3][j] = 0.5 * rnd();
+                rows[4][j] = -1.0 - rnd().abs();
+                rows[5][j] = 1.0 + rnd().abs();
+            }
+            let v = View { a: &rows[0], b: &rows[1], c: &rows[2], d: &rows[3], lo: &rows[4], hi: &rows[5] };
+            // Every pair on its own (two rows: below the screening), the least crossing.
+            let pairwise = {
+                let mut x = f64::INFINITY;
+                for p in 0..k {
+                    for q in 0..k {
+                        let idx = [p, q];
+                        let sub: Vec<Vec<f64>> = rows.iter().map(|r| idx.iter().map(|&i| r[i]).collect()).collect();
+                        let w = View { a: &sub[0], b: &sub[1], c: &sub[2], d: &sub[3], lo: &sub[4], hi: &sub[5] };
+                        if let Ok(xx) = max_velocity(&w) {
+                            x = x.min(xx);
+                        }
+                    }
+                }
+                x
+            };
+            let Some(x) = screened_crossing(&v) else { continue };
+            screened += 1;
+            assert!(x == pairwise || (x - pairwise).abs() <= 1e-12 * pairwise, "case {case}: {x} vs {pairwise}");
+        }
+        assert!(screened > 300, "{screened} screened");
+    }
 
     #[test]
     fn the_envelope_walk_finds_the_pairwise_crossing() {

@@ -173,9 +173,9 @@ impl Basis {
 
 /// [`least_norm`], and where no λ meets the rows (rounding, or the timing law between
 /// knots a hair outside the field), the one of the least uniform widening of every
-/// row's bounds (by a fraction of its range: doubled from 10⁻¹⁰ until one fits, then
-/// bisected to 1 % of itself) that lets one: the excess is spread over the rows that
-/// cause it.
+/// row's bounds (by a fraction of its range) that lets one: first 10⁻⁹ (rounding, the
+/// common case), else doubled until one fits and bisected to 1 % of itself. The excess
+/// is spread over the rows that cause it.
 pub fn least_norm_widened(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64]) {
     if least_norm(tau, e, lo, hi, out) {
         return;
@@ -188,7 +188,10 @@ pub fn least_norm_widened(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &
         }
         least_norm(tau, e, &l2, &h2, out)
     };
-    let mut top = 1e-10;
+    let mut top = 1e-9;
+    if fits(top, out) {
+        return;
+    }
     while !fits(top, out) {
         top *= 2.0;
         if top > 1e3 {

@@ -56,6 +56,8 @@ pub struct NullVectors<'a> {
     row_masks: Vec<Vec<u32>>,
     col_masks: Vec<Vec<u32>>,
     g: Vec<f64>,
+    /// This node's a, b, c, d, bound centre and half-width of each moving row.
+    vals: Vec<[f64; 6]>,
     /// The node where each subset's `last` was taken.
     last_node: Vec<Option<usize>>,
     /// Where rows' coefficients change sign between nodes (see [`NullVectors::row`]),
@@ -96,6 +98,7 @@ impl<'a> NullVectors<'a> {
             col_masks: Vec::new(),
             g: Vec::new(),
             last_node: vec![None; nq],
+            vals: vec![[0.0; 6]; moving.len()],
             kinks: None,
             g_scale: f64::INFINITY,
             node: usize::MAX,
@@ -107,63 +110,52 @@ impl<'a> NullVectors<'a> {
     pub fn row(&mut self, c: &Constraints, i: usize, q: usize) -> [f64; 4] {
         self.at_node(c, i);
         let size = self.size;
+        let (entries, sub) = (&self.entries[q * size..(q + 1) * size], &self.subsets[q]);
         let mut y = [0.0f64; 32];
-        let y = &mut y[..size];
-        for (t, e) in self.entries[q * size..(q + 1) * size].iter().enumerate() {
-            let v = self.minors[e.minor as usize];
-            y[t] = if e.negative { -v } else { v };
+        let (mut w, mut centre, mut out, mut dot) = (0.0, 0.0, [0.0; 4], 0.0);
+        let last = &mut self.last[q * size..(q + 1) * size];
+        for t in 0..size {
+            let m = self.minors[entries[t].minor as usize];
+            let yt = if entries[t].negative { -m } else { m };
+            let [a, b, cc, d, mid, rad] = self.vals[sub[t]];
+            y[t] = yt;
+            dot += yt * last[t];
+            w += yt.abs() * rad;
+            centre += yt * mid;
+            out[0] += yt * a;
+            out[1] += yt * b;
+            out[2] += yt * cc;
+            out[3] += yt * d;
         }
-        let big = y.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-        if !(big > 0.0 && big.is_finite()) {
+        // Zero: the subset holds a smaller circuit here (others hold it); or every row
+        // of it pinned (lo = hi), no width to scale by.
+        if !(w > 0.0 && w.is_finite()) {
             return [0.0; 4];
         }
-        let last = &mut self.last[q * size..(q + 1) * size];
-        let dot: f64 = y.iter().zip(last.iter()).map(|(a, b)| a * b).sum();
-        let f = if dot < 0.0 { -1.0 / big } else { 1.0 / big };
-        y.iter_mut().for_each(|v| *v *= f);
-        let v = c.node(i);
-        let w: f64 = self.subsets[q]
-            .iter()
-            .zip(y.iter())
-            .map(|(&p, yj)| yj.abs() * 0.5 * (v.hi[self.moving[p]] - v.lo[self.moving[p]]))
-            .sum();
-        if w > 0.0 {
-            y.iter_mut().for_each(|v| *v /= w);
-            if let Some(kinks) = self.kinks.as_mut()
-                && let Some(prev) = self.last_node[q]
-            {
-                // A coefficient that changes sign inside the interval: the row's bound
-                // Σ|y_j|·rad_j has a kink there that interpolation from the nodes
-                // rounds off, by up to 2|y_i||y_{i+1}|/(|y_i| + |y_{i+1}|)·rad_j.
-                for (col, (&now, &then)) in y.iter().zip(last.iter()).enumerate() {
-                    if now * then < 0.0 {
-                        let j = self.moving[self.subsets[q][col]];
-                        let (a, b) = (then.abs(), now.abs());
-                        if 2.0 * a * b / (a + b) * 0.5 * (v.hi[j] - v.lo[j]) > KINK_TOL {
-                            kinks.push((prev, c.s[prev] + (c.s[i] - c.s[prev]) * a / (a + b)));
-                        }
+        // The sign that keeps the row the same from node to node, and its scale.
+        let f = if dot < 0.0 { -1.0 / w } else { 1.0 / w };
+        if let Some(kinks) = self.kinks.as_mut()
+            && let Some(prev) = self.last_node[q]
+        {
+            // A coefficient that changes sign inside the interval: the row's bound
+            // Σ|y_j|·rad_j has a kink there that interpolation from the nodes rounds
+            // off, by up to 2|y_i||y_{i+1}|/(|y_i| + |y_{i+1}|)·rad_j (y scaled by w).
+            for t in 0..size {
+                let (now, then) = (y[t] * f, last[t]);
+                if now * then < 0.0 {
+                    let (a, b) = (then.abs(), now.abs());
+                    if 2.0 * a * b / (a + b) * self.vals[sub[t]][5] > KINK_TOL {
+                        kinks.push((prev, c.s[prev] + (c.s[i] - c.s[prev]) * a / (a + b)));
                     }
                 }
             }
-            last.copy_from_slice(y);
-            self.last_node[q] = Some(i);
         }
-        let (mut w, mut centre, mut out) = (0.0, 0.0, [0.0; 4]);
-        for (&p, &yj) in self.subsets[q].iter().zip(y.iter()) {
-            let j = self.moving[p];
-            w += yj.abs() * 0.5 * (v.hi[j] - v.lo[j]);
-            centre += yj * 0.5 * (v.hi[j] + v.lo[j]);
-            out[0] += yj * v.a[j];
-            out[1] += yj * v.b[j];
-            out[2] += yj * v.c[j];
-            out[3] += yj * v.d[j];
+        for t in 0..size {
+            last[t] = y[t] * f;
         }
-        if w <= 0.0 {
-            // Every row of the subset pinned (lo = hi): no width to scale by.
-            return [0.0; 4];
-        }
+        self.last_node[q] = Some(i);
         out[2] -= centre;
-        out.map(|x| x / w)
+        out.map(|x| x * f)
     }
 
     /// G and its minors at node i; the basis chosen afresh (by pivoting, and the
@@ -180,6 +172,10 @@ impl<'a> NullVectors<'a> {
             self.g_scale = self.g.iter().fold(f64::MIN_POSITIVE, |s, v| s.max(v.abs()));
         }
         self.expand_minors();
+        let v = c.node(i);
+        for (p, &j) in self.moving.iter().enumerate() {
+            self.vals[p] = [v.a[j], v.b[j], v.c[j], v.d[j], 0.5 * (v.hi[j] + v.lo[j]), 0.5 * (v.hi[j] - v.lo[j])];
+        }
     }
 
     /// G at node i in the current basis, by elimination of [E_B; E_O]ᵀ with the basis
