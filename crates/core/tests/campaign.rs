@@ -131,3 +131,63 @@ fn random_paths_plan_honestly_or_fail_clearly() {
     assert!(n.fallbacks == 0, "the reachability solver stood in {} times: {n:?}", n.fallbacks);
     assert!(n.disagreed <= PATHS / 100, "{n:?}");
 }
+
+/// Random paths for the six-joint arms with rigid grasps and optimal sharing: the six
+/// internal forces projected out (circuit rows). Each plans — re-evaluated torques
+/// within the limits, Newton–Euler met, the phase plane not slower than reachability
+/// on the same projection — or fails naming where.
+#[test]
+fn random_rigid_paths_share_optimally_and_honestly() {
+    use cotopp::plan::LoadSharing;
+    const RIGID_PATHS: usize = 40;
+    let mut rng = Rng(0x0516_1D_5EED);
+    let (mut planned, mut failed, mut worst, mut worst_gap) = (0, 0, 0.0f64, 0.0f64);
+    for k in 0..RIGID_PATHS {
+        let mut task = cotopp::task::reference::paper1989_6dof();
+        task.name = format!("rigid-{k}");
+        task.path = Arc::new(FnPath(random_path(&mut rng)));
+        task.friction = k % 2 == 1;
+        let run = |algorithm| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                plan(
+                    &task,
+                    &PlanOptions { grid: GRID, algorithm, load_sharing: LoadSharing::Optimal, ..Default::default() },
+                )
+            }))
+            .unwrap_or_else(|_| panic!("rigid path {k}: the planner panicked ({algorithm})"))
+        };
+        match run(Solver::PhasePlane) {
+            Ok(pp) => {
+                planned += 1;
+                assert!(pp.fallback.is_none() && finite(&pp), "rigid path {k}: {:?}", pp.fallback);
+                let a = audit(&pp, 2000);
+                // The same tolerance as above: between knots the timing law leaves the
+                // field by up to 3.3e-5 here (path 8, mid-path, measured against the
+                // exact projection at that s, which the interpolated rows match to 1e-10).
+                // Newton–Euler: 4.3e-6 N on path 37 (with friction; min-norm sharing on it: 2.1e-6).
+                assert!(a.worst <= 1.0 + PP_TOL && a.newton < 1e-5, "rigid path {k}: {a:?}");
+                worst = worst.max(a.worst - 1.0);
+                if !task.friction {
+                    let ra = run(Solver::Reachability).unwrap_or_else(|e| panic!("rigid path {k}: reachability: {e}"));
+                    let gap = (ra.duration() - pp.duration()) / pp.duration();
+                    assert!(
+                        gap > -1e-6 && gap < 0.03,
+                        "rigid path {k}: T {} vs reachability {}",
+                        pp.duration(),
+                        ra.duration()
+                    );
+                    worst_gap = worst_gap.max(gap);
+                }
+            }
+            Err(e) => {
+                failed += 1;
+                let e = e.to_string();
+                assert!(e.contains("s = ") || e.contains("at s"), "rigid path {k}: error without s: {e}");
+            }
+        }
+    }
+    eprintln!(
+        "{RIGID_PATHS} random rigid-grasp paths, optimal sharing: {planned} planned, {failed} failed clearly; worst |τ|/τmax − 1 = {worst:.1e}, worst reachability gap {worst_gap:.1e}"
+    );
+    assert!(planned >= RIGID_PATHS / 4, "{planned} planned");
+}
