@@ -140,7 +140,7 @@ fn random_paths_plan_honestly_or_fail_clearly() {
 fn random_rigid_paths_share_optimally_and_honestly() {
     use cotopp::plan::LoadSharing;
     const RIGID_PATHS: usize = 40;
-    let mut rng = Rng(0x0516_1D_5EED);
+    let mut rng = Rng(0x0005_161D_5EED);
     let (mut planned, mut failed, mut worst, mut worst_gap) = (0, 0, 0.0f64, 0.0f64);
     for k in 0..RIGID_PATHS {
         let mut task = cotopp::task::reference::paper1989_6dof();
