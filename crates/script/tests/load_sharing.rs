@@ -277,3 +277,37 @@ fn viscous_friction_needs_the_phase_plane() {
     let e = plan(&t, &PlanOptions { algorithm: Solver::Reachability, ..Default::default() }).err().unwrap().to_string();
     assert!(e.contains("viscous") && e.contains("phase-plane"), "{e}");
 }
+
+#[test]
+fn every_script_converges_at_n_1000_with_either_sharing() {
+    // The phase plane at N = 1000 against N = 4000, every script in scripts/, min-norm
+    // and optimal sharing, with and without friction. Measured worst 3.2e-7
+    // (lift-and-turn, friction, optimal); the target is 1e-4.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "rhai"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 5, "{names:?}");
+    let mut worst: f64 = 0.0;
+    for path in names {
+        let base = cotopp_script::load(&path).unwrap();
+        for friction in [false, true] {
+            let task = Task { friction, ..base.clone() };
+            for sharing in [LoadSharing::MinNorm, LoadSharing::Optimal] {
+                let t = |n| {
+                    let p = make(&task, n, Solver::PhasePlane, sharing);
+                    assert!(p.fallback.is_none(), "{}: {:?}", task.name, p.fallback);
+                    p.duration()
+                };
+                let (coarse, fine) = (t(1000), t(4000));
+                let gap = (coarse - fine).abs() / fine;
+                worst = worst.max(gap);
+                assert!(gap < 2e-6, "{} (friction {friction}, {sharing}): {coarse} vs {fine}", task.name);
+            }
+        }
+    }
+    eprintln!("every script, N = 1000 vs 4000: worst gap {worst:.1e}");
+}
