@@ -6,8 +6,8 @@
 //!
 //! (paper eqs. 18–20: a = M̂, b = Q̂, c = Ĝ, d = R), optionally plus `e_k(s)·λ` with
 //! λ ∈ Rᵐ free decision variables at every s (the arms' internal forces when the load
-//! sharing is optimised: the reachability solver takes any number, the phase plane one,
-//! projected out by [`super::projection`]). With x = ṡ² and u = s̈ each
+//! sharing is optimised: both solvers take them projected out by [`super::projection`],
+//! and the reachability solver also as variables of a general LP). With x = ṡ² and u = s̈ each
 //! constraint bounds u for a given x; the solvers know nothing of robots. Bounds may
 //! vary by node (a tightened bound absorbs a term that jumps between nodes); between
 //! nodes the tighter of the two neighbours' bounds applies.

@@ -10,8 +10,10 @@
 //!
 //! Free variables λ (internal forces, `Constraints::m`) are decision variables of
 //! every stage end. With m = 1 they are projected out exactly per node (Fourier–
-//! Motzkin), leaving 2-variable LPs (`lp2`, the crate's exact two-variable LP); with m > 1 each stage is one LP
-//! in (u, x, λ at s_i, λ at s_{i+1}) solved by microlp.
+//! Motzkin), leaving 2-variable LPs (`lp2`, the crate's exact two-variable LP); with m > 1
+//! [`super::Reachability`] projects them out first ([`super::projection::project_many`]),
+//! and here (what it falls back on where they cannot be) each stage is one LP in
+//! (u, x, λ at s_i, λ at s_{i+1}) solved by microlp.
 
 use super::ToppError;
 use super::bounds::max_velocity;
