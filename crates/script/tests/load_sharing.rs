@@ -224,9 +224,10 @@ fn optimal_sharing_in_the_phase_plane_converges_like_min_norm() {
 }
 
 #[test]
-fn optimal_sharing_with_rigid_grasps_converges_in_the_phase_plane() {
-    // Six internal forces projected out of the constraints (circuit rows), the phase
-    // plane plans optimal sharing with rigid grasps to the order of min-norm plans:
+fn several_internal_forces_converge_in_the_phase_plane() {
+    // Six internal forces (rigid grasps) or three (three arms, point grasps) projected
+    // out of the constraints (circuit rows), the phase plane plans optimal sharing to
+    // the order of min-norm plans:
     // T at N = 1000 against N = 4000, and against reachability's Richardson
     // extrapolation, an independent solver.
     for (task, friction) in [
@@ -234,6 +235,8 @@ fn optimal_sharing_with_rigid_grasps_converges_in_the_phase_plane() {
         (paper1989_6dof(), true),
         (script("lift-and-turn.rhai"), false),
         (script("lift-and-turn.rhai"), true),
+        (script("three-arms.rhai"), false),
+        (script("three-arms.rhai"), true),
     ] {
         let mut task = task;
         task.friction = friction;
@@ -253,7 +256,7 @@ fn optimal_sharing_with_rigid_grasps_converges_in_the_phase_plane() {
             a.worst - 1.0,
             a.newton
         );
-        // Measured 1.5e-8 and 3.0e-8 without friction, 2.2e-7 and 3.8e-7 with.
+        // Measured 1e-8 without friction, up to 3.2e-7 with.
         assert!(gap < 2e-6, "{what}: {gap}");
         let tol = if friction { 1e-4 } else { 1e-5 };
         assert!(a.worst <= 1.0 + tol && a.newton < 1e-8 && a.gap < 1e-5, "{what}: {a:?}");
