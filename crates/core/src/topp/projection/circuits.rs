@@ -177,6 +177,12 @@ impl NodeRows {
     }
 }
 
+/// [`subsets_of`] for the null vectors' tests.
+#[cfg(test)]
+pub(super) fn tests_subsets(n: usize, size: usize) -> Vec<Vec<usize>> {
+    subsets_of(n, size)
+}
+
 /// C(n, k), as a float (it only has to be compared with a cap).
 fn binomial(n: usize, k: usize) -> f64 {
     (0..k.min(n)).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64).round()

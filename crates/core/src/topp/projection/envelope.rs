@@ -4,18 +4,11 @@
 use crate::topp::bounds::first_violation;
 use crate::topp::constraints::View;
 
-/// Speeds per node (x from 0 to the MVC, evenly) from which the envelopes are walked
-/// when rows have viscous terms (without, the two ends suffice).
-pub const LEVELS: usize = 8;
-
 /// The rows that bound s̈ anywhere from rest up to the node's maximum velocity curve,
 /// and those that end it. In y = ṡ each side of a row bounds s̈ by P + R·y + Q·y²
 /// (R from viscous friction); α is the least of the upper sides, β the greatest of
-/// the lower. Each envelope is walked exactly: between two speeds where different
-/// rows bound it, where those two cross, either they bound it (done) or a third row
-/// is lower, which is kept and both halves walked again. Without viscous terms α is
-/// concave in x, so a row bounding at two speeds bounds all between and the walk
-/// misses nothing; with them it starts from [`LEVELS`] + 1 speeds.
+/// the lower. Without viscous terms both are envelopes of lines in x ([`linear`]);
+/// with them each is swept exactly from rest to the curve (`Sides::sweep`).
 pub fn bounding(v: &View) -> Vec<usize> {
     let mut out = Vec::new();
     // Zero-inertia rows bound x alone.
@@ -36,54 +29,137 @@ pub fn bounding(v: &View) -> Vec<usize> {
         }
     }
     let sides = Sides::of(v);
-    let gap = |y: f64| {
-        let (alpha, ka, beta, kb) = sides.bounds(y);
-        (alpha - beta, kb, ka)
+    if v.d.iter().all(|&d| d == 0.0) {
+        return linear(&sides, y_zero * y_zero, out);
+    }
+    // The curve's top, exactly (first violation over the pairs), then each envelope
+    // swept from rest to it.
+    let y_top = match crate::topp::max_velocity(v) {
+        Ok(x) => x.sqrt(),
+        Err(_) => {
+            let (_, kb, _, ka) = sides.bounds(0.0);
+            out.extend([kb, ka].into_iter().filter(|&q| q != usize::MAX));
+            return out;
+        }
     };
-    let (g0, kb, ka) = gap(0.0);
-    if g0 < 0.0 {
-        out.extend([kb, ka].into_iter().filter(|&q| q != usize::MAX));
+    if sides.rows.is_empty() {
         return out;
     }
-    // The top of the curve: where α and β cross (Newton on the crossing of the rows
-    // bounding at the current speed, from above; exact without viscous terms), unless
-    // a zero-inertia row ends it first.
-    let mut y = if y_zero.is_finite() { y_zero } else { 1.0 };
-    while !y_zero.is_finite() && gap(y).0 >= 0.0 && y < 1e6 {
-        y *= 2.0;
+    // Unbounded speed: sweep far out (there is no curve to end).
+    let y_end = if y_top.is_finite() { y_top } else { 1e3 };
+    for upper in [true, false] {
+        sides.sweep(upper, y_end, &mut out);
     }
-    let mut ending = [usize::MAX; 2];
-    for _ in 0..60 {
-        let (g, kb, ka) = gap(y);
-        if g >= 0.0 || ka == usize::MAX || kb == usize::MAX {
+    if y_top.is_finite() && y_top < y_zero {
+        let (_, kb, _, ka) = sides.bounds(y_top * (1.0 + 1e-9));
+        out.extend([kb, ka].into_iter().filter(|&q| q != usize::MAX));
+    }
+    out
+}
+
+/// [`bounding`] without viscous terms, where every side is a line in x = ṡ²: α is the
+/// lower envelope of the upper sides and β the upper envelope of the lower ones, each
+/// built whole by the convex-hull sweep (sort by slope, keep a stack), and the curve
+/// ends where they cross or at `x_zero`. Exact, and K log K instead of a pass over
+/// the rows for every piece.
+fn linear(sides: &Sides, x_zero: f64, mut out: Vec<usize>) -> Vec<usize> {
+    if sides.rows.is_empty() {
+        return out;
+    }
+    // Lines (slope, intercept, row): u ≤ P + Q·x above, u ≥ P + Q·x below.
+    let lines = |up: bool| -> Vec<(f64, f64, usize)> {
+        let f = if up { &sides.up } else { &sides.down };
+        f.iter().zip(&sides.rows).map(|(s, &r)| (s[2], s[0], r)).collect()
+    };
+    let alpha = lower_envelope(lines(true));
+    // β = −(lower envelope of the negated lower sides).
+    let beta = lower_envelope(lines(false).into_iter().map(|(q, p, r)| (-q, -p, r)).collect());
+    let value = |env: &[Piece], x: f64| {
+        let k = env.partition_point(|pc| pc.from <= x).saturating_sub(1);
+        (env[k].slope * x + env[k].cut, env[k].row)
+    };
+    let gap = |x: f64| value(&alpha, x).0 + value(&beta, x).0;
+    if gap(0.0) < 0.0 {
+        out.extend([value(&alpha, 0.0).1, value(&beta, 0.0).1]);
+        return out;
+    }
+    // The first crossing at or after 0: α − β is concave, so scan the breakpoints of
+    // both in order and solve on the first stretch where it turns negative.
+    let mut cuts: Vec<f64> = alpha.iter().chain(&beta).map(|pc| pc.from).filter(|&x| x > 0.0 && x < x_zero).collect();
+    cuts.sort_by(f64::total_cmp);
+    cuts.push(x_zero);
+    let (mut top, mut lo) = (x_zero, 0.0);
+    for &hi in &cuts {
+        if !hi.is_finite() || gap(hi) < 0.0 {
+            // On (lo, hi) both envelopes are one line each: their crossing.
+            let mid = if hi.is_finite() { 0.5 * (lo + hi) } else { lo + 1.0 };
+            let a = alpha[alpha.partition_point(|pc| pc.from <= mid).saturating_sub(1)];
+            let b = beta[beta.partition_point(|pc| pc.from <= mid).saturating_sub(1)];
+            let (slope, cut) = (a.slope + b.slope, a.cut + b.cut);
+            top = if slope < 0.0 { (-cut / slope).clamp(lo, hi) } else { hi };
+            if top.is_finite() && top < x_zero {
+                out.extend([a.row, b.row]);
+            }
             break;
         }
-        ending = [ka, kb];
-        match crossing(sides.side(ka, true), sides.side(kb, false), 0.0, y) {
-            Some(next) if next < y * (1.0 - 1e-15) => y = next,
-            _ => break,
+        lo = hi;
+    }
+    if !top.is_finite() {
+        // No velocity limit at all: every piece bounds somewhere.
+        out.extend(alpha.iter().chain(&beta).map(|pc| pc.row));
+        return out;
+    }
+    for env in [&alpha, &beta] {
+        for (k, pc) in env.iter().enumerate() {
+            let end = env.get(k + 1).map_or(f64::INFINITY, |n| n.from);
+            if end >= 0.0 && pc.from <= top {
+                out.push(pc.row);
+            }
         }
     }
-    out.extend(ending);
-    let top = y * (1.0 - 1e-12);
-    // Concave α (convex β) needs only the ends; with viscous terms start from more.
-    let n = if v.d.iter().all(|&d| d == 0.0) { 1 } else { LEVELS };
-    let levels: Vec<(f64, usize, usize)> = (0..=n)
-        .map(|l| {
-            let y = top * (l as f64 / n as f64).sqrt();
-            let (_, ka, _, kb) = sides.bounds(y);
-            (y, ka, kb)
-        })
-        .collect();
-    for upper in [true, false] {
-        let pick = |l: &(f64, usize, usize)| (l.0, if upper { l.1 } else { l.2 });
-        for w in levels.windows(2) {
-            sides.walk(upper, pick(&w[0]), pick(&w[1]), &mut out, 0);
-        }
-        out.push(pick(&levels[n]).1);
-    }
-    out.retain(|&q| q != usize::MAX);
     out
+}
+
+/// One piece of an envelope: the line slope·x + cut of `row`, from x = `from` on.
+#[derive(Clone, Copy, Debug)]
+struct Piece {
+    from: f64,
+    slope: f64,
+    cut: f64,
+    row: usize,
+}
+
+/// The lower envelope (pointwise least) of the lines (slope, intercept, row), left to
+/// right, by the convex-hull sweep.
+fn lower_envelope(mut lines: Vec<(f64, f64, usize)>) -> Vec<Piece> {
+    // Left of all crossings the steepest line is least.
+    lines.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+    let mut hull: Vec<Piece> = Vec::with_capacity(lines.len());
+    for (slope, cut, row) in lines {
+        loop {
+            let Some(last) = hull.last() else {
+                hull.push(Piece { from: f64::NEG_INFINITY, slope, cut, row });
+                break;
+            };
+            if slope == last.slope {
+                // Parallel: the lower one only.
+                if cut < last.cut {
+                    hull.pop();
+                    continue;
+                }
+                break;
+            }
+            // Where the new (shallower) line comes below the last one.
+            let x = (cut - last.cut) / (last.slope - slope);
+            if x <= last.from {
+                hull.pop();
+                continue;
+            }
+            hull.push(Piece { from: x, slope, cut, row });
+            break;
+        }
+    }
+    hull
 }
 
 /// Each row's two sides at one node (rows with a ≠ 0), divided through once.
@@ -103,12 +179,6 @@ impl Sides {
         Self { rows, up, down, k }
     }
 
-    /// Row j's side (it must have a ≠ 0).
-    fn side(&self, j: usize, upper: bool) -> [f64; 3] {
-        let p = self.rows.binary_search(&j).expect("a row with inertia");
-        if upper { self.up[p] } else { self.down[p] }
-    }
-
     /// (α, its row, β, its row) at speed y.
     fn bounds(&self, y: f64) -> (f64, usize, f64, usize) {
         let (mut alpha, mut ka, mut beta, mut kb) = (f64::INFINITY, usize::MAX, f64::NEG_INFINITY, usize::MAX);
@@ -126,26 +196,70 @@ impl Sides {
         (alpha, row(ka), beta, row(kb))
     }
 
-    /// One stretch of an envelope walk (see [`bounding`]): rows `l.1` at speed `l.0`
-    /// and `r.1` at `r.0`.
-    fn walk(&self, upper: bool, l: (f64, usize), r: (f64, usize), out: &mut Vec<usize>, depth: usize) {
-        out.push(l.1);
-        // Each split finds a new row; rounding at near-ties must not split forever.
-        if l.1 == r.1 || l.1 == usize::MAX || r.1 == usize::MAX || depth > 24 || r.0 - l.0 <= 1e-12 * r.0 {
-            return;
-        }
-        let fl = self.side(l.1, upper);
-        let Some(y) = crossing(fl, self.side(r.1, upper), l.0, r.0) else { return };
-        let (alpha, ka, beta, kb) = self.bounds(y);
-        let (best, k) = if upper { (alpha, ka) } else { (beta, kb) };
-        let own = eval(fl, y);
-        let beyond =
-            if upper { best < own - 1e-12 * (1.0 + own.abs()) } else { best > own + 1e-12 * (1.0 + own.abs()) };
-        if beyond && k != l.1 && k != r.1 {
-            self.walk(upper, l, (y, k), out, depth + 1);
-            self.walk(upper, (y, k), r, out, depth + 1);
+    /// The rows on one envelope over [0, y_end] (α when `upper`, else β), by a
+    /// kinetic sweep: from the row that bounds at rest, the next is the one whose side
+    /// first crosses the current one's (the earliest root of their difference, a
+    /// quadratic in y, after which it is lower), and so on to y_end. Exact for any
+    /// sides; each step is one pass over the rows.
+    fn sweep(&self, upper: bool, y_end: f64, out: &mut Vec<usize>) {
+        let f = if upper { &self.up } else { &self.down };
+        // Both envelopes as a least: β = −(least of the negated lower sides).
+        let sgn = if upper { 1.0 } else { -1.0 };
+        let g = |p: usize| f[p].map(|c| c * sgn);
+        // At rest: least value, then least slope, then least curvature.
+        let key = |p: usize| {
+            let c = g(p);
+            (c[0], c[1], c[2])
+        };
+        let mut cur = (0..f.len())
+            .min_by(|&a, &b| key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal))
+            .expect("a row with inertia");
+        let mut y = 0.0;
+        for _ in 0..4 * f.len() + 4 {
+            out.push(self.rows[cur]);
+            let gc = g(cur);
+            let (mut best, mut next) = (y_end, usize::MAX);
+            for p in 0..f.len() {
+                if p == cur {
+                    continue;
+                }
+                let gp = g(p);
+                let h = [gp[0] - gc[0], gp[1] - gc[1], gp[2] - gc[2]];
+                if let Some(r) = first_descent(h, y, best) {
+                    (best, next) = (r, p);
+                }
+            }
+            if next == usize::MAX {
+                return;
+            }
+            (y, cur) = (best, next);
         }
     }
+}
+
+/// The first y in (after, before) where h = h[0] + h[1] y + h[2] y² crosses zero going
+/// negative (the other side comes below the current one).
+fn first_descent(h: [f64; 3], after: f64, before: f64) -> Option<f64> {
+    let (c0, c1, c2) = (h[0], h[1], h[2]);
+    let slope = |y: f64| c1 + 2.0 * c2 * y;
+    let mut roots: smallvec::SmallVec<[f64; 2]> = smallvec::SmallVec::new();
+    if c2.abs() <= 1e-14 * (c1.abs() + c0.abs()) {
+        if c1 != 0.0 {
+            roots.push(-c0 / c1);
+        }
+    } else {
+        let disc = c1 * c1 - 4.0 * c2 * c0;
+        if disc > 0.0 {
+            let t = -0.5 * (c1 + c1.signum() * disc.sqrt());
+            roots.push(t / c2);
+            if t != 0.0 {
+                roots.push(c0 / t);
+            }
+        }
+    }
+    // A hair past `after`: the crossing the sweep stands on is not a new one.
+    let floor = after + 1e-12 * (1.0 + after.abs());
+    roots.into_iter().filter(|&r| r > floor && r < before && slope(r) < 0.0).reduce(f64::min)
 }
 
 /// Row j's bound on s̈ as (P, R, Q) of P + R·y + Q·y² in y = ṡ: its upper side when
@@ -160,20 +274,76 @@ fn eval(f: [f64; 3], y: f64) -> f64 {
     f[0] + y * (f[1] + y * f[2])
 }
 
-/// The largest y in (lo, hi) where sides f and g meet, if any.
-fn crossing(f: [f64; 3], g: [f64; 3], lo: f64, hi: f64) -> Option<f64> {
-    let (c0, c1, c2) = (f[0] - g[0], f[1] - g[1], f[2] - g[2]);
-    let roots: smallvec::SmallVec<[f64; 2]> = if c2.abs() <= 1e-14 * (c1.abs() + c0.abs()) {
-        if c1 == 0.0 { smallvec::SmallVec::new() } else { smallvec::smallvec![-c0 / c1] }
-    } else {
-        let disc = c1 * c1 - 4.0 * c2 * c0;
-        if disc < 0.0 {
-            smallvec::SmallVec::new()
-        } else {
-            // The stable pair of roots.
-            let t = -0.5 * (c1 + c1.signum() * disc.sqrt());
-            if t == 0.0 { smallvec::smallvec![0.0] } else { smallvec::smallvec![t / c2, c0 / t] }
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hull_is_the_least_line_everywhere() {
+        let mut seed = 0x8cb92ba72f3d8dd7u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for case in 0..200 {
+            let n = 1 + (rnd().abs() * 60.0) as usize;
+            // Some parallel lines (slopes from a small set) and some equal ones.
+            let lines: Vec<(f64, f64, usize)> =
+                (0..n).map(|r| (if case % 2 == 0 { (rnd() * 4.0).round() } else { rnd() * 3.0 }, rnd(), r)).collect();
+            let hull = lower_envelope(lines.clone());
+            assert!(hull.windows(2).all(|w| w[0].from < w[1].from), "case {case}: pieces out of order");
+            for t in 0..200 {
+                let x = -5.0 + 10.0 * t as f64 / 199.0;
+                let least = lines.iter().map(|l| l.0 * x + l.1).fold(f64::INFINITY, f64::min);
+                let k = hull.partition_point(|pc| pc.from <= x).saturating_sub(1);
+                let got = hull[k].slope * x + hull[k].cut;
+                assert!((got - least).abs() < 1e-12, "case {case} x = {x}: hull {got} vs least {least}");
+            }
         }
-    };
-    roots.into_iter().filter(|&y| y > lo && y < hi).reduce(f64::max)
+    }
+
+    #[test]
+    fn every_row_that_bounds_below_the_curve_is_found() {
+        let mut seed = 0x1d8e4e27c47d124fu64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut checked = 0;
+        for case in 0..300 {
+            let k = 2 + (rnd().abs() * 80.0) as usize;
+            let viscous = case % 3 == 0;
+            let mut r = vec![vec![0.0; k]; 6];
+            for j in 0..k {
+                r[0][j] = if rnd() > 0.95 { 0.0 } else { rnd() };
+                r[1][j] = rnd().abs() + 0.2 * rnd();
+                r[2][j] = 0.3 * rnd();
+                r[3][j] = if viscous { 0.3 * rnd() } else { 0.0 };
+                r[4][j] = -1.0 - rnd().abs();
+                r[5][j] = 1.0 + rnd().abs();
+            }
+            let v = View { a: &r[0], b: &r[1], c: &r[2], d: &r[3], lo: &r[4], hi: &r[5] };
+            let Ok(top) = crate::topp::max_velocity(&v) else { continue };
+            if !top.is_finite() {
+                continue;
+            }
+            let found = bounding(&v);
+            for t in 0..=400 {
+                let x = top * t as f64 / 400.0 * (1.0 - 1e-9);
+                let (_, kb, _, ka) = crate::topp::bounds::accel_bounds_active(&v, x);
+                for q in [ka, kb] {
+                    assert!(
+                        q == usize::MAX || found.contains(&q),
+                        "case {case} (viscous {viscous}) x = {x}: row {q} bounds, not found"
+                    );
+                }
+            }
+            checked += 1;
+        }
+        assert!(checked > 150, "{checked} checked");
+    }
 }

@@ -333,3 +333,47 @@ fn reduce(a: &mut [f64], rows: usize, cols: usize) -> (usize, Vec<usize>) {
     }
     (r, pivot_of)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_subset_gets_the_null_vector_of_its_rows() {
+        // Random E (k × m) at two nodes: y from the minors must satisfy yᵀE_S = 0 for
+        // every (m+1)-subset S.
+        let mut seed = 0xda3e39cb94b95bdbu64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for (k, m) in [(4, 2), (7, 3), (12, 6), (9, 3)] {
+            let mut c = Constraints::new(vec![0.0, 1.0], vec![-1.0; k], vec![1.0; k]);
+            c.m = m;
+            c.e = (0..2 * k * m).map(|_| rnd()).collect();
+            for i in 0..2 {
+                for j in 0..k {
+                    c.a[i * k + j] = rnd();
+                }
+            }
+            let moving: Vec<usize> = (0..k).collect();
+            let subsets = super::super::circuits::tests_subsets(k, m + 1);
+            let mut nv = NullVectors::new(&moving, subsets.clone(), m + 1);
+            for i in 0..2 {
+                for (q, sub) in subsets.iter().enumerate() {
+                    nv.row(&c, i, q);
+                    let y = &nv.last[q * (m + 1)..(q + 1) * (m + 1)];
+                    let big = y.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                    assert!(big > 0.0, "k {k} m {m} subset {sub:?}: no null vector");
+                    for l in 0..m {
+                        let r: f64 = sub.iter().zip(y).map(|(&j, yj)| yj * c.free(i, j)[l]).sum();
+                        let scale: f64 = sub.iter().zip(y).map(|(&j, yj)| (yj * c.free(i, j)[l]).abs()).sum();
+                        assert!(r.abs() <= 1e-10 * scale, "k {k} m {m} node {i} subset {sub:?}: yᵀE = {r}");
+                    }
+                }
+            }
+        }
+    }
+}
