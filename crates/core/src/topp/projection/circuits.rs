@@ -91,16 +91,38 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
             }
         }
     }
-    // Second pass: the kept rows, recomputed in the same order (so with the same signs).
+    // Second pass: the kept rows, recomputed in the same order (so with the same signs);
+    // at the nodes of `known`, when it kept the same rows, copied from it.
     let kept: Vec<usize> = (0..keep.len()).filter(|&q| keep[q]).collect();
     let mut rows = NullVectors::new(&moving, kept.iter().map(|&q| rows.subsets[q].clone()).collect(), rho + 1);
+    let mut behind: Vec<Vec<usize>> = fixed.iter().map(|&j| vec![j]).collect();
+    behind.extend(rows.subsets.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
+    let reuse = known.filter(|p| p.rows == behind && !p.normals.is_empty());
     let kp = kf + kept.len();
+    let per_node = kept.len() * (rho + 1);
     let mut out = Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
     out.breaks = c.breaks.clone();
+    let mut normals = Vec::with_capacity(n * per_node);
     let mut node = NodeRows::new(kp);
     rows.kinks = Some(Vec::new());
     for i in 0..n {
-        node.fill(c, i, &fixed, &mut rows, Some(&mut out));
+        match reuse.and_then(|p| p.constraints.s.binary_search_by(|v| v.total_cmp(&c.s[i])).ok().map(|i2| (p, i2))) {
+            Some((p, i2)) => {
+                let (src, dst) = (p.constraints.range(i2, 0..kp), out.range(i, 0..kp));
+                out.a[dst.clone()].copy_from_slice(&p.constraints.a[src.clone()]);
+                out.b[dst.clone()].copy_from_slice(&p.constraints.b[src.clone()]);
+                out.c[dst.clone()].copy_from_slice(&p.constraints.c[src.clone()]);
+                out.d[dst.clone()].copy_from_slice(&p.constraints.d[src.clone()]);
+                out.lo[dst.clone()].copy_from_slice(&p.constraints.lo[src.clone()]);
+                out.hi[dst].copy_from_slice(&p.constraints.hi[src]);
+                let known_y = &p.normals[i2 * per_node..(i2 + 1) * per_node];
+                for q in 0..kept.len() {
+                    rows.accept(c, i, q, &known_y[q * (rho + 1)..(q + 1) * (rho + 1)]);
+                }
+            }
+            None => node.fill(c, i, &fixed, &mut rows, Some(&mut out)),
+        }
+        normals.extend_from_slice(rows.normals());
     }
     // A kink next to a node (within KINK_GAP of the mean step) makes that node a
     // stencil boundary; one farther inside an interval wants a node of its own.
@@ -120,9 +142,7 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     out.kinks.dedup();
     kinks.sort_by(f64::total_cmp);
     kinks.dedup_by(|a, b| *a - *b < gap);
-    let mut behind: Vec<Vec<usize>> = fixed.iter().map(|&j| vec![j]).collect();
-    behind.extend(rows.subsets.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
-    Ok(Projected { constraints: out, rows: behind, kinks })
+    Ok(Projected { constraints: out, rows: behind, kinks, normals })
 }
 
 /// One node's rows: the constraints λ never enters, then one per subset.

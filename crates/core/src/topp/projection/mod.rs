@@ -39,6 +39,10 @@ pub struct Projected {
     /// off (several free variables; empty for one): a node there, a stencil boundary
     /// ([`Constraints::kinks`]) once the kink is next to it, makes the set exact.
     pub kinks: Vec<f64>,
+    /// Each projected circuit row's null vector at every node (node-major; empty for
+    /// one free variable), signed and scaled as the row: what a projection of a refined
+    /// grid copies at the nodes they share.
+    pub normals: Vec<f64>,
 }
 
 impl Projected {
@@ -131,7 +135,7 @@ pub fn project_one(c: &Constraints) -> Option<Projected> {
             out.d[at] = comb(v.d);
         }
     }
-    Some(Projected { constraints: out, rows: behind, kinks: Vec::new() })
+    Some(Projected { constraints: out, rows: behind, kinks: Vec::new(), normals: Vec::new() })
 }
 
 /// The interval of λ that keeps every row `τ_j + e_j·λ` within [lo_j, hi_j] (rows

@@ -134,28 +134,44 @@ impl<'a> NullVectors<'a> {
         }
         // The sign that keeps the row the same from node to node, and its scale.
         let f = if dot < 0.0 { -1.0 / w } else { 1.0 / w };
+        for v in y.iter_mut().take(size) {
+            *v *= f;
+        }
+        self.accept(c, i, q, &y[..size]);
+        out[2] -= centre;
+        out.map(|x| x * f)
+    }
+
+    /// Subset q's null vector at node i, `yhat` (signed and scaled as its row is), as
+    /// the one the next node's is compared with: a coefficient that changes sign since
+    /// the last node is a kink (see [`NullVectors::kinks`]).
+    pub fn accept(&mut self, c: &Constraints, i: usize, q: usize, yhat: &[f64]) {
+        let size = self.size;
+        let last = &mut self.last[q * size..(q + 1) * size];
         if let Some(kinks) = self.kinks.as_mut()
             && let Some(prev) = self.last_node[q]
         {
-            // A coefficient that changes sign inside the interval: the row's bound
-            // Σ|y_j|·rad_j has a kink there that interpolation from the nodes rounds
-            // off, by up to 2|y_i||y_{i+1}|/(|y_i| + |y_{i+1}|)·rad_j (y scaled by w).
+            // The row's bound Σ|y_j|·rad_j has a kink between the nodes that
+            // interpolation rounds off, by up to 2|y_i||y_{i+1}|/(|y_i| + |y_{i+1}|)·rad_j.
+            let v = c.node(i);
             for t in 0..size {
-                let (now, then) = (y[t] * f, last[t]);
+                let (now, then) = (yhat[t], last[t]);
                 if now * then < 0.0 {
+                    let j = self.moving[self.subsets[q][t]];
                     let (a, b) = (then.abs(), now.abs());
-                    if 2.0 * a * b / (a + b) * self.vals[sub[t]][5] > KINK_TOL {
+                    if 2.0 * a * b / (a + b) * 0.5 * (v.hi[j] - v.lo[j]) > KINK_TOL {
                         kinks.push((prev, c.s[prev] + (c.s[i] - c.s[prev]) * a / (a + b)));
                     }
                 }
             }
         }
-        for t in 0..size {
-            last[t] = y[t] * f;
-        }
+        last.copy_from_slice(yhat);
         self.last_node[q] = Some(i);
-        out[2] -= centre;
-        out.map(|x| x * f)
+    }
+
+    /// Every subset's last null vector, as [`NullVectors::accept`] keeps them.
+    pub fn normals(&self) -> &[f64] {
+        &self.last
     }
 
     /// G and its minors at node i; the basis chosen afresh (by pivoting, and the
