@@ -22,6 +22,12 @@
 //! (`envelope`); the rest are dropped: about 110 of 792 on the six-joint tasks. (Between
 //! nodes a dropped row could still bound by a hair; the plan's own check between knots,
 //! which solves for λ against the original rows, is what promises the limits.)
+//!
+//! A kept row's bound Σ|y_j|·rad_j has a kink where some y_j changes sign. Between
+//! nodes, interpolation would round it off (up to 1e-4 of a limit at N = 1000), so
+//! each kink inside an interval is reported ([`Projected::kinks`]: the plan puts a node
+//! there), and one next to a node makes that node a stencil boundary
+//! ([`Constraints::kinks`]).
 
 use super::envelope::bounding;
 use super::null_vectors::{MAX_MOVING, NullVectors, rank};
