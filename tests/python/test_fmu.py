@@ -94,6 +94,21 @@ def test_simulation_equals_the_cli_plan(reference_fmu, reference_csv):
     assert last["arm1.q[1]"] == pytest.approx(rows[-1][header.index("arm1.q[1]")], abs=1e-12)
 
 
+def test_rigid_grasps_share_optimally_within_the_limits(lift_fmu):
+    # Six internal forces (rigid grasps), projected out for the phase plane: the FMU
+    # plans what the CLI plans, faster than min-norm sharing, within every limit.
+    script = ROOT / "scripts" / "lift-and-turn.rhai"
+    md = read_model_description(str(lift_fmu))
+    record = [v.name for v in md.modelVariables if v.causality == "output"] + ["duration"]
+    res = simulate_fmu(str(lift_fmu), output_interval=0.0005, start_values={"loadSharing": "optimal"}, output=record)
+    duration = res["duration"][-1]
+    assert duration == pytest.approx(cli_duration(script, "--load-sharing", "optimal"), abs=1e-9)
+    assert duration < cli_duration(script) * 0.9
+    for name in [v for v in res.dtype.names if ".tau[" in v]:
+        j = int(name.split("[")[1].rstrip("]"))
+        assert np.max(np.abs(res[name])) <= PUMA_LIMITS[j - 1] * (1 + TORQUE_TOL), name
+
+
 def test_torques_stay_within_the_limits(lift_fmu):
     res = simulate_fmu(str(lift_fmu), output_interval=0.0005)
     md = read_model_description(str(lift_fmu))
