@@ -65,4 +65,6 @@ pub mod output;
 pub mod plan;
 pub mod robot;
 pub mod task;
+#[cfg(test)]
+mod testing;
 pub mod topp;

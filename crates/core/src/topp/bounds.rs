@@ -408,13 +408,7 @@ mod tests {
 
     #[test]
     fn screening_finds_the_pairwise_crossing_with_viscous_terms() {
-        let mut seed = 0x9e3779b97f4a7c15u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::testing::uniform(0x9e3779b97f4a7c15u64);
         let mut screened = 0;
         for case in 0..400 {
             let k = 33 + (rnd().abs() * 90.0) as usize;
@@ -452,13 +446,7 @@ mod tests {
 
     #[test]
     fn the_envelope_walk_finds_the_pairwise_crossing() {
-        let mut seed = 0x853c49e6748fea9bu64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::testing::uniform(0x853c49e6748fea9bu64);
         let (mut finite, mut walked) = (0, 0);
         for case in 0..500 {
             let k = 33 + (rnd().abs() * 90.0) as usize;

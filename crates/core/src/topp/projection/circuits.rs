@@ -240,14 +240,7 @@ mod tests {
     use crate::topp::{accel_bounds, max_velocity};
     use microlp::{ComparisonOp, OptimizationDirection, Problem};
 
-    fn rng(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
+    use crate::testing::uniform as rng;
 
     /// Max (or min) of u, or max of x, over (u, x, λ) at node i by a general LP
     /// (microlp), independent of the projection; `x` pins ṡ².

@@ -280,13 +280,7 @@ mod tests {
 
     #[test]
     fn the_hull_is_the_least_line_everywhere() {
-        let mut seed = 0x8cb92ba72f3d8dd7u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::testing::uniform(0x8cb92ba72f3d8dd7u64);
         for case in 0..200 {
             let n = 1 + (rnd().abs() * 60.0) as usize;
             // Some parallel lines (slopes from a small set) and some equal ones.
@@ -306,13 +300,7 @@ mod tests {
 
     #[test]
     fn every_row_that_bounds_below_the_curve_is_found() {
-        let mut seed = 0x1d8e4e27c47d124fu64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::testing::uniform(0x1d8e4e27c47d124fu64);
         let mut checked = 0;
         for case in 0..300 {
             let k = 2 + (rnd().abs() * 80.0) as usize;

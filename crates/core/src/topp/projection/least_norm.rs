@@ -211,14 +211,7 @@ pub fn least_norm_widened(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &
 mod tests {
     use super::*;
 
-    fn rng(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-    }
+    use crate::testing::uniform as rng;
 
     /// The KKT conditions of min ½|λ|² on the sides, checked independently: feasible,
     /// and λ = Σ μ_p n_p with μ ≥ 0 on sides that are tight (found by non-negative

@@ -261,13 +261,7 @@ mod tests {
 
     #[test]
     fn projected_bounds_match_brute_force_on_random_rows() {
-        let mut seed = 0x9e3779b97f4a7c15u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::testing::uniform(0x9e3779b97f4a7c15u64);
         let (mut compared, mut empty) = (0, 0);
         for _ in 0..300 {
             let k = 2 + (rnd().abs() * 5.0) as usize;

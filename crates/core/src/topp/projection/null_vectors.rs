@@ -358,13 +358,7 @@ mod tests {
     fn every_subset_gets_the_null_vector_of_its_rows() {
         // Random E (k × m) at two nodes: y from the minors must satisfy yᵀE_S = 0 for
         // every (m+1)-subset S.
-        let mut seed = 0xda3e39cb94b95bdbu64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::testing::uniform(0xda3e39cb94b95bdbu64);
         for (k, m) in [(4, 2), (7, 3), (12, 6), (9, 3)] {
             let mut c = Constraints::new(vec![0.0, 1.0], vec![-1.0; k], vec![1.0; k]);
             c.m = m;
