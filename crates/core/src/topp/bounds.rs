@@ -89,23 +89,12 @@ pub fn max_velocity(v: &View) -> Result<f64, usize> {
             check(-v.b[p], -v.d[p], v.lo[p] - v.c[p], mag, p)?;
             continue;
         }
-        // The side of p with A > 0: its upper side if a_p > 0, else its lower side.
-        let (bp, dp, cp) =
-            if ap > 0.0 { (v.b[p], v.d[p], v.c[p] - v.hi[p]) } else { (-v.b[p], -v.d[p], v.lo[p] - v.c[p]) };
-        let a_up = ap.abs();
         for q in 0..k {
-            let aq = v.a[q];
-            if q == p || aq == 0.0 {
+            if q == p || v.a[q] == 0.0 {
                 continue; // a bound and its own mirror never cross (lo ≤ hi)
             }
-            // The side of q with A < 0.
-            let (bq, dq, cq) =
-                if aq > 0.0 { (-v.b[q], -v.d[q], v.lo[q] - v.c[q]) } else { (v.b[q], v.d[q], v.c[q] - v.hi[q]) };
-            let a_dn = -aq.abs();
-            let q2 = a_up * bq - a_dn * bp;
-            let q1 = a_up * dq - a_dn * dp;
-            let q0 = a_up * cq - a_dn * cp;
-            check(q2, q1, q0, (a_up * cq).abs() + (a_dn * cp).abs(), p)?;
+            let (q2, q1, q0, mag) = pair(v, p, q);
+            check(q2, q1, q0, mag, p)?;
         }
     }
     Ok(x_max)
@@ -151,6 +140,17 @@ fn max_velocity_linear(v: &View) -> Result<f64, usize> {
         x_max = x_max.min(num / den);
     }
     Ok(x_max)
+}
+
+/// The feasibility condition q2·x + q1·y + q0 ≤ 0 of the upper side of p with A > 0
+/// (its upper side if a_p > 0, else its lower side) and the side of q with A < 0, as
+/// [`max_velocity`] describes it, and the magnitude its rest test scales by.
+fn pair(v: &View, p: usize, q: usize) -> (f64, f64, f64, f64) {
+    let (ap, aq) = (v.a[p], v.a[q]);
+    let (bp, dp, cp) = if ap > 0.0 { (v.b[p], v.d[p], v.c[p] - v.hi[p]) } else { (-v.b[p], -v.d[p], v.lo[p] - v.c[p]) };
+    let (bq, dq, cq) = if aq > 0.0 { (-v.b[q], -v.d[q], v.lo[q] - v.c[q]) } else { (v.b[q], v.d[q], v.c[q] - v.hi[q]) };
+    let (a_up, a_dn) = (ap.abs(), -aq.abs());
+    (a_up * bq - a_dn * bp, a_up * dq - a_dn * dp, a_up * cq - a_dn * cp, (a_up * cq).abs() + (a_dn * cp).abs())
 }
 
 /// Rows up to which [`max_velocity_linear`] compares every pair of sides (K² work); beyond,
@@ -272,10 +272,6 @@ fn screened_crossing(v: &View) -> Option<f64> {
     let mut order: Vec<usize> = (0..rows.len()).collect();
     order.sort_by(|&i, &j| md[j].total_cmp(&md[i]));
     for (i, &p) in rows.iter().enumerate() {
-        let ap = v.a[p];
-        let (bp, dp, cp) =
-            if ap > 0.0 { (v.b[p], v.d[p], v.c[p] - v.hi[p]) } else { (-v.b[p], -v.d[p], v.lo[p] - v.c[p]) };
-        let a_up = ap.abs();
         for &jq in &order {
             // The bound is exact to rounding; a margin keeps borderline pairs in.
             if mu[i] + md[jq] <= -1e-9 * (mu[i].abs() + md[jq].abs()) {
@@ -285,12 +281,8 @@ fn screened_crossing(v: &View) -> Option<f64> {
             if q == p {
                 continue;
             }
-            let aq = v.a[q];
-            let (bq, dq, cq) =
-                if aq > 0.0 { (-v.b[q], -v.d[q], v.lo[q] - v.c[q]) } else { (v.b[q], v.d[q], v.c[q] - v.hi[q]) };
-            let a_dn = -aq.abs();
-            let (q2, q1, q0) = (a_up * bq - a_dn * bp, a_up * dq - a_dn * dp, a_up * cq - a_dn * cp);
-            if q0 > 1e-12 * ((a_up * cq).abs() + (a_dn * cp).abs()) {
+            let (q2, q1, q0, mag) = pair(v, p, q);
+            if q0 > 1e-12 * mag {
                 return None;
             }
             x_max = x_max.min(first_violation(q2, q1, q0));
