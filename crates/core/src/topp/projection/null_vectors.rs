@@ -200,12 +200,8 @@ impl<'a> NullVectors<'a> {
         let (m, rho) = (c.m, self.size - 1);
         let order: Vec<usize> = self.basis.iter().chain(&self.others).copied().collect();
         let nm = order.len();
-        let mut t = vec![0.0; m * nm];
-        for (col, &p) in order.iter().enumerate() {
-            for (l, &v) in c.free(i, self.moving[p]).iter().enumerate() {
-                t[l * nm + col] = v;
-            }
-        }
+        let rows: Vec<usize> = order.iter().map(|&p| self.moving[p]).collect();
+        let mut t = columns(c, i, &rows);
         let (_, pivot_of) = reduce(&mut t, m, nm);
         if (0..rho).any(|b| pivot_of[b] == usize::MAX) {
             return false;
@@ -229,12 +225,7 @@ impl<'a> NullVectors<'a> {
     /// look-ups in it.
     fn choose_basis(&mut self, c: &Constraints, i: usize) {
         let (m, nm, rho) = (c.m, self.moving.len(), self.size - 1);
-        let mut t = vec![0.0; m * nm];
-        for (p, &j) in self.moving.iter().enumerate() {
-            for (l, &v) in c.free(i, j).iter().enumerate() {
-                t[l * nm + p] = v;
-            }
-        }
+        let mut t = columns(c, i, self.moving);
         let (_, pivot_of) = reduce(&mut t, m, nm);
         self.basis = (0..nm).filter(|&p| pivot_of[p] != usize::MAX).take(rho).collect();
         self.others = (0..nm).filter(|p| !self.basis.contains(p)).collect();
@@ -303,14 +294,20 @@ impl<'a> NullVectors<'a> {
 
 /// The rank of the free variables' rows `moving` at node i.
 pub fn rank(c: &Constraints, i: usize, moving: &[usize]) -> usize {
-    let (m, nm) = (c.m, moving.len());
-    let mut t = vec![0.0; m * nm];
-    for (p, &j) in moving.iter().enumerate() {
+    reduce(&mut columns(c, i, moving), c.m, moving.len()).0
+}
+
+/// Node i's free-variable coefficients of `rows` as the columns of an m × |rows|
+/// row-major matrix (Eᵀ restricted to them).
+fn columns(c: &Constraints, i: usize, rows: &[usize]) -> Vec<f64> {
+    let nr = rows.len();
+    let mut t = vec![0.0; c.m * nr];
+    for (col, &j) in rows.iter().enumerate() {
         for (l, &v) in c.free(i, j).iter().enumerate() {
-            t[l * nm + p] = v;
+            t[l * nr + col] = v;
         }
     }
-    reduce(&mut t, m, nm).0
+    t
 }
 
 /// Gauss–Jordan elimination with partial pivoting of the `rows × cols` row-major
