@@ -169,12 +169,56 @@ fn grasp_force_limits_hold_and_cost_time() {
     }
 }
 
+/// Optimal sharing in the phase plane against itself on a finer grid and against
+/// reachability's Richardson extrapolation (first order: 2·T(2N) − T(N)), an
+/// independent solver: T at N = 1000 within `gap_tol` of N = `fine`, Richardson from
+/// `fine`/2 and `fine` within `richardson_tol`; the plan audited at 8000 instants and
+/// faster than min-norm sharing.
+fn converges_like_min_norm(mut task: Task, friction: bool, fine: usize, gap_tol: f64, richardson_tol: f64) {
+    task.friction = friction;
+    let what = format!("{}{}", task.name, if friction { " with friction" } else { "" });
+    let pp = |n| {
+        let p = make(&task, n, Solver::PhasePlane, LoadSharing::Optimal);
+        assert!(p.fallback.is_none(), "{what}: {:?}", p.fallback);
+        p
+    };
+    let (coarse, fine_plan) = (pp(1000), pp(fine));
+    let gap = (coarse.duration() - fine_plan.duration()).abs() / fine_plan.duration();
+    let a = audit(&coarse, 8000);
+    eprintln!(
+        "{what}: T = {:.9} s (N = {fine}: {:.9}), gap {gap:.1e}, worst |τ|/τmax − 1 = {:.1e}, Newton–Euler {:.1e}",
+        coarse.duration(),
+        fine_plan.duration(),
+        a.worst - 1.0,
+        a.newton
+    );
+    assert!(gap < gap_tol, "{what}: {gap}");
+    // With viscous friction ṡ² has an s^{3/2} term next to rest that the first
+    // knots' cubic cannot carry: measured 3.8e-5 (paper1989) and 5.7e-5
+    // (round-the-corner, at s = 6.7e-4) there; min-norm 1.9e-5 (tests/reference.rs).
+    // Without: measured 1.2e-6 (round-the-corner, next to its singular switching
+    // point), the tolerance of min-norm plans (tests/reference.rs).
+    let tol = if friction { 1e-4 } else { 1e-5 };
+    assert!(a.worst <= 1.0 + tol && a.newton < 1e-8 && a.gap < 1e-5, "{what}: {a:?}");
+    if !friction {
+        let ra = |n| make(&task, n, Solver::Reachability, LoadSharing::Optimal).duration();
+        let (r1, r2) = (ra(fine / 2), ra(fine));
+        let richardson = 2.0 * r2 - r1;
+        eprintln!("{what}: reachability {r1:.9} / {r2:.9}, Richardson {richardson:.9}");
+        assert!(r2 > fine_plan.duration(), "{what}: reachability {r2} below the phase plane");
+        assert!(
+            (richardson - fine_plan.duration()).abs() < richardson_tol * fine_plan.duration(),
+            "{what}: {richardson}"
+        );
+    }
+    let mn = make(&task, 1000, Solver::PhasePlane, LoadSharing::MinNorm).duration();
+    assert!(coarse.duration() < mn, "{what}: {} vs min-norm {mn}", coarse.duration());
+}
+
 #[test]
 fn optimal_sharing_in_the_phase_plane_converges_like_min_norm() {
-    // The internal force projected out of the constraints (Fourier–Motzkin), the
-    // phase plane plans optimal sharing to O(h⁴): T at N = 1000 against N = 8000, and
-    // against reachability's Richardson extrapolation (first order: 2·T(2N) − T(N)),
-    // an independent solver.
+    // The internal force projected out of the constraints (Fourier–Motzkin): O(h⁴).
+    // Richardson leaves reachability's O(h²): measured 3.1e-6 (paper1989).
     for (task, friction) in [
         (paper1989(), false),
         (paper1989(), true),
@@ -182,54 +226,15 @@ fn optimal_sharing_in_the_phase_plane_converges_like_min_norm() {
         (script("round-the-corner.rhai"), false),
         (script("round-the-corner.rhai"), true),
     ] {
-        let mut task = task;
-        task.friction = friction;
-        let what = format!("{}{}", task.name, if friction { " with friction" } else { "" });
-        let pp = |n| {
-            let p = make(&task, n, Solver::PhasePlane, LoadSharing::Optimal);
-            assert!(p.fallback.is_none(), "{what}: {:?}", p.fallback);
-            p
-        };
-        let (coarse, fine) = (pp(1000), pp(8000));
-        let gap = (coarse.duration() - fine.duration()).abs() / fine.duration();
-        let a = audit(&coarse, 8000);
-        eprintln!(
-            "{what}: T = {:.9} s (N = 8000: {:.9}), gap {gap:.1e}, worst |τ|/τmax − 1 = {:.1e}, Newton–Euler {:.1e}",
-            coarse.duration(),
-            fine.duration(),
-            a.worst - 1.0,
-            a.newton
-        );
-        assert!(gap < 1e-6, "{what}: {gap}");
-        // With viscous friction ṡ² has an s^{3/2} term next to rest that the first
-        // knots' cubic cannot carry: measured 3.8e-5 (paper1989) and 5.7e-5
-        // (round-the-corner, at s = 6.7e-4) there; min-norm 1.9e-5 (tests/reference.rs).
-        // Without: measured 1.2e-6 (round-the-corner, next to its singular switching
-        // point), the tolerance of min-norm plans (tests/reference.rs).
-        let tol = if friction { 1e-4 } else { 1e-5 };
-        assert!(a.worst <= 1.0 + tol && a.newton < 1e-8 && a.gap < 1e-5, "{what}: {a:?}");
-        if !friction {
-            let ra = |n| make(&task, n, Solver::Reachability, LoadSharing::Optimal).duration();
-            let (r1, r2) = (ra(4000), ra(8000));
-            let richardson = 2.0 * r2 - r1;
-            eprintln!("{what}: reachability {r1:.9} / {r2:.9}, Richardson {richardson:.9}");
-            assert!(r2 > fine.duration(), "{what}: reachability {r2} below the phase plane");
-            // Richardson leaves reachability's O(h²): measured 3.1e-6 (paper1989).
-            assert!((richardson - fine.duration()).abs() < 1e-5 * fine.duration(), "{what}: {richardson}");
-        }
-        // Faster than min-norm sharing.
-        let mn = make(&task, 1000, Solver::PhasePlane, LoadSharing::MinNorm).duration();
-        assert!(coarse.duration() < mn, "{what}: {} vs min-norm {mn}", coarse.duration());
+        converges_like_min_norm(task, friction, 8000, 1e-6, 1e-5);
     }
 }
 
 #[test]
 fn several_internal_forces_converge_in_the_phase_plane() {
     // Six internal forces (rigid grasps) or three (three arms, point grasps) projected
-    // out of the constraints (circuit rows), the phase plane plans optimal sharing to
-    // the order of min-norm plans:
-    // T at N = 1000 against N = 4000, and against reachability's Richardson
-    // extrapolation, an independent solver.
+    // out of the constraints (circuit rows). Measured gap 1e-8 without friction, up to
+    // 3.2e-7 with; Richardson (from 2000 and 4000) within 1.6e-5.
     for (task, friction) in [
         (paper1989_6dof(), false),
         (paper1989_6dof(), true),
@@ -238,38 +243,7 @@ fn several_internal_forces_converge_in_the_phase_plane() {
         (script("three-arms.rhai"), false),
         (script("three-arms.rhai"), true),
     ] {
-        let mut task = task;
-        task.friction = friction;
-        let what = format!("{}{}", task.name, if friction { " with friction" } else { "" });
-        let pp = |n| {
-            let p = make(&task, n, Solver::PhasePlane, LoadSharing::Optimal);
-            assert!(p.fallback.is_none(), "{what}: {:?}", p.fallback);
-            p
-        };
-        let (coarse, fine) = (pp(1000), pp(4000));
-        let gap = (coarse.duration() - fine.duration()).abs() / fine.duration();
-        let a = audit(&coarse, 8000);
-        eprintln!(
-            "{what}: T = {:.9} s (N = 4000: {:.9}), gap {gap:.1e}, worst |τ|/τmax − 1 = {:.1e}, Newton–Euler {:.1e}",
-            coarse.duration(),
-            fine.duration(),
-            a.worst - 1.0,
-            a.newton
-        );
-        // Measured 1e-8 without friction, up to 3.2e-7 with.
-        assert!(gap < 2e-6, "{what}: {gap}");
-        let tol = if friction { 1e-4 } else { 1e-5 };
-        assert!(a.worst <= 1.0 + tol && a.newton < 1e-8 && a.gap < 1e-5, "{what}: {a:?}");
-        if !friction {
-            let ra = |n| make(&task, n, Solver::Reachability, LoadSharing::Optimal).duration();
-            let (r1, r2) = (ra(2000), ra(4000));
-            let richardson = 2.0 * r2 - r1;
-            eprintln!("{what}: reachability {r1:.9} / {r2:.9}, Richardson {richardson:.9}");
-            assert!(r2 > fine.duration(), "{what}: reachability {r2} below the phase plane");
-            assert!((richardson - fine.duration()).abs() < 2e-5 * fine.duration(), "{what}: {richardson}");
-        }
-        let mn = make(&task, 1000, Solver::PhasePlane, LoadSharing::MinNorm).duration();
-        assert!(coarse.duration() < mn, "{what}: {} vs min-norm {mn}", coarse.duration());
+        converges_like_min_norm(task, friction, 4000, 2e-6, 2e-5);
     }
 }
 
