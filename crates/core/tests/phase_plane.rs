@@ -10,7 +10,7 @@ use common::audit::audit;
 use common::paths::random_path;
 use common::rng::Rng;
 use cotopp::math::{Mat3, Vec3};
-use cotopp::plan::{PlanOptions, plan};
+use cotopp::plan::{Plan, PlanOptions, plan};
 use cotopp::task::Task;
 use cotopp::task::path::{FnPath, PathPoint};
 use cotopp::task::reference::paper1989;
@@ -246,54 +246,133 @@ fn vertical(name: &str, z: fn(f64) -> [f64; 3], turn: fn(f64) -> [f64; 3]) -> Ta
     task
 }
 
-/// Folds: the object goes straight up 0.1 m and straight back down, so its path
-/// velocity and every torque's s̈ coefficient vanish at the top. The phase plane
-/// passes the fold along a singular arc at the one ṡ its torques allow there. T does
-/// not depend on how s runs along the path, so three parameterisations must agree,
-/// with the fold on a node and off it, and with the sum of the two halves planned as
-/// separate rest-to-rest motions on a regular parameterisation (the independent
-/// answer: each half ends at rest where its path speed is not zero).
-#[test]
-fn folds_are_passed_exactly() {
+/// The object straight up 0.1 m and straight back down: the two halves as straight
+/// paths, and two parameterisations of the whole (z = 0.22 + 0.4·s(1 − s) and
+/// z = 0.22 + 0.1·sin πs), whose path velocity vanishes at the top, s = ½.
+fn up_and_down(friction: bool) -> [Task; 4] {
     let still = |_s: f64| [0.0, 0.0, 0.0];
-    let up = vertical("up", |s| [0.22 + 0.1 * s, 0.1, 0.0], still);
-    let down = vertical("down", |s| [0.32 - 0.1 * s, -0.1, 0.0], still);
+    [
+        vertical("up", |s| [0.22 + 0.1 * s, 0.1, 0.0], still),
+        vertical("down", |s| [0.32 - 0.1 * s, -0.1, 0.0], still),
+        vertical("parabola", |s| [0.22 + 0.4 * s * (1.0 - s), 0.4 * (1.0 - 2.0 * s), -0.8], still),
+        vertical(
+            "sine",
+            |s| [0.22 + 0.1 * (PI * s).sin(), 0.1 * PI * (PI * s).cos(), -0.1 * PI * PI * (PI * s).sin()],
+            still,
+        ),
+    ]
+    .map(|mut task| {
+        task.friction = friction;
+        task
+    })
+}
+
+/// T of both parameterisations of [`up_and_down`] against the sum of its halves
+/// planned as separate rest-to-rest motions (the independent answer: each half ends
+/// at rest where its path speed is not zero), with the fold on a node (N = 1000:
+/// exactly zero velocity for the parabola, 10⁻¹⁷ for the sine) and between two
+/// (N = 999, where it is located), to `tol`; their torques re-evaluated within
+/// `limit`. A path that ends (or starts) at the fold, where the object is at rest
+/// whatever ṡ is, plans as the upper (lower) half, every joint at rest at both ends.
+/// Returns the halves' sum and the plans of the whole at N = 1000.
+fn folds_match_the_halves(friction: bool, tol: f64, limit: f64) -> (f64, Vec<Plan>) {
+    let [up, down, parabola, sine] = up_and_down(friction);
     let halves = duration(&up, 4000, Solver::PhasePlane) + duration(&down, 4000, Solver::PhasePlane);
-    let parabola = vertical("parabola", |s| [0.22 + 0.4 * s * (1.0 - s), 0.4 * (1.0 - 2.0 * s), -0.8], still);
-    let sine = vertical(
-        "sine",
-        |s| [0.22 + 0.1 * (PI * s).sin(), 0.1 * PI * (PI * s).cos(), -0.1 * PI * PI * (PI * s).sin()],
-        still,
-    );
+    let mut plans = Vec::new();
     for task in [&parabola, &sine] {
-        // N = 1000 puts the fold on a node (exactly zero velocity for the parabola,
-        // 10⁻¹⁷ for the sine); N = 999 puts it between two, where it is located.
         for grid in [1000, 999] {
             let t = duration(task, grid, Solver::PhasePlane);
-            eprintln!("{} (N = {grid}): T = {t:.9} s, halves {halves:.9} s", task.name);
-            assert!(((t - halves) / halves).abs() < 1e-8, "{} (N = {grid}): {t} vs halves {halves}", task.name);
+            eprintln!("{} (friction {friction}, N = {grid}): T = {t:.9} s, halves {halves:.9} s", task.name);
+            assert!(((t - halves) / halves).abs() < tol, "{} (N = {grid}): {t} vs halves {halves}", task.name);
         }
-        let a = audit(&plan(task, &PlanOptions::default()).unwrap(), 2000);
-        assert!(a.worst < 1.0 + 1e-5 && a.newton < 1e-8, "{}: re-evaluated {a:?}", task.name);
+        let p = plan(task, &PlanOptions::default()).unwrap();
+        let a = audit(&p, 2000);
+        assert!(a.worst < 1.0 + limit && a.newton < 1e-8 && a.gap < 1e-6, "{}: re-evaluated {a:?}", task.name);
+        plans.push(p);
     }
-    // A path that ends (or starts) at the fold: the object is at rest there whatever
-    // ṡ is, and the plan is the upper (lower) half's.
     let mut top = parabola.clone();
     top.s_end = 0.5;
-    let mut from_top = parabola.clone();
+    let mut from_top = parabola;
     from_top.s_start = 0.5;
     for (task, half) in [(&top, &up), (&from_top, &down)] {
         let (t, want) = (duration(task, 1000, Solver::PhasePlane), duration(half, 4000, Solver::PhasePlane));
-        assert!(((t - want) / want).abs() < 1e-8, "ends at the fold: {t} vs {want}");
+        assert!(((t - want) / want).abs() < tol, "ends at the fold: {t} vs {want}");
         let p = plan(task, &PlanOptions::default()).unwrap();
         let a = audit(&p, 2000);
-        assert!(a.worst < 1.0 + 1e-5 && a.newton < 1e-8, "ends at the fold: re-evaluated {a:?}");
-        // Every joint at rest at both ends.
+        assert!(a.worst < 1.0 + limit && a.newton < 1e-8, "ends at the fold: re-evaluated {a:?}");
         for t in [0.0, p.duration()] {
             let smp = p.sample(t);
             assert!(smp.arms.iter().all(|arm| arm.qd.iter().all(|v| v.abs() < 1e-9)), "t = {t}: {:?}", smp.arms);
         }
     }
+    (halves, plans)
+}
+
+/// Folds with joint friction: at the top every joint reverses at once, and its
+/// Coulomb torque jumps from one sign to the other. The plan is the two sides'
+/// rest-to-rest plans joined (ṡ may jump at the fold, where the object is at rest),
+/// so it must equal the sum of the halves ([`folds_match_the_halves`]; friction
+/// plans meet their limits to 5e-5 between knots, reference.rs). At the fold the
+/// joints are at rest, their friction static, and the torques within their limits;
+/// with two folds the plan is three straight pieces'.
+#[test]
+fn folds_with_friction_join_two_rest_to_rest_halves() {
+    let (_, plans) = folds_match_the_halves(true, 1e-7, 5e-5);
+    for p in plans {
+        // The instant of the fold (s = ½), and either side of it.
+        let (mut lo, mut hi) = (0.0, p.duration());
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if p.sample(mid).s < 0.5 { lo = mid } else { hi = mid }
+        }
+        for t in [lo - 1e-6, lo, hi, hi + 1e-6] {
+            let smp = p.sample(t);
+            let mut row = 0;
+            for (arm, a_s) in smp.arms.iter().enumerate() {
+                for (jj, tau) in a_s.tau.iter().enumerate() {
+                    let lim = p.labels()[row].limit;
+                    row += 1;
+                    assert!(tau.abs() <= lim * (1.0 + 1e-6), "t = {t}: arm {arm} joint {jj}: {tau} beyond {lim}");
+                }
+                if (t - lo).abs() < 1e-9 {
+                    assert!(a_s.qd.iter().all(|v| v.abs() < 1e-6), "t = {t}: the fold's joints move: {:?}", a_s.qd);
+                }
+            }
+        }
+    }
+    // Two folds (up, down past the start, back up).
+    let still = |_s: f64| [0.0, 0.0, 0.0];
+    let with_friction = |mut t: Task| {
+        t.friction = true;
+        t
+    };
+    let wave = with_friction(vertical(
+        "wave",
+        |s| {
+            let w = 2.0 * PI;
+            [0.22 + 0.05 * (w * s).sin(), 0.05 * w * (w * s).cos(), -0.05 * w * w * (w * s).sin()]
+        },
+        still,
+    ));
+    let pieces: f64 = [
+        vertical("up", |s| [0.22 + 0.05 * s, 0.05, 0.0], still),
+        vertical("down", |s| [0.27 - 0.1 * s, -0.1, 0.0], still),
+        vertical("up again", |s| [0.17 + 0.05 * s, 0.05, 0.0], still),
+    ]
+    .into_iter()
+    .map(|piece| duration(&with_friction(piece), 4000, Solver::PhasePlane))
+    .sum();
+    let t = duration(&wave, 1000, Solver::PhasePlane);
+    assert!(((t - pieces) / pieces).abs() < 1e-7, "two folds: {t} vs the pieces' {pieces}");
+}
+
+/// Folds: the object goes straight up 0.1 m and straight back down, so its path
+/// velocity and every torque's s̈ coefficient vanish at the top. The phase plane
+/// passes the fold along a singular arc at the one ṡ its torques allow there. T does
+/// not depend on how s runs along the path ([`folds_match_the_halves`]).
+#[test]
+fn folds_are_passed_exactly() {
+    let (halves, _) = folds_match_the_halves(false, 1e-8, 1e-5);
     // The object also turns to and fro about the vertical: its angular velocity
     // vanishes at the same fold. Against a 16× finer grid.
     let turning = vertical(

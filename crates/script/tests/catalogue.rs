@@ -194,15 +194,6 @@ fn cases() -> BTreeMap<&'static str, String> {
     );
     add("still-path", run("still-path", &task_with("t.path = |s| [0.3, 0.4, 0.22];\n"), d(), &[]));
     add(
-        "fold-friction",
-        run(
-            "fold-friction",
-            &task_with("t.path = |s| #{ position: [0.3, 0.4, 0.22 + 0.1 * sin(PI() * s)] };\nt.friction = true;\n"),
-            d(),
-            &[],
-        ),
-    );
-    add(
         "turn-about-grasp-line",
         run(
             "turn-about-grasp-line",

@@ -145,11 +145,20 @@ impl Plan {
                         ),
                     ));
                 }
-                // At rest (ṡ = 0) friction is static: anywhere within the Coulomb values,
-                // so the written torque may differ from the re-evaluated one (which has
-                // none) by up to those, and is the one that must be within the limit.
-                let (pos, neg) = if sd > 0.0 { (0.0, 0.0) } else { self.dynamics.coulomb(row) };
-                let need = out.tau[jj].clamp(st.tau[j] + neg.min(pos), st.tau[j] + neg.max(pos));
+                // At rest (ṡ = 0, or q̇_j written as exactly 0: a fold) friction is
+                // static: anywhere within the Coulomb values, so the written torque may
+                // differ from the re-evaluated one without Coulomb friction (at a fold
+                // the path's velocity is zero only to rounding: the re-evaluation may
+                // see a q̇ of 1e-16 and add it) by up to those, and is the one that
+                // must be within the limit.
+                let at_rest = task.friction && (sd <= 0.0 || out.qd[jj] == 0.0);
+                let (pos, neg, tau) = if at_rest {
+                    let (pos, neg) = self.dynamics.coulomb(row);
+                    (pos, neg, st.tau[j] - arm.robot.links[j].coulomb(st.qd[j]))
+                } else {
+                    (0.0, 0.0, st.tau[j])
+                };
+                let need = out.tau[jj].clamp(tau + neg.min(pos), tau + neg.max(pos));
                 if need.abs() > lim * (1.0 + TOLERANCE) {
                     return Err(self.fail(
                         t,

@@ -556,10 +556,11 @@ impl Plan {
     }
 
     /// What the plan writes at a point (s, ṡ, s̈) of its trajectory: the grid point and
-    /// (ṡ, s̈). Inside a break's bracket (a millionth of a step around a curvature break
-    /// or a joint reversal) the torques and s̈ of the time-optimal motion jump; there
-    /// the state is the nearer node's, with the s̈ the profile has on that side, so
-    /// both sides of the jump are written as the solver planned them.
+    /// (ṡ, s̈). Inside a break's bracket (a millionth of a step around a curvature break,
+    /// a joint reversal or a fold) the torques and s̈ of the time-optimal motion jump,
+    /// and at a fold ṡ too; there the state is the nearer node's, with the ṡ and s̈
+    /// the profile has on that side, so both sides of the jump are written as the
+    /// solver planned them.
     fn state(&self, s: f64, sd: f64, sdd: f64) -> (GridPoint, f64, f64) {
         self.state_in(self.dynamics.constraints.interval(s), s, sd, sdd)
     }
@@ -574,17 +575,11 @@ impl Plan {
         let node = if left { i } else { i + 1 };
         let knots = &self.profile.knots;
         let k = knots.partition_point(|k| k.s < c.s[node]);
-        // The side's own s̈, outside the bracket (inside it the timing law may take
-        // the mean, phase_plane::envelope).
-        let sdd = match knots.get(k) {
-            Some(kn) if kn.s == c.s[node] => {
-                if left {
-                    kn.u_left
-                } else {
-                    kn.u_right
-                }
-            }
-            _ => sdd,
+        // The side's own ṡ and s̈, outside the bracket (inside it the timing law may
+        // take the mean, phase_plane::envelope and topp::split).
+        let (sd, sdd) = match knots.get(k) {
+            Some(kn) if kn.s == c.s[node] => (kn.x.max(0.0).sqrt(), if left { kn.u_left } else { kn.u_right }),
+            _ => (sd, sdd),
         };
         (self.dynamics.at(i, c.s[node]), sd, sdd)
     }
@@ -624,8 +619,8 @@ impl Plan {
         }
         let (mut lo, mut hi): (Rows, Rows) = d.labels.iter().map(|l| (-l.limit, l.limit)).unzip();
         for row in 0..k {
-            let moving = d.coulomb_at(g, row);
-            if sd > 0.0 {
+            let (moving, fold) = d.coulomb_at(g, row);
+            if sd > 0.0 && !fold {
                 tau[row] += moving;
             } else {
                 // Static friction anywhere between 0 and `moving` widens the bounds.

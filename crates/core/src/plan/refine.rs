@@ -36,7 +36,9 @@ pub const JOINT_ROUNDS: usize = 12;
 fn unresolved(d: &PathDynamics, limit: f64) -> Vec<(usize, usize, f64)> {
     let mut out = Vec::new();
     for (a, jp) in d.joints.iter().enumerate() {
-        for i in 0..d.s.len() - 1 {
+        // A break's bracket is not followed by the joint path (at a fold both its
+        // nodes are at rest, a millionth of a step apart) and is never halved.
+        for i in (0..d.s.len() - 1).filter(|&i| !d.constraints.is_break(i)) {
             let node = |k: usize| (&jp.q[k], &jp.dq[k], &jp.ddq[k]);
             let bad = joint_badness(d.s[i + 1] - d.s[i], node(i), node(i + 1));
             if bad > limit {
@@ -100,18 +102,26 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
             continue;
         }
         let w1 = lagrange_weights(&s[i1..i1 + 4], mid);
-        // The profile over the interval: largest ṡ² and |s̈| (knots from just before
-        // s_i to the first past s_{i+1}; both ends only move on).
+        // The profile over the interval: largest ṡ² and |s̈| (knots from s_i, or just
+        // before it if none is there, to the first past s_{i+1}; both ends only move on).
         while lo < knots.len() && knots[lo].s < s[i] {
             lo += 1;
         }
         while hi < knots.len() && knots[hi].s <= s[i + 1] {
             hi += 1;
         }
+        // Only the s̈ a knot has towards the interval: at a break's bracket beside it
+        // the other side's is the bracket's own (at a fold, a jump of ṡ²).
         let (mut x, mut u) = (0.0f64, 0.0f64);
-        for k in &knots[lo.saturating_sub(1)..hi.min(knots.len())] {
+        let from = if knots.get(lo).is_some_and(|k| k.s == s[i]) { lo } else { lo.saturating_sub(1) };
+        for k in &knots[from..hi.min(knots.len())] {
             x = x.max(k.x);
-            u = u.max(k.u_left.abs()).max(k.u_right.abs());
+            if k.s < s[i + 1] {
+                u = u.max(k.u_right.abs());
+            }
+            if k.s > s[i] {
+                u = u.max(k.u_left.abs());
+            }
         }
         let y = x.sqrt();
         // The two stencils' difference as one set of weights over five nodes.

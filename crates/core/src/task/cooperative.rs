@@ -203,14 +203,6 @@ pub enum TaskError {
         /// s_end.
         end: f64,
     },
-    #[error(
-        "the path folds back at s = {s:.6} (its velocity is zero there, and every joint reverses at once), which the planner does not handle with joint friction yet; plan it without friction"
-    )]
-    /// A fold of the path (zero velocity, every joint reversing) with friction on.
-    FoldWithFriction {
-        /// Where.
-        s: f64,
-    },
     #[error("invalid task: {0}")]
     /// Anything else wrong with the task.
     Invalid(String),
@@ -372,8 +364,8 @@ impl PathDynamics {
     /// Constraint rows `rows` at the grid point `g` and (ṡ, s̈) with the internal
     /// forces `lambda` (empty: none), into `out`: the coefficients interpolated, plus
     /// Coulomb friction of the sign of q̇_j = q'_j(s)·ṡ ([`PathDynamics::coulomb_at`]);
-    /// at rest (ṡ = 0) static friction, none unless the limits need it (the least
-    /// static friction that keeps the limit).
+    /// at rest (ṡ = 0, or q'_j = 0 at a fold) static friction, none unless the limits
+    /// need it (the least static friction that keeps the limit).
     pub fn rows_at(
         &self,
         g: &GridPoint,
@@ -387,14 +379,15 @@ impl PathDynamics {
         let c = &self.constraints;
         let &GridPoint { i, s, .. } = g;
         for (o, row) in out.iter_mut().zip(rows) {
-            let moving = self.coulomb_at(g, row);
+            let (moving, fold) = self.coulomb_at(g, row);
             if moving == 0.0 {
                 continue;
             }
-            *o += if sd > 0.0 {
+            *o += if sd > 0.0 && !fold {
                 moving
             } else {
-                // At rest: static friction, at the node nearest s (a rest end is a node).
+                // At rest: static friction, at the node nearest s (a rest end and a
+                // fold are nodes).
                 let node = if s - c.s[i] <= c.s[i + 1] - s { i } else { i + 1 };
                 let idx = c.index(node, row);
                 FrictionRows::at_rest(*o, moving, c.lo[idx], c.hi[idx])
@@ -440,36 +433,40 @@ impl PathDynamics {
     }
 
     /// Row `row`'s Coulomb friction at the grid point `g` for forward motion: that of
-    /// the sign of q'_j(s) (none where it is 0). Inside a break's bracket (a millionth
+    /// the sign of q'_j(s) (at a node where it is exactly zero, the side's:
+    /// `FrictionRows::moving`). Inside a break's bracket (a millionth
     /// of a step; at a joint reversal q'_j passes zero there, the joint is at its
     /// reversal and its friction static) the blend of the two sides the solver
-    /// planned with.
-    pub fn coulomb_at(&self, g: &GridPoint, row: usize) -> f64 {
+    /// planned with. Also whether q'_j is zero there: a fold, where the joint is at
+    /// rest whatever ṡ is and its friction static.
+    pub fn coulomb_at(&self, g: &GridPoint, row: usize) -> (f64, bool) {
         let (pos, neg) = self.coulomb[row];
         if (pos, neg) == (0.0, 0.0) {
-            return 0.0;
+            return (0.0, false);
         }
         let c = &self.constraints;
         let &GridPoint { i, s, .. } = g;
         let j = self.row_joint[row];
         let arm = self.labels[row].arm - 1;
         if self.joints[arm].still[j] {
-            return 0.0;
+            return (0.0, false);
         }
-        let of = |dq: f64| {
-            if dq > 0.0 {
-                pos
-            } else if dq < 0.0 {
-                neg
-            } else {
-                0.0
-            }
+        let of = |sign: i8| match sign {
+            1 => pos,
+            -1 => neg,
+            _ => 0.0,
         };
+        let dq = |n: usize| self.joints[arm].dq[n][j];
+        let node = |n: usize| of(FrictionRows::moving(c, dq, n));
         if c.inside_break(i, s) {
             let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
-            (1.0 - th) * of(self.joints[arm].dq[i][j]) + th * of(self.joints[arm].dq[i + 1][j])
+            ((1.0 - th) * node(i) + th * node(i + 1), dq(i) == 0.0 && dq(i + 1) == 0.0)
+        } else if s == c.s[i] || s == c.s[i + 1] {
+            let n = if s == c.s[i] { i } else { i + 1 };
+            (node(n), dq(n) == 0.0)
         } else {
-            of(self.joint_at(arm, i, s, &[j]).1[j])
+            let v = self.joint_at(arm, i, s, &[j]).1[j];
+            (of(FrictionRows::sign(v)), v == 0.0)
         }
     }
 
@@ -1008,10 +1005,28 @@ impl Task {
             }
             let found = super::path_check::check(&*self.path, &s, &points)?;
             if found.is_empty() {
-                // Folds become nodes (once: then they are), where the velocity is zero.
-                let folds = if folds_found { Vec::new() } else { super::fold::locate(&*self.path, &s, &points) };
+                // Folds become nodes (once: then they are), where the velocity is zero;
+                // with friction brackets, each side at rest with its own friction
+                // (super::fold).
+                let mut folds =
+                    if folds_found { Vec::new() } else { super::fold::locate(&*self.path, &s, &points, &brackets) };
+                if self.friction && !folds_found {
+                    // A fold on a node is bracketed too: the node goes.
+                    let on_nodes = super::fold::inner_nodes(&points);
+                    folds.extend(on_nodes.iter().map(|&i| s[i]));
+                    s = s.iter().enumerate().filter(|(i, _)| !on_nodes.contains(i)).map(|(_, &x)| x).collect();
+                }
                 if !folds.is_empty() {
-                    s.extend(folds);
+                    let sides: Vec<(f64, f64)> = if self.friction {
+                        folds.iter().map(|&r| super::fold::bracket(&s, r)).collect()
+                    } else {
+                        s.extend(&folds);
+                        Vec::new()
+                    };
+                    s.extend(sides.iter().flat_map(|&(l, r)| [l, r]));
+                    s.sort_by(f64::total_cmp);
+                    s.extend(super::fold::sides(&s, &sides));
+                    brackets.extend(sides);
                     s.sort_by(f64::total_cmp);
                     s.dedup();
                     folds_found = true;
@@ -1019,11 +1034,6 @@ impl Task {
                 }
                 if super::fold::still(&points) {
                     return Err(TaskError::StillPath { start: s[0], end: s[s.len() - 1] });
-                }
-                if let Some(i) = super::fold::snap(&mut points)
-                    && self.friction
-                {
-                    return Err(TaskError::FoldWithFriction { s: s[i] });
                 }
                 let mut breaks: Vec<usize> = brackets
                     .iter()
@@ -1034,6 +1044,7 @@ impl Task {
                     .collect();
                 breaks.sort_unstable();
                 breaks.dedup();
+                super::fold::snap(&mut points, &breaks);
                 return Ok((s, points, breaks));
             }
             if !first {

@@ -6,9 +6,14 @@
 //! (`topp::phase_plane`). The solver sees a fold only at a node whose inertias are
 //! exactly zero: each fold is located (a root of the velocity's component along its
 //! direction before it), made a node, and its velocity set to zero there, which the
-//! root has to rounding.
+//! root has to rounding. With joint friction every joint reverses there, its
+//! Coulomb torque jumps from one sign to the other, and the two sides' limits
+//! differ at the fold itself: the fold is then a bracket, two nodes a millionth of a
+//! step apart, each at rest with its own side's friction, and the path is split
+//! there (`topp::split`).
 
 use super::path::{ObjectPath, PathPoint};
+use super::path_check::BRACKET;
 use crate::math::bracketed_root;
 
 /// Length that weighs the angular velocity against the linear one \[m]: any scale
@@ -40,14 +45,15 @@ fn along(p: &PathPoint, v0: &PathPoint) -> f64 {
     p.dpos.dot(&v0.dpos) + LENGTH * LENGTH * p.omega.dot(&v0.omega)
 }
 
-/// Folds strictly between the nodes `s` (with their `points`): where the velocity
-/// turns against its direction at the interval's start, the root of its component
-/// along that direction, if the whole velocity vanishes there.
-pub(crate) fn locate(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint]) -> Vec<f64> {
+/// Folds strictly between the nodes `s` (with their `points`) and outside the
+/// `brackets` (intervals that are a fold's already, or a break's): where the
+/// velocity turns against its direction at the interval's start, the root of its
+/// component along that direction, if the whole velocity vanishes there.
+pub(crate) fn locate(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint], brackets: &[(f64, f64)]) -> Vec<f64> {
     let mut out = Vec::new();
     for i in 0..s.len() - 1 {
         let (p0, p1) = (&points[i], &points[i + 1]);
-        if is_fold(points, i) || is_fold(points, i + 1) {
+        if is_fold(points, i) || is_fold(points, i + 1) || brackets.contains(&(s[i], s[i + 1])) {
             continue;
         }
         let (f0, f1) = (along(p0, p0), along(p1, p0));
@@ -69,19 +75,58 @@ pub(crate) fn locate(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint]) -> 
     out
 }
 
+/// The fold nodes of `points` but the first and the last.
+pub(crate) fn inner_nodes(points: &[PathPoint]) -> Vec<usize> {
+    (1..points.len().saturating_sub(1)).filter(|&i| is_fold(points, i)).collect()
+}
+
+/// The bracket of the fold at `r`, strictly inside the sorted grid `s`: as wide as a
+/// joint reversal's ([`BRACKET`] of its interval either side, a few ulps at least).
+pub(crate) fn bracket(s: &[f64], r: f64) -> (f64, f64) {
+    let i = s.partition_point(|&x| x < r).clamp(1, s.len() - 1);
+    let e = (BRACKET * (s[i] - s[i - 1])).max(4.0 * f64::EPSILON * r.abs());
+    (r - e, r + e)
+}
+
+/// Nodes that give every side of the fold brackets `folds` (nodes of the sorted
+/// grid `s`) two grid intervals at least, the least a side is solved on alone:
+/// the midpoint of a side that is a single interval.
+pub(crate) fn sides(s: &[f64], folds: &[(f64, f64)]) -> Vec<f64> {
+    let mut ends: Vec<f64> = folds.iter().flat_map(|&(l, r)| [l, r]).collect();
+    ends.sort_by(f64::total_cmp);
+    let bounds: Vec<f64> = [s[0]].into_iter().chain(ends).chain([s[s.len() - 1]]).collect();
+    bounds
+        .chunks(2)
+        .filter(|side| side.len() == 2 && !s.iter().any(|&x| x > side[0] && x < side[1]))
+        .map(|side| 0.5 * (side[0] + side[1]))
+        .collect()
+}
+
 /// Whether the path does not move at all: zero velocity at every node.
 pub(crate) fn still(points: &[PathPoint]) -> bool {
     points.iter().all(|p| speed(p) == 0.0)
 }
 
-/// Sets the velocity of every fold node to exactly zero; the first fold node, if any.
-pub(crate) fn snap(points: &mut [PathPoint]) -> Option<usize> {
+/// Whether the bracket (i, i + 1), a millionth of a step wide, holds a fold: the
+/// velocity turns back across it. (The path's velocity is continuous, checked by
+/// `path_check`: across so short an interval it can only turn back by vanishing.
+/// A joint reversal's or a curvature break's bracket keeps its direction.)
+fn is_fold_bracket(points: &[PathPoint], i: usize) -> bool {
+    along(&points[i + 1], &points[i]) < 0.0
+}
+
+/// Sets the velocity to exactly zero at every fold node and at both ends of every
+/// bracket (interval `breaks`) that holds a fold (where the path is off by the
+/// bracket's width times P″, a millionth of a step: the object is at rest across
+/// it). Returns the break intervals that hold a fold.
+pub(crate) fn snap(points: &mut [PathPoint], breaks: &[usize]) -> Vec<usize> {
+    let brackets: Vec<usize> = breaks.iter().copied().filter(|&b| is_fold_bracket(points, b)).collect();
     let folds: Vec<usize> = (0..points.len()).filter(|&i| is_fold(points, i)).collect();
-    for &i in &folds {
+    for i in folds.into_iter().chain(brackets.iter().flat_map(|&b| [b, b + 1])) {
         points[i].dpos.fill(0.0);
         points[i].omega.fill(0.0);
     }
-    folds.first().copied()
+    brackets
 }
 
 #[cfg(test)]
@@ -109,7 +154,7 @@ mod tests {
     fn folds_of(path: &dyn ObjectPath, n: usize) -> Vec<f64> {
         let s: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
         let points: Vec<PathPoint> = s.iter().map(|&x| path.eval(x).unwrap()).collect();
-        locate(path, &s, &points)
+        locate(path, &s, &points, &[])
     }
 
     #[test]
@@ -137,8 +182,30 @@ mod tests {
         let mut points: Vec<PathPoint> = [0.0, 0.25, 0.5, 0.75, 1.0].iter().map(|&x| path.eval(x).unwrap()).collect();
         // Rounding at the fold, as a located root leaves it.
         points[2].dpos.x = 1e-17;
-        assert_eq!(snap(&mut points), Some(2));
+        assert!(snap(&mut points, &[]).is_empty());
         assert_eq!(points[2].dpos, Vec3::zeros());
         assert!(points.iter().enumerate().all(|(i, p)| i == 2 || p.dpos.x != 0.0));
+    }
+
+    #[test]
+    fn a_bracket_around_a_fold_is_snapped_and_skipped_and_others_are_not() {
+        let e = 1e-6 * 0.25;
+        let s = [0.0, 0.25, 0.5 - e, 0.5 + e, 0.75, 1.0];
+        let fold = planar(|s| [0.5 - s, 0.0]);
+        let mut points: Vec<PathPoint> = s.iter().map(|&x| fold.eval(x).unwrap()).collect();
+        // Located inside the bracket unless the bracket is known.
+        assert_eq!(locate(&fold, &s, &points, &[]).len(), 1);
+        assert!(locate(&fold, &s, &points, &[(s[2], s[3])]).is_empty());
+        assert_eq!(snap(&mut points, &[2]), vec![2]);
+        assert!(points.iter().enumerate().all(|(i, p)| (p.dpos.x == 0.0) == (i == 2 || i == 3)));
+        // A bracket where the velocity keeps its direction (a joint reversal on a
+        // straight path) or turns a little (a curvature break) is no fold's.
+        let turn = planar(|s| if s < 0.5 { [1.0, 0.0] } else { [1.0, 0.3 * (s - 0.5)] });
+        let straight = planar(|_| [1.0, 0.0]);
+        for path in [&turn as &dyn ObjectPath, &straight] {
+            let mut points: Vec<PathPoint> = s.iter().map(|&x| path.eval(x).unwrap()).collect();
+            assert!(snap(&mut points, &[2]).is_empty());
+            assert!(points.iter().all(|p| p.dpos.x != 0.0));
+        }
     }
 }

@@ -117,17 +117,11 @@ impl FrictionRows {
     pub fn coulomb(cons: &mut Constraints, row: usize, f: (f64, f64), dq: impl Fn(usize) -> f64) {
         let k = cons.k;
         let n = cons.nodes();
-        let sign = |i: usize| {
-            let v = dq(i);
-            if v > 0.0 {
-                1
-            } else if v < 0.0 {
-                -1
-            } else {
-                0
-            }
-        };
-        let bracket = |i: usize| cons.breaks.binary_search(&i).is_ok();
+        // Found before the arrays change (the breaks are read by `moving` too).
+        let signs: Vec<i8> = (0..n).map(|i| Self::moving(cons, &dq, i)).collect();
+        let sign = |i: usize| signs[i];
+        let breaks = cons.breaks.clone();
+        let bracket = |i: usize| breaks.binary_search(&i).is_ok();
         for i in 0..n {
             let si = sign(i);
             let reversal =
@@ -141,6 +135,30 @@ impl FrictionRows {
             } else if si < 0 {
                 cons.c[idx] += f.1;
             }
+        }
+    }
+
+    /// The sign of a joint rate: 1, −1 or 0.
+    pub fn sign(v: f64) -> i8 {
+        i8::from(v > 0.0) - i8::from(v < 0.0)
+    }
+
+    /// The direction (1, −1 or 0) the joint of q′ = `dq` moves in at node i for ṡ > 0.
+    /// Where q′ is exactly zero — a fold, at rest whatever ṡ is ([`super::fold`]) —
+    /// that of the motion it belongs to: of the next node inside the path at an end,
+    /// of the node beyond at a bracket's end; else none.
+    pub fn moving(cons: &Constraints, dq: impl Fn(usize) -> f64, i: usize) -> i8 {
+        let of = Self::sign;
+        let here = of(dq(i));
+        let last = cons.nodes() - 1;
+        if here != 0 {
+            here
+        } else if i == 0 || (i < last && cons.is_break(i - 1)) {
+            of(dq(i + 1))
+        } else if i == last || cons.is_break(i) {
+            of(dq(i - 1))
+        } else {
+            0
         }
     }
 

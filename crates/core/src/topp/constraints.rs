@@ -160,6 +160,35 @@ impl Constraints {
         }
     }
 
+    /// Whether node i is a fold: every constraint's coefficient of s̈ vanishes there
+    /// (the path's velocity does, as where the object reverses along it).
+    pub fn is_fold(&self, i: usize) -> bool {
+        self.a[self.range(i, 0..self.k)].iter().all(|&a| a == 0.0)
+    }
+
+    /// The constraints on the nodes `first..=last` alone (breaks and kinks inside
+    /// kept, renumbered).
+    pub fn slice(&self, first: usize, last: usize) -> Constraints {
+        let (k, m) = (self.k, self.m);
+        let nodes = first * k..(last + 1) * k;
+        let inside =
+            |v: &[usize], hi: usize| v.iter().filter(|&&i| i >= first && i <= hi).map(|&i| i - first).collect();
+        Constraints {
+            s: self.s[first..=last].to_vec(),
+            k,
+            a: self.a[nodes.clone()].to_vec(),
+            b: self.b[nodes.clone()].to_vec(),
+            c: self.c[nodes.clone()].to_vec(),
+            d: self.d[nodes.clone()].to_vec(),
+            lo: self.lo[nodes.clone()].to_vec(),
+            hi: self.hi[nodes.clone()].to_vec(),
+            m,
+            e: self.e[nodes.start * m..nodes.end * m].to_vec(),
+            breaks: inside(&self.breaks, last.saturating_sub(1)),
+            kinks: inside(&self.kinks, last),
+        }
+    }
+
     /// Sizes, ordering and finiteness; the first bad entry is named by s.
     pub fn validate(&self) -> Result<(), ToppError> {
         let n = self.s.len();
@@ -348,5 +377,31 @@ impl Constraints {
                 *d += w[p] * v;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_slice_keeps_its_nodes_rows_and_the_breaks_and_kinks_inside() {
+        let s: Vec<f64> = (0..8).map(|i| i as f64).collect();
+        let mut c = Constraints::new(s, vec![-1.0, -2.0], vec![1.0, 2.0]);
+        c.m = 1;
+        c.e = (0..16).map(|v| v as f64).collect();
+        for (i, a) in c.a.iter_mut().enumerate() {
+            *a = i as f64;
+        }
+        (c.breaks, c.kinks) = (vec![1, 4, 6], vec![2, 5, 7]);
+        let p = c.slice(2, 5);
+        assert_eq!(p.s, vec![2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(p.a, (4..12).map(|v| v as f64).collect::<Vec<_>>());
+        assert_eq!(p.e, (4..12).map(|v| v as f64).collect::<Vec<_>>());
+        assert_eq!((p.lo.len(), p.hi[7]), (8, 2.0));
+        // Break 4 (interval [4, 5]) is inside, 6 is past the last node and 1 before;
+        // kinks 2 and 5 are nodes of the slice.
+        assert_eq!((&p.breaks, &p.kinks), (&vec![2], &vec![0, 3]));
+        assert!(p.validate().is_ok());
     }
 }

@@ -8,6 +8,7 @@ pub mod phase_plane;
 pub mod profile;
 pub mod projection;
 pub mod reachability;
+mod split;
 mod trajectory;
 
 pub use bounds::{accel_bounds, max_velocity};
@@ -46,11 +47,13 @@ impl TimeOptimal for PhasePlane {
     /// With free variables, on the constraints they are projected out of
     /// ([`projection`]); errors then name the first original row behind the row.
     fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
+        let solve =
+            |c: &Constraints, x0, x1| split::solve(c, x0, x1, |c, x0, x1| phase_plane::solve(c, x0, x1, &self.0));
         if c.m == 0 {
-            return phase_plane::solve(c, x_start, x_end, &self.0);
+            return solve(c, x_start, x_end);
         }
         let p = projection::project(c)?;
-        phase_plane::solve(&p.constraints, x_start, x_end, &self.0).map_err(|e| p.named(e))
+        solve(&p.constraints, x_start, x_end).map_err(|e| p.named(e))
     }
 }
 
@@ -63,12 +66,13 @@ impl TimeOptimal for Reachability {
     /// leaving the exact two-variable LPs; where they cannot be, each stage is one
     /// general LP over them. (One the solver projects itself, per node.)
     fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
+        let solve = |c: &Constraints, x0, x1| split::solve(c, x0, x1, reachability::solve);
         if c.m < 2 {
-            return reachability::solve(c, x_start, x_end);
+            return solve(c, x_start, x_end);
         }
         match projection::project_many(c) {
-            Ok(p) => reachability::solve(&p.constraints, x_start, x_end).map_err(|e| p.named(e)),
-            Err(_) => reachability::solve(c, x_start, x_end),
+            Ok(p) => solve(&p.constraints, x_start, x_end).map_err(|e| p.named(e)),
+            Err(_) => solve(c, x_start, x_end),
         }
     }
 }

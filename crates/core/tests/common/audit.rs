@@ -38,13 +38,14 @@ pub fn audit(p: &Plan, m: usize) -> Audit {
         for (a, arm) in task.arms.iter().enumerate() {
             for (jj, j) in arm.robot.active_joints().into_iter().enumerate() {
                 let lim = p.labels()[row].limit;
-                // At rest (ṡ = 0) friction is static, anywhere between the Coulomb values:
-                // the re-evaluated torque is that set, and the one nearest the written is
-                // what the written must match and keep within the limit.
+                // At rest (ṡ = 0, or q̇_j = 0 at a fold) friction is static, anywhere
+                // between the Coulomb values: the re-evaluated torque without Coulomb
+                // friction plus that set, and the one nearest the written is what the
+                // written must match and keep within the limit.
                 let l = &arm.robot.links[j];
-                let (neg, pos) =
-                    if task.friction && smp.sd == 0.0 { (l.coulomb(-1.0), l.coulomb(1.0)) } else { (0.0, 0.0) };
-                let rigid = states[a].tau[j];
+                let at_rest = task.friction && (smp.sd == 0.0 || smp.arms[a].qd[jj] == 0.0);
+                let (neg, pos) = if at_rest { (l.coulomb(-1.0), l.coulomb(1.0)) } else { (0.0, 0.0) };
+                let rigid = states[a].tau[j] - if at_rest { l.coulomb(states[a].qd[j]) } else { 0.0 };
                 let tau = smp.arms[a].tau[jj].clamp(rigid + neg.min(pos), rigid + neg.max(pos));
                 if tau.abs() / lim > out.worst {
                     out.worst = tau.abs() / lim;

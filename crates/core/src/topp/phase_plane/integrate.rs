@@ -456,7 +456,7 @@ impl Solver<'_> {
     /// object's acceleration P″·ṡ²), usually far below the MVC on either side, where
     /// the field is stiff: a region above that value next to the fold cannot be left.
     pub(super) fn is_fold(&self, i: usize) -> bool {
-        self.c.node(i).a.iter().all(|&a| a == 0.0)
+        self.c.is_fold(i)
     }
 
     /// s̈ needed to follow the MVC at node i, if the torques allow it there.
