@@ -156,12 +156,12 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
     out
 }
 
-/// `d`'s task sampled again on [`refined_grid`] of its grid, its breaks kept.
+/// `d` on [`refined_grid`] of its grid, its breaks kept (the new nodes sampled).
 pub fn halved(task: &Task, d: &PathDynamics, flagged: &[usize], torque_scale: f64) -> Result<PathDynamics, TaskError> {
-    task.resample(refined_grid(&d.s, flagged, &d.constraints.breaks), &d.break_brackets(), torque_scale)
+    task.refine(d, refined_grid(&d.s, flagged, &d.constraints.breaks), torque_scale)
 }
 
-/// `d`'s task sampled again with nodes added at `at` (the kinks of projected rows,
+/// `d` with nodes added at `at` (the kinks of projected rows,
 /// [`crate::topp::projection::Projected::kinks`]), except inside a break's bracket;
 /// `None` when none is added.
 pub fn with_nodes(
@@ -178,7 +178,7 @@ pub fn with_nodes(
     }
     grid.sort_by(f64::total_cmp);
     grid.dedup();
-    Some(task.resample(grid, &d.break_brackets(), torque_scale))
+    Some(task.refine(d, grid, torque_scale))
 }
 
 /// The grid with every flagged interval, and its neighbours, halved; never the

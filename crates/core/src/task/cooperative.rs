@@ -282,8 +282,10 @@ pub struct PathDynamics {
     pub(crate) coulomb: Vec<(f64, f64)>,
     /// Chain index of every row's joint (its arm is `labels[k].arm`).
     pub(crate) row_joint: Vec<usize>,
-    /// Object path at the nodes: position, dP/ds, d²P/ds² (for sampling without re-evaluating it).
-    pub(crate) object: Vec<[Vec3; 3]>,
+    /// The object's path at the nodes as evaluated (before folds are snapped), for
+    /// sampling the object without evaluating it and for a refined grid's sampling
+    /// ([`Task::refine`]).
+    pub(crate) path: Vec<PathPoint>,
     /// Per arm, per node: wrench coefficients (w1, w2, w3) so that the wrench the arm
     /// applies at its grasp is w1·s̈ + w2·ṡ² + w3 (world frame; force, then moment).
     pub(crate) grasp_wrench: Vec<Vec<[Vec6; 3]>>,
@@ -299,8 +301,9 @@ pub struct PathDynamics {
     pub(crate) friction: bool,
 }
 
-/// A grid, the path at its nodes, and the intervals that bracket a curvature break.
-type CheckedPath = (Vec<f64>, Vec<PathPoint>, Vec<usize>);
+/// A grid, the path at its nodes as evaluated and with its folds snapped, and the
+/// intervals that bracket a curvature break.
+type CheckedPath = (Vec<f64>, Vec<PathPoint>, Vec<PathPoint>, Vec<usize>);
 
 /// A value of s on the sampled grid: its interval i and the interpolation weights
 /// there ([`Constraints::weights_in`]), found once for every row and wrench
@@ -345,19 +348,10 @@ impl PathDynamics {
     /// The object's position at s in grid interval i (quintic Hermite of the path's
     /// nodes, so sampling needs no path evaluation).
     pub fn object_at(&self, i: usize, s: f64) -> Vec3 {
-        let (ob, h, tau) = (&self.object, self.s[i + 1] - self.s[i], s - self.s[i]);
+        let (p, h, tau) = (&self.path, self.s[i + 1] - self.s[i], s - self.s[i]);
         Vec3::from_fn(|r, _| {
-            crate::topp::hermite5(
-                h,
-                ob[i][0][r],
-                ob[i][1][r],
-                ob[i][2][r],
-                ob[i + 1][0][r],
-                ob[i + 1][1][r],
-                ob[i + 1][2][r],
-                tau,
-            )
-            .0
+            let (a, b) = (&p[i], &p[i + 1]);
+            crate::topp::hermite5(h, a.pos[r], a.dpos[r], a.ddpos[r], b.pos[r], b.dpos[r], b.ddpos[r], tau).0
         })
     }
 
@@ -707,7 +701,7 @@ impl Task {
         let k = self.labels().len();
         let m = self.internal_dim();
         let na = self.arms.len();
-        let floats = 1 + 7 * k + 2 * k * m + na * (4 * crate::math::MAX_JOINTS + 18 + 6 * m) + 33;
+        let floats = 1 + 7 * k + 2 * k * m + na * (4 * crate::math::MAX_JOINTS + 18 + 6 * m) + 48;
         (8 * floats + 256) * 3 / 2
     }
 
@@ -728,12 +722,31 @@ impl Task {
         self.resample(s, &[], torque_scale)
     }
 
+    /// `d` on the grid `s` that refines its own (every node of `d` kept, its breaks'
+    /// brackets too): only the new nodes are sampled, the others copied from `d`
+    /// (their IK, Newton–Euler and load split depend on s alone), so a refinement
+    /// costs what its new nodes do.
+    pub fn refine(&self, d: &PathDynamics, s: Vec<f64>, torque_scale: f64) -> Result<PathDynamics, TaskError> {
+        self.resample_from(s, &d.break_brackets(), torque_scale, Some(d))
+    }
+
     /// [`Task::sample_at`] on a grid refined from an earlier sampling, whose curvature
     /// breaks and joint reversals (`known`, from [`PathDynamics::break_brackets`]) are
     /// nodes of `s`. With friction, joint reversals not bracketed yet are located and
     /// bracketed (two nodes a millionth of a step apart), and the grid sampled again.
     pub fn resample(&self, s: Vec<f64>, known: &[(f64, f64)], torque_scale: f64) -> Result<PathDynamics, TaskError> {
-        let d = self.resample_once(s, known, torque_scale)?;
+        self.resample_from(s, known, torque_scale, None)
+    }
+
+    /// [`Task::resample`], the nodes that `reuse` has copied from it.
+    fn resample_from(
+        &self,
+        s: Vec<f64>,
+        known: &[(f64, f64)],
+        torque_scale: f64,
+        reuse: Option<&PathDynamics>,
+    ) -> Result<PathDynamics, TaskError> {
+        let d = self.resample_once(s, known, torque_scale, reuse)?;
         if !self.friction {
             return Ok(d);
         }
@@ -743,10 +756,16 @@ impl Task {
         }
         let mut brackets = d.break_brackets();
         brackets.extend_from_slice(&found);
-        self.resample_once(super::reversal::with_brackets(&d.s, &found), &brackets, torque_scale)
+        self.resample_once(super::reversal::with_brackets(&d.s, &found), &brackets, torque_scale, Some(&d))
     }
 
-    fn resample_once(&self, s: Vec<f64>, known: &[(f64, f64)], torque_scale: f64) -> Result<PathDynamics, TaskError> {
+    fn resample_once(
+        &self,
+        s: Vec<f64>,
+        known: &[(f64, f64)],
+        torque_scale: f64,
+        reuse: Option<&PathDynamics>,
+    ) -> Result<PathDynamics, TaskError> {
         self.validate()?;
         let ok = s.len() >= 3
             && s[0] == self.s_start
@@ -767,7 +786,14 @@ impl Task {
         let hi: Vec<f64> = labels.iter().map(|l| l.limit).collect();
         let lo: Vec<f64> = hi.iter().map(|v| -v).collect();
         let k = labels.len();
-        let (s, points, breaks) = self.checked_path(s, known)?;
+        let (s, path, points, breaks) = self.checked_path(s, known, reuse)?;
+        // Node i of `reuse` that is node i of this grid, if any (both increase).
+        let mut from = 0;
+        let mut reused = |si: f64| {
+            let d = reuse?;
+            from += d.s[from..].partition_point(|&x| x < si);
+            (d.s.get(from) == Some(&si)).then_some((d, from))
+        };
         let mut cons = Constraints::new(s.clone(), lo, hi);
         cons.breaks = breaks;
         let na = self.arms.len();
@@ -793,8 +819,26 @@ impl Task {
         let mut w1 = vec![Vec6::zeros(); na];
         let mut w2 = vec![Vec6::zeros(); na];
         let mut w3 = vec![Vec6::zeros(); na];
-        let mut object = Vec::with_capacity(s.len());
         for (i, &si) in s.iter().enumerate() {
+            if let Some((d, j)) = reused(si) {
+                let (node, rows) = (cons.range(i, 0..k), d.constraints.range(j, 0..k));
+                cons.a[node.clone()].copy_from_slice(&d.constraints.a[rows.clone()]);
+                cons.b[node.clone()].copy_from_slice(&d.constraints.b[rows.clone()]);
+                cons.c[node.clone()].copy_from_slice(&d.c_rigid[rows.clone()]);
+                cons.d[node].copy_from_slice(&d.constraints.d[rows]);
+                internal_rows[i * k * m_int..(i + 1) * k * m_int]
+                    .copy_from_slice(&d.internal_rows[j * k * m_int..(j + 1) * k * m_int]);
+                internal_wrench.extend_from_slice(&d.internal_wrench[j * na * m_int..(j + 1) * na * m_int]);
+                for (a, jp) in joints.iter_mut().enumerate() {
+                    let from = &d.joints[a];
+                    jp.q.push(from.q[j]);
+                    jp.dq.push(from.dq[j]);
+                    jp.ddq.push(from.ddq[j]);
+                    jp.conditioning.push(from.conditioning[j]);
+                    grasp_wrench[a].push(d.grasp_wrench[a][j]);
+                }
+                continue;
+            }
             let p = points[i];
             if !crate::math::is_rotation(&p.rot) {
                 return Err(TaskError::PathFailed {
@@ -802,7 +846,6 @@ impl Task {
                     msg: "the orientation is not a rotation matrix (RᵀR ≠ I or det R < 0)".into(),
                 });
             }
-            object.push([p.pos, p.dpos, p.ddpos]);
             let [f1, f2, f3] = self.object_wrench_terms(&p);
             let misses = gmap.distribute_each(&p.rot, [&f1, &f2, &f3], [&mut w1, &mut w2, &mut w3]);
             for (f, miss) in [&f1, &f2, &f3].into_iter().zip(misses) {
@@ -887,7 +930,7 @@ impl Task {
             c_rigid,
             coulomb,
             row_joint,
-            object,
+            path,
             grasp_wrench,
             internal_dim: m_int,
             internal_rows,
@@ -992,18 +1035,41 @@ impl Task {
         Some(q)
     }
 
+    /// The path at the grid nodes `s`: `reuse`'s where it has the node, the others
+    /// evaluated (in one batch).
+    fn eval_path(&self, s: &[f64], reuse: Option<&PathDynamics>) -> Result<Vec<PathPoint>, TaskError> {
+        let failed = |(s, msg)| TaskError::PathFailed { s, msg };
+        let Some(d) = reuse else { return self.path.eval_many(s).map_err(failed) };
+        let old = |x: f64| d.s.binary_search_by(|v| v.total_cmp(&x)).ok();
+        let new: Vec<f64> = s.iter().copied().filter(|&x| old(x).is_none()).collect();
+        let mut fresh = self.path.eval_many(&new).map_err(failed)?.into_iter();
+        Ok(s.iter().map(|&x| old(x).map_or_else(|| fresh.next().unwrap(), |j| d.path[j])).collect())
+    }
+
     /// The path at the grid nodes `s`, checked ([`super::path_check`]). Curvature
     /// breaks it locates become nodes; returns the grid, the path there, and the
     /// intervals that bracket a break (these and the `known` ones).
-    fn checked_path(&self, mut s: Vec<f64>, known: &[(f64, f64)]) -> Result<CheckedPath, TaskError> {
+    fn checked_path(
+        &self,
+        mut s: Vec<f64>,
+        known: &[(f64, f64)],
+        reuse: Option<&PathDynamics>,
+    ) -> Result<CheckedPath, TaskError> {
         let mut brackets = known.to_vec();
         let (mut first, mut folds_found) = (true, false);
         loop {
-            let mut points = self.path.eval_many(&s).map_err(|(s, msg)| TaskError::PathFailed { s, msg })?;
+            let mut points = self.eval_path(&s, reuse)?;
             if let Some(i) = points.iter().position(|p| !super::path_check::finite(p)) {
                 return Err(TaskError::BadPath { s: s[i] });
             }
-            let found = super::path_check::check(&*self.path, &s, &points)?;
+            // An interval `reuse` has whole was checked there.
+            let checked = |i: usize| {
+                reuse.is_some_and(|d| {
+                    let j = d.s.partition_point(|&x| x < s[i]);
+                    d.s.get(j) == Some(&s[i]) && d.s.get(j + 1) == Some(&s[i + 1])
+                })
+            };
+            let found = super::path_check::check(&*self.path, &s, &points, checked)?;
             if found.is_empty() {
                 // Folds become nodes (once: then they are), where the velocity is zero;
                 // with friction brackets, each side at rest with its own friction
@@ -1044,8 +1110,9 @@ impl Task {
                     .collect();
                 breaks.sort_unstable();
                 breaks.dedup();
+                let path = points.clone();
                 super::fold::snap(&mut points, &breaks);
-                return Ok((s, points, breaks));
+                return Ok((s, path, points, breaks));
             }
             if !first {
                 // The brackets are nodes now; a second find means the check cannot settle.

@@ -131,14 +131,20 @@ fn eval(path: &dyn ObjectPath, s: f64) -> Result<PathPoint, TaskError> {
 }
 
 /// Checks the path's jets at the grid nodes `s` (values `pts`) against each other,
+/// but on the intervals `checked` says were (an earlier grid's, kept whole),
 /// refining the intervals that fail; refuses the first break it finds. Returns the
 /// curvature breaks it located, each as a bracket (l, r) of width ≤ [`BRACKET`] of
 /// its grid interval, for the caller to make grid nodes: interpolating the dynamics
 /// across a jump in P'' would misstate the torques over a whole grid interval.
-pub fn check(path: &dyn ObjectPath, s: &[f64], pts: &[PathPoint]) -> Result<Vec<(f64, f64)>, TaskError> {
+pub fn check(
+    path: &dyn ObjectPath,
+    s: &[f64],
+    pts: &[PathPoint],
+    checked: impl Fn(usize) -> bool,
+) -> Result<Vec<(f64, f64)>, TaskError> {
     let mut budget = BUDGET;
     let mut breaks = Vec::new();
-    for i in 0..s.len().saturating_sub(1) {
+    for i in (0..s.len().saturating_sub(1)).filter(|&i| !checked(i)) {
         let r = residuals(&pts[i], &pts[i + 1], s[i + 1] - s[i]);
         if worst(&r).1.bad > 1.0 {
             follow(path, (s[i], pts[i]), (s[i + 1], pts[i + 1]), &mut budget, &mut breaks)?;
@@ -332,7 +338,7 @@ mod tests {
     fn run(path: &dyn ObjectPath, n: usize) -> Result<(), TaskError> {
         let s = grid(n);
         let pts: Vec<PathPoint> = s.iter().map(|&v| path.eval(v).unwrap()).collect();
-        check(path, &s, &pts).map(|_| ())
+        check(path, &s, &pts, |_| false).map(|_| ())
     }
 
     /// A smooth path with a turning axis (ω × ω' ≠ 0) for the Magnus term.
@@ -444,7 +450,7 @@ mod tests {
         for n in [999, 1000] {
             let s = grid(n);
             let pts: Vec<PathPoint> = s.iter().map(|&v| p.eval(v).unwrap()).collect();
-            let breaks = check(&p, &s, &pts).unwrap();
+            let breaks = check(&p, &s, &pts, |_| false).unwrap();
             assert_eq!(breaks.len(), 1, "N = {n}: {breaks:?}");
             let (l, r) = breaks[0];
             assert!(l < 0.5 + 1e-15 && r >= 0.5 && r - l <= BRACKET / n as f64 * 1.0001, "N = {n}: {l} {r}");
@@ -454,7 +460,7 @@ mod tests {
             s2.sort_by(f64::total_cmp);
             s2.dedup();
             let pts2: Vec<PathPoint> = s2.iter().map(|&v| p.eval(v).unwrap()).collect();
-            assert!(check(&p, &s2, &pts2).unwrap().is_empty(), "N = {n}");
+            assert!(check(&p, &s2, &pts2, |_| false).unwrap().is_empty(), "N = {n}");
         }
     }
 }
