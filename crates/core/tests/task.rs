@@ -199,3 +199,44 @@ fn non_finite_frames_are_refused_by_validate() {
     refuse(&t, "grasp force limit");
     paper1989().validate().unwrap();
 }
+
+/// A refined grid sampled from an earlier sampling (only its new nodes computed)
+/// is the grid sampled afresh: every coefficient, bound and joint path, with
+/// friction (reversal brackets, Coulomb rows) and without.
+#[test]
+fn refining_a_sampling_equals_sampling_the_refined_grid() {
+    for mut task in tasks() {
+        for friction in [false, true] {
+            task.friction = friction;
+            let d = task.sample(40, 1.0).unwrap();
+            let mut grid = d.s.clone();
+            grid.extend((5..25).filter(|&i| !d.constraints.breaks.contains(&i)).map(|i| 0.5 * (d.s[i] + d.s[i + 1])));
+            grid.sort_by(f64::total_cmp);
+            let refined = task.refine(&d, grid.clone(), 1.0).unwrap();
+            let fresh = task.resample(grid, &d.break_brackets(), 1.0).unwrap();
+            let what = format!("{} (friction {friction})", task.name);
+            assert_eq!(refined.s, fresh.s, "{what}");
+            assert_eq!(refined.constraints.breaks, fresh.constraints.breaks, "{what}");
+            let (r, f) = (&refined.constraints, &fresh.constraints);
+            for (name, x, y) in [
+                ("a", &r.a, &f.a),
+                ("b", &r.b, &f.b),
+                ("c", &r.c, &f.c),
+                ("d", &r.d, &f.d),
+                ("lo", &r.lo, &f.lo),
+                ("hi", &r.hi, &f.hi),
+            ] {
+                for (k, (u, v)) in x.iter().zip(y).enumerate() {
+                    assert!((u - v).abs() <= 1e-9 * (1.0 + v.abs()), "{what}: {name}[{k}] {u} vs {v}");
+                }
+            }
+            for (jr, jf) in refined.joints.iter().zip(&fresh.joints) {
+                for i in 0..refined.s.len() {
+                    let gap =
+                        (jr.q[i] - jf.q[i]).amax() + (jr.dq[i] - jf.dq[i]).amax() + (jr.ddq[i] - jf.ddq[i]).amax();
+                    assert!(gap < 1e-9, "{what}: node {i}: joint path off by {gap}");
+                }
+            }
+        }
+    }
+}
