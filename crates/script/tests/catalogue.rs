@@ -222,6 +222,15 @@ fn cases() -> BTreeMap<&'static str, String> {
         ),
     );
     add(
+        "optimal-weak-arms",
+        run(
+            "optimal-weak-arms",
+            &shipped("paper1989-6dof.rhai"),
+            PlanOptions { load_sharing: LoadSharing::Optimal, torque_scale: 0.05, ..d() },
+            &[("lib/paper.rhai", &shipped("lib/paper.rhai"))],
+        ),
+    );
+    add(
         "bad-torque-scale",
         run("bad-torque-scale", &task_with(PAPER_PATH), PlanOptions { torque_scale: 0.0, ..d() }, &[]),
     );

@@ -452,6 +452,10 @@ fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
             "{} cannot hold the motion even at rest at s = {s:.6}: the static torque (gravity) exceeds its limit of {} N m",
             labels[*constraint], labels[*constraint].limit
         ),
+        ToppError::InfeasibleTogether { s, constraints } => format!(
+            "{} cannot hold the object at rest at s = {s:.6}, however the arms share its load: together their static loads (gravity) exceed some of their limits",
+            constraints.iter().map(|&j| labels[j].to_string()).collect::<Vec<_>>().join(", ")
+        ),
         ToppError::LinearInSpeed { s, constraint } => {
             format!(
                 "{} has viscous friction (a torque term linear in ṡ) at s = {s:.6}: {}",

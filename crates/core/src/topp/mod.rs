@@ -101,6 +101,17 @@ pub enum ToppError {
         /// Which constraint.
         constraint: usize,
     },
+    /// Several constraints with free variables that no choice of them meets all at
+    /// once at rest (each alone could be).
+    #[error(
+        "infeasible even at rest at s = {s}: constraints {constraints:?} cannot all be met with ṡ = 0, whatever the free variables"
+    )]
+    InfeasibleTogether {
+        /// Where.
+        s: f64,
+        /// Which constraints (increasing).
+        constraints: Vec<usize>,
+    },
     /// A boundary speed above the maximum velocity curve.
     #[error("the boundary velocity ṡ = {sd} at s = {s} exceeds the maximum velocity curve ({sd_max})")]
     BoundaryVelocity {

@@ -128,12 +128,17 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
     Ok(Profile { knots, switches, mvc, method: Method::Reachability { controllable: k_set, internal } })
 }
 
-/// "Infeasible at rest" naming a constraint when one fails alone at ṡ = 0.
+/// "Infeasible at rest" naming a constraint when one fails alone at ṡ = 0; with free
+/// variables (solved as one general LP), every row they enter with those they do not
+/// that fail alone.
 fn infeasible_at(c: &Constraints, i: usize) -> ToppError {
     match max_velocity(&c.node(i)) {
         Err(constraint) if c.m == 0 => ToppError::InfeasibleAtRest { s: c.s[i], constraint },
         _ if c.m == 0 => ToppError::Stalled { s: c.s[i] },
-        _ => ToppError::InfeasibleAtRest { s: c.s[i], constraint: 0 },
+        _ => ToppError::InfeasibleTogether {
+            s: c.s[i],
+            constraints: (0..c.k).filter(|&j| c.free(i, j).iter().any(|&e| e != 0.0)).collect(),
+        },
     }
 }
 

@@ -46,13 +46,15 @@ pub struct Projected {
 }
 
 impl Projected {
-    /// A solver error on the projected rows, in terms of the original ones (the first
-    /// row behind the row it names).
+    /// A solver error on the projected rows, in terms of the original ones: the rows
+    /// behind a combination that cannot be met at rest, the first row behind one
+    /// that is linear in ṡ.
     pub fn named(&self, e: ToppError) -> ToppError {
         match e {
-            ToppError::InfeasibleAtRest { s, constraint } => {
-                ToppError::InfeasibleAtRest { s, constraint: self.rows[constraint][0] }
-            }
+            ToppError::InfeasibleAtRest { s, constraint } => match self.rows[constraint].as_slice() {
+                &[only] => ToppError::InfeasibleAtRest { s, constraint: only },
+                rows => ToppError::InfeasibleTogether { s, constraints: rows.to_vec() },
+            },
             ToppError::LinearInSpeed { s, constraint } => {
                 ToppError::LinearInSpeed { s, constraint: self.rows[constraint][0] }
             }
