@@ -17,7 +17,7 @@ type SharedModule = Shared<Module>;
 
 /// Limits every script runs under.
 pub mod limits {
-    /// Operations per run (the script, one batch of path points): about 0.1–0.3 s.
+    /// Operations per run (the script, or one path point): about 0.1–0.3 s.
     pub const OPERATIONS: u64 = 5_000_000;
     /// Operations of everything a task's script does for one plan: loading it and
     /// every path evaluation, grid checks and refinement included (≈ 2–5 s).

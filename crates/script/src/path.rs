@@ -54,55 +54,18 @@ pub(crate) fn to_point(v: Dynamic) -> Result<PathPoint, String> {
     Ok(point_from_jets(&p, &r))
 }
 
-/// Points per script run in [`ObjectPath::eval_many`]: each run is bounded by the
-/// engine's operation limit, so a path may use up to ~limit/CHUNK operations per point.
-const CHUNK: usize = 64;
-
 impl ObjectPath for ScriptPath {
     fn begin_plan(&self) {
         self.budget.begin_plan();
     }
 
+    /// One script run per point (the trait's `eval_many` calls this for each): a
+    /// loop over a batch inside one run was dearer under callgrind (331 M against
+    /// 291 M instructions for all of `scripts/paper1989.rhai` at N = 4000).
     fn eval(&self, s: f64) -> Result<PathPoint, String> {
         self.budget.begin_run();
         let out: Dynamic =
             self.f.call(&self.engine, &self.ast, (Jet::var(s),)).map_err(|e| super::describe_at(&e, &self.budget))?;
         to_point(out)
-    }
-
-    /// Calls the path function for a batch of s inside one script run, so Rhai's
-    /// function-resolution caches stay warm (a fresh run per point costs ~3× more).
-    fn eval_many(&self, s: &[f64]) -> Result<Vec<PathPoint>, (f64, String)> {
-        let mut out = Vec::with_capacity(s.len());
-        for chunk in s.chunks(CHUNK) {
-            let mut scope = rhai::Scope::new();
-            scope.push_constant("__cotopp_path", self.f.clone());
-            let xs: rhai::Array = chunk.iter().map(|&v| Dynamic::from(Jet::var(v))).collect();
-            scope.push_constant("__cotopp_s", xs);
-            self.budget.begin_run();
-            let res: Result<rhai::Array, _> = self.engine.eval_with_scope(
-                &mut scope,
-                "let out = []; for s in __cotopp_s { out.push(__cotopp_path.call(s)); } out",
-            );
-            match res {
-                Ok(vals) => {
-                    for (v, &sv) in vals.into_iter().zip(chunk) {
-                        out.push(to_point(v).map_err(|e| (sv, e))?);
-                    }
-                }
-                // A stopped run (budget spent) is final: re-running point by point
-                // would only spend more.
-                Err(e) if matches!(super::innermost(&e), rhai::EvalAltResult::ErrorTerminated(..)) => {
-                    return Err((chunk[0], super::describe_at(&e, &self.budget)));
-                }
-                // Find which s failed, with the function's own message.
-                Err(_) => {
-                    for &sv in chunk {
-                        out.push(self.eval(sv).map_err(|e| (sv, e))?);
-                    }
-                }
-            }
-        }
-        Ok(out)
     }
 }
