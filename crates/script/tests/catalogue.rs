@@ -39,7 +39,8 @@ fn rows() -> Vec<(String, String)> {
 }
 
 /// Writes `src` as `<id>.rhai` (with `extra` files beside it) and plans it as the CLI
-/// does; returns the error text, or "T = …" for a plan (checked within the limits).
+/// does; returns the error text, or "T = …" for a plan (checked within the limits)
+/// with the note of a solver that stood in.
 fn run(id: &str, src: &str, opt: PlanOptions, extra: &[(&str, &str)]) -> String {
     let dir = std::env::temp_dir().join(format!("cotopp-catalogue-{}", std::process::id())).join("scripts");
     std::fs::create_dir_all(&dir).unwrap();
@@ -60,7 +61,10 @@ fn run(id: &str, src: &str, opt: PlanOptions, extra: &[(&str, &str)]) -> String 
             // measured 3.7e-5 over a limit there (docs/bad-input.md, `coarse-grid`).
             let tol = if id == "coarse-grid" { 1e-4 } else { 1e-5 };
             assert!(a.worst <= 1.0 + tol, "{id}: planned, but |τ|/τmax = {}", a.worst);
-            format!("T = {} s", p.duration())
+            match &p.fallback {
+                None => format!("T = {} s", p.duration()),
+                Some(why) => format!("T = {} s (note: {why})", p.duration()),
+            }
         }
         Err(e) => e.to_string(),
     }

@@ -285,8 +285,9 @@ pub struct Timing {
 
 /// Plans `task`: samples its path dynamics, solves with the solver asked for, refines
 /// the grid where needed, times the profile and checks it. If the phase-plane solver
-/// finds no profile, or its plan breaks a limit between knots, the reachability
-/// solver stands in on the same samples (when it can: no viscous friction).
+/// finds no profile, cannot take the constraints (internal forces too many to project
+/// out), or its plan breaks a limit between knots, the reachability solver stands in
+/// on the same samples (when it can: no viscous friction).
 pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let start = std::time::Instant::now();
     let mut p = plan_untimed(task, opt)?;
@@ -344,9 +345,10 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                 (dynamics, timing) = (p.dynamics, p.timing);
                 break verdict;
             }
-            Err(PlanError::Topp(msg, e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. })))
-                if can_stand_in =>
-            {
+            Err(PlanError::Topp(
+                msg,
+                e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. } | ToppError::CannotProject(_)),
+            )) if can_stand_in => {
                 break (format!("the phase-plane solver failed: {msg}"), PlanError::Topp(msg, e));
             }
             Err(e) => return Err(e),
