@@ -62,6 +62,7 @@ macro_rules! option_names {
 
 pub mod math;
 pub mod output;
+pub mod par;
 pub mod plan;
 pub mod robot;
 pub mod task;

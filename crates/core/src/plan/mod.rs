@@ -200,6 +200,9 @@ struct Violation {
     intervals: Vec<usize>,
 }
 
+/// Fewest timing-law segments the check between knots samples on a thread of its own.
+const CHECK_PART: usize = 512;
+
 /// Relative closeness to a torque limit that counts as "at the limit".
 pub const ACTIVE_TOLERANCE: f64 = 1e-6;
 
@@ -506,15 +509,39 @@ impl Plan {
         v
     }
 
+    /// [`Plan::violation`]'s search, the segments in parts on threads of their own
+    /// ([`crate::par`]), merged as one pass in order would find it.
     fn worst_between_knots(&self) -> Option<Violation> {
+        let parts = crate::par::map_ranges(self.trajectory.segment_count(), CHECK_PART, |r| self.worst_in(r));
+        let mut worst: Option<Violation> = None;
+        for v in parts.into_iter().flatten() {
+            match &mut worst {
+                None => worst = Some(v),
+                Some(w) => {
+                    if v.ratio > w.ratio {
+                        (w.row, w.s, w.ratio) = (v.row, v.s, v.ratio);
+                    }
+                    let skip = usize::from(w.intervals.last() == v.intervals.first());
+                    w.intervals.extend_from_slice(&v.intervals[skip..]);
+                }
+            }
+        }
+        worst
+    }
+
+    /// The worst excess in the timing-law segments `segments`.
+    fn worst_in(&self, segments: std::ops::Range<usize>) -> Option<Violation> {
         let c = &self.dynamics.constraints;
         let tr = &self.trajectory;
         let mut worst: Option<Violation> = None;
         let mut row = vec![0.0; c.k];
         let allowed: Vec<f64> = self.dynamics.labels.iter().map(|l| l.limit * (1.0 + VERIFY_TOLERANCE)).collect();
         // s rises along the motion, so the grid interval only moves on.
-        let mut i = 0;
-        for seg in 0..tr.segment_count() {
+        let mut i = match segments.start {
+            0 => 0,
+            first => c.interval(tr.sample_in(first, 0.0).s).saturating_sub(1),
+        };
+        for seg in segments {
             for f in [0.25, 0.5, 0.75] {
                 let smp = tr.sample_in(seg, f);
                 while i + 2 < c.nodes() && smp.s > c.s[i + 1] {

@@ -38,6 +38,9 @@ use crate::topp::constraints::{Constraints, View};
 /// (the rounding it leaves is about that fraction of the one it had).
 pub const KINK_GAP: f64 = 1e-3;
 
+/// Fewest nodes the first pass searches on a thread of its own.
+const SEARCH_PART: usize = 256;
+
 /// The most (ρ+1)-subsets projected (three arms with rigid grasps, C(18, 13) = 8 568, fit).
 pub const MAX_SUBSETS: usize = 20_000;
 
@@ -72,35 +75,37 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     }
     let subsets = subsets_of(moving.len(), rho + 1);
     let fixed: Vec<usize> = (0..k).filter(|j| !moving.contains(j)).collect();
-    let mut rows = NullVectors::new(&moving, subsets, rho + 1);
-    // First pass: which subsets bound anything at any node.
-    let mut keep = vec![false; rows.subsets.len()];
     let kf = fixed.len();
-    let mut node = NodeRows::new(kf + rows.subsets.len());
+    // First pass: which subsets bound anything at any node. A row's sign does not
+    // matter to which rows bound (its bounds are ±1), so nodes may be skipped and the
+    // nodes searched in parts, each on its own thread (crate::par).
     let known_s: &[f64] = known.map_or(&[], |p| &p.constraints.s);
-    if let Some(p) = known {
-        for (q, sub) in rows.subsets.iter().enumerate() {
-            let orig: Vec<usize> = sub.iter().map(|&p| moving[p]).collect();
-            keep[q] = p.rows.contains(&orig);
-        }
-    }
-    for i in 0..n {
-        // A row's sign does not matter to which rows bound (its bounds are ±1), so
-        // nodes may be skipped here.
-        if known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_ok() {
-            continue;
-        }
-        node.fill(c, i, &fixed, &mut rows, None);
-        for q in bounding(&node.view()) {
-            if q >= kf {
+    let search = |part: std::ops::Range<usize>| {
+        let mut rows = NullVectors::new(&moving, subsets.clone(), rho + 1);
+        let mut node = NodeRows::new(kf + subsets.len());
+        let mut keep = vec![false; subsets.len()];
+        for i in part.filter(|&i| known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_err()) {
+            node.fill(c, i, &fixed, &mut rows, None);
+            for q in bounding(&node.view()).into_iter().filter(|&q| q >= kf) {
                 keep[q - kf] = true;
             }
+        }
+        keep
+    };
+    let mut keep = vec![false; subsets.len()];
+    for part in crate::par::map_ranges(n, SEARCH_PART, search) {
+        keep.iter_mut().zip(part).for_each(|(k, p)| *k |= p);
+    }
+    if let Some(p) = known {
+        for (q, sub) in subsets.iter().enumerate() {
+            let orig: Vec<usize> = sub.iter().map(|&p| moving[p]).collect();
+            keep[q] |= p.rows.contains(&orig);
         }
     }
     // Second pass: the kept rows, recomputed in the same order (so with the same signs);
     // at the nodes of `known`, when it kept the same rows, copied from it.
     let kept: Vec<usize> = (0..keep.len()).filter(|&q| keep[q]).collect();
-    let mut rows = NullVectors::new(&moving, kept.iter().map(|&q| rows.subsets[q].clone()).collect(), rho + 1);
+    let mut rows = NullVectors::new(&moving, kept.iter().map(|&q| subsets[q].clone()).collect(), rho + 1);
     let mut behind: Vec<Vec<usize>> = fixed.iter().map(|&j| vec![j]).collect();
     behind.extend(rows.subsets.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
     let reuse = known.filter(|p| p.rows == behind && !p.normals.is_empty());
