@@ -71,9 +71,11 @@ fn linear(sides: &Sides, x_zero: f64, mut out: Vec<usize>) -> Vec<usize> {
         let f = if up { &sides.up } else { &sides.down };
         f.iter().zip(&sides.rows).map(|(s, &r)| (s[2], s[0], r)).collect()
     };
-    let alpha = lower_envelope(lines(true));
     // β = −(lower envelope of the negated lower sides).
-    let beta = lower_envelope(lines(false).into_iter().map(|(q, p, r)| (-q, -p, r)).collect());
+    let (mut up, mut down) = (lines(true), lines(false).into_iter().map(|(q, p, r)| (-q, -p, r)).collect());
+    prune(&mut up, &mut down, x_zero);
+    let alpha = lower_envelope(up);
+    let beta = lower_envelope(down);
     let value = |env: &[Piece], x: f64| {
         let k = env.partition_point(|pc| pc.from <= x).saturating_sub(1);
         (env[k].slope * x + env[k].cut, env[k].row)
@@ -127,6 +129,38 @@ struct Piece {
     slope: f64,
     cut: f64,
     row: usize,
+}
+
+/// Drops the lines that cannot be on their lower envelope anywhere from 0 to the end
+/// of the curve, before the sweep sorts them (most of them, on the six-joint tasks).
+/// The curve ends by `x_zero`, and by X where the least upper line at rest first meets
+/// a lower one, or the greatest lower line at rest an upper one (α − β is below
+/// their difference). On [0, X] each envelope is
+/// below the least of two lines, the least at 0 and the least at X: a line above both
+/// at 0, at X and where they cross is above the envelope all along, and the envelope
+/// on [0, X], which is all that is read of it, is that of the others.
+fn prune(up: &mut Vec<(f64, f64, usize)>, down: &mut Vec<(f64, f64, usize)>, x_zero: f64) {
+    let at = |l: &(f64, f64, usize), x: f64| l.0 * x + l.1;
+    let least = |ls: &[(f64, f64, usize)], x: f64| ls.iter().copied().min_by(|a, b| at(a, x).total_cmp(&at(b, x)));
+    let (Some(a), Some(b)) = (least(up, 0.0), least(down, 0.0)) else { return };
+    // Upper minus lower (the lower negated): α − β ≤ a + l for every lower l, and
+    // ≤ u + b for every upper u; the first root of any of them bounds the curve.
+    let root = |p: &(f64, f64, usize), q: &(f64, f64, usize)| {
+        let (slope, cut) = (p.0 + q.0, p.1 + q.1);
+        if slope < 0.0 && cut >= 0.0 { -cut / slope } else { f64::INFINITY }
+    };
+    let x_end = down.iter().map(|l| root(&a, l)).chain(up.iter().map(|u| root(u, &b))).fold(x_zero, f64::min);
+    if !x_end.is_finite() {
+        return;
+    }
+    for ls in [up, down] {
+        let (Some(l0), Some(l1)) = (least(ls, 0.0), least(ls, x_end)) else { continue };
+        let bound = |x: f64| at(&l0, x).min(at(&l1, x));
+        let cross = if l0.0 != l1.0 { ((l1.1 - l0.1) / (l0.0 - l1.0)).clamp(0.0, x_end) } else { 0.0 };
+        // Kept within rounding of the bound, on the safe side.
+        let keeps = |l: &(f64, f64, usize), x: f64| at(l, x) <= bound(x) + 1e-12 * (1.0 + bound(x).abs());
+        ls.retain(|l| keeps(l, 0.0) || keeps(l, x_end) || keeps(l, cross));
+    }
 }
 
 /// The lower envelope (pointwise least) of the lines (slope, intercept, row), left to
