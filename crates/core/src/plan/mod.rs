@@ -181,8 +181,10 @@ pub const MEMORY_BUDGET: usize = 4 << 30;
 pub const MAX_SAMPLES: usize = 1_000_000;
 
 /// How far the plan's own torques between its knots may exceed a limit before the
-/// plan is refused (the phase plane meets the limits at its knots exactly).
-pub const VERIFY_TOLERANCE: f64 = 1e-3;
+/// grid is refined there, and at last the plan refused (the phase plane meets the
+/// limits at its knots exactly): half the final audit's tolerance
+/// ([`audit::TOLERANCE`]), so that a plan the check passes is not one the audit fails.
+pub const VERIFY_TOLERANCE: f64 = 1e-4;
 
 /// Rounds in which a phase-plane plan that breaks a limit between its knots has the
 /// grid halved there and is planned again, before the stand-in (or an error).
