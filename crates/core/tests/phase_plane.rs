@@ -290,6 +290,16 @@ fn folds_match_the_halves(friction: bool, tol: f64, limit: f64) -> (f64, Vec<Pla
         assert!(a.worst < 1.0 + limit && a.newton < 1e-8 && a.gap < 1e-6, "{}: re-evaluated {a:?}", task.name);
         plans.push(p);
     }
+    // The fold a hair past node 500 of N = 1000 (the path starts as far before the
+    // parabola's, 10⁻¹⁴ m lower): the node gives way to it. (It used to stay, and
+    // left T 0.12 % too long; with friction, the fold's bracket was refused as a corner.)
+    for d in [1e-7, 1e-9] {
+        let whole = parabola.clone();
+        let shifted =
+            Task { path: Arc::new(FnPath(move |s: f64| whole.path.eval(s - d).unwrap())), ..parabola.clone() };
+        let t = duration(&shifted, 1000, Solver::PhasePlane);
+        assert!(((t - halves) / halves).abs() < tol, "a fold {d} past a node: {t} vs halves {halves}");
+    }
     let mut top = parabola.clone();
     top.s_end = 0.5;
     let mut from_top = parabola;

@@ -1083,6 +1083,7 @@ impl Task {
                     s = s.iter().enumerate().filter(|(i, _)| !on_nodes.contains(i)).map(|(_, &x)| x).collect();
                 }
                 if !folds.is_empty() {
+                    super::fold::clear_near(&mut s, &folds, &brackets);
                     let sides: Vec<(f64, f64)> = if self.friction {
                         folds.iter().map(|&r| super::fold::bracket(&s, r)).collect()
                     } else {

@@ -75,16 +75,43 @@ pub(crate) fn locate(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint], bra
     out
 }
 
+/// Nodes closer to a fold than this fraction of the grid step give way to it: the
+/// phase plane passes a fold between nodes about a step away (a node 10⁻⁷ of a step
+/// from it left T 0.12 % too long), and the joint path's check weighs a fold's bracket
+/// against the intervals beside it (one that short refused it as a corner).
+const NEAR: f64 = 1e-3;
+
+/// Removes the inner nodes of the sorted grid `s` nearer than [`NEAR`] of its step to
+/// one of the `folds` (but the ends of the `brackets` already made).
+pub(crate) fn clear_near(s: &mut Vec<f64>, folds: &[f64], brackets: &[(f64, f64)]) {
+    let last = s.len() - 1;
+    let near: Vec<(f64, f64)> = folds
+        .iter()
+        .map(|&r| {
+            let i = s.partition_point(|&x| x < r).clamp(1, last);
+            (r, NEAR * (s[i] - s[i - 1]))
+        })
+        .collect();
+    let bracket_end = |x: f64| brackets.iter().any(|&(l, r)| x == l || x == r);
+    let (first, end) = (s[0], s[last]);
+    s.retain(|&x| x == first || x == end || bracket_end(x) || near.iter().all(|&(r, d)| (x - r).abs() >= d));
+}
+
 /// The fold nodes of `points` but the first and the last.
 pub(crate) fn inner_nodes(points: &[PathPoint]) -> Vec<usize> {
     (1..points.len().saturating_sub(1)).filter(|&i| is_fold(points, i)).collect()
 }
 
-/// The bracket of the fold at `r`, strictly inside the sorted grid `s`: as wide as a
-/// joint reversal's ([`BRACKET`] of its interval either side, a few ulps at least).
+/// The bracket of the fold at `r`, strictly inside the sorted grid `s`: [`BRACKET`] of
+/// the grid either side (a quarter of the nearer node's distance: a side of one
+/// interval gets its midpoint, [`sides`]), a few ulps at least. Its nodes are at rest
+/// to the bracket's width times q″, which the joint path's check weighs against the
+/// intervals beside it: as wide as the interval around the fold, it would be a
+/// thousand times theirs where the fold is near a node.
 pub(crate) fn bracket(s: &[f64], r: f64) -> (f64, f64) {
     let i = s.partition_point(|&x| x < r).clamp(1, s.len() - 1);
-    let e = (BRACKET * (s[i] - s[i - 1])).max(4.0 * f64::EPSILON * r.abs());
+    let near = (r - s[i - 1]).min(s[i] - r);
+    let e = (BRACKET * 0.25 * near).max(4.0 * f64::EPSILON * r.abs());
     (r - e, r + e)
 }
 
