@@ -9,12 +9,12 @@ mod common;
 use common::audit::audit;
 use common::paths::random_path;
 use common::rng::Rng;
-use cotopp::math::{Mat3, Vec3};
+use cotopp::math::{Mat3, Vec3, rot_z};
 use cotopp::plan::{Plan, PlanOptions, plan};
 use cotopp::task::Task;
 use cotopp::task::path::{FnPath, PathPoint};
 use cotopp::task::reference::paper1989;
-use cotopp::topp::Solver;
+use cotopp::topp::{Solver, SwitchKind};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -123,6 +123,38 @@ fn coulomb_reversals_are_bracketed_and_planned_exactly() {
         }
     }
     assert_eq!(checked, 3, "too few campaign paths with joint reversals plan");
+}
+
+/// A singular switching point 0.02 of a grid step past a joint reversal's bracket (the
+/// object's position turns back while it keeps turning, so no fold): the singular
+/// arc stays on its side of the bracket (it reached across, into the other side's
+/// friction, and T was 8.8e-6 off at N = 1000). Against a 16× finer grid, friction
+/// with viscous terms (the reachability solver cannot take them).
+#[test]
+fn a_singular_point_beside_a_reversal_keeps_to_its_side() {
+    let p0 = Vec3::new(0.29928746124172956, 0.40883245968114423, 0.17221061955948702);
+    let v = Vec3::new(0.004686134875462572, 0.07196538483796425, 0.0706686868632572);
+    let c = 0.6989059744143438;
+    let mut task = paper1989();
+    task.name = "turning back while turning".into();
+    task.friction = true;
+    task.path = Arc::new(FnPath(move |s: f64| {
+        let u = s - c;
+        PathPoint {
+            pos: p0 - v * (u * u),
+            dpos: -v * (2.0 * u),
+            ddpos: -v * 2.0,
+            rot: rot_z(0.2 * s),
+            omega: Vec3::new(0.0, 0.0, 0.2),
+            domega: Vec3::zeros(),
+        }
+    }));
+    let p = plan(&task, &PlanOptions::default()).unwrap();
+    let d = &p.dynamics;
+    let beside = |s: f64| d.constraints.breaks.iter().any(|&b| s > d.s[b] && s - d.s[b] < 0.05 * 1e-3);
+    assert!(p.switches().iter().any(|w| w.kind == SwitchKind::Singular && beside(w.s)), "{:?}", p.switches());
+    let (t, fine) = (duration(&task, 1000, Solver::PhasePlane), duration(&task, 16_000, Solver::PhasePlane));
+    assert!(((t - fine) / fine).abs() < 1e-7, "T = {t} at N = 1000, {fine} at N = 16000");
 }
 
 /// At the rest instants (ṡ = 0) every joint is at rest and its friction is static:

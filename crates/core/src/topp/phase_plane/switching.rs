@@ -111,13 +111,19 @@ impl Solver<'_> {
     /// inertia a_k changes sign there stays at its bound, so differentiating
     /// a·u + b·x + c + d·√x along x' = 2u at a = 0 gives the only admissible s̈:
     /// u* = −(b′x + c′ + d′√x) / (a′ + 2b + d/√x). Returned as a three-point curve
-    /// (σ − h, σ, σ + h), h = [`BRIDGE`] of the grid step, with constant u*, when the
+    /// (σ − h, σ, σ + h), h = [`BRIDGE`] of the grid step (within the smooth segment
+    /// that holds σ), with constant u*, when the
     /// torques allow u* at both ends; at
     /// an end of the grid (a fold there) only its inner half, two points.
     pub(super) fn singular_bridge(&mut self, sigma: f64, x_star: f64) -> Option<Curve> {
         let c = self.c;
         let i = c.interval(sigma);
-        let h = BRIDGE * (c.s[i + 1] - c.s[i]);
+        // Within the smooth segment that holds σ: across a break's bracket beside it
+        // (a joint reversal 0.02 of a step away) the line would meet the other side's
+        // field (tests/phase_plane.rs, a_singular_point_beside_a_reversal_keeps_to_its_side).
+        let (lo, hi) = c.segment(i);
+        let room = [sigma - c.s[lo], c.s[hi] - sigma].into_iter().filter(|&d| d > 0.0).fold(f64::INFINITY, f64::min);
+        let h = (BRIDGE * (c.s[i + 1] - c.s[i])).min(room);
         let (first, last) = (c.s[0], *c.s.last().unwrap());
         let (s_b, s_f) = (sigma - h, sigma + h);
         let inside = |v: f64| v >= first && v <= last;
