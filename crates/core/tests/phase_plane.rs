@@ -408,6 +408,50 @@ fn folds_with_friction_join_two_rest_to_rest_halves() {
     assert!(((t - pieces) / pieces).abs() < 1e-7, "two folds: {t} vs the pieces' {pieces}");
 }
 
+/// Random folds: the object out along a random direction and back, P = P₀ − v·(s − c)²,
+/// turning back about z at the same time, θ = w·(s − c)², with friction and without.
+/// Each plans by the phase plane and agrees with a 4× finer grid. (Passed as one node
+/// along its singular arc, fold 5 without friction needed the stand-in at N = 4000;
+/// in a first probe of 60, 3 did.)
+#[test]
+fn random_folds_plan_by_the_phase_plane() {
+    let mut rng = Rng(0xF01D);
+    let mut planned = 0;
+    for k in 0..30 {
+        let p0 = Vec3::new(rng.range(0.2, 0.4), rng.range(0.25, 0.5), rng.range(0.15, 0.3));
+        let v = Vec3::new(rng.range(-0.1, 0.1), rng.range(-0.1, 0.1), rng.range(-0.1, 0.1));
+        let (w, c) = (rng.range(-0.4, 0.4), rng.range(0.2, 0.8));
+        let path = move |s: f64| {
+            let u = s - c;
+            PathPoint {
+                pos: p0 - v * (u * u),
+                dpos: -v * (2.0 * u),
+                ddpos: -v * 2.0,
+                rot: rot_z(-w * u * u),
+                omega: Vec3::new(0.0, 0.0, -2.0 * w * u),
+                domega: Vec3::new(0.0, 0.0, -2.0 * w),
+            }
+        };
+        for friction in [false, true] {
+            let mut task = paper1989();
+            (task.name, task.friction, task.path) = (format!("fold {k}"), friction, Arc::new(FnPath(path)));
+            // Some leave the arms' reach: those fail, and say so.
+            let Ok(p) = plan(&task, &PlanOptions::default()) else { continue };
+            assert!(p.fallback.is_none(), "{} (friction {friction}): {:?}", task.name, p.fallback);
+            let fine = duration(&task, 4000, Solver::PhasePlane);
+            let gap = ((p.duration() - fine) / fine).abs();
+            assert!(
+                gap < 1e-6,
+                "{} (friction {friction}): T = {} at N = 1000, {fine} at 4000",
+                task.name,
+                p.duration()
+            );
+            planned += 1;
+        }
+    }
+    assert!(planned >= 20, "only {planned} of 60 random folds plan");
+}
+
 /// Folds: the object goes straight up 0.1 m and straight back down, so its path
 /// velocity and every torque's s̈ coefficient vanish at the top. The phase plane
 /// passes the fold along a singular arc at the one ṡ its torques allow there. T does

@@ -1071,12 +1071,11 @@ impl Task {
             };
             let found = super::path_check::check(&*self.path, &s, &points, checked)?;
             if found.is_empty() {
-                // Folds become nodes (once: then they are), where the velocity is zero;
-                // with friction brackets, each side at rest with its own friction
-                // (super::fold).
+                // Folds become brackets (once: then they are), each side at rest with
+                // its own friction, where the path is split (super::fold).
                 let mut folds =
                     if folds_found { Vec::new() } else { super::fold::locate(&*self.path, &s, &points, &brackets) };
-                if self.friction && !folds_found {
+                if !folds_found {
                     // A fold on a node is bracketed too: the node goes.
                     let on_nodes = super::fold::inner_nodes(&points);
                     folds.extend(on_nodes.iter().map(|&i| s[i]));
@@ -1084,12 +1083,7 @@ impl Task {
                 }
                 if !folds.is_empty() {
                     super::fold::clear_near(&mut s, &folds, &brackets);
-                    let sides: Vec<(f64, f64)> = if self.friction {
-                        folds.iter().map(|&r| super::fold::bracket(&s, r)).collect()
-                    } else {
-                        s.extend(&folds);
-                        Vec::new()
-                    };
+                    let sides: Vec<(f64, f64)> = folds.iter().map(|&r| super::fold::bracket(&s, r)).collect();
                     s.extend(sides.iter().flat_map(|&(l, r)| [l, r]));
                     s.sort_by(f64::total_cmp);
                     s.extend(super::fold::sides(&s, &sides));

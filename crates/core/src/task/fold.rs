@@ -1,16 +1,15 @@
 //! Folds: points where the object's path velocity (P′, ω′) vanishes, as where it goes
 //! straight up and back down. There every joint's q′ vanishes and so does every
 //! torque's coefficient of s̈: only ṡ² is bounded (through the object's acceleration
-//! P″·ṡ²), usually far below the maximum velocity curve on either side, and the
-//! phase plane passes the fold along a singular arc at exactly that value
-//! (`topp::phase_plane`). The solver sees a fold only at a node whose inertias are
-//! exactly zero: each fold is located (a root of the velocity's component along its
-//! direction before it), made a node, and its velocity set to zero there, which the
-//! root has to rounding. With joint friction every joint reverses there, its
-//! Coulomb torque jumps from one sign to the other, and the two sides' limits
-//! differ at the fold itself: the fold is then a bracket, two nodes a millionth of a
-//! step apart, each at rest with its own side's friction, and the path is split
-//! there (`topp::split`).
+//! P″·ṡ²), and the object is at rest whatever ṡ is. Each fold is located (a root of
+//! the velocity's component along its direction before it) and made a bracket: two
+//! nodes a millionth of a step apart, each with zero velocity (off by the bracket's
+//! width times P″) and its own side's joint friction (every joint reverses there, its
+//! Coulomb torque jumps sign). The path is split there (`topp::split`): each side is
+//! planned rest to rest, its fold end passed at its own maximum velocity. (A fold
+//! passed as one node, along its singular arc, missed the switching point where the
+//! path turned as well as it went back; the split is the exact answer, the sum of
+//! two rest-to-rest halves, for every fold.)
 
 use super::path::{ObjectPath, PathPoint};
 use super::path_check::BRACKET;

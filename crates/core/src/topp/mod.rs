@@ -66,13 +66,14 @@ impl TimeOptimal for Reachability {
     /// leaving the exact two-variable LPs; where they cannot be, each stage is one
     /// general LP over them. (One the solver projects itself, per node.)
     fn solve(&self, c: &Constraints, x_start: f64, x_end: f64) -> Result<Profile, ToppError> {
-        let solve = |c: &Constraints, x0, x1| split::solve(c, x0, x1, reachability::solve);
+        // Folds are no split for it: a stage of a fold's bracket meets both sides'
+        // limits, first order like every stage.
         if c.m < 2 {
-            return solve(c, x_start, x_end);
+            return reachability::solve(c, x_start, x_end);
         }
         match projection::project_many(c) {
-            Ok(p) => solve(&p.constraints, x_start, x_end).map_err(|e| p.named(e)),
-            Err(_) => solve(c, x_start, x_end),
+            Ok(p) => reachability::solve(&p.constraints, x_start, x_end).map_err(|e| p.named(e)),
+            Err(_) => reachability::solve(c, x_start, x_end),
         }
     }
 }
