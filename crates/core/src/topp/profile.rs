@@ -91,6 +91,16 @@ pub enum Method {
     },
 }
 
+impl Method {
+    /// The phase plane's integral curves (none for reachability).
+    pub fn into_curves(self) -> Vec<Curve> {
+        match self {
+            Method::PhasePlane { curves } => curves,
+            Method::Reachability { .. } => Vec::new(),
+        }
+    }
+}
+
 impl Profile {
     /// The phase plane's integral curves (none for reachability).
     pub fn curves(&self) -> &[Curve] {

@@ -1,12 +1,15 @@
-//! Rest points inside the path. A break's bracket whose two nodes are both folds
-//! (every coefficient of s̈ zero: the path's velocity vanishes and the object stops
-//! there whatever ṡ is) across which the coefficients jump — the Coulomb friction
-//! of every joint reversing at once where the object goes back the way it came —
-//! splits the path. Neither side's limits hold on the other, and ṡ may jump at the
-//! fold (the object is at rest there; only its acceleration P″·ṡ² jumps, as the
-//! friction does), so the time-optimal profile is the two sides' own rest-to-rest
-//! profiles joined: each side is solved alone, its fold end passed at its own MVC
-//! (the phase plane's fold ends, [`super::phase_plane`]).
+//! Rest points inside the path, for the phase plane. A break's bracket whose two
+//! nodes are both folds (every coefficient of s̈ zero: the path's velocity vanishes
+//! and the object stops there whatever ṡ is; `task::fold`) splits the path. Across
+//! it the coefficients may jump — the Coulomb friction of every joint reversing at
+//! once where the object goes back the way it came — so neither side's limits hold
+//! on the other, and ṡ may jump at the fold (the object is at rest there; only its
+//! acceleration P″·ṡ² jumps, as the friction does). The time-optimal profile is the
+//! two sides' own rest-to-rest profiles joined: each side is solved alone, its fold
+//! end passed at its own MVC (the phase plane's fold ends, [`super::phase_plane`]).
+//! Exact with friction or without, it is also what passes a fold where the object
+//! turns as well as goes back (as one node along its singular arc, its switching
+//! point could be missed).
 
 use super::{Constraints, Knot, Method, Profile, SwitchKind, SwitchPoint, ToppError};
 
@@ -15,8 +18,9 @@ fn splits(c: &Constraints) -> Vec<usize> {
     c.breaks.iter().copied().filter(|&b| c.is_fold(b) && c.is_fold(b + 1)).collect()
 }
 
-/// Solves `c` from x = `x_start` to `x_end` with `solve`, on each side of every
-/// split on its own (from and to rest at the splits), and joins the profiles.
+/// Solves `c` from x = `x_start` to `x_end` with the phase plane's `solve`, on each
+/// side of every split on its own (from and to rest at the splits), and joins the
+/// profiles.
 pub(crate) fn solve(
     c: &Constraints,
     x_start: f64,
@@ -41,51 +45,33 @@ pub(crate) fn solve(
         parts.push(solve(&c.slice(first, last), x0, x1)?);
         first = last + 1;
     }
-    Ok(join(parts, c.m))
+    Ok(join(parts))
 }
 
-/// The profiles of consecutive sides, each ending at the node before the next one's
-/// first, as one: across each split (a bracket a millionth of a step wide) s̈ is
-/// the mean that joins the two sides' ṡ².
-fn join(parts: Vec<Profile>, m: usize) -> Profile {
+/// The phase-plane profiles of consecutive sides, each ending at the node before the
+/// next one's first, as one: across each split (a bracket a millionth of a step wide)
+/// s̈ is the mean that joins the two sides' ṡ².
+fn join(parts: Vec<Profile>) -> Profile {
     let mut knots: Vec<Knot> = Vec::new();
-    let mut switches = Vec::new();
-    let mut mvc = Vec::new();
-    let (mut curves, mut controllable, mut internal) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut switches, mut mvc, mut curves) = (Vec::new(), Vec::new(), Vec::new());
     for part in parts {
-        if let (Some(l), Some(r)) = (knots.last_mut(), part.knots.first()) {
-            let mean = 0.5 * (r.x - l.x) / (r.s - l.s);
-            l.u_right = mean;
-            switches.push(SwitchPoint { s: 0.5 * (l.s + r.s), sd: l.x.min(r.x).sqrt(), kind: SwitchKind::Singular });
-            // The bracket's stage: λ from the end of one side to the start of the next.
-            if let (Some(end), Some(start)) = (internal.len().checked_sub(m), part.internal().get(..m)) {
-                let end: Vec<f64> = internal[end..].to_vec();
-                internal.extend(end);
-                internal.extend_from_slice(start);
-            }
-        }
         let mut ks = part.knots.into_iter();
         if let Some(mut r) = ks.next() {
-            if let Some(l) = knots.last() {
+            if let Some(l) = knots.last_mut() {
+                l.u_right = 0.5 * (r.x - l.x) / (r.s - l.s);
                 r.u_left = l.u_right;
+                switches.push(SwitchPoint {
+                    s: 0.5 * (l.s + r.s),
+                    sd: l.x.min(r.x).sqrt(),
+                    kind: SwitchKind::Singular,
+                });
             }
             knots.push(r);
         }
         knots.extend(ks);
         switches.extend(part.switches);
         mvc.extend(part.mvc);
-        match part.method {
-            Method::PhasePlane { curves: c } => curves.extend(c),
-            Method::Reachability { controllable: c, internal: l } => {
-                controllable.extend(c);
-                internal.extend(l);
-            }
-        }
+        curves.extend(part.method.into_curves());
     }
-    let method = if controllable.is_empty() {
-        Method::PhasePlane { curves }
-    } else {
-        Method::Reachability { controllable, internal }
-    };
-    Profile { knots, switches, mvc, method }
+    Profile { knots, switches, mvc, method: Method::PhasePlane { curves } }
 }
