@@ -202,7 +202,8 @@ struct Violation {
     intervals: Vec<usize>,
 }
 
-/// Fewest timing-law segments the check between knots samples on a thread of its own.
+/// Fewest timing-law segments the check between knots samples on a thread of its own
+/// (with several internal forces).
 const CHECK_PART: usize = 512;
 
 /// Relative closeness to a torque limit that counts as "at the limit".
@@ -514,7 +515,10 @@ impl Plan {
     /// [`Plan::violation`]'s search, the segments in parts on threads of their own
     /// ([`crate::par`]), merged as one pass in order would find it.
     fn worst_between_knots(&self) -> Option<Violation> {
-        let parts = crate::par::map_ranges(self.trajectory.segment_count(), CHECK_PART, |r| self.worst_in(r));
+        // Worth a thread where every sample solves the least-norm QP for its internal
+        // forces; without, a sample is cheaper than its share of a thread's start.
+        let part = if self.dynamics.constraints.m >= 2 { CHECK_PART } else { usize::MAX };
+        let parts = crate::par::map_ranges(self.trajectory.segment_count(), part, |r| self.worst_in(r));
         let mut worst: Option<Violation> = None;
         for v in parts.into_iter().flatten() {
             match &mut worst {
@@ -653,7 +657,7 @@ impl Plan {
             }
         }
         let (mut lo, mut hi): (Rows, Rows) = d.labels.iter().map(|l| (-l.limit, l.limit)).unzip();
-        for row in 0..k {
+        for row in (0..k).filter(|_| d.friction) {
             let (moving, fold) = d.coulomb_at(g, row);
             if sd > 0.0 && !fold {
                 tau[row] += moving;

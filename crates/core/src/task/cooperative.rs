@@ -370,6 +370,9 @@ impl PathDynamics {
         out: &mut [f64],
     ) {
         self.rows_without_coulomb(g, sd, sdd, rows.clone(), lambda, out);
+        if !self.friction {
+            return;
+        }
         let c = &self.constraints;
         let &GridPoint { i, s, .. } = g;
         for (o, row) in out.iter_mut().zip(rows) {
