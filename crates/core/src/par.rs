@@ -1,8 +1,9 @@
 //! Work split over threads within one plan, where it is independent: the nodes the
 //! projection searches for bounding rows, the segments the plan's check between
 //! knots samples. Scoped threads, joined before the call returns, so nothing outlives
-//! a plan or is left running in an FMU's host; how many: [`set_threads`] (by default
-//! the machine's cores; 1 where plans already run in parallel, one per thread).
+//! a plan or is left running in an FMU's host (and a part whose thread cannot be had
+//! runs on the caller's); how many: [`set_threads`] (by default the machine's cores;
+//! 1 where plans already run in parallel, one per thread).
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -33,9 +34,19 @@ pub fn map_ranges<T: Send>(len: usize, min: usize, f: impl Fn(Range<usize>) -> T
     let bounds: Vec<usize> = (0..=parts).map(|p| p * len / parts).collect();
     std::thread::scope(|scope| {
         let f = &f;
-        let handles: Vec<_> = bounds.windows(2).map(|w| scope.spawn(move || f(w[0]..w[1]))).collect();
+        // A part whose thread cannot be had (a host that limits them) runs here.
+        let handles: Vec<_> = bounds
+            .windows(2)
+            .map(|w| std::thread::Builder::new().spawn_scoped(scope, move || f(w[0]..w[1])).map_err(|_| w[0]..w[1]))
+            .collect();
         // A panic in a part is the plan's own (its catch_unwind boundary is the caller's).
-        handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
+        handles
+            .into_iter()
+            .map(|h| match h {
+                Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+                Err(part) => f(part),
+            })
+            .collect()
     })
 }
 
