@@ -657,14 +657,16 @@ impl Plan {
             }
         }
         let (mut lo, mut hi): (Rows, Rows) = d.labels.iter().map(|l| (-l.limit, l.limit)).unzip();
-        for row in (0..k).filter(|_| d.friction) {
-            let (moving, fold) = d.coulomb_at(g, row);
-            if sd > 0.0 && !fold {
-                tau[row] += moving;
-            } else {
-                // Static friction anywhere between 0 and `moving` widens the bounds.
-                lo[row] -= moving.max(0.0);
-                hi[row] -= moving.min(0.0);
+        if d.friction {
+            for row in 0..k {
+                let (moving, at_rest) = d.coulomb_at(g, row, sd);
+                if at_rest {
+                    // Static friction anywhere between 0 and `moving` widens the bounds.
+                    lo[row] -= moving.max(0.0);
+                    hi[row] -= moving.min(0.0);
+                } else {
+                    tau[row] += moving;
+                }
             }
         }
         if m == 1 {

@@ -376,11 +376,11 @@ impl PathDynamics {
         let c = &self.constraints;
         let &GridPoint { i, s, .. } = g;
         for (o, row) in out.iter_mut().zip(rows) {
-            let (moving, fold) = self.coulomb_at(g, row);
+            let (moving, at_rest) = self.coulomb_at(g, row, sd);
             if moving == 0.0 {
                 continue;
             }
-            *o += if sd > 0.0 && !fold {
+            *o += if !at_rest {
                 moving
             } else {
                 // At rest: static friction, at the node nearest s (a rest end and a
@@ -434,9 +434,9 @@ impl PathDynamics {
     /// `FrictionRows::moving`). Inside a break's bracket (a millionth
     /// of a step; at a joint reversal q'_j passes zero there, the joint is at its
     /// reversal and its friction static) the blend of the two sides the solver
-    /// planned with. Also whether q'_j is zero there: a fold, where the joint is at
-    /// rest whatever ṡ is and its friction static.
-    pub fn coulomb_at(&self, g: &GridPoint, row: usize) -> (f64, bool) {
+    /// planned with. Also whether the joint is at rest at ṡ = `sd` there, its friction
+    /// static: ṡ = 0, or q'_j = 0 (a fold, at rest whatever ṡ is).
+    pub fn coulomb_at(&self, g: &GridPoint, row: usize, sd: f64) -> (f64, bool) {
         let (pos, neg) = self.coulomb[row];
         if (pos, neg) == (0.0, 0.0) {
             return (0.0, false);
@@ -455,7 +455,7 @@ impl PathDynamics {
         };
         let dq = |n: usize| self.joints[arm].dq[n][j];
         let node = |n: usize| of(FrictionRows::moving(c, dq, n));
-        if c.inside_break(i, s) {
+        let (moving, fold) = if c.inside_break(i, s) {
             let th = (s - c.s[i]) / (c.s[i + 1] - c.s[i]);
             ((1.0 - th) * node(i) + th * node(i + 1), dq(i) == 0.0 && dq(i + 1) == 0.0)
         } else if s == c.s[i] || s == c.s[i + 1] {
@@ -464,7 +464,8 @@ impl PathDynamics {
         } else {
             let v = self.joint_at(arm, i, s, &[j]).1[j];
             (of(FrictionRows::sign(v)), v == 0.0)
-        }
+        };
+        (moving, !(sd > 0.0) || fold)
     }
 
     /// The wrench arm `a` applies at its grasp (world frame, force then moment) for
@@ -790,7 +791,7 @@ impl Task {
         let lo: Vec<f64> = hi.iter().map(|v| -v).collect();
         let k = labels.len();
         let (s, path, points, breaks) = self.checked_path(s, known, reuse)?;
-        // Node i of `reuse` that is node i of this grid, if any (both increase).
+        // The node of `reuse` at this grid's s, if any (both grids increase).
         let mut from = 0;
         let mut reused = |si: f64| {
             let d = reuse?;
@@ -1043,10 +1044,10 @@ impl Task {
     fn eval_path(&self, s: &[f64], reuse: Option<&PathDynamics>) -> Result<Vec<PathPoint>, TaskError> {
         let failed = |(s, msg)| TaskError::PathFailed { s, msg };
         let Some(d) = reuse else { return self.path.eval_many(s).map_err(failed) };
-        let old = |x: f64| d.s.binary_search_by(|v| v.total_cmp(&x)).ok();
-        let new: Vec<f64> = s.iter().copied().filter(|&x| old(x).is_none()).collect();
+        let old: Vec<Option<usize>> = s.iter().map(|x| d.s.binary_search_by(|v| v.total_cmp(x)).ok()).collect();
+        let new: Vec<f64> = s.iter().zip(&old).filter(|(_, o)| o.is_none()).map(|(&x, _)| x).collect();
         let mut fresh = self.path.eval_many(&new).map_err(failed)?.into_iter();
-        Ok(s.iter().map(|&x| old(x).map_or_else(|| fresh.next().unwrap(), |j| d.path[j])).collect())
+        Ok(old.iter().map(|o| o.map_or_else(|| fresh.next().unwrap(), |j| d.path[j])).collect())
     }
 
     /// The path at the grid nodes `s`, checked ([`super::path_check`]). Curvature
