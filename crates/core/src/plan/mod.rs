@@ -542,6 +542,7 @@ impl Plan {
         let mut worst: Option<Violation> = None;
         let mut row = vec![0.0; c.k];
         let allowed: Vec<f64> = self.dynamics.labels.iter().map(|l| l.limit * (1.0 + VERIFY_TOLERANCE)).collect();
+        let mut warm = topp::projection::WarmStart::default();
         // s rises along the motion, so the grid interval only moves on.
         let mut i = match segments.start {
             0 => 0,
@@ -554,7 +555,7 @@ impl Plan {
                     i += 1;
                 }
                 let (g, sd, sdd) = self.state_in(i, smp.s, smp.sd, smp.sdd);
-                self.rows_in(&g, sd, sdd, 0..c.k, &mut row);
+                self.rows_in(&g, sd, sdd, 0..c.k, &mut row, &mut warm);
                 for (k, (v, lim)) in row.iter().zip(&allowed).enumerate() {
                     if v.abs() > *lim {
                         let ratio = v.abs() / self.dynamics.labels[k].limit;
@@ -627,8 +628,17 @@ impl Plan {
     /// grid point `g`, into `out` (one entry per row): coefficients cubic-interpolated
     /// between nodes, plus the plan's internal forces, plus Coulomb friction of the sign
     /// of q̇_j = q'_j(s)·ṡ, none where q̇_j = 0 ([`PathDynamics::rows_at`]).
-    fn rows_in(&self, g: &GridPoint, sd: f64, sdd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
-        self.dynamics.rows_at(g, sd, sdd, rows, &self.internal_in(g, sd, sdd), out);
+    /// The internal forces' QP starts from `warm` (see [`topp::projection::WarmStart`]).
+    fn rows_in(
+        &self,
+        g: &GridPoint,
+        sd: f64,
+        sdd: f64,
+        rows: std::ops::Range<usize>,
+        out: &mut [f64],
+        warm: &mut topp::projection::WarmStart,
+    ) {
+        self.dynamics.rows_at(g, sd, sdd, rows, &self.internal_in(g, sd, sdd, warm), out);
     }
 
     /// The internal forces λ at (s, ṡ, s̈), s at grid point `g` (none for min-norm
@@ -637,7 +647,13 @@ impl Plan {
     /// several, rigid grasps: [`topp::projection::least_norm`]), so the limits hold
     /// wherever the solver's profile allows some λ, between knots too. At rest each
     /// row's static friction may take up its share (see [`PathDynamics::rows_at`]).
-    fn internal_in(&self, g: &GridPoint, sd: f64, sdd: f64) -> smallvec::SmallVec<[f64; 6]> {
+    fn internal_in(
+        &self,
+        g: &GridPoint,
+        sd: f64,
+        sdd: f64,
+        warm: &mut topp::projection::WarmStart,
+    ) -> smallvec::SmallVec<[f64; 6]> {
         type Rows = smallvec::SmallVec<[f64; 32]>;
         let d = &self.dynamics;
         let c = &d.constraints;
@@ -673,14 +689,14 @@ impl Plan {
             return smallvec::smallvec![topp::projection::least_free(&tau, &e, &lo, &hi)];
         }
         let mut lambda = smallvec::SmallVec::from_elem(0.0, m);
-        topp::projection::least_norm_widened(&tau, &e, &lo, &hi, &mut lambda);
+        topp::projection::least_norm_widened(&tau, &e, &lo, &hi, &mut lambda, warm);
         lambda
     }
 
     /// The internal forces λ at (s, ṡ, s̈) (empty for min-norm sharing).
     pub fn internal_forces(&self, s: f64, sd: f64, sdd: f64) -> Vec<f64> {
         let g = self.dynamics.at(self.dynamics.constraints.interval(s), s);
-        self.internal_in(&g, sd, sdd).to_vec()
+        self.internal_in(&g, sd, sdd, &mut Default::default()).to_vec()
     }
 
     /// The wrench arm `a` applies to the object at s (world frame, force then moment):
@@ -688,7 +704,7 @@ impl Plan {
     /// coefficients interpolated like the torques' (cubic Lagrange, O(h⁴)).
     pub fn grasp_wrench(&self, a: usize, s: f64, sd: f64, sdd: f64) -> Vec6 {
         let g = self.dynamics.at(self.dynamics.constraints.interval(s), s);
-        self.grasp_wrench_in(&g, a, sd, sdd, &self.internal_in(&g, sd, sdd))
+        self.grasp_wrench_in(&g, a, sd, sdd, &self.internal_in(&g, sd, sdd, &mut Default::default()))
     }
 
     /// [`Plan::grasp_wrench`] at a [`GridPoint`].
@@ -719,7 +735,7 @@ impl Plan {
 
     /// [`Plan::torques_into`] with the interval i of s known.
     fn torques_in(&self, i: usize, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
-        self.rows_in(&self.dynamics.at(i, s), sd, sdd, 0..self.dynamics.constraints.k, out);
+        self.rows_in(&self.dynamics.at(i, s), sd, sdd, 0..self.dynamics.constraints.k, out, &mut Default::default());
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
@@ -765,7 +781,7 @@ impl Plan {
         out[0] = smp.s.clamp(self.task.s_start, self.task.s_end);
         out[1] = sd;
         out[2] = sdd;
-        let lambda = self.internal_in(&g, sd, sdd);
+        let lambda = self.internal_in(&g, sd, sdd, &mut Default::default());
         let mut row = 0;
         for a in 0..self.task.arms.len() {
             let cols = self.layout.arm(a);

@@ -41,6 +41,9 @@ pub const KINK_GAP: f64 = 1e-3;
 /// Fewest nodes the first pass searches on a thread of its own.
 const SEARCH_PART: usize = 256;
 
+/// Intervals the first pass's first look spans ([`sparse_search`]).
+const SEARCH_GRID: usize = 1000;
+
 /// The most (ρ+1)-subsets projected (three arms with rigid grasps, C(18, 13) = 8 568, fit).
 pub const MAX_SUBSETS: usize = 20_000;
 
@@ -77,24 +80,15 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     let fixed: Vec<usize> = (0..k).filter(|j| !moving.contains(j)).collect();
     let kf = fixed.len();
     // First pass: which subsets bound anything at any node. A row's sign does not
-    // matter to which rows bound (its bounds are ±1), so nodes may be skipped and the
-    // nodes searched in parts, each on its own thread (crate::par).
+    // matter to which rows bound (its bounds are ±1), so nodes may be searched in any
+    // order, in parts, each on its own thread (crate::par). Nodes `known` searched are
+    // skipped (their rows are kept below).
     let known_s: &[f64] = known.map_or(&[], |p| &p.constraints.s);
-    let search = |part: std::ops::Range<usize>| {
-        let mut rows = NullVectors::new(&moving, subsets.clone(), rho + 1);
-        let mut node = NodeRows::new(kf + subsets.len());
-        let mut keep = vec![false; subsets.len()];
-        for i in part.filter(|&i| known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_err()) {
-            node.fill(c, i, &fixed, &mut rows, None);
-            for q in bounding(&node.view()).into_iter().filter(|&q| q >= kf) {
-                keep[q - kf] = true;
-            }
-        }
-        keep
-    };
+    let fresh: Vec<usize> = (0..n).filter(|&i| known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_err()).collect();
+    let search = |nodes: &[usize]| search_nodes(c, nodes, &fixed, &moving, &subsets, rho + 1);
     let mut keep = vec![false; subsets.len()];
-    for part in crate::par::map_ranges(n, SEARCH_PART, search) {
-        keep.iter_mut().zip(part).for_each(|(k, p)| *k |= p);
+    for i in sparse_search(c, &fresh, &search, SEARCH_GRID) {
+        keep[i] = true;
     }
     if let Some(p) = known {
         for (q, sub) in subsets.iter().enumerate() {
@@ -154,6 +148,91 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     kinks.sort_by(f64::total_cmp);
     kinks.dedup_by(|a, b| *a - *b < gap);
     Ok(Projected { constraints: out, rows: behind, kinks, normals })
+}
+
+/// The subsets that bound at any of `fresh`: where they are more than 2·`grid`,
+/// searched at `grid` intervals of them first (a fine grid's neighbours share their
+/// rows) and beside every break (where the coefficients jump), then, by bisection,
+/// inside each interval whose ends' rows differ. A row that bounds only strictly
+/// inside an interval whose ends agree is missed; its margin to the envelope is ≥ 0
+/// at both ends, so it cuts the bounds by at most h²/8 of its curvature in s (h that
+/// interval, at most 1/grid of the path), and the plan's check between knots, which
+/// solves for λ against the original rows, refines the grid where that breaks a
+/// limit (a refinement's new nodes are all searched).
+fn sparse_search(
+    c: &Constraints,
+    fresh: &[usize],
+    search: &(impl Fn(&[usize]) -> Vec<Vec<u32>> + Sync),
+    grid: usize,
+) -> Vec<usize> {
+    let stride = fresh.len() / grid;
+    let mut found: Vec<u32> = Vec::new();
+    if stride < 2 {
+        search(fresh).into_iter().for_each(|set| found.extend(set));
+    } else {
+        // Positions in `fresh` of the first look: every stride-th, the last, and the
+        // nodes on each side of a break.
+        let mut first: Vec<usize> = (0..fresh.len()).step_by(stride).chain([fresh.len() - 1]).collect();
+        for &b in &c.breaks {
+            let at = fresh.partition_point(|&i| i < b);
+            first.extend((at.saturating_sub(1)..=at + 1).filter(|&p| p < fresh.len()));
+        }
+        first.sort_unstable();
+        first.dedup();
+        let at = |ps: &[usize]| search(&ps.iter().map(|&p| fresh[p]).collect::<Vec<_>>());
+        // Every set seen, and the intervals still to bisect as (left end, right end),
+        // each end a position in `fresh` and the index of its set; level by level,
+        // every level's midpoints in one search.
+        let mut seen = at(&first);
+        let mut open: Vec<((usize, usize), (usize, usize))> =
+            (1..first.len()).map(|t| ((first[t - 1], t - 1), (first[t], t))).collect();
+        loop {
+            open.retain(|&((l, sl), (r, sr))| r > l + 1 && seen[sl] != seen[sr]);
+            if open.is_empty() {
+                break;
+            }
+            let mids: Vec<usize> = open.iter().map(|&((l, _), (r, _))| (l + r) / 2).collect();
+            let base = seen.len();
+            seen.extend(at(&mids));
+            open = open
+                .iter()
+                .zip(&mids)
+                .enumerate()
+                .flat_map(|(t, (&(left, right), &mid))| [(left, (mid, base + t)), ((mid, base + t), right)])
+                .collect();
+        }
+        seen.into_iter().for_each(|set| found.extend(set));
+    }
+    found.sort_unstable();
+    found.dedup();
+    found.into_iter().map(|q| q as usize).collect()
+}
+
+/// The subsets (in order) that bound at each of `nodes`, searched in parts, each on
+/// its own thread.
+fn search_nodes(
+    c: &Constraints,
+    nodes: &[usize],
+    fixed: &[usize],
+    moving: &[usize],
+    subsets: &[Vec<usize>],
+    size: usize,
+) -> Vec<Vec<u32>> {
+    let kf = fixed.len();
+    let part = |range: std::ops::Range<usize>| {
+        let mut rows = NullVectors::new(moving, subsets.to_vec(), size);
+        let mut node = NodeRows::new(kf + subsets.len());
+        let mut sets = Vec::with_capacity(range.len());
+        for &i in &nodes[range] {
+            node.fill(c, i, fixed, &mut rows, None);
+            let mut set: Vec<u32> =
+                bounding(&node.view()).into_iter().filter(|&q| q >= kf).map(|q| (q - kf) as u32).collect();
+            set.sort_unstable();
+            sets.push(set);
+        }
+        sets
+    };
+    crate::par::map_ranges(nodes.len(), SEARCH_PART, part).into_iter().flatten().collect()
 }
 
 /// One node's rows: the constraints λ never enters, then one per subset.
@@ -316,6 +395,66 @@ mod tests {
             }
         }
         assert!(compared > 200, "{compared} compared");
+    }
+
+    #[test]
+    fn the_sparse_search_finds_the_rows_every_node_finds() {
+        // The six-joint reference task with its six internal forces free, on a fine
+        // grid: searched at 1 000 intervals and then between ends that differ, the
+        // same subsets bound as when every node is searched, and the second look is
+        // what finds some of them.
+        let d = crate::task::reference::paper1989_6dof().sample(6000, 1.0).unwrap();
+        let c = d.with_free_internal_forces();
+        let (k, m, n) = (c.k, c.m, c.nodes());
+        let moving: Vec<usize> = (0..k).filter(|&j| (0..n).any(|i| c.free(i, j).iter().any(|&e| e != 0.0))).collect();
+        let fixed: Vec<usize> = (0..k).filter(|j| !moving.contains(j)).collect();
+        let subsets = subsets_of(moving.len(), m + 1);
+        let search = |nodes: &[usize]| search_nodes(&c, nodes, &fixed, &moving, &subsets, m + 1);
+        let every: Vec<usize> = (0..n).collect();
+        let all = sparse_search(&c, &every, &search, n);
+        assert_eq!(sparse_search(&c, &every, &search, 1000), all);
+        let mut first: Vec<usize> = search(&every.iter().copied().step_by(6).collect::<Vec<_>>())
+            .into_iter()
+            .flatten()
+            .map(|q| q as usize)
+            .collect();
+        first.sort_unstable();
+        first.dedup();
+        assert!(!first.is_empty() && all.len() > 50, "{} rows", all.len());
+    }
+
+    #[test]
+    fn the_sparse_search_bisects_where_the_rows_change_and_looks_beside_breaks() {
+        // Node i's rows, made up: 0 before node 2998, 1 from there; 2 only at
+        // 2997..=2999 (inside an interval of the first look whose ends differ); 3
+        // only at 1502 (inside one whose ends agree: missed, as documented); 4 only
+        // at the break 4501.
+        let n = 6001;
+        let mut c = Constraints::new((0..n).map(|i| i as f64).collect(), vec![-1.0], vec![1.0]);
+        c.breaks = vec![4501];
+        let set = |i: usize| {
+            let mut s = vec![u32::from(i >= 2998)];
+            if (2997..=2999).contains(&i) {
+                s.push(2);
+            }
+            if i == 1502 {
+                s.push(3);
+            }
+            if i == 4501 {
+                s.push(4);
+            }
+            s
+        };
+        let searched = std::sync::Mutex::new(0);
+        let search = |nodes: &[usize]| {
+            *searched.lock().unwrap() += nodes.len();
+            nodes.iter().map(|&i| set(i)).collect()
+        };
+        let every: Vec<usize> = (0..n).collect();
+        assert_eq!(sparse_search(&c, &every, &search, 1000), vec![0, 1, 2, 4]);
+        let looked = *searched.lock().unwrap();
+        assert!(looked < 1010, "{looked} nodes searched");
+        assert_eq!(sparse_search(&c, &every, &search, n), vec![0, 1, 2, 3, 4]);
     }
 
     #[test]

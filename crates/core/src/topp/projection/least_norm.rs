@@ -10,9 +10,22 @@
 /// The most active-set changes before giving up (each adds or drops one side).
 const MAX_STEPS: usize = 200;
 
+/// The sides active at the last solution, where the next solve starts (its nearby
+/// problem usually has the same): along a motion a solve then takes one step, not one
+/// per active side. Only a start: the QP's solution is unique, and the same from any.
+#[derive(Clone, Debug, Default)]
+pub struct WarmStart(smallvec::SmallVec<[usize; 16]>);
+
 /// λ of least Euclidean norm with `lo ≤ τ + E·λ ≤ hi` (E row-major, k × m) into `out`;
 /// `false` (and `out` unspecified) when there is none.
 pub fn least_norm(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64]) -> bool {
+    least_norm_from(tau, e, lo, hi, out, &mut WarmStart::default())
+}
+
+/// [`least_norm`] started from the sides `warm` holds where they still make a start
+/// of the dual method (independent normals, multipliers ≥ 0), else from λ = 0; `warm`
+/// is left holding this solution's sides.
+pub fn least_norm_from(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64], warm: &mut WarmStart) -> bool {
     let (k, m) = (tau.len(), out.len());
     // Sides nᵀλ ≥ b with unit n: the lower side of row j is (e_j, lo_j − τ_j), the
     // upper (−e_j, τ_j − hi_j), both divided by |e_j|. Rows λ does not enter are skipped.
@@ -49,6 +62,18 @@ pub fn least_norm(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64
     let mut np = vec![0.0; m];
     let mut z = vec![0.0; m];
     let mut basis = Basis::new(m);
+    let sides = std::mem::take(&mut warm.0);
+    if !sides.is_empty() && sides.len() <= m && sides.iter().all(|&p| p < 2 * k && norm[p / 2] > 0.0) {
+        basis.build(&sides, &normal);
+        let b: smallvec::SmallVec<[f64; 16]> = sides.iter().map(|&p| bound(p)).collect();
+        if let Some(u) = basis.least_norm_on(&b, x) {
+            if u.iter().all(|&v| v >= 0.0) {
+                (active, mult) = (sides, u);
+            } else {
+                x.iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
+    }
     for _ in 0..MAX_STEPS {
         // The most violated side (each row's value once for both its sides).
         let (mut p, mut worst) = (usize::MAX, -tol);
@@ -61,6 +86,7 @@ pub fn least_norm(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64
             }
         }
         if p == usize::MAX {
+            warm.0 = active;
             return true;
         }
         normal(p, &mut np);
@@ -142,6 +168,34 @@ impl Basis {
         }
     }
 
+    /// The least-norm x with Nᵀx = b (N = Q·R: x = Q·w, Rᵀw = b) into `x`, and its
+    /// multipliers u (x = N·u, R·u = w); `None` (x untouched) if N is rank-deficient.
+    fn least_norm_on(&self, b: &[f64], x: &mut [f64]) -> Option<smallvec::SmallVec<[f64; 16]>> {
+        let (m, n) = (self.m, self.cols);
+        let diag = |c: usize| self.r[c * m + c];
+        let big = (0..n).map(diag).fold(0.0f64, f64::max);
+        if (0..n).any(|c| !(diag(c) > 1e-9 * big)) {
+            return None;
+        }
+        let mut w = smallvec::SmallVec::<[f64; 16]>::from_elem(0.0, n);
+        for c in 0..n {
+            let acc: f64 = b[c] - (0..c).map(|c2| self.r[c2 * m + c] * w[c2]).sum::<f64>();
+            w[c] = acc / diag(c);
+        }
+        let mut u = w.clone();
+        for c in (0..n).rev() {
+            let acc: f64 = w[c] - (c + 1..n).map(|c2| self.r[c * m + c2] * u[c2]).sum::<f64>();
+            u[c] = acc / diag(c);
+        }
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for (c, wc) in w.iter().enumerate() {
+            for t in 0..m {
+                x[t] += wc * self.q[c * m + t];
+            }
+        }
+        Some(u)
+    }
+
     /// z = n − Q·Qᵀn (the part of n no active normal holds) and r with N·r = Q·Qᵀn.
     fn split(&self, n: &[f64], z: &mut [f64]) -> smallvec::SmallVec<[f64; 16]> {
         let m = self.m;
@@ -176,8 +230,9 @@ impl Basis {
 /// row's bounds (by a fraction of its range) that lets one: first 10⁻⁹ (rounding, the
 /// common case), else doubled until one fits and bisected to 1 % of itself. The excess
 /// is spread over the rows that cause it.
-pub fn least_norm_widened(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64]) {
-    if least_norm(tau, e, lo, hi, out) {
+/// Starts from `warm` ([`least_norm_from`]).
+pub fn least_norm_widened(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64], warm: &mut WarmStart) {
+    if least_norm_from(tau, e, lo, hi, out, warm) {
         return;
     }
     let (mut l2, mut h2) = (lo.to_vec(), hi.to_vec());
@@ -186,7 +241,7 @@ pub fn least_norm_widened(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &
             let w = (hi[j] - lo[j]).max(f64::MIN_POSITIVE);
             (l2[j], h2[j]) = (lo[j] - grow * w, hi[j] + grow * w);
         }
-        least_norm(tau, e, &l2, &h2, out)
+        least_norm_from(tau, e, &l2, &h2, out, warm)
     };
     let mut top = 1e-9;
     if fits(top, out) {
@@ -276,6 +331,38 @@ mod tests {
             }
         }
         assert!(solved > 100 && none > 20, "{solved} solved, {none} infeasible");
+    }
+
+    #[test]
+    fn a_warm_start_gives_the_cold_solution_along_a_drifting_problem() {
+        // τ drifting in small steps, as along a motion, and now and then jumping (a
+        // start whose multipliers turn negative, or sides no longer feasible): from
+        // the last sides the solve finds what it finds from λ = 0.
+        let mut rnd = rng(0x94d049bb133111eb);
+        let (mut warm_used, mut compared) = (0, 0);
+        for case in 0..40 {
+            let m = 2 + case % 5;
+            let k = m + 3 + case % 4;
+            let e: Vec<f64> = (0..k * m).map(|_| rnd()).collect();
+            let lo: Vec<f64> = (0..k).map(|_| -0.5 - rnd().abs()).collect();
+            let hi: Vec<f64> = (0..k).map(|_| 0.5 + rnd().abs()).collect();
+            let mut tau: Vec<f64> = (0..k).map(|_| 1.5 * rnd()).collect();
+            let mut warm = WarmStart::default();
+            for step in 0..60 {
+                let jump = if step % 20 == 19 { 1.0 } else { 0.02 };
+                tau.iter_mut().for_each(|t| *t += jump * rnd());
+                let (mut cold, mut hot) = (vec![0.0; m], vec![0.0; m]);
+                warm_used += usize::from(!warm.0.is_empty());
+                let ok = least_norm(&tau, &e, &lo, &hi, &mut cold);
+                assert_eq!(least_norm_from(&tau, &e, &lo, &hi, &mut hot, &mut warm), ok, "case {case} step {step}");
+                if ok {
+                    let d = cold.iter().zip(&hot).fold(0.0f64, |s, (a, b)| s.max((a - b).abs()));
+                    assert!(d < 1e-10, "case {case} step {step}: {cold:?} vs {hot:?}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 500 && warm_used > 500, "{compared} compared, {warm_used} warm");
     }
 
     #[test]
