@@ -240,3 +240,55 @@ fn refining_a_sampling_equals_sampling_the_refined_grid() {
         }
     }
 }
+
+/// The reference arms on a C² spline through four points of the paper's path, turned
+/// by a rotation spline: the path's third derivative jumps at the inner knots
+/// (chord length at the inner waypoints, and the middle of the rotation spline),
+/// where the coefficients have kinks.
+fn spline_task() -> Task {
+    use cotopp::math::rot_z;
+    use cotopp::task::segments::{NativePath, Orientation, Segment, Spline3};
+    use std::f64::consts::PI;
+    let mut task = paper1989();
+    task.name = "spline".into();
+    let at = |s: f64| Vec3::new(0.11 * s + 0.22, 0.33 * (PI * s / 3.0).sin() + 0.22, 0.22);
+    let points: Vec<Vec3> = [0.0, 0.3, 0.7, 1.0].into_iter().map(at).collect();
+    let mut path = NativePath::compose(vec![Segment::Spline(Spline3::new(&points).unwrap())]).unwrap();
+    path.orientation = Orientation::spline(&[rot_z(0.0), rot_z(PI / 20.0), rot_z(PI / 6.0)]).unwrap();
+    task.s_end = path.length();
+    task.path = std::sync::Arc::new(path);
+    task
+}
+
+/// The knots are nodes that interpolation never reaches across (a stencil there
+/// would round the kink off, O(h) instead of O(h⁴)): no refinement is needed around
+/// them, even on a fine grid (as nodes only, the plan added 190 at N = 1000, and took
+/// a round per halving), and T at N = 1000 is T at N = 16 000.
+#[test]
+fn a_splines_knots_are_nodes_that_bound_the_interpolation() {
+    use cotopp::plan::{PlanOptions, plan};
+    let task = spline_task();
+    let knots = task.path.knots();
+    assert_eq!(knots.len(), 3, "{knots:?}");
+    for friction in [false, true] {
+        let mut task = task.clone();
+        task.friction = friction;
+        let d = task.sample(1000, 1.0).unwrap();
+        for x in &knots {
+            let i = d.s.binary_search_by(|v| v.total_cmp(x)).unwrap_or_else(|_| panic!("no node at knot {x}"));
+            assert!(d.constraints.kinks.contains(&i), "knot {x} (node {i}) is not a stencil boundary");
+        }
+        let mut t = Vec::new();
+        for grid in [1000, 4000, 16_000] {
+            let p = plan(&task, &PlanOptions { grid, ..Default::default() }).unwrap();
+            assert!(p.fallback.is_none(), "N = {grid}: {:?}", p.fallback);
+            let sampled = task.sample(grid, 1.0).unwrap().s.len();
+            assert_eq!(p.dynamics.s.len(), sampled, "friction {friction}, N = {grid}: the plan refined the grid");
+            t.push(p.duration());
+        }
+        // With friction T converges more slowly (1.6e-7 off at N = 1000 on the
+        // reference task's own path too).
+        let tol = if friction { 1e-6 } else { 1e-7 };
+        assert!(((t[0] - t[2]) / t[2]).abs() < tol, "friction {friction}: T {t:?}");
+    }
+}

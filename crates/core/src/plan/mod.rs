@@ -443,7 +443,7 @@ fn solve_on(
         }
         round += 1;
         let clock = std::time::Instant::now();
-        *dynamics = refine::halved(task, dynamics, &rough, opt.torque_scale)?;
+        *dynamics = refine::split(task, dynamics, &rough, opt.torque_scale)?;
         timed(&mut timing.coefficients, clock);
     };
     let clock = std::time::Instant::now();

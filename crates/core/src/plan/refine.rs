@@ -72,14 +72,21 @@ pub fn resolve_joint_paths(task: &Task, mut d: PathDynamics, torque_scale: f64) 
     }
 }
 
-/// Intervals whose estimated midpoint torque error exceeds `tol` of the limit.
-pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usize> {
+/// Most parts a rough interval is split into in one round.
+const MOST_PARTS: usize = 16;
+
+/// Intervals whose estimated midpoint torque error exceeds `tol` of the limit, each
+/// with the parts to split it into: the error over `tol`, rounded up to a power of
+/// two (at most [`MOST_PARTS`]). That meets `tol` in one round where the error
+/// falls at least as fast as the step (it falls as h⁴ where the coefficients are
+/// smooth, as h across a kink), where halving took a round per factor of two.
+pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<(usize, usize)> {
     let c = &d.constraints;
     let s = &c.s;
     let n = s.len();
     if n < 6 {
         // Too few nodes for the solver's stencil to mean anything: refine throughout.
-        return (0..n - 1).collect();
+        return (0..n - 1).map(|i| (i, 2)).collect();
     }
     let knots = &profile.knots;
     let mut out = Vec::new();
@@ -97,7 +104,7 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
         let i1 = if i0 > lo_node { i0 - 1 } else { i0 + 1 };
         if m < 4 || i1 + 3 > hi_node {
             if hi_node - lo_node > 1 {
-                out.push(i);
+                out.push((i, 2));
             }
             continue;
         }
@@ -145,12 +152,12 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
             }
         }
         let (his, los) = (&c.hi[c.range(i, 0..c.k)], &c.lo[c.range(i, 0..c.k)]);
-        let rough = err.iter().zip(his.iter().zip(los)).any(|(e, (hi, lo))| {
+        let ratio = err.iter().zip(his.iter().zip(los)).fold(0.0f64, |r, (e, (hi, lo))| {
             let limit = hi.abs().max(lo.abs());
-            limit.is_finite() && limit > 0.0 && *e > tol * limit
+            if limit.is_finite() && limit > 0.0 { r.max(e / (tol * limit)) } else { r }
         });
-        if rough {
-            out.push(i);
+        if ratio > 1.0 {
+            out.push((i, (ratio.ceil() as usize).next_power_of_two().clamp(2, MOST_PARTS)));
         }
     }
     out
@@ -158,6 +165,17 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<usi
 
 /// `d` on [`refined_grid`] of its grid, its breaks kept (the new nodes sampled).
 pub fn halved(task: &Task, d: &PathDynamics, flagged: &[usize], torque_scale: f64) -> Result<PathDynamics, TaskError> {
+    let parts: Vec<(usize, usize)> = flagged.iter().map(|&i| (i, 2)).collect();
+    split(task, d, &parts, torque_scale)
+}
+
+/// `d` on [`refined_grid`] of its grid, each flagged interval split into its parts.
+pub fn split(
+    task: &Task,
+    d: &PathDynamics,
+    flagged: &[(usize, usize)],
+    torque_scale: f64,
+) -> Result<PathDynamics, TaskError> {
     task.refine(d, refined_grid(&d.s, flagged, &d.constraints.breaks), torque_scale)
 }
 
@@ -181,25 +199,39 @@ pub fn with_nodes(
     Some(task.refine(d, grid, torque_scale))
 }
 
-/// The grid with every flagged interval, and its neighbours, halved; never the
-/// intervals in `breaks` (a curvature break's bracket: the jump stays whatever its width).
-pub fn refined_grid(s: &[f64], flagged: &[usize], breaks: &[usize]) -> Vec<f64> {
-    let mut halve = vec![false; s.len() - 1];
-    for &i in flagged {
+/// The grid with every flagged interval split into its parts (equal ones) and its
+/// neighbours halved at least; never the intervals in `breaks` (a curvature break's
+/// bracket: the jump stays whatever its width).
+pub fn refined_grid(s: &[f64], flagged: &[(usize, usize)], breaks: &[usize]) -> Vec<f64> {
+    let mut parts = vec![1usize; s.len() - 1];
+    for &(i, p) in flagged {
         for j in i.saturating_sub(1)..=(i + 1).min(s.len() - 2) {
-            halve[j] = true;
+            parts[j] = parts[j].max(if j == i { p } else { 2 });
         }
     }
     for &b in breaks {
-        halve[b] = false;
+        parts[b] = 1;
     }
-    let mut out = Vec::with_capacity(s.len() + 3 * flagged.len());
+    let mut out = Vec::with_capacity(s.len() + parts.iter().map(|p| p - 1).sum::<usize>());
     for i in 0..s.len() - 1 {
-        out.push(s[i]);
-        if halve[i] {
-            out.push(0.5 * (s[i] + s[i + 1]));
-        }
+        let n = parts[i] as f64;
+        out.extend((0..parts[i]).map(|p| (s[i] * (n - p as f64) + s[i + 1] * p as f64) / n));
     }
     out.push(*s.last().unwrap());
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::refined_grid;
+
+    #[test]
+    fn a_flagged_interval_is_split_into_its_parts_and_its_neighbours_halved() {
+        let s: Vec<f64> = (0..=8).map(f64::from).collect();
+        // Interval 3 into 4, its neighbours 2 and 4 in halves; interval 6 is a break's
+        // bracket: left whole, its neighbours 5 and 7 halved.
+        let out = refined_grid(&s, &[(3, 4), (6, 2)], &[6]);
+        let want = [0.0, 1.0, 2.0, 2.5, 3.0, 3.25, 3.5, 3.75, 4.0, 4.5, 5.0, 5.5, 6.0, 7.0, 7.5, 8.0];
+        assert_eq!(out, want);
+    }
 }

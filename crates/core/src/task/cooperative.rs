@@ -790,7 +790,8 @@ impl Task {
         let hi: Vec<f64> = labels.iter().map(|l| l.limit).collect();
         let lo: Vec<f64> = hi.iter().map(|v| -v).collect();
         let k = labels.len();
-        let (s, path, points, breaks) = self.checked_path(s, known, reuse)?;
+        let knots: Vec<f64> = self.path.knots().into_iter().filter(|&x| x > self.s_start && x < self.s_end).collect();
+        let (s, path, points, breaks) = self.checked_path(with_knots(s, &knots), known, reuse)?;
         // The node of `reuse` at this grid's s, if any (both grids increase).
         let mut from = 0;
         let mut reused = |si: f64| {
@@ -799,6 +800,13 @@ impl Task {
             (d.s.get(from) == Some(&si)).then_some((d, from))
         };
         let mut cons = Constraints::new(s.clone(), lo, hi);
+        // A knot that is a node (not one a fold or break took) bounds the stencils.
+        let bracket = |i: usize| breaks.binary_search(&i).is_ok() || (i > 0 && breaks.binary_search(&(i - 1)).is_ok());
+        cons.kinks = knots
+            .iter()
+            .filter_map(|x| s.binary_search_by(|v| v.total_cmp(x)).ok())
+            .filter(|&i| i > 0 && i + 1 < s.len() && !bracket(i))
+            .collect();
         cons.breaks = breaks;
         let na = self.arms.len();
         let nodes = s.len();
@@ -1203,5 +1211,41 @@ impl Task {
             out.push(ArmState { q, qd, qdd, tau });
         }
         Ok(out)
+    }
+}
+
+/// The grid with a node at each of `knots`: the nearest node moved there where it
+/// is within a thousandth of a step (no sliver of an interval), else one added.
+fn with_knots(mut s: Vec<f64>, knots: &[f64]) -> Vec<f64> {
+    for &x in knots {
+        let at = s.partition_point(|&v| v < x);
+        if s.get(at) == Some(&x) || at == 0 || at == s.len() {
+            continue;
+        }
+        let (l, r) = (at - 1, at);
+        let gap = 1e-3 * (s[r] - s[l]);
+        if x - s[l] < gap && l > 0 {
+            s[l] = x;
+        } else if s[r] - x < gap && r + 1 < s.len() {
+            s[r] = x;
+        } else {
+            s.insert(at, x);
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_knot_moves_a_node_next_to_it_and_is_added_elsewhere() {
+        let s: Vec<f64> = (0..=10).map(|i| i as f64 / 10.0).collect();
+        // 0.3 + 1e-6 moves node 3; 0.45 is added; an end or a node itself changes nothing.
+        let out = super::with_knots(s.clone(), &[0.0, 0.3 + 1e-6, 0.45, 0.6, 1.0]);
+        assert_eq!(out.len(), 12);
+        assert_eq!(out[3], 0.3 + 1e-6);
+        assert_eq!(out[5], 0.45);
+        assert!(out.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!((out[0], out[11]), (0.0, 1.0));
     }
 }

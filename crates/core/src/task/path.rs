@@ -35,6 +35,13 @@ pub trait ObjectPath: Send + Sync {
     /// A plan begins: a scripted path's budget of operations is full again.
     fn begin_plan(&self) {}
 
+    /// The s (increasing) where the path is C² but its third derivative jumps: the
+    /// inner knots of its cubic splines. The torques' coefficients have kinks there
+    /// (q″ does), so each becomes a node that interpolation never reaches across.
+    fn knots(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
     /// The path at many s (once each); on failure, the s that failed and why.
     /// Scripted paths override this to evaluate the grid in a few script runs.
     fn eval_many(&self, s: &[f64]) -> Result<Vec<PathPoint>, (f64, String)> {

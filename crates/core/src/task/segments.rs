@@ -122,6 +122,11 @@ impl Spline1 {
         Self { t, y, m }
     }
 
+    /// Its inner knots.
+    pub fn inner_knots(&self) -> &[f64] {
+        &self.t[1..self.t.len().saturating_sub(1).max(1)]
+    }
+
     /// Value and derivatives at t as a jet of the parameter (dt/ds = `rate`).
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let n = self.t.len();
@@ -164,6 +169,11 @@ impl Spline3 {
     /// Its length (chord-length parameter at the end) \[m].
     pub fn length(&self) -> f64 {
         self.length
+    }
+
+    /// Its inner knots (chord length at the inner waypoints) \[m].
+    pub fn inner_knots(&self) -> &[f64] {
+        self.axes[0].inner_knots()
     }
 
     /// Position, first and second derivative at s.
@@ -283,6 +293,24 @@ impl ObjectPath for NativePath {
         Some((0.0, self.length))
     }
 
+    fn knots(&self) -> Vec<f64> {
+        let mut out: Vec<f64> = self
+            .segments
+            .iter()
+            .flat_map(|(o, seg)| match seg {
+                Segment::Spline(sp) => sp.inner_knots().iter().map(|t| o + t).collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        if let Orientation::Spline(_, sp) = &self.orientation {
+            out.extend(sp[0].inner_knots().iter().map(|u| u * self.length));
+        }
+        out.retain(|&x| x > 0.0 && x < self.length);
+        out.sort_by(f64::total_cmp);
+        out.dedup();
+        out
+    }
+
     fn eval(&self, s: f64) -> Result<PathPoint, String> {
         let k = self.segments.partition_point(|(o, _)| *o <= s).saturating_sub(1);
         let (o, seg) = &self.segments[k];
@@ -302,6 +330,19 @@ pub fn point_from_jets(p: &JetVec, r: &JetRot) -> PathPoint {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_paths_knots_are_its_splines_inner_knots() {
+        let pts =
+            [Vec3::new(0.0, 0.0, 0.0), Vec3::new(3.0, 4.0, 0.0), Vec3::new(3.0, 4.0, 12.0), Vec3::new(3.0, 4.0, 13.0)];
+        let mut p = NativePath::compose(vec![Segment::Spline(Spline3::new(&pts).unwrap())]).unwrap();
+        // Chord lengths 5 and 12 to the inner waypoints, 1 more to the end; a line has none.
+        assert_eq!(p.knots(), vec![5.0, 17.0]);
+        p.orientation = Orientation::spline(&[Mat3::identity(), Mat3::identity(), Mat3::identity()]).unwrap();
+        assert_eq!(p.knots(), vec![5.0, 9.0, 17.0]);
+        let line = Segment::line(Vec3::zeros(), Vec3::new(1.0, 0.0, 0.0)).unwrap();
+        assert!(NativePath::compose(vec![line]).unwrap().knots().is_empty());
+    }
+
     use super::*;
 
     fn fd_check(path: &dyn ObjectPath, s: f64) {

@@ -106,7 +106,7 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     let kp = kf + kept.len();
     let per_node = kept.len() * (rho + 1);
     let mut out = Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
-    out.breaks = c.breaks.clone();
+    (out.breaks, out.kinks) = (c.breaks.clone(), c.kinks.clone());
     let mut normals = Vec::with_capacity(n * per_node);
     let mut node = NodeRows::new(kp);
     rows.kinks = Some(Vec::new());
