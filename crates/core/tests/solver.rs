@@ -206,3 +206,36 @@ fn end_velocity_above_the_mvc_is_an_error() {
     let c = constraints(&co, &[-1.0, -1.0], &[1.0, 1.0], 0.0, 1.0, 10);
     assert!(matches!(topp::solve(&c, 0.0, 4.0, &Default::default()), Err(ToppError::BoundaryVelocity { .. })));
 }
+
+/// Rest to rest along length `l` with s̈ + k·ṡ within ±f (a mass with viscous
+/// friction and a bounded force): full force, then full braking, in closed form.
+/// Accelerating from rest ṡ = (f/k)(1 − e^{−kt}); braking from ṡ = v it stops in
+/// ln(1 + kv/f)/k after v/k − (f/k²)·ln(1 + kv/f). The switch by bisection.
+fn viscous_rest_to_rest_time(l: f64, k: f64, f: f64) -> f64 {
+    let run = |t: f64| (f / k) * t - (f / (k * k)) * (1.0 - (-k * t).exp());
+    let speed = |t: f64| (f / k) * (1.0 - (-k * t).exp());
+    let brake = |v: f64| v / k - (f / (k * k)) * (1.0 + k * v / f).ln();
+    let (mut lo, mut hi) = (0.0, 100.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if run(mid) + brake(speed(mid)) < l { lo = mid } else { hi = mid }
+    }
+    lo + (1.0 + k * speed(lo) / f).ln() / k
+}
+
+#[test]
+fn viscous_friction_from_rest_converges_at_second_order() {
+    // From rest dx/ds = 2s̈ has a √x term (k·ṡ), which RK4 in s and a cubic timing
+    // law miss: T converged at first order (2.9e-9 off at N = 1000, 3× less per
+    // halving). Integrated in time next to rest and timed with that term: 5e-11, and
+    // at least 3.5× less per halving.
+    let (l, k, f) = (3.0, 0.8, 2.0);
+    let exact = viscous_rest_to_rest_time(l, k, f);
+    let co = |_s: f64| vec![[1.0, 0.0, 0.0, k]];
+    let err = |n: usize| (cotopp_time(&constraints(&co, &[-f], &[f], 0.0, l, n), 0.0, 0.0) - exact) / exact;
+    let e: Vec<f64> = [250, 500, 1000, 2000].into_iter().map(err).collect();
+    for w in e.windows(2) {
+        assert!(w[1].abs() * 3.5 < w[0].abs() || w[0].abs() < 1e-13, "errors {e:?} (T = {exact})");
+    }
+    assert!(e[2].abs() < 1e-8, "errors {e:?}");
+}

@@ -80,6 +80,9 @@ pub enum Method {
     PhasePlane {
         /// Every integral curve the search produced (the profile is their lower envelope).
         curves: Vec<Curve>,
+        /// Whether s̈'s bounds have ṡ-linear (viscous) terms: next to rest x = ṡ² then
+        /// has a √|s − s_rest| term, which the timing law models there.
+        viscous: bool,
     },
     /// Discrete reachability (TOPP-RA): limits met at the grid points.
     Reachability {
@@ -95,7 +98,7 @@ impl Method {
     /// The phase plane's integral curves (none for reachability).
     pub fn into_curves(self) -> Vec<Curve> {
         match self {
-            Method::PhasePlane { curves } => curves,
+            Method::PhasePlane { curves, .. } => curves,
             Method::Reachability { .. } => Vec::new(),
         }
     }
@@ -105,7 +108,7 @@ impl Profile {
     /// The phase plane's integral curves (none for reachability).
     pub fn curves(&self) -> &[Curve] {
         match &self.method {
-            Method::PhasePlane { curves } => curves,
+            Method::PhasePlane { curves, .. } => curves,
             Method::Reachability { .. } => &[],
         }
     }

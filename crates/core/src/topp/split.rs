@@ -53,7 +53,7 @@ pub(crate) fn solve(
 /// s̈ is the mean that joins the two sides' ṡ².
 fn join(parts: Vec<Profile>) -> Profile {
     let mut knots: Vec<Knot> = Vec::new();
-    let (mut switches, mut mvc, mut curves) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut switches, mut mvc, mut curves, mut viscous) = (Vec::new(), Vec::new(), Vec::new(), false);
     for part in parts {
         let mut ks = part.knots.into_iter();
         if let Some(mut r) = ks.next() {
@@ -71,7 +71,8 @@ fn join(parts: Vec<Profile>) -> Profile {
         knots.extend(ks);
         switches.extend(part.switches);
         mvc.extend(part.mvc);
+        viscous |= matches!(part.method, Method::PhasePlane { viscous: true, .. });
         curves.extend(part.method.into_curves());
     }
-    Profile { knots, switches, mvc, method: Method::PhasePlane { curves } }
+    Profile { knots, switches, mvc, method: Method::PhasePlane { curves, viscous } }
 }

@@ -86,6 +86,23 @@ fn rest_interval_time(h: f64, g0: f64, x_far: f64, d_far: f64) -> f64 {
         .sum()
 }
 
+/// ∫ ds/√x over [p_a, p_b], p the distance from the nearest rest point (0 < p_a <
+/// p_b), with x(p) = p·g(√p) and g cubic in σ = √p through x and dx/dp at both
+/// ends: near rest with viscous friction x carries a p^{3/2} term that a cubic in p
+/// lacks, and missing it moves T at first order in h. dt = 2dσ/√g(σ).
+fn near_rest_interval_time(pa: f64, pb: f64, xa: f64, xb: f64, dxa: f64, dxb: f64) -> f64 {
+    let (sa, sb) = (pa.sqrt(), pb.sqrt());
+    let (ga, gb) = (xa / pa, xb / pb);
+    let (dga, dgb) = (2.0 * (dxa - ga) / sa, 2.0 * (dxb - gb) / sb);
+    let len = sb - sa;
+    GL8.iter()
+        .map(|(w, wt)| {
+            let g = hermite(0.0, 1.0, ga, gb, dga * len, dgb * len, *w).max(1e-300);
+            wt * len * 2.0 / g.sqrt()
+        })
+        .sum()
+}
+
 fn piece(x_at: &dyn Fn(f64) -> f64, a: f64, b: f64, xa: f64, xb: f64, depth: u32) -> f64 {
     let (lo, hi) = (xa.min(xb), xa.max(xb));
     let len = b - a;
@@ -106,6 +123,32 @@ fn piece(x_at: &dyn Fn(f64) -> f64, a: f64, b: f64, xa: f64, xb: f64, depth: u32
     let m = 0.5 * (a + b);
     let xm = x_at(m);
     piece(x_at, a, m, xa, xm, depth + 1) + piece(x_at, m, b, xm, xb, depth + 1)
+}
+
+/// Intervals (in their own length) from a rest point within which the timing law
+/// models x's √ term ([`near_rest_interval_time`]), with viscous friction.
+const NEAR_REST: f64 = 16.0;
+
+/// Which rest point an interval [sa, sb] lies just after or before.
+enum Side {
+    After(f64),
+    Before(f64),
+}
+
+/// The rest point (of `rest`, increasing) nearest the interval [sa, sb], if within
+/// [`NEAR_REST`] of its length and not one of its ends (an interval from rest has a
+/// model of its own, [`rest_interval_time`]).
+fn near_rest(rest: &[f64], sa: f64, sb: f64) -> Option<Side> {
+    let reach = NEAR_REST * (sb - sa);
+    let at = rest.partition_point(|&r| r <= sa);
+    let before = at.checked_sub(1).map(|i| rest[i]).filter(|&r| r < sa && sa - r <= reach);
+    let after = rest.get(at).copied().filter(|&r| r > sb && r - sb <= reach);
+    match (before, after) {
+        (Some(r), Some(q)) if q - sb < sa - r => Some(Side::Before(q)),
+        (Some(r), _) => Some(Side::After(r)),
+        (None, Some(q)) => Some(Side::Before(q)),
+        (None, None) => None,
+    }
 }
 
 /// Coefficients c₀…c₅ of the quintic on [0, h] with value, first and second
@@ -134,12 +177,27 @@ impl Trajectory {
         let k = &p.knots;
         let mut segments = Vec::with_capacity(k.len());
         let mut t = 0.0;
+        // Knots at rest, for the intervals next to them (`near_rest`), where x has a
+        // √ term: phase-plane curves with viscous friction only (without, x is smooth
+        // in s and the cubic models it better; a reachability stage's x is linear).
+        let viscous = matches!(p.method, super::profile::Method::PhasePlane { viscous: true, .. });
+        let rest: Vec<f64> =
+            if viscous { k.iter().filter(|kn| kn.x == 0.0).map(|kn| kn.s).collect() } else { Vec::new() };
         for w in k.windows(2) {
             let (a, b) = (&w[0], &w[1]);
             if a.x <= 0.0 && b.x <= 0.0 {
                 return Err(ToppError::Stalled { s: a.s });
             }
-            let dt = interval_time(a.s, b.s, a.x, b.x, a.u_right, b.u_left);
+            let near = if a.x > 0.0 && b.x > 0.0 { near_rest(&rest, a.s, b.s) } else { None };
+            let dt = match near {
+                Some(Side::After(r)) => {
+                    near_rest_interval_time(a.s - r, b.s - r, a.x, b.x, 2.0 * a.u_right, 2.0 * b.u_left)
+                }
+                Some(Side::Before(r)) => {
+                    near_rest_interval_time(r - b.s, r - a.s, b.x, a.x, -2.0 * b.u_left, -2.0 * a.u_right)
+                }
+                None => interval_time(a.s, b.s, a.x, b.x, a.u_right, b.u_left),
+            };
             if !(dt.is_finite() && dt > 0.0) {
                 return Err(ToppError::Stalled { s: a.s });
             }

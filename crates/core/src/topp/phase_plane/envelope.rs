@@ -129,6 +129,11 @@ impl Solver<'_> {
                 return Err(ToppError::NoSwitchPoint { from: s, to: s });
             }
         }
-        Ok(Profile { knots, switches, mvc: self.mvc.clone(), method: Method::PhasePlane { curves } })
+        Ok(Profile {
+            knots,
+            switches,
+            mvc: self.mvc.clone(),
+            method: Method::PhasePlane { curves, viscous: self.viscous },
+        })
     }
 }

@@ -10,6 +10,11 @@ const SUBSTEP_DEPTH: u32 = 6;
 /// coefficients (see [`Solver::rk4_between`]): far below the step's error.
 const NUDGE: f64 = 1e-9;
 
+/// Steps from rest (x over 2|u|·h) within which, with viscous friction, a curve is
+/// integrated in time ([`Solver::time_step`]): RK4 in s there loses its order to x's
+/// √|s − s_rest| term, and what it misses moves T at first order in h.
+const NEAR_REST: f64 = 16.0;
+
 impl Solver<'_> {
     /// One RK4 step of dx/ds = 2u over [s0, s1] (either direction).
     /// One RK4 step; also returns u at the step's start (k1 / 2).
@@ -207,11 +212,18 @@ impl Solver<'_> {
     /// motion is regular: ṗ = y, ẏ = ±u(s0 ± p, y²). Integrate in t and land on
     /// the node by Newton on the distance. Returns x at s1 (negative: cannot move).
     pub(super) fn rest_step(&mut self, kind: CurveKind, s0: f64, s1: f64) -> f64 {
+        self.time_step(kind, s0, 0.0, s1)
+    }
+
+    /// [`Solver::rest_step`] from any x0 ≥ 0: in time, for the steps next to rest
+    /// with viscous friction, where x still carries the √|s − s_rest| term.
+    pub(super) fn time_step(&mut self, kind: CurveKind, s0: f64, x0: f64, s1: f64) -> f64 {
         let dir = (s1 - s0).signum();
         let len = (s1 - s0).abs();
         let acc = |sv: &mut Self, p: f64, y: f64| dir * sv.field_at(kind, s0 + dir * p.min(len), y * y);
-        let a0 = acc(self, 0.0, 0.0);
-        if !(a0 > 0.0) {
+        let y0 = x0.max(0.0).sqrt();
+        let a0 = acc(self, 0.0, y0);
+        if !(a0 > 0.0) && y0 == 0.0 {
             return -1.0;
         }
         let rk4 = |sv: &mut Self, p: f64, y: f64, dt: f64| -> (f64, f64) {
@@ -221,10 +233,16 @@ impl Solver<'_> {
             let (k4p, k4y) = (y + dt * k3y, acc(sv, p + dt * k3p, y + dt * k3y));
             (p + dt / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p), y + dt / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y))
         };
-        const STEPS: usize = 8;
-        let dt = (2.0 * len / a0).sqrt() / STEPS as f64;
-        let (mut p, mut y) = (0.0, 0.0);
-        for _ in 0..STEPS {
+        // With viscous friction the field changes with ṡ, fastest next to rest: 8
+        // steps left an error of the order of the grid's in T, 16 do not (32 and 64
+        // move T by less than 1e-13).
+        let steps = if self.viscous { 16 } else { 8 };
+        // The time to cover len at constant acceleration a0 from y0.
+        let disc = y0 * y0 + 2.0 * a0 * len;
+        let total = if a0 != 0.0 && disc >= 0.0 { (disc.sqrt() - y0) / a0 } else { len / y0 };
+        let dt = total / steps as f64;
+        let (mut p, mut y) = (0.0, y0);
+        for _ in 0..steps {
             (p, y) = rk4(self, p, y, dt);
         }
         for _ in 0..6 {
@@ -318,7 +336,12 @@ impl Solver<'_> {
                     Some(p) => {
                         let (u0, k0) = here.take().unwrap_or_else(|| self.field_k(kind, &c.node(p), xc));
                         let m = p.min(next);
-                        (self.rk4(kind, &c.node(p), &self.mid.node(m), &c.node(next), h, xc, Some(u0)).0, u0, Some(k0))
+                        let xn = if self.viscous && xc < NEAR_REST * 2.0 * (u0 * h).abs() {
+                            self.time_step(kind, prev_s, xc, s1)
+                        } else {
+                            self.rk4(kind, &c.node(p), &self.mid.node(m), &c.node(next), h, xc, Some(u0)).0
+                        };
+                        (xn, u0, Some(k0))
                     }
                     None => {
                         let mut p0 = Point::default();
