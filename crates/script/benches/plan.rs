@@ -84,7 +84,8 @@ fn reachability(c: &mut Criterion) {
 }
 
 /// Optimal sharing with rigid grasps (six internal forces projected out), the whole
-/// plan of the six-joint scripts at N = 1 000 and 4 000, with and without friction.
+/// plan of the six-joint scripts at N = 1 000, 4 000 and 12 000, with and without
+/// friction.
 fn rigid(c: &mut Criterion) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
     let mut g = c.benchmark_group("rigid");
@@ -93,7 +94,7 @@ fn rigid(c: &mut Criterion) {
         let base = cotopp_script::load(&dir.join(name)).unwrap();
         for friction in [false, true] {
             let task = cotopp::task::Task { friction, ..base.clone() };
-            for grid in [1_000usize, 4_000] {
+            for grid in [1_000usize, 4_000, 12_000] {
                 let opt = cotopp::plan::PlanOptions {
                     grid,
                     load_sharing: cotopp::plan::LoadSharing::Optimal,

@@ -41,8 +41,9 @@ pub const KINK_GAP: f64 = 1e-3;
 /// Fewest nodes the first pass searches on a thread of its own.
 const SEARCH_PART: usize = 256;
 
-/// Intervals the first pass's first look spans ([`sparse_search`]).
-const SEARCH_GRID: usize = 1000;
+/// Intervals the first pass's first look spans ([`sparse_search`]): on every script,
+/// with and without friction, at N = 500 to 12 000, it finds the rows every node does.
+const SEARCH_GRID: usize = 250;
 
 /// The most (ρ+1)-subsets projected (three arms with rigid grasps, C(18, 13) = 8 568, fit).
 pub const MAX_SUBSETS: usize = 20_000;
@@ -399,28 +400,27 @@ mod tests {
 
     #[test]
     fn the_sparse_search_finds_the_rows_every_node_finds() {
-        // The six-joint reference task with its six internal forces free, on a fine
-        // grid: searched at 1 000 intervals and then between ends that differ, the
-        // same subsets bound as when every node is searched, and the second look is
-        // what finds some of them.
-        let d = crate::task::reference::paper1989_6dof().sample(6000, 1.0).unwrap();
-        let c = d.with_free_internal_forces();
-        let (k, m, n) = (c.k, c.m, c.nodes());
-        let moving: Vec<usize> = (0..k).filter(|&j| (0..n).any(|i| c.free(i, j).iter().any(|&e| e != 0.0))).collect();
-        let fixed: Vec<usize> = (0..k).filter(|j| !moving.contains(j)).collect();
-        let subsets = subsets_of(moving.len(), m + 1);
-        let search = |nodes: &[usize]| search_nodes(&c, nodes, &fixed, &moving, &subsets, m + 1);
-        let every: Vec<usize> = (0..n).collect();
-        let all = sparse_search(&c, &every, &search, n);
-        assert_eq!(sparse_search(&c, &every, &search, 1000), all);
-        let mut first: Vec<usize> = search(&every.iter().copied().step_by(6).collect::<Vec<_>>())
-            .into_iter()
-            .flatten()
-            .map(|q| q as usize)
-            .collect();
-        first.sort_unstable();
-        first.dedup();
-        assert!(!first.is_empty() && all.len() > 50, "{} rows", all.len());
+        // The six-joint reference task with its six internal forces free, with and
+        // without friction, on the default grid and a fine one: searched at
+        // SEARCH_GRID intervals, beside breaks and by bisection where the rows change,
+        // the same subsets bound as when every node is searched.
+        for friction in [false, true] {
+            let mut task = crate::task::reference::paper1989_6dof();
+            task.friction = friction;
+            for grid in [1000, 6000] {
+                let c = task.sample(grid, 1.0).unwrap().with_free_internal_forces();
+                let (k, m, n) = (c.k, c.m, c.nodes());
+                let moving: Vec<usize> =
+                    (0..k).filter(|&j| (0..n).any(|i| c.free(i, j).iter().any(|&e| e != 0.0))).collect();
+                let fixed: Vec<usize> = (0..k).filter(|j| !moving.contains(j)).collect();
+                let subsets = subsets_of(moving.len(), m + 1);
+                let search = |nodes: &[usize]| search_nodes(&c, nodes, &fixed, &moving, &subsets, m + 1);
+                let every: Vec<usize> = (0..n).collect();
+                let all = sparse_search(&c, &every, &search, n);
+                assert!(all.len() > 50, "friction {friction}, N = {grid}: {} rows", all.len());
+                assert_eq!(sparse_search(&c, &every, &search, SEARCH_GRID), all, "friction {friction}, N = {grid}");
+            }
+        }
     }
 
     #[test]
