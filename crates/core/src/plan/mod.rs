@@ -730,12 +730,13 @@ impl Plan {
 
     /// [`Plan::torques`] into `out`.
     fn torques_into(&self, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
-        self.torques_in(self.dynamics.constraints.interval(s), s, sd, sdd, out);
+        self.torques_warm(s, sd, sdd, out, &mut Default::default());
     }
 
-    /// [`Plan::torques_into`] with the interval i of s known.
-    fn torques_in(&self, i: usize, s: f64, sd: f64, sdd: f64, out: &mut [f64]) {
-        self.rows_in(&self.dynamics.at(i, s), sd, sdd, 0..self.dynamics.constraints.k, out, &mut Default::default());
+    /// [`Plan::torques_into`], the internal forces' QP started from `warm`.
+    fn torques_warm(&self, s: f64, sd: f64, sdd: f64, out: &mut [f64], warm: &mut topp::projection::WarmStart) {
+        let i = self.dynamics.constraints.interval(s);
+        self.rows_in(&self.dynamics.at(i, s), sd, sdd, 0..self.dynamics.constraints.k, out, warm);
     }
 
     /// The plan at time t (clamped: the start pose before 0, the final pose after T).
@@ -830,11 +831,13 @@ impl Plan {
         let mut open: Vec<Option<f64>> = vec![None; c.k];
         let mut out = Vec::new();
         let knots = &self.profile.knots;
+        let (mut left, mut right) = (vec![0.0; c.k], vec![0.0; c.k]);
+        let (mut warm_left, mut warm_right) = Default::default();
         for (n, kn) in knots.iter().enumerate() {
             // A knot is saturated for row k if either side's torque is at the limit.
             let sd = kn.x.sqrt();
-            let left = self.torques(kn.s, sd, kn.u_left);
-            let right = self.torques(kn.s, sd, kn.u_right);
+            self.torques_warm(kn.s, sd, kn.u_left, &mut left, &mut warm_left);
+            self.torques_warm(kn.s, sd, kn.u_right, &mut right, &mut warm_right);
             for k in 0..c.k {
                 let lim = self.dynamics.labels[k].limit;
                 let at = |t: f64| t.abs() >= lim * (1.0 - ACTIVE_TOLERANCE);
