@@ -286,9 +286,6 @@ fn a_splines_knots_are_nodes_that_bound_the_interpolation() {
             assert_eq!(p.dynamics.s.len(), sampled, "friction {friction}, N = {grid}: the plan refined the grid");
             t.push(p.duration());
         }
-        // With friction T converges more slowly (1.6e-7 off at N = 1000 on the
-        // reference task's own path too).
-        let tol = if friction { 1e-6 } else { 1e-7 };
-        assert!(((t[0] - t[2]) / t[2]).abs() < tol, "friction {friction}: T {t:?}");
+        assert!(((t[0] - t[2]) / t[2]).abs() < 1e-7, "friction {friction}: T {t:?}");
     }
 }

@@ -34,6 +34,10 @@ pub struct Trajectory {
     /// The travel time T \[s].
     pub duration: f64,
     s_end: f64,
+    /// ṡ and s̈ at the end, exactly as the last knot has them (the last quintic
+    /// evaluated at its end rounds: ṡ = 7e-18 for a rest end).
+    #[serde(skip)]
+    end: (f64, f64),
 }
 
 /// 8-point Gauss–Legendre nodes and weights on [0, 1].
@@ -214,7 +218,8 @@ impl Trajectory {
             segments.push(Segment { t0: t, dt, c });
             t += dt;
         }
-        Ok(Self { segments, duration: t, s_end: k.last().map(|k| k.s).unwrap_or(0.0) })
+        let (s_end, end) = k.last().map_or((0.0, (0.0, 0.0)), |k| (k.s, (k.x.max(0.0).sqrt(), k.u_left)));
+        Ok(Self { segments, duration: t, s_end, end })
     }
 
     /// s, ṡ, s̈ at time t (clamped to [0, duration]: at rest before and after).
@@ -223,15 +228,8 @@ impl Trajectory {
             return Sample { t, s: self.s_end, sd: 0.0, sdd: 0.0 };
         }
         if t >= self.duration {
-            let last = self.segments.last().unwrap();
-            let mut smp = eval(last, last.dt);
-            smp.t = t;
-            smp.sd = smp.sd.max(0.0);
-            if t > self.duration {
-                smp.sd = 0.0;
-                smp.sdd = 0.0;
-            }
-            return smp;
+            let (sd, sdd) = if t > self.duration { (0.0, 0.0) } else { self.end };
+            return Sample { t, s: self.s_end, sd, sdd };
         }
         let tc = t.max(0.0);
         let i = self.segments.partition_point(|seg| seg.t0 <= tc).saturating_sub(1);

@@ -318,11 +318,12 @@ impl Solver<'_> {
             let h = s1 - prev_s;
             // Next to rest s̈ changes fastest in time (s ∝ t², and the step from rest is
             // the longest in time): points at 1/64, 1/16 and 1/4 of it give the timing law
-            // knots where it needs them. (Not with viscous friction: its √s term in x is
-            // carried by the timing law's own rest-end model over the whole step.)
+            // knots where it needs them. With viscous friction too: the timing law models
+            // x's √|s − s_rest| term in the intervals between them (one rest-end model
+            // over the whole step left T 1.3e-7 off at N = 1000 on the reference task).
             let mut rest_pts: Vec<(f64, f64)> = Vec::new();
             let (xn, u_prev, k_prev) = if xc == 0.0 {
-                for frac in if self.viscous { &[][..] } else { &[1.0 / 64.0, 1.0 / 16.0, 0.25][..] } {
+                for frac in &[1.0 / 64.0, 1.0 / 16.0, 0.25] {
                     let sf = prev_s + frac * h;
                     let xf = self.rest_step(kind, prev_s, sf);
                     if xf > 0.0 {
