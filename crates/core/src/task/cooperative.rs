@@ -800,14 +800,13 @@ impl Task {
             (d.s.get(from) == Some(&si)).then_some((d, from))
         };
         let mut cons = Constraints::new(s.clone(), lo, hi);
+        cons.breaks = breaks;
         // A knot that is a node (not one a fold or break took) bounds the stencils.
-        let bracket = |i: usize| breaks.binary_search(&i).is_ok() || (i > 0 && breaks.binary_search(&(i - 1)).is_ok());
         cons.kinks = knots
             .iter()
             .filter_map(|x| s.binary_search_by(|v| v.total_cmp(x)).ok())
-            .filter(|&i| i > 0 && i + 1 < s.len() && !bracket(i))
+            .filter(|&i| i > 0 && i + 1 < s.len() && !cons.is_break(i - 1) && !cons.is_break(i))
             .collect();
-        cons.breaks = breaks;
         let na = self.arms.len();
         let nodes = s.len();
         let mut joints: Vec<JointPath> = (0..na)

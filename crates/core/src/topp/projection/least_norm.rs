@@ -182,11 +182,7 @@ impl Basis {
             let acc: f64 = b[c] - (0..c).map(|c2| self.r[c2 * m + c] * w[c2]).sum::<f64>();
             w[c] = acc / diag(c);
         }
-        let mut u = w.clone();
-        for c in (0..n).rev() {
-            let acc: f64 = w[c] - (c + 1..n).map(|c2| self.r[c * m + c2] * u[c2]).sum::<f64>();
-            u[c] = acc / diag(c);
-        }
+        let u = self.back_substitute(&w);
         x.iter_mut().for_each(|v| *v = 0.0);
         for (c, wc) in w.iter().enumerate() {
             for t in 0..m {
@@ -211,8 +207,14 @@ impl Basis {
                 }
             }
         }
-        // Back-substitution R·r = d (R upper triangular).
-        let mut r = d.clone();
+        self.back_substitute(&d)
+    }
+
+    /// r with R·r = d (R upper triangular), by back-substitution; 0 where R's diagonal
+    /// is (a dependent normal).
+    fn back_substitute(&self, d: &[f64]) -> smallvec::SmallVec<[f64; 16]> {
+        let m = self.m;
+        let mut r = smallvec::SmallVec::<[f64; 16]>::from_slice(d);
         for c in (0..self.cols).rev() {
             let mut acc = d[c];
             for c2 in c + 1..self.cols {
