@@ -63,6 +63,12 @@ struct PlanArgs {
     /// Scale every torque limit by this factor.
     #[arg(long, default_value_t = 1.0)]
     torque_scale: f64,
+    /// Scale every joint speed limit by this factor.
+    #[arg(long, default_value_t = 1.0)]
+    velocity_scale: f64,
+    /// Scale every joint acceleration limit by this factor.
+    #[arg(long, default_value_t = 1.0)]
+    acceleration_scale: f64,
     /// Write samples every --dt seconds (and at T) to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -111,6 +117,8 @@ fn flag_hint(e: &(dyn std::error::Error + 'static)) -> &'static str {
         Some(PlanError::Option(o)) => match o.option() {
             PlanOption::Grid => " (--grid)",
             PlanOption::TorqueScale => " (--torque-scale)",
+            PlanOption::VelocityScale => " (--velocity-scale)",
+            PlanOption::AccelerationScale => " (--acceleration-scale)",
             PlanOption::Solver => " (--solver reachability)",
             PlanOption::SampleInterval => " (--dt)",
         },
@@ -156,6 +164,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let opt = PlanOptions {
                 grid: args.grid,
                 torque_scale: args.torque_scale,
+                velocity_scale: args.velocity_scale,
+                acceleration_scale: args.acceleration_scale,
                 algorithm: args.solver,
                 load_sharing: args.load_sharing,
                 ..Default::default()
@@ -173,7 +183,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             report(&p, &opt);
             if let Some(path) = &args.export_constraints {
                 cotopp::output::write_atomic(path, |w| {
-                    serde_json::to_writer(w, &p.dynamics.constraints).map_err(std::io::Error::other)
+                    serde_json::to_writer(w, &exported(&p)).map_err(std::io::Error::other)
                 })?;
                 eprintln!("wrote {}", path.display());
             }
@@ -270,11 +280,42 @@ fn report(p: &Plan, opt: &PlanOptions) {
         let what = match sat.kind {
             cotopp::task::RowKind::Torque => format!("joint {}", sat.joint),
             cotopp::task::RowKind::GraspForce => format!("grasp force {}", ["x", "y", "z"][sat.joint - 1]),
+            cotopp::task::RowKind::Velocity => format!("joint {} speed", sat.joint),
+            cotopp::task::RowKind::Acceleration => format!("joint {} acceleration", sat.joint),
         };
         let _ = writeln!(out, "  arm {} {what}: s ∈ [{:.6}, {:.6}]", sat.arm, sat.s_from, sat.s_to);
     }
     use std::io::Write as _;
     let _ = std::io::stdout().write_all(out.as_bytes());
+}
+
+/// What `--export-constraints` writes: the solver's constraints (a, b, c, d, lo, hi,
+/// e at every node: `cotopp::topp::Constraints`), what each row is, and every arm's
+/// joint path at the nodes, so another solver can be given the same problem either
+/// as coefficients or as a joint path with its own constraint classes.
+#[derive(serde::Serialize)]
+struct Exported<'a> {
+    #[serde(flatten)]
+    constraints: &'a cotopp::topp::Constraints,
+    labels: &'a [cotopp::task::ConstraintLabel],
+    /// Per arm: its moving joints' q, q′ and q″ at every node (node-major, moving
+    /// joints in chain order).
+    joint_path: Vec<[Vec<Vec<f64>>; 3]>,
+}
+
+fn exported(p: &Plan) -> Exported<'_> {
+    let joint_path = p
+        .dynamics
+        .joints
+        .iter()
+        .zip(&p.task.arms)
+        .map(|(jp, arm)| {
+            let active = arm.robot.active_joints();
+            let rows = |v: &[cotopp::math::JVec]| v.iter().map(|x| active.iter().map(|&j| x[j]).collect()).collect();
+            [rows(&jp.q), rows(&jp.dq), rows(&jp.ddq)]
+        })
+        .collect();
+    Exported { constraints: &p.dynamics.constraints, labels: p.labels(), joint_path }
 }
 
 /// Rows of a file re-evaluated from first principles before it is written (all of

@@ -573,7 +573,8 @@ fn variable_hint(e: &cotopp::plan::PlanError) -> &'static str {
             PlanOption::Grid => " (parameter gridPoints)",
             PlanOption::TorqueScale => " (parameter torqueScale)",
             PlanOption::Solver => " (parameter solver = \"reachability\")",
-            PlanOption::SampleInterval => "",
+            // The FMU plans its task's limits as the script states them.
+            PlanOption::SampleInterval | PlanOption::VelocityScale | PlanOption::AccelerationScale => "",
         },
         _ => "",
     }

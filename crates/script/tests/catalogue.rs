@@ -136,6 +136,18 @@ fn cases() -> BTreeMap<&'static str, String> {
         ),
     );
     add(
+        "bad-speed-limit",
+        run(
+            "bad-speed-limit",
+            &task_with(PAPER_PATH).replace(
+                "robot: puma560_3dof(), base: [0.0, 1.0, 0.0]",
+                "robot: puma560_3dof().velocity_limit([3.0, 3.0, -3.0, 3.0, 3.0, 3.0]), base: [0.0, 1.0, 0.0]",
+            ),
+            d(),
+            &[],
+        ),
+    );
+    add(
         "wrong-grasp",
         run(
             "wrong-grasp",

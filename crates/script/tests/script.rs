@@ -225,6 +225,43 @@ fn grasp_force_limit_is_read_and_checked() {
     }
 }
 
+#[test]
+fn joint_limits_are_read_per_joint_or_for_all_and_checked() {
+    let src = |robot: &str| {
+        format!(
+            "let t = task(\"l\");\nt.object = sphere(1.0, 0.15);\nt.add_arm(#{{ robot: {robot}, seed: deg([69, -9, -196]), grasp: point_grasp([0.0, 0.0, 0.0]) }});\nt.path = |s| #{{ position: [0.11 * s + 0.22, 0.33 * sin(PI() * s / 3.0) + 0.22, 0.22] }};\nt\n"
+        )
+    };
+    let t = load_str(&src("puma560_3dof().velocity_limit([1, 2, 3, 4, 5, 6]).acceleration_limit(95)"), "l.rhai", None)
+        .unwrap();
+    let links = &t.arms[0].robot.links;
+    assert_eq!(links.iter().map(|l| l.velocity_limit).collect::<Vec<_>>(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    assert!(links.iter().all(|l| l.acceleration_limit == 95.0 && l.torque_limit.is_finite()));
+    // Three moving joints: three torque rows, three speed rows, three acceleration rows.
+    let labels: Vec<String> = t.labels().iter().map(|l| l.to_string()).collect();
+    assert_eq!(labels[3..6], ["arm 1 joint 1 speed", "arm 1 joint 2 speed", "arm 1 joint 3 speed"]);
+    assert_eq!(labels[8], "arm 1 joint 3 acceleration");
+    assert_eq!(t.labels()[4].physical_limit(), 2.0);
+    let p = plan(&t, &PlanOptions::default()).unwrap();
+    assert!(p.saturations().iter().any(|s| s.kind == cotopp::task::RowKind::Velocity), "{:?}", p.saturations());
+    // Kinematic only: no torque rows bound anything.
+    let t =
+        load_str(&src("puma560_3dof().no_torque_limit().velocity_limit(2.0).acceleration_limit(20.0)"), "l.rhai", None)
+            .unwrap();
+    assert!(t.arms[0].robot.links.iter().all(|l| l.torque_limit == f64::INFINITY));
+    let p = plan(&t, &PlanOptions::default()).unwrap();
+    assert!(p.saturations().iter().all(|s| s.kind != cotopp::task::RowKind::Torque), "{:?}", p.saturations());
+    for (robot, needle) in [
+        ("puma560_3dof().velocity_limit(-1.0)", "velocity limit must be > 0"),
+        ("puma560_3dof().acceleration_limit([1, 2])", "acceleration_limit needs one number or 6"),
+        ("puma560_3dof().velocity_limit(\"fast\")", "velocity_limit"),
+        ("robot(\"r\", [#{ d: 0.0, a: 0.3, alpha: 0.0, velocity_limit: 0.0 }])", "velocity limit must be > 0"),
+    ] {
+        let e = script_err(&src(robot)).to_string();
+        assert!(e.contains("bad.rhai:3:") && e.contains(needle), "{robot}: {e}");
+    }
+}
+
 /// An error inside a function the script defines is reported where it happens, not
 /// where the function is called; Rhai's own wording comes without its "(line …)"
 /// suffix and a registered function's message without "Runtime error:".

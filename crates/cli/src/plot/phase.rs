@@ -11,22 +11,35 @@ type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
 /// ṡ_max of the rows in `rows` alone at every node (∞ where they set no bound).
 fn mvc_of(plan: &Plan, rows: std::ops::Range<usize>) -> Vec<f64> {
+    (0..plan.dynamics.constraints.nodes()).map(|i| mvc_of_node(plan, i, rows.clone())).collect()
+}
+
+/// ṡ_max of the rows in `rows` alone at node i.
+fn mvc_of_node(plan: &Plan, i: usize, r: std::ops::Range<usize>) -> f64 {
+    let v = plan.dynamics.constraints.node(i);
+    let sub = View {
+        a: &v.a[r.clone()],
+        b: &v.b[r.clone()],
+        c: &v.c[r.clone()],
+        d: &v.d[r.clone()],
+        lo: &v.lo[r.clone()],
+        hi: &v.hi[r],
+    };
+    max_velocity(&sub).map_or(0.0, |x| x.sqrt())
+}
+
+/// ṡ_max of the joint speed limits at every node (their rows bound ṡ² alone, each on
+/// its own); None without any.
+fn speed_limit_curve(plan: &Plan) -> Option<Vec<f64>> {
+    let rows: Vec<usize> =
+        plan.labels().iter().enumerate().filter(|(_, l)| l.kind == RowKind::Velocity).map(|(k, _)| k).collect();
+    if rows.is_empty() {
+        return None;
+    }
     let c = &plan.dynamics.constraints;
-    (0..c.nodes())
-        .map(|i| {
-            let v = c.node(i);
-            let r = rows.clone();
-            let sub = View {
-                a: &v.a[r.clone()],
-                b: &v.b[r.clone()],
-                c: &v.c[r.clone()],
-                d: &v.d[r.clone()],
-                lo: &v.lo[r.clone()],
-                hi: &v.hi[r],
-            };
-            max_velocity(&sub).map_or(0.0, |x| x.sqrt())
-        })
-        .collect()
+    let curve =
+        (0..c.nodes()).map(|i| rows.iter().map(|&k| mvc_of_node(plan, i, k..k + 1)).fold(f64::INFINITY, f64::min));
+    Some(curve.collect())
 }
 
 /// Each arm's torque rows (contiguous, arm-major).
@@ -75,6 +88,12 @@ pub fn mvc(plan: &Plan, root: &Area) -> DrawResult {
         ch.draw_series(LineSeries::new(clip(s.iter().copied().zip(m), top), col.stroke_width(2)))?
             .label(format!("arm {} alone", a + 1))
             .legend(legend_line(col, 2));
+    }
+    if let Some(m) = speed_limit_curve(plan) {
+        let grey = RGBColor(110, 110, 110);
+        ch.draw_series(LineSeries::new(clip(s.iter().copied().zip(m), top), grey.stroke_width(2)))?
+            .label("joint speed limits")
+            .legend(legend_line(grey, 2));
     }
     ch.draw_series(LineSeries::new(clip(envelope(plan).into_iter(), top), BLACK.stroke_width(3)))?
         .label("lower envelope (all constraints)")

@@ -19,7 +19,9 @@ pub fn torques(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
         let limits: Vec<f64> = (0..n).map(|j| plan.labels()[row + j].limit).collect();
         let joints: Vec<usize> = (0..n).map(|j| plan.labels()[row + j].joint).collect();
         row += n;
-        let y = limits.iter().fold(0.0, |m: f64, v| m.max(*v)) * 1.1;
+        // Infinite limits (a kinematic-only joint) are not drawn; the torques always are.
+        let peak = samples.iter().flat_map(|s| s.arms[a].tau.iter()).fold(0.0, |m: f64, v| m.max(v.abs()));
+        let y = limits.iter().filter(|v| v.is_finite()).fold(peak, |m: f64, v| m.max(*v)).max(1e-9) * 1.1;
         let mut ch = ChartBuilder::on(area)
             .caption(format!("arm {}: joint torques (dashed: ± limits, bold: at the limit)", a + 1), ("sans-serif", 17))
             .margin(10)
@@ -33,13 +35,8 @@ pub fn torques(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
             ch.draw_series(LineSeries::new(samples.iter().map(|s| (s.t, s.arms[a].tau[j])), col.stroke_width(2)))?
                 .label(format!("joint {} (±{lim} N m)", joints[j]))
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col.stroke_width(2)));
-            for sign in [-1.0, 1.0] {
-                ch.draw_series(DashedLineSeries::new(
-                    [(0.0, sign * lim), (t_end, sign * lim)],
-                    6,
-                    4,
-                    col.mix(0.7).into(),
-                ))?;
+            if lim.is_finite() {
+                dashed_limits(&mut ch, lim, t_end, col)?;
             }
             // Saturated stretches: runs of samples within SATURATED of the limit.
             let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
@@ -78,9 +75,18 @@ pub fn joints(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
         for (col_idx, (what, unit)) in [("positions", "q [rad]"), ("velocities", "q̇ [rad/s]")].iter().enumerate() {
             let value = |s: &PlanSample, j: usize| if col_idx == 0 { s.arms[a].q[j] } else { s.arms[a].qd[j] };
             let n = names.len();
+            // The speed limits, dashed, in the velocity panel.
+            let speed: Vec<f64> = names
+                .iter()
+                .map(|&joint| match col_idx {
+                    0 => f64::INFINITY,
+                    _ => plan.task.arms[a].robot.links[joint - 1].velocity_limit,
+                })
+                .collect();
             let (lo, hi) = samples
                 .iter()
                 .flat_map(|s| (0..n).map(move |j| value(s, j)))
+                .chain(speed.iter().filter(|v| v.is_finite()).flat_map(|&v| [-v, v]))
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
             let pad = 0.08 * (hi - lo).max(1e-3);
             let mut ch = ChartBuilder::on(&panels[2 * a + col_idx])
@@ -95,6 +101,9 @@ pub fn joints(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
                 ch.draw_series(LineSeries::new(samples.iter().map(|s| (s.t, value(s, j))), col.stroke_width(2)))?
                     .label(format!("joint {joint}"))
                     .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], col.stroke_width(2)));
+                if speed[j].is_finite() {
+                    dashed_limits(&mut ch, speed[j], t_end, col)?;
+                }
             }
             ch.configure_series_labels()
                 .background_style(WHITE.mix(0.9))
@@ -102,6 +111,23 @@ pub fn joints(plan: &Plan, samples: &[PlanSample], root: &Area) -> DrawResult {
                 .position(SeriesLabelPosition::UpperRight)
                 .draw()?;
         }
+    }
+    Ok(())
+}
+
+/// ± `lim` as dashed lines across the chart, in the joint's colour.
+fn dashed_limits<DB: DrawingBackend>(
+    ch: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    lim: f64,
+    t_end: f64,
+    col: RGBColor,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for sign in [-1.0, 1.0] {
+        ch.draw_series(DashedLineSeries::new([(0.0, sign * lim), (t_end, sign * lim)], 6, 4, col.mix(0.7).into()))?;
     }
     Ok(())
 }

@@ -4,13 +4,14 @@
 //! principles by [`Task::evaluate`] (inverse kinematics on the full chain, one
 //! Newton–Euler pass with the actual rates, the object's actual wrench), sharing no
 //! coefficient with the plan: the arms on the object's path, the written q̇ and τ
-//! equal to the re-evaluated ones, every torque and grasp force within its limit,
+//! equal to the re-evaluated ones, every torque, grasp force, joint speed and joint
+//! acceleration within its limit,
 //! and the grasp wrenches balancing the object's Newton–Euler equations. A plan
 //! that fails is an error ([`PlanError::Audit`]), never a success with a note.
 
 use super::{Plan, PlanError};
 use crate::math::{Vec3, human};
-use crate::task::{RowKind, Task};
+use crate::task::{ArmState, RowKind, Task};
 
 /// Excess over a limit, and gap between written and re-evaluated torque, allowed
 /// per limit (the phase plane meets its limits to ~1e-8, the first-order
@@ -184,6 +185,7 @@ impl Plan {
                 row += 1;
             }
         }
+        self.audit_rates(t, s, &smp, &states)?;
         // The object on its path, and moved by what the arms apply (Newton–Euler).
         let p = task.path.eval(s).map_err(|e| self.fail(t, s, format!("the path fails there: {e}")))?;
         let obj = Vec3::from(smp.object);
@@ -227,6 +229,34 @@ impl Plan {
                     s,
                     format!("{l} is {} N, beyond its limit of {} N", human(local[l.joint - 1]), human(l.limit)),
                 ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every joint speed and acceleration limit at one instant, on both the written
+    /// q̇, q̈ and the ones re-evaluated from the path's motion (`states`).
+    fn audit_rates(&self, t: f64, s: f64, smp: &super::PlanSample, states: &[ArmState]) -> Result<(), PlanError> {
+        for l in &self.dynamics.labels {
+            let (written, evaluated) = match l.kind {
+                RowKind::Velocity => (&smp.arms[l.arm - 1].qd, &states[l.arm - 1].qd),
+                RowKind::Acceleration => (&smp.arms[l.arm - 1].qdd, &states[l.arm - 1].qdd),
+                RowKind::Torque | RowKind::GraspForce => continue,
+            };
+            let j = l.joint - 1;
+            // The written columns are the moving joints in chain order.
+            let column = self.task.arms[l.arm - 1].robot.active_joints().iter().position(|&k| k == j);
+            let written = column.map_or(0.0, |c| written[c]);
+            let lim = l.physical_limit();
+            for (v, how) in [(written, "is written as"), (evaluated[j], "re-evaluated from the motion is")] {
+                if v.abs() > lim * (1.0 + TOLERANCE) {
+                    let (what, unit) = (l.to_string(), l.unit());
+                    return Err(self.fail(
+                        t,
+                        s,
+                        format!("{what} {how} {} {unit}, beyond its limit of {} {unit}", human(v), human(lim)),
+                    ));
+                }
             }
         }
         Ok(())

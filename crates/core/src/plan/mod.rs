@@ -33,6 +33,10 @@ pub struct PlanOptions {
     pub grid: usize,
     /// Scales every torque limit (1 = as the robot states). Default 1.
     pub torque_scale: f64,
+    /// Scales every joint speed limit. Default 1.
+    pub velocity_scale: f64,
+    /// Scales every joint acceleration limit. Default 1.
+    pub acceleration_scale: f64,
     /// Phase plane (default) or reachability analysis.
     pub algorithm: Solver,
     /// How the arms share the object's wrench: min-norm (W⁺, default) or optimal.
@@ -46,6 +50,8 @@ impl Default for PlanOptions {
         Self {
             grid: 1000,
             torque_scale: 1.0,
+            velocity_scale: 1.0,
+            acceleration_scale: 1.0,
             algorithm: Solver::PhasePlane,
             load_sharing: LoadSharing::MinNorm,
             solver: topp::Options::default(),
@@ -110,6 +116,12 @@ pub enum OptionError {
     /// [`PlanOptions::torque_scale`] is not a finite positive number.
     #[error("torque scale must be > 0, got {}", crate::math::human(*.0))]
     TorqueScale(f64),
+    /// [`PlanOptions::velocity_scale`] is not a finite positive number.
+    #[error("velocity scale must be > 0, got {}", crate::math::human(*.0))]
+    VelocityScale(f64),
+    /// [`PlanOptions::acceleration_scale`] is not a finite positive number.
+    #[error("acceleration scale must be > 0, got {}", crate::math::human(*.0))]
+    AccelerationScale(f64),
     /// More grid intervals than [`MAX_GRID`] or than fit [`MEMORY_BUDGET`].
     #[error(
         "a grid of {grid} intervals is more than this task can plan within its memory budget of {} GiB (about {} KB per node): at most {most}",
@@ -154,6 +166,10 @@ pub enum PlanOption {
     Grid,
     /// [`PlanOptions::torque_scale`].
     TorqueScale,
+    /// [`PlanOptions::velocity_scale`].
+    VelocityScale,
+    /// [`PlanOptions::acceleration_scale`].
+    AccelerationScale,
     /// [`PlanOptions::algorithm`].
     Solver,
     /// The sample interval of [`Plan::sample_times`].
@@ -165,6 +181,8 @@ impl OptionError {
     pub fn option(&self) -> PlanOption {
         match self {
             OptionError::TorqueScale(_) => PlanOption::TorqueScale,
+            OptionError::VelocityScale(_) => PlanOption::VelocityScale,
+            OptionError::AccelerationScale(_) => PlanOption::AccelerationScale,
             OptionError::Grid { .. } => PlanOption::Grid,
             OptionError::SampleInterval(_) | OptionError::TooManySamples { .. } => PlanOption::SampleInterval,
         }
@@ -302,9 +320,24 @@ pub fn plan(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
 }
 
 fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
-    if !(opt.torque_scale > 0.0 && opt.torque_scale.is_finite()) {
+    let positive = |v: f64| v > 0.0 && v.is_finite();
+    if !positive(opt.torque_scale) {
         return Err(OptionError::TorqueScale(opt.torque_scale).into());
     }
+    if !positive(opt.velocity_scale) {
+        return Err(OptionError::VelocityScale(opt.velocity_scale).into());
+    }
+    if !positive(opt.acceleration_scale) {
+        return Err(OptionError::AccelerationScale(opt.acceleration_scale).into());
+    }
+    // The plan is of the task with its rate limits scaled (what it reports and audits).
+    let scaled;
+    let task = if (opt.velocity_scale, opt.acceleration_scale) == (1.0, 1.0) {
+        task
+    } else {
+        scaled = task.with_rate_scales(opt.velocity_scale, opt.acceleration_scale);
+        &scaled
+    };
     task.path.begin_plan();
     let per_node = task.bytes_per_node();
     if opt.grid > MAX_GRID || (opt.grid + 1).saturating_mul(per_node) > MEMORY_BUDGET {

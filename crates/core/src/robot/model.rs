@@ -39,6 +39,10 @@ pub struct Link {
     pub coulomb_neg: f64,
     /// Symmetric joint torque limit [N m]; `f64::INFINITY` for none.
     pub torque_limit: f64,
+    /// Joint speed limit |q̇| ≤ v \[rad/s]; `f64::INFINITY` for none.
+    pub velocity_limit: f64,
+    /// Joint acceleration limit |q̈| ≤ a [rad/s²]; `f64::INFINITY` for none.
+    pub acceleration_limit: f64,
     /// `Some(q)`: the joint is locked at q and its link rides on the previous one.
     pub locked: Option<f64>,
 }
@@ -193,8 +197,12 @@ impl Robot {
             if !(l.q_min <= l.q_max) {
                 return Err(bad("q_min must not exceed q_max"));
             }
-            if !(l.torque_limit > 0.0) {
-                return Err(bad("torque limit must be > 0"));
+            for (name, v) in
+                [("torque", l.torque_limit), ("velocity", l.velocity_limit), ("acceleration", l.acceleration_limit)]
+            {
+                if !(v > 0.0) {
+                    return Err(bad(&format!("{name} limit must be > 0 (infinite for none), got {v}")));
+                }
             }
             if (l.inertia - l.inertia.transpose()).abs().max() > 1e-12
                 || l.inertia.symmetric_eigenvalues().min() < -1e-12

@@ -124,6 +124,8 @@ pub fn puma560() -> Robot {
             coulomb_pos: r.tc.0,
             coulomb_neg: r.tc.1,
             torque_limit: r.tau,
+            velocity_limit: f64::INFINITY,
+            acceleration_limit: f64::INFINITY,
             locked: None,
         })
         .collect();

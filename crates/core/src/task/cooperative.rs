@@ -6,7 +6,7 @@
 use super::grasp::{Grasp, GraspMap};
 use super::object::Object;
 use super::path::{ObjectPath, PathPoint};
-use super::rows::{ArmTerms, FrictionRows, GraspForceRows, NodeRows, TorqueRows};
+use super::rows::{ArmTerms, FrictionRows, GraspForceRows, JointRateRows, NodeRows, TorqueRows};
 use crate::math::{JVec, Vec3, Vec6};
 use crate::robot::chain::{BodyGeometry, Chain};
 use crate::robot::dynamics::{friction, mass_geometry, rnea};
@@ -216,6 +216,11 @@ pub enum RowKind {
     Torque,
     /// A component of the grasp force along an object axis \[N]; `joint` is the axis 1–3.
     GraspForce,
+    /// A joint's speed: the row is q̇² = q′²·ṡ², its limit v² [rad²/s²] (the solvers'
+    /// form is linear in ṡ²; [`ConstraintLabel::physical_limit`] is v).
+    Velocity,
+    /// A joint's acceleration q̈ = q′·s̈ + q″·ṡ² [rad/s²].
+    Acceleration,
 }
 
 /// Which arm and joint (or grasp-force axis) a constraint row belongs to.
@@ -225,10 +230,32 @@ pub struct ConstraintLabel {
     pub arm: usize,
     /// 1-based joint number in the arm's chain (axis 1–3 for a grasp force).
     pub joint: usize,
-    /// The limit (torque \[N m] or force \[N]).
+    /// The row's bound, ±limit (torque \[N m], force \[N], speed² [rad²/s²] or
+    /// acceleration [rad/s²]).
     pub limit: f64,
-    /// A torque or a grasp force.
+    /// What the row limits.
     pub kind: RowKind,
+}
+
+impl ConstraintLabel {
+    /// The limit in the quantity's own unit: v for a speed row (whose bound is v²),
+    /// else the row's bound.
+    pub fn physical_limit(&self) -> f64 {
+        match self.kind {
+            RowKind::Velocity => self.limit.sqrt(),
+            _ => self.limit,
+        }
+    }
+
+    /// The quantity's unit.
+    pub fn unit(&self) -> &'static str {
+        match self.kind {
+            RowKind::Torque => "N m",
+            RowKind::GraspForce => "N",
+            RowKind::Velocity => "rad/s",
+            RowKind::Acceleration => "rad/s²",
+        }
+    }
 }
 
 impl std::fmt::Display for ConstraintLabel {
@@ -238,6 +265,8 @@ impl std::fmt::Display for ConstraintLabel {
             RowKind::GraspForce => {
                 write!(f, "arm {} grasp force along object {}", self.arm, ["x", "y", "z"][self.joint - 1])
             }
+            RowKind::Velocity => write!(f, "arm {} joint {} speed", self.arm, self.joint),
+            RowKind::Acceleration => write!(f, "arm {} joint {} acceleration", self.arm, self.joint),
         }
     }
 }
@@ -669,7 +698,9 @@ impl Task {
     }
 
     /// Constraint labels, arm-major, moving joints in chain order.
-    /// Torque rows first, then three grasp-force rows for every arm with a grasp-force limit.
+    /// Torque rows first, then three grasp-force rows for every arm with a grasp-force
+    /// limit, then a speed and an acceleration row for every moving joint with a finite
+    /// limit ([`super::rows::JointRateRows`]).
     pub fn labels(&self) -> Vec<ConstraintLabel> {
         let mut v = Vec::new();
         for (k, arm) in self.arms.iter().enumerate() {
@@ -689,7 +720,23 @@ impl Task {
                 }
             }
         }
+        for (k, arm) in self.arms.iter().enumerate() {
+            for (j, kind, limit) in super::rows::JointRateRows::limits(&arm.robot) {
+                v.push(ConstraintLabel { arm: k + 1, joint: j + 1, limit, kind });
+            }
+        }
         v
+    }
+
+    /// The task with every joint speed limit times `velocity` and every acceleration
+    /// limit times `acceleration` (a global scale, like the torque scale of sampling).
+    pub fn with_rate_scales(&self, velocity: f64, acceleration: f64) -> Task {
+        let mut t = self.clone();
+        for l in t.arms.iter_mut().flat_map(|a| a.robot.links.iter_mut()) {
+            l.velocity_limit *= velocity;
+            l.acceleration_limit *= acceleration;
+        }
+        t
     }
 
     /// Number m of internal forces of the grasps (the null space of the grasp map): 0
@@ -910,6 +957,9 @@ impl Task {
                     let share = [&w1[a], &w2[a], &w3[a]];
                     row = GraspForceRows::write(share, &internal_wrench[unit_internal(a)], &p.rot, &mut rows, row);
                 }
+            }
+            for (arm, jp) in self.arms.iter().zip(&joints) {
+                row = JointRateRows::write(&arm.robot, &jp.dq[i], &jp.ddq[i], &mut rows, row);
             }
         }
         // A joint that does not move (q′ ≡ 0 but for rounding, as the base joint on a

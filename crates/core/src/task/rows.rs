@@ -1,11 +1,12 @@
 //! The constraint rows a task contributes, one writer per kind (toppra's one class
 //! per constraint): [`TorqueRows`] (rigid body, armature and the arm's share of the
 //! object's wrench), [`FrictionRows`] (viscous and Coulomb, onto the torque rows) and
-//! [`GraspForceRows`] (the grasp force along the object's axes). Each writes the
+//! [`GraspForceRows`] (the grasp force along the object's axes) and [`JointRateRows`]
+//! (joint speed and acceleration). Each writes the
 //! canonical coefficients `a·s̈ + b·ṡ² + c + d·ṡ` and the free-variable (internal
 //! force) coefficients of its own rows at one node, from the [`NodeTerms`] the task's
 //! sampling computed there; the rows' order is [`super::Task::labels`]'s. A new kind of
-//! limit (velocity, acceleration, Cartesian) is a new writer here.
+//! limit (Cartesian speed, …) is a new writer here.
 
 use crate::math::{JVec, Jacobian, Mat3, Vec6};
 use crate::robot::Robot;
@@ -191,5 +192,37 @@ impl GraspForceRows {
             rows.set(first + axis, [f1[axis], f2[axis], f3[axis]], internal.iter().map(|w| local(w)[axis]));
         }
         first + 3
+    }
+}
+
+/// A joint's speed and acceleration along the path: q̇ = q′·ṡ, so q̇² = q′²·x within
+/// v² (a = 0: a bound on x alone, the velocity limit's MVC), and q̈ = q′·s̈ + q″·x
+/// within ±a. Only joints with a finite limit get a row.
+pub(crate) struct JointRateRows;
+
+impl JointRateRows {
+    /// The rows of `robot`, in order: (chain joint, kind, the row's bound). Speed rows
+    /// of every moving joint with a finite limit, then acceleration rows.
+    pub fn limits(robot: &Robot) -> impl Iterator<Item = (usize, super::RowKind, f64)> + '_ {
+        use super::RowKind::{Acceleration, Velocity};
+        let joints = robot.active_joints();
+        let speed = joints.into_iter().map(|j| (j, Velocity, robot.links[j].velocity_limit.powi(2)));
+        let accel = joints.into_iter().map(|j| (j, Acceleration, robot.links[j].acceleration_limit));
+        speed.chain(accel).filter(|r| r.2.is_finite())
+    }
+
+    /// Writes the arm's rows from `first` on, its q′ = `dq` and q″ = `ddq` at the node;
+    /// returns the next free row.
+    pub fn write(robot: &Robot, dq: &JVec, ddq: &JVec, rows: &mut NodeRows, first: usize) -> usize {
+        let mut row = first;
+        for (j, kind, _) in Self::limits(robot) {
+            let abc = match kind {
+                super::RowKind::Velocity => [0.0, dq[j] * dq[j], 0.0],
+                _ => [dq[j], ddq[j], 0.0],
+            };
+            rows.set(row, abc, std::iter::repeat(0.0));
+            row += 1;
+        }
+        row
     }
 }

@@ -20,6 +20,8 @@ pub struct Audit {
     pub newton: f64,
     /// Worst grasp-force component (object frame) per its limit (0 without limits).
     pub grasp: f64,
+    /// Worst re-evaluated joint |q̇|/v or |q̈|/a over the links' own limits (0 without).
+    pub rates: f64,
 }
 
 /// Samples `m + 1` equally spaced instants of `p`.
@@ -54,6 +56,13 @@ pub fn audit(p: &Plan, m: usize) -> Audit {
                 any |= tau.abs() >= lim * (1.0 - 1e-3);
                 out.gap = out.gap.max((smp.arms[a].tau[jj] - tau).abs() / lim);
                 row += 1;
+            }
+        }
+        for (arm, st) in task.arms.iter().zip(&states) {
+            for j in arm.robot.active_joints() {
+                let l = &arm.robot.links[j];
+                out.rates =
+                    out.rates.max(st.qd[j].abs() / l.velocity_limit).max(st.qdd[j].abs() / l.acceleration_limit);
             }
         }
         saturated += usize::from(any);

@@ -5,7 +5,7 @@ use cotopp::math::{Mat3, Vec3};
 use cotopp::robot::{Link, Robot, puma560, puma560_3dof};
 use rhai::{Array, Dynamic, Engine, Map};
 
-const LINK_KEYS: [&str; 16] = [
+const LINK_KEYS: [&str; 18] = [
     "d",
     "a",
     "alpha",
@@ -20,6 +20,8 @@ const LINK_KEYS: [&str; 16] = [
     "viscous",
     "coulomb",
     "torque_limit",
+    "velocity_limit",
+    "acceleration_limit",
     "locked",
     "name",
 ];
@@ -59,6 +61,8 @@ fn link(m: Map) -> Res<Link> {
         coulomb_pos: coulomb.0,
         coulomb_neg: coulomb.1,
         torque_limit: f("torque_limit", Some(f64::INFINITY))?,
+        velocity_limit: f("velocity_limit", Some(f64::INFINITY))?,
+        acceleration_limit: f("acceleration_limit", Some(f64::INFINITY))?,
         locked: get("locked").map(|v| num(v, "locked")).transpose()?,
     })
 }
@@ -116,4 +120,45 @@ pub(super) fn register(e: &mut Engine) {
         Ok(r)
     });
     e.register_get("joints", |r: &mut Robot| r.dof() as i64);
+    // Per-joint limits on a robot already built (a preset): one number for every
+    // joint, or one per joint of the chain.
+    for (name, field) in [
+        ("torque_limit", LimitField::Torque),
+        ("velocity_limit", LimitField::Velocity),
+        ("acceleration_limit", LimitField::Acceleration),
+    ] {
+        e.register_fn(name, move |r: Robot, v: Dynamic| with_limits(r, field, name, &v));
+    }
+    // A kinematic-only robot: speed and acceleration limits alone.
+    e.register_fn("no_torque_limit", |r: Robot| {
+        let mut r = r;
+        r.links.iter_mut().for_each(|l| l.torque_limit = f64::INFINITY);
+        r
+    });
+}
+
+#[derive(Clone, Copy)]
+enum LimitField {
+    Torque,
+    Velocity,
+    Acceleration,
+}
+
+/// `robot.velocity_limit(v)` and its kin: `v` a number for every joint or an array
+/// with one per joint of the chain (locked ones included, as `robot(..)` lists them).
+fn with_limits(mut r: Robot, field: LimitField, name: &str, v: &Dynamic) -> Res<Robot> {
+    let n = r.dof();
+    let values = if v.is_array() { numbers(v, name)? } else { vec![num(v, name)?; n] };
+    if values.len() != n {
+        return err(format!("{name} needs one number or {n} (one per joint of '{}'), got {}", r.name, values.len()));
+    }
+    for (l, v) in r.links.iter_mut().zip(values) {
+        match field {
+            LimitField::Torque => l.torque_limit = v,
+            LimitField::Velocity => l.velocity_limit = v,
+            LimitField::Acceleration => l.acceleration_limit = v,
+        }
+    }
+    r.validate().map_err(|e| e.to_string())?;
+    Ok(r)
 }
