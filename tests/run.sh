@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it: `bash tests/run.sh` from anywhere.
 # Checks formatting, lints and docs, builds everything, makes a Python venv with
-# fmpy, pytest and toppra in .venv (first run only), then runs the Rust tests (doc tests, then nextest), the Python suite and
+# fmpy, pytest, toppra and Pinocchio (with example-robot-data's URDFs) in .venv
+# (first run only), then runs the Rust tests (doc tests, then nextest), the Python suite and
 # valgrind memcheck (tests/memcheck.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,7 +21,7 @@ RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps
 cargo build --release --workspace
 
 venv=.venv
-if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import fmpy, pytest" 2>/dev/null; then
+if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import fmpy, pytest, toppra, pinocchio" 2>/dev/null; then
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 fi

@@ -202,3 +202,16 @@ def test_instances_coexist_and_reset(reference_fmu):
     for s in slaves:
         s.terminate()
         s.freeInstance()
+
+
+def test_a_task_with_urdf_robots_packs_its_robot_files(tmp_path):
+    """The URDF a script reads travels into the FMU's resources like an import, and
+    the FMU plans the task from it (the reference task on URDF PUMAs: its T)."""
+    import zipfile
+
+    fmu = tmp_path / "urdf.fmu"
+    run("fmu", ROOT / "scripts" / "paper1989-urdf.rhai", "-o", fmu)
+    assert "resources/robots/puma560.urdf" in zipfile.ZipFile(fmu).namelist()
+    res = simulate_fmu(str(fmu), output_interval=0.01, stop_time=0.3, output=["duration", "done"])
+    assert res["duration"][-1] == pytest.approx(cli_duration(ROOT / "scripts" / "paper1989.rhai"), abs=1e-9)
+    assert res["done"][-1]

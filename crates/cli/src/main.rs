@@ -36,6 +36,23 @@ enum Command {
         #[arg(long)]
         lib: Option<PathBuf>,
     },
+    /// Show what the planner makes of a URDF chain: its joints and limits, or (with
+    /// --states) its forward kinematics, Jacobian and inverse dynamics as JSON.
+    Robot {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// The chain's base link (the robot's base frame).
+        #[arg(long)]
+        base: String,
+        /// The chain's tip link (the flange).
+        #[arg(long)]
+        tip: String,
+        /// A JSON list of states {"q": [..], "qd": [..], "qdd": [..], "gravity": [x, y, z]}
+        /// (moving joints in chain order; qd, qdd default to 0, gravity to (0, 0, −9.81)
+        /// in the base frame): prints each one's flange pose, Jacobian and torques.
+        #[arg(long)]
+        states: Option<PathBuf>,
+    },
     /// Validate a task script without planning: it loads, the task is complete, and
     /// the path is reachable within the joint limits on a grid.
     Check {
@@ -215,6 +232,22 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             println!("wrote {} ({}, GUID {})", p.path.display(), p.layout.model_name, p.layout.guid);
             if let Some(t) = p.duration {
                 println!("default task: T = {t:.9} s");
+            }
+            Ok(())
+        }
+        Command::Robot { urdf, base, tip, states } => {
+            let chain = cotopp::robot::urdf::UrdfChain { base, tip, torque_limits: true };
+            let robot = cotopp::robot::urdf::from_file(&urdf, &chain, cotopp_script::engine::limits::FILE_BYTES)?;
+            match states {
+                None => print!("{}", cotopp_cli::robot::describe(&robot)),
+                Some(path) => {
+                    let text = cotopp_script::engine::read_script(&path)?;
+                    let states: Vec<cotopp_cli::robot::State> =
+                        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+                    let out =
+                        cotopp_cli::robot::evaluate(&robot, &states).map_err(|e| format!("{}: {e}", path.display()))?;
+                    println!("{}", serde_json::to_string(&out)?);
+                }
             }
             Ok(())
         }

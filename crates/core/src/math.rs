@@ -31,6 +31,33 @@ pub fn is_rotation(r: &Mat3) -> bool {
         && r.determinant() > 0.0
 }
 
+/// Rotation by `angle` (rad) about the unit vector `u` (Rodrigues): I + sin·K +
+/// (1 − cos)·K², K = `skew(u)`. The identity, exactly, at angle 0; about a
+/// coordinate axis, that axis's row and column exactly those of the identity.
+pub fn axis_rotation(u: &Vec3, angle: f64) -> Mat3 {
+    if angle == 0.0 {
+        return Mat3::identity();
+    }
+    let (s, c) = angle.sin_cos();
+    let k = skew(u);
+    Mat3::identity() + k * s + k * k * (1.0 - c)
+}
+
+/// A rotation that takes z onto the unit vector `u` (the identity for u = z, exactly).
+pub fn align_z(u: &Vec3) -> Mat3 {
+    let z = Vec3::z();
+    let c = z.dot(u);
+    if c >= 1.0 - 1e-15 && (u - z).norm() == 0.0 {
+        return Mat3::identity();
+    }
+    if c < -1.0 + 1e-12 {
+        // z onto −z: half a turn about x.
+        return Mat3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
+    }
+    let axis = z.cross(u);
+    axis_rotation(&(axis / axis.norm()), c.clamp(-1.0, 1.0).acos())
+}
+
 /// Rotation about z by `angle` (rad).
 pub fn rot_z(angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();

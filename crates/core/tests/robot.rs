@@ -1,11 +1,12 @@
 //! Kinematics and dynamics of the arm model, checked against independent computations.
 
-use cotopp::math::{JVec, Vec3};
+use cotopp::math::{JVec, Mat3, Vec3};
 use cotopp::robot::chain::{Chain, ChainFrames};
+use cotopp::robot::dh::{self, Dh};
 use cotopp::robot::dynamics::{mass_geometry, mass_matrix, rnea};
 use cotopp::robot::ik::{self, IkOptions, Target};
 use cotopp::robot::kinematics::{forward, jacobian, velocity_product};
-use cotopp::robot::{Robot, puma560, puma560_3dof};
+use cotopp::robot::{JointKind, Link, Robot, puma560, puma560_3dof};
 
 fn q6(v: [f64; 6]) -> JVec {
     let mut q = JVec::zeros();
@@ -15,27 +16,86 @@ fn q6(v: [f64; 6]) -> JVec {
     q
 }
 
+/// Six joints in the general form, nothing like DH: joint frames at random poses, axes
+/// in random directions, joints 2 and 5 prismatic, full random inertia tensors, a
+/// flange and a tool offset — for every check below that holds for any chain.
+fn general_robot() -> Robot {
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    let mut rnd = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut unit = || loop {
+        let v = Vec3::new(rnd(), rnd(), rnd());
+        if v.norm() > 0.3 && v.norm() < 1.0 {
+            return v.normalize();
+        }
+    };
+    let mut rnd2 = {
+        let mut y = 0x2545_F491_4F6C_DD1Du64;
+        move || {
+            y ^= y << 13;
+            y ^= y >> 7;
+            y ^= y << 17;
+            (y >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    };
+    let links = (0..6)
+        .map(|j| {
+            let a = unit();
+            let rot = cotopp::math::axis_rotation(&unit(), 1.3 * rnd2());
+            let m = Mat3::new(rnd2(), rnd2(), rnd2(), rnd2(), rnd2(), rnd2(), rnd2(), rnd2(), rnd2());
+            Link {
+                origin_position: Vec3::new(0.3 * rnd2(), 0.3 * rnd2(), 0.3 * rnd2()),
+                origin_rotation: rot,
+                axis: a,
+                kind: if j == 1 || j == 4 { JointKind::Prismatic } else { JointKind::Revolute },
+                offset: 0.2 * rnd2(),
+                mass: 1.0 + rnd2().abs() * 3.0,
+                com: Vec3::new(0.1 * rnd2(), 0.1 * rnd2(), 0.1 * rnd2()),
+                inertia: m * m.transpose() * 0.05 + Mat3::identity() * 0.01,
+                jm: 1e-4,
+                gear: 20.0,
+                ..Link::default()
+            }
+        })
+        .collect();
+    Robot {
+        name: "general".into(),
+        links,
+        base_position: Vec3::new(0.1, -0.2, 0.3),
+        base_rotation: cotopp::math::rot_z(0.3) * cotopp::math::rot_x(0.2),
+        flange_position: Vec3::new(0.05, 0.0, 0.1),
+        flange_rotation: cotopp::math::rot_y(0.4),
+        tool_position: Vec3::new(0.0, 0.02, 0.07),
+        tool_rotation: cotopp::math::rot_x(-0.3),
+    }
+}
+
 const CONFIGS: [[f64; 6]; 3] =
     [[0.3, -0.4, 0.9, 0.2, -0.7, 1.1], [1.2, -0.16, -3.4, 0.9, 1.0, -2.6], [-1.0, 0.7, -1.5, -0.5, 0.4, 0.3]];
 
 #[test]
 fn jacobian_matches_finite_differences_of_forward_kinematics() {
-    let robot = puma560().with_base(Vec3::new(0.1, 1.0, -0.2), cotopp::math::rot_z(0.4));
-    for c in CONFIGS {
-        let q = q6(c);
-        let j = jacobian(&robot, &forward(&robot, &q));
-        for k in 0..6 {
-            let e = 1e-6;
-            let (mut qp, mut qm) = (q, q);
-            qp[k] += e;
-            qm[k] -= e;
-            let (fp, fm) = (forward(&robot, &qp), forward(&robot, &qm));
-            let dp = (fp.tool_pos - fm.tool_pos) / (2.0 * e);
-            // Angular: the rotation vector of R(q+e)·R(q−e)ᵀ over 2e.
-            let dw = cotopp::math::rotation_vector(&(fp.tool_rot * fm.tool_rot.transpose())) / (2.0 * e);
-            for r in 0..3 {
-                assert!((j[(r, k)] - dp[r]).abs() < 1e-8, "lin {r},{k}: {} vs {}", j[(r, k)], dp[r]);
-                assert!((j[(r + 3, k)] - dw[r]).abs() < 1e-8, "ang {r},{k}");
+    for robot in [puma560().with_base(Vec3::new(0.1, 1.0, -0.2), cotopp::math::rot_z(0.4)), general_robot()] {
+        for c in CONFIGS {
+            let q = q6(c);
+            let j = jacobian(&robot, &forward(&robot, &q));
+            for k in 0..6 {
+                let e = 1e-6;
+                let (mut qp, mut qm) = (q, q);
+                qp[k] += e;
+                qm[k] -= e;
+                let (fp, fm) = (forward(&robot, &qp), forward(&robot, &qm));
+                let dp = (fp.tool_pos - fm.tool_pos) / (2.0 * e);
+                // Angular: the rotation vector of R(q+e)·R(q−e)ᵀ over 2e.
+                let dw = cotopp::math::rotation_vector(&(fp.tool_rot * fm.tool_rot.transpose())) / (2.0 * e);
+                for r in 0..3 {
+                    assert!((j[(r, k)] - dp[r]).abs() < 1e-8, "lin {r},{k}: {} vs {}", j[(r, k)], dp[r]);
+                    assert!((j[(r + 3, k)] - dw[r]).abs() < 1e-8, "ang {r},{k}");
+                }
             }
         }
     }
@@ -44,9 +104,8 @@ fn jacobian_matches_finite_differences_of_forward_kinematics() {
 #[test]
 fn velocity_product_is_the_time_derivative_of_jacobian_times_rates() {
     // J̇q̇ = d/dt (J(q(t))·q̇) along q(t) = q + t·q̇ at t = 0.
-    let robot = puma560();
     let qd = q6([0.7, -1.1, 0.4, 2.0, -0.9, 1.3]);
-    for c in CONFIGS {
+    for (robot, c) in [puma560(), general_robot()].into_iter().flat_map(|r| CONFIGS.map(|c| (r.clone(), c))) {
         let q = q6(c);
         let e = 1e-6;
         let v = |t: f64| jacobian(&robot, &forward(&robot, &(q + qd * t))) * qd;
@@ -60,7 +119,7 @@ fn velocity_product_is_the_time_derivative_of_jacobian_times_rates() {
 
 #[test]
 fn mass_matrix_is_symmetric_positive_definite() {
-    for robot in [puma560(), puma560_3dof()] {
+    for robot in [puma560(), puma560_3dof(), general_robot()] {
         for c in CONFIGS {
             let m = mass_matrix(&robot, &forward(&robot, &q6(c)));
             assert!((&m - m.transpose()).abs().max() < 1e-10 * m.abs().max(), "{m}");
@@ -86,7 +145,7 @@ fn inverse_dynamics_balances_energy_along_a_motion() {
     // Power in = rate of change of energy: τ·q̇ = dE/dt. This checks the Coriolis and
     // gravity terms of RNEA against the mass matrix and the link heights alone.
     let g = Vec3::new(0.0, 0.0, -9.81);
-    for robot in [puma560(), puma560_3dof()] {
+    for robot in [puma560(), puma560_3dof(), general_robot()] {
         let act = robot.active_joints();
         let traj = |t: f64| -> (JVec, JVec, JVec) {
             let (mut q, mut qd, mut qdd) = (JVec::zeros(), JVec::zeros(), JVec::zeros());
@@ -115,15 +174,13 @@ fn inverse_dynamics_balances_energy_along_a_motion() {
 #[test]
 fn single_link_pendulum_matches_the_textbook_formula() {
     // One link of length a, point-like mass m at its tip region: τ = (I + m r² + Jm G²)q̈ + m g r cos q.
-    let mut robot = puma560();
-    robot.links.truncate(1);
-    let l = &mut robot.links[0];
-    l.alpha = 0.0;
-    l.d = 0.0;
-    l.a = 0.5;
-    l.mass = 2.0;
-    l.com = Vec3::new(-0.2, 0.0, 0.0); // r = 0.3 from the joint axis
-    l.inertia = nalgebra::Matrix3::from_diagonal(&Vec3::new(0.01, 0.02, 0.03));
+    let link = Link {
+        mass: 2.0,
+        com: Vec3::new(-0.2, 0.0, 0.0), // in the DH frame at the tip: r = 0.3 from the joint axis
+        inertia: nalgebra::Matrix3::from_diagonal(&Vec3::new(0.01, 0.02, 0.03)),
+        ..puma560().links[0].clone()
+    };
+    let robot = dh::robot("pendulum", &[(Dh { d: 0.0, a: 0.5, alpha: 0.0 }, link)]);
     // Joint axis is z of the base: rotate the base so that gravity acts in the link plane.
     let robot = robot.with_base(Vec3::zeros(), cotopp::math::rot_x(std::f64::consts::FRAC_PI_2));
     let l = &robot.links[0];
@@ -174,7 +231,20 @@ fn locked_variants() -> Vec<Robot> {
     middle.links[1].offset = 0.2;
     let mut tail = puma560_3dof();
     tail.links[4].locked = Some(0.7);
-    vec![puma560(), puma560_3dof(), tool(puma560_3dof()), tool(first), tool(middle), tool(tail)]
+    // The general chain with a prismatic and a revolute joint locked.
+    let mut general = general_robot();
+    general.links[1].locked = Some(0.15);
+    general.links[3].locked = Some(-0.6);
+    vec![
+        puma560(),
+        puma560_3dof(),
+        tool(puma560_3dof()),
+        tool(first),
+        tool(middle),
+        tool(tail),
+        general_robot(),
+        general,
+    ]
 }
 
 /// The configuration `c` with every locked joint at its locked value.

@@ -55,7 +55,7 @@ fn platform() -> Result<&'static str, PackageError> {
     }
 }
 
-/// Every `.rhai` file below `dir` that an import from the task could load, as
+/// Every `.rhai` and `.urdf` file below `dir` that the task could import or read, as
 /// (relative path, absolute path): regular files whose real path (symlinks
 /// followed) stays inside `dir`, as the import confinement requires. Anything else
 /// — a symlink out of the folder, a device, a pipe — is not packaged.
@@ -74,7 +74,7 @@ fn scripts_below(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, PackageError> {
             // Real folders only (a symlinked folder inside is reached by its own name).
             if meta.is_dir() && !p.symlink_metadata().is_ok_and(|m| m.file_type().is_symlink()) {
                 stack.push(p);
-            } else if meta.is_file() && p.extension().is_some_and(|x| x == "rhai") {
+            } else if meta.is_file() && p.extension().is_some_and(|x| x == "rhai" || x == "urdf") {
                 out.push((p.strip_prefix(dir).unwrap().to_path_buf(), real));
             }
         }

@@ -1,8 +1,8 @@
 //! The one sandboxed Rhai engine factory. Scripts get the language, its standard
 //! library and cotopp's API; no file or network access except `import` of scripts
-//! from the task script's own folder; hard limits so no script can crash, hang or
-//! flood its host: operations (per run and per plan), memory, printed output, the
-//! size of every file it reads, import cycles.
+//! and `urdf(..)` of robot descriptions from the task script's own folder; hard
+//! limits so no script can crash, hang or flood its host: operations (per run and
+//! per plan), memory, printed output, the size of every file it reads, import cycles.
 
 use super::ScriptError;
 use rhai::module_resolvers::FileModuleResolver;
@@ -269,7 +269,8 @@ impl rhai::ModuleResolver for Confined {
 }
 
 /// A sandboxed engine whose imports resolve inside `base_dir` (None: imports refused),
-/// spending `budget`, printing into `sink`; `seen` collects the imported files.
+/// spending `budget`, printing into `sink`; `seen` collects the imported files and
+/// the files the script reads (`urdf(..)`, confined alike).
 pub fn sandboxed(
     base_dir: Option<&Path>,
     budget: Arc<Budget>,
@@ -306,7 +307,9 @@ pub fn sandboxed(
             out(&line)
         }
     });
-    match base_dir.and_then(|d| d.canonicalize().ok()) {
+    let base = base_dir.and_then(|d| d.canonicalize().ok());
+    let files = crate::api::Files { base: base.clone(), seen: seen.clone() };
+    match base {
         Some(base) => {
             let paths = FileModuleResolver::new_with_path(base.clone());
             engine.set_module_resolver(Confined { paths, base, open: Mutex::default(), done: Mutex::default(), seen });
@@ -315,6 +318,6 @@ pub fn sandboxed(
             engine.set_module_resolver(rhai::module_resolvers::DummyModuleResolver::new());
         }
     }
-    crate::api::register(&mut engine);
+    crate::api::register(&mut engine, files);
     engine
 }

@@ -147,6 +147,37 @@ fn cases() -> BTreeMap<&'static str, String> {
             &[],
         ),
     );
+    let puma_urdf =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/robots/puma560.urdf"))
+            .unwrap();
+    let urdf_arm = |file: &str| {
+        task_with(PAPER_PATH).replace(
+            "robot: puma560_3dof(), base: [0.0, 1.0, 0.0]",
+            &format!("robot: urdf(\"{file}\", #{{ base: \"base_link\", tip: \"flange\" }}).lock(4, 0.0).lock(5, 0.0).lock(6, 0.0), base: [0.0, 1.0, 0.0]"),
+        )
+    };
+    add(
+        "urdf-planar",
+        run(
+            "urdf-planar",
+            &urdf_arm("robots/planar.urdf"),
+            d(),
+            &[(
+                "robots/planar.urdf",
+                &puma_urdf.replace("name=\"joint2\" type=\"revolute\"", "name=\"joint2\" type=\"planar\""),
+            )],
+        ),
+    );
+    add(
+        "urdf-negative-speed",
+        run(
+            "urdf-negative-speed",
+            &urdf_arm("robots/fast.urdf"),
+            d(),
+            &[("robots/fast.urdf", &puma_urdf.replacen("velocity=\"0\"", "velocity=\"-2\"", 1))],
+        ),
+    );
+    add("urdf-outside", run("urdf-outside", &urdf_arm("../puma.urdf"), d(), &[("../puma.urdf", &puma_urdf)]));
     add(
         "wrong-grasp",
         run(

@@ -12,7 +12,11 @@ fn script(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn paper_scripts_give_exactly_the_builtin_plans() {
-    for (file, builtin) in [("paper1989.rhai", paper1989()), ("paper1989-6dof.rhai", paper1989_6dof())] {
+    for (file, builtin) in [
+        ("paper1989.rhai", paper1989()),
+        ("paper1989-6dof.rhai", paper1989_6dof()),
+        ("paper1989-urdf.rhai", paper1989()),
+    ] {
         let task = load(&script(file)).unwrap_or_else(|e| panic!("{e}"));
         let opt = PlanOptions { grid: 500, ..Default::default() };
         let (a, b) = (plan(&task, &opt).unwrap(), plan(&builtin, &opt).unwrap());
@@ -260,6 +264,44 @@ fn joint_limits_are_read_per_joint_or_for_all_and_checked() {
         let e = script_err(&src(robot)).to_string();
         assert!(e.contains("bad.rhai:3:") && e.contains(needle), "{robot}: {e}");
     }
+}
+
+#[test]
+fn urdf_files_are_read_inside_the_scripts_folder_only() {
+    let loaded = cotopp_script::load_with(&script("paper1989-urdf.rhai"), &Default::default()).unwrap();
+    assert!(loaded.sources.iter().any(|p| p.ends_with("robots/puma560.urdf")), "{:?}", loaded.sources);
+    let dir = std::env::temp_dir().join(format!("cotopp-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("inner")).unwrap();
+    std::fs::copy(script("robots/puma560.urdf"), dir.join("arm.urdf")).unwrap();
+    let run = |body: &str| {
+        let f = dir.join("inner/t.rhai");
+        std::fs::write(&f, format!("let r = {body};\nr")).unwrap();
+        load(&f).err().map(|e| e.to_string()).unwrap_or_default()
+    };
+    for (body, needle) in [
+        (
+            "urdf(\"../arm.urdf\", #{ base: \"base_link\", tip: \"flange\" })",
+            "'../arm.urdf' is outside the task script's folder",
+        ),
+        ("urdf(\"none.urdf\", #{ base: \"base_link\", tip: \"flange\" })", "cannot read 'none.urdf'"),
+        ("urdf(\"x.urdf\", #{ base: \"base_link\" })", "urdf needs 'tip'"),
+        ("urdf(\"x.urdf\", #{ base: 1, tip: \"flange\" })", "'base' must be a link name"),
+        ("urdf(\"x.urdf\", #{ base: \"a\", tip: \"b\", grip: 1 })", "grip"),
+    ] {
+        let e = run(body);
+        assert!(e.contains("t.rhai:1:") && e.contains(needle), "{body}: {e}");
+    }
+    // Inside the folder: read, and its errors name the file and the link.
+    std::fs::copy(dir.join("arm.urdf"), dir.join("inner/arm.urdf")).unwrap();
+    let e = run("urdf(\"arm.urdf\", #{ base: \"base_link\", tip: \"hand\" })");
+    assert!(e.contains("arm.urdf: there is no link 'hand'"), "{e}");
+    // A script without a folder reads no files.
+    let e = load_str("urdf(\"arm.urdf\", #{ base: \"base_link\", tip: \"flange\" })", "s.rhai", None)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("this script has no folder to read files from"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// An error inside a function the script defines is reported where it happens, not

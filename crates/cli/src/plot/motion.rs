@@ -32,8 +32,10 @@ pub fn pose(plan: &Plan, t: f64) -> Pose {
         .zip(&paths)
         .map(|(arm, (q, _, _))| {
             let fr = forward(&arm.robot, q);
-            let mut pts: Vec<Vec3> = fr.org[..=fr.n].to_vec();
-            pts.push(fr.tool_pos);
+            // The base, every joint on its axis, the flange and the tool point.
+            let mut pts = vec![fr.org[0]];
+            pts.extend_from_slice(&fr.pivot[..fr.n]);
+            pts.extend([fr.flange_pos, fr.tool_pos]);
             pts
         })
         .collect();

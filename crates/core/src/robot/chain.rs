@@ -2,13 +2,15 @@
 //! rigid connection, so each run of locked joints folds into one fixed transform and
 //! the links it carries into the moving body they ride on. The planner's inner loop
 //! (inverse kinematics, the path Newton–Euler passes) runs on this form: the 3-joint
-//! PUMA 560 becomes three bodies instead of six links. The full DH chain
+//! PUMA 560 becomes three bodies instead of six links. The full chain
 //! ([`super::kinematics`], [`super::dynamics`]) stays the reference it is tested against.
 //!
-//! Frames: joint frame J_k has joint k's axis as its z axis through its origin; body
-//! frame B_k = J_k·Rz(q_k + offset_k); J_{k+1} = B_k·X_{k+1}, J_0 = X_0 (base included).
+//! Frames: joint frame J_k has joint k's axis as its z axis through its origin (the
+//! model's joint frame turned so: the hot loop turns about z only); body frame
+//! B_k = J_k·Rz(q_k + offset_k), or J_k·Tz(q_k + offset_k) for a prismatic joint;
+//! J_{k+1} = B_k·X_{k+1}, J_0 = X_0 (base included).
 
-use super::model::{ActiveJoints, Robot};
+use super::model::{ActiveJoints, JointKind, MassSum, Robot};
 use crate::math::{JVec, Jacobian, MAX_JOINTS, Mat3, Vec3};
 
 /// A rigid transform (rotation, then translation): x ↦ R·x + p.
@@ -25,11 +27,6 @@ impl Transform {
     fn then(&self, next: &Transform) -> Transform {
         Transform { rot: self.rot * next.rot, pos: self.pos + self.rot * next.pos }
     }
-}
-
-/// Rz(θ) from its sine and cosine.
-fn rz(s: f64, c: f64) -> Mat3 {
-    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 /// Mass properties of one body in its own frame B_k.
@@ -50,21 +47,23 @@ pub struct Chain {
     /// X_k: body k−1's frame (the world for k = 0) to joint frame J_k.
     fixed: [Transform; MAX_JOINTS],
     offset: [f64; MAX_JOINTS],
+    /// Whether moving joint k slides along its axis (prismatic).
+    sliding: [bool; MAX_JOINTS],
     bodies: [Body; MAX_JOINTS],
     /// Reflected motor inertia Jm·G² of every moving joint [kg m²].
     armature: [f64; MAX_JOINTS],
     /// Last body's frame to the tool frame.
     tool: Transform,
-    /// Position limits (min, max) of every moving joint \[rad].
+    /// Position limits (min, max) of every moving joint \[rad or m].
     pub limits: [(f64, f64); MAX_JOINTS],
 }
 
 /// The chain's poses at one configuration (world frame); index k is moving joint k.
 #[derive(Clone, Debug)]
 pub struct ChainFrames {
-    /// Axis of joint k (unit), and its point o_k (origin of J_k).
+    /// Axis of joint k (unit).
     pub axis: [Vec3; MAX_JOINTS],
-    /// …and its point o_k on the axis.
+    /// The origin o_k of body frame B_k (on the axis, for a revolute joint).
     pub org: [Vec3; MAX_JOINTS],
     /// Rotation of body frame B_k.
     pub rot: [Mat3; MAX_JOINTS],
@@ -103,53 +102,48 @@ impl Chain {
         let joints = robot.active_joints();
         let mut fixed = [Transform::IDENTITY; MAX_JOINTS];
         let mut offset = [0.0; MAX_JOINTS];
+        let mut sliding = [false; MAX_JOINTS];
         let mut armature = [0.0; MAX_JOINTS];
         let mut limits = [(0.0, 0.0); MAX_JOINTS];
-        // Per body: mass, first moment Σ m·c and inertia about the body origin.
-        let mut acc = [(0.0, Vec3::zeros(), Mat3::zeros()); MAX_JOINTS];
-        // The latest frame relative to the current reference (the world, then body k).
+        // Per body, about its origin.
+        let mut acc = [MassSum::default(); MAX_JOINTS];
+        // The latest link frame relative to the current reference (the world, then body k).
         let mut t = Transform { rot: robot.base_rotation, pos: robot.base_position };
         let mut body: Option<usize> = None;
         for l in &robot.links {
-            let (sa, ca) = l.twist_sin_cos();
-            let dh = Transform { rot: Mat3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca), pos: Vec3::zeros() };
-            let slide = Transform { rot: Mat3::identity(), pos: Vec3::new(l.a, 0.0, l.d) };
-            // Tz(d)·Tx(a)·Rx(α) = translation (a, 0, d) then Rx(α).
-            let d_j = slide.then(&dh);
+            let joint = t.then(&Transform { rot: l.origin_rotation, pos: l.origin_position });
             match l.locked {
                 Some(v) => {
-                    let th = v + l.offset;
-                    let (st, ct) = if th == 0.0 { (0.0, 1.0) } else { th.sin_cos() };
-                    t = t.then(&Transform { rot: rz(st, ct), pos: Vec3::zeros() }).then(&d_j);
+                    let (rot, pos) = l.motion(v);
+                    t = joint.then(&Transform { rot, pos });
                 }
                 None => {
                     let k = body.map_or(0, |k| k + 1);
-                    fixed[k] = t;
+                    // J_k turned so that its z axis is the joint's; the link frame is
+                    // then L = B_k·alignᵀ (R(axis, θ) = align·Rz(θ)·alignᵀ).
+                    let align = crate::math::align_z(&l.axis);
+                    fixed[k] = joint.then(&Transform { rot: align, pos: Vec3::zeros() });
                     offset[k] = l.offset;
+                    sliding[k] = l.kind == JointKind::Prismatic;
                     armature[k] = l.armature();
                     limits[k] = (l.q_min, l.q_max);
                     body = Some(k);
-                    t = d_j;
+                    t = Transform { rot: align.transpose(), pos: Vec3::zeros() };
                 }
             }
             if let Some(k) = body {
                 // This link's frame is t in body k's frame.
-                let c = t.pos + t.rot * l.com;
-                let (m, h, i) = &mut acc[k];
-                *m += l.mass;
-                *h += c * l.mass;
-                *i += t.rot * l.inertia * t.rot.transpose()
-                    + (Mat3::identity() * c.norm_squared() - c * c.transpose()) * l.mass;
+                acc[k].add(l.mass, t.pos + t.rot * l.com, t.rot * l.inertia * t.rot.transpose());
             }
         }
-        let mut bodies = [Body { mass: 0.0, com: Vec3::zeros(), inertia: Mat3::zeros() }; MAX_JOINTS];
-        for (b, (m, h, i)) in bodies.iter_mut().zip(acc) {
-            // A massless body may still have inertia (the PUMA's first link).
-            let c = if m > 0.0 { h / m } else { Vec3::zeros() };
-            *b = Body { mass: m, com: c, inertia: i - (Mat3::identity() * c.norm_squared() - c * c.transpose()) * m };
-        }
-        let tool = t.then(&Transform { rot: robot.tool_rotation, pos: robot.tool_position });
-        Self { joints, fixed, offset, bodies, armature, tool, limits }
+        let bodies = acc.map(|sum| {
+            let (mass, com, inertia) = sum.total();
+            Body { mass, com, inertia }
+        });
+        let tool = t
+            .then(&Transform { rot: robot.flange_rotation, pos: robot.flange_position })
+            .then(&Transform { rot: robot.tool_rotation, pos: robot.tool_position });
+        Self { joints, fixed, offset, sliding, bodies, armature, tool, limits }
     }
 
     /// Number of moving joints.
@@ -170,13 +164,20 @@ impl Chain {
             let x = &self.fixed[k];
             p += r * x.pos;
             r *= x.rot;
-            out.axis[k] = r.column(2).into_owned();
+            let z = r.column(2).into_owned();
+            out.axis[k] = z;
+            let th = q[j] + self.offset[k];
+            if self.sliding[k] {
+                // B_k = J_k·Tz(θ).
+                p += z * th;
+            } else {
+                // B_k = J_k·Rz(θ): only the first two columns turn.
+                let (s, c) = th.sin_cos();
+                let (c0, c1) = (r.column(0).into_owned(), r.column(1).into_owned());
+                r.set_column(0, &(c0 * c + c1 * s));
+                r.set_column(1, &(c1 * c - c0 * s));
+            }
             out.org[k] = p;
-            let (s, c) = (q[j] + self.offset[k]).sin_cos();
-            // B_k = J_k·Rz(θ): only the first two columns turn.
-            let (c0, c1) = (r.column(0).into_owned(), r.column(1).into_owned());
-            r.set_column(0, &(c0 * c + c1 * s));
-            r.set_column(1, &(c1 * c - c0 * s));
             out.rot[k] = r;
         }
         out.tool_pos = p + r * self.tool.pos;
@@ -184,11 +185,15 @@ impl Chain {
     }
 
     /// World-frame geometric Jacobian at the tool point, columns at chain indices
-    /// (zero for locked joints): [z_k × (p − o_k); z_k].
+    /// (zero for locked joints): [z_k × (p − o_k); z_k], or [z_k; 0] for a prismatic joint.
     pub fn jacobian(&self, f: &ChainFrames, jac: &mut Jacobian) {
         jac.fill(0.0);
         for (k, &j) in self.joints.iter().enumerate() {
             let z = f.axis[k];
+            if self.sliding[k] {
+                jac.fixed_view_mut::<3, 1>(0, j).copy_from(&z);
+                continue;
+            }
             let lin = z.cross(&(f.tool_pos - f.org[k]));
             jac.fixed_view_mut::<3, 1>(0, j).copy_from(&lin);
             jac.fixed_view_mut::<3, 1>(3, j).copy_from(&z);
@@ -197,12 +202,17 @@ impl Chain {
 
     /// J̇(q, q̇)·q̇ at the tool point: its linear and angular acceleration when q̈ = 0.
     pub fn velocity_product(&self, f: &ChainFrames, qd: &JVec) -> (Vec3, Vec3) {
+        // `acc`: the acceleration of o_k as a point of body k−1, then of o_k itself.
         let (mut w, mut wd, mut acc) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
         let n = self.len();
         for (k, &j) in self.joints.iter().enumerate() {
             let z = f.axis[k];
-            wd += w.cross(&z) * qd[j];
-            w += z * qd[j];
+            if self.sliding[k] {
+                acc += w.cross(&z) * (2.0 * qd[j]);
+            } else {
+                wd += w.cross(&z) * qd[j];
+                w += z * qd[j];
+            }
             // o_{k+1} (or the tool point) rides on body k.
             let r = if k + 1 < n { f.org[k + 1] } else { f.tool_pos } - f.org[k];
             acc += wd.cross(&r) + w.cross(&w.cross(&r));
@@ -240,9 +250,15 @@ impl Chain {
         let (mut o_a, mut o_b) = (Vec3::zeros(), Vec3::zeros());
         for (k, &j) in self.joints.iter().enumerate() {
             let z = f.axis[k];
-            wd_b += z * ddq[j] + w_b.cross(&z) * dq[j];
-            wd_a += z * dq[j];
-            w_b += z * dq[j];
+            if self.sliding[k] {
+                // o_k slides along z on body k−1: relative and Coriolis accelerations.
+                o_a += z * dq[j];
+                o_b += z * ddq[j] + w_b.cross(&z) * (2.0 * dq[j]);
+            } else {
+                wd_b += z * ddq[j] + w_b.cross(&z) * dq[j];
+                wd_a += z * dq[j];
+                w_b += z * dq[j];
+            }
             let rc = geo.com[k] - f.org[k];
             kin.push(Kin {
                 w_b,
@@ -271,15 +287,21 @@ impl Chain {
             let fm = [kk.ac_a * m, kk.ac_b * m];
             let own = [i * kk.wd_a, i * kk.wd_b + kk.w_b.cross(&(i * kk.w_b))];
             let z = f.axis[k];
+            let slides = self.sliding[k];
             for p in 0..2 {
                 let nm = own[p] + rc.cross(&fm[p]) + no[p] + r_next.cross(&fo[p]);
                 fo[p] += fm[p];
                 no[p] = nm;
-                out[p][j] = z.dot(&nm);
+                // A prismatic joint carries the force along its axis, a revolute one the moment.
+                out[p][j] = z.dot(if slides { &fo[p] } else { &nm });
             }
             mass_out += m;
             moment_out += geo.com[k] * m;
-            out[2][j] = z.dot(&(moment_out - f.org[k] * mass_out).cross(&-gravity));
+            out[2][j] = if slides {
+                z.dot(&(-gravity * mass_out))
+            } else {
+                z.dot(&(moment_out - f.org[k] * mass_out).cross(&-gravity))
+            };
             out[0][j] += self.armature[k] * dq[j];
             out[1][j] += self.armature[k] * ddq[j];
         }

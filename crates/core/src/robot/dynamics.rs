@@ -33,21 +33,23 @@ pub fn mass_geometry(robot: &Robot, f: &Frames) -> MassGeometry {
 pub fn rnea(robot: &Robot, f: &Frames, geo: &MassGeometry, qd: &JVec, qdd: &JVec, gravity: &Vec3) -> JVec {
     let m = motion(f, qd, qdd, &(-gravity));
     let mut tau = JVec::zeros();
-    // Force and moment (about o_{j+1}) that link j+2 exerts on link j+1.
+    // Force and moment (about its origin o_{j+2}) that link j+2 exerts on link j+1.
     let mut f_next = Vec3::zeros();
     let mut n_next = Vec3::zeros();
     for j in (0..f.n).rev() {
         let l = &robot.links[j];
         let (w, wd) = (&m.w[j + 1], &m.wd[j + 1]);
-        let rc = geo.com[j] - f.org[j];
-        let a_c = m.acc[j] + wd.cross(&rc) + w.cross(&w.cross(&rc));
+        let o = f.org[j + 1];
+        let rc = geo.com[j] - o;
+        let a_c = m.acc[j + 1] + wd.cross(&rc) + w.cross(&w.cross(&rc));
         let fm = a_c * l.mass;
         let i = &geo.inertia[j];
-        let r_next = f.org[j + 1] - f.org[j];
-        // Moment balance about o_j, the point on joint j's axis.
+        let r_next = if j + 1 < f.n { f.org[j + 2] - o } else { Vec3::zeros() };
+        // Moment balance about o, on joint j's axis for a revolute joint.
         let n = i * wd + w.cross(&(i * w)) + rc.cross(&fm) + n_next + r_next.cross(&f_next);
         let fo = fm + f_next;
-        tau[j] = f.axis(j).dot(&n);
+        // A prismatic joint carries the force along its axis, a revolute one the moment.
+        tau[j] = f.axis(j).dot(if f.sliding[j] { &fo } else { &n });
         if l.locked.is_none() {
             tau[j] += l.armature() * qdd[j];
         }

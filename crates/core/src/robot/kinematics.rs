@@ -1,11 +1,13 @@
 //! Forward kinematics, the world-frame Jacobian at the tool point, and the
-//! velocity-product acceleration J̇·q̇ (all in the world frame).
+//! velocity-product acceleration J̇·q̇ (all in the world frame), on the full chain
+//! (locked joints included): the reference the moving-joint form
+//! ([`super::chain`]) is tested against, and the audit's re-evaluation.
 
-use super::model::Robot;
+use super::model::{JointKind, Robot};
 use crate::math::{JVec, Jacobian, MAX_JOINTS, Mat3, Vec3};
 
-/// World poses of every DH frame of a chain at one configuration.
-/// Index 0 is the base frame, index i the frame of link i (i = 1..=n).
+/// World poses of every link frame of a chain at one configuration, and its joints.
+/// Index 0 of `rot`/`org` is the base frame, index i the frame L_i of link i (i = 1..=n).
 #[derive(Clone, Debug)]
 pub struct Frames {
     /// Number of links.
@@ -14,6 +16,14 @@ pub struct Frames {
     pub rot: [Mat3; MAX_JOINTS + 1],
     /// Origin of frame i.
     pub org: [Vec3; MAX_JOINTS + 1],
+    /// Axis of joint j (0-based), world frame, unit.
+    pub axes: [Vec3; MAX_JOINTS],
+    /// The origin of joint j's frame: on its axis.
+    pub pivot: [Vec3; MAX_JOINTS],
+    /// Whether joint j slides (prismatic) rather than turns.
+    pub sliding: [bool; MAX_JOINTS],
+    /// The flange's origin.
+    pub flange_pos: Vec3,
     /// Tool frame orientation and point.
     pub tool_rot: Mat3,
     /// The tool point.
@@ -21,37 +31,50 @@ pub struct Frames {
 }
 
 impl Frames {
-    /// Axis of joint j (0-based): the z axis of frame j.
+    /// Axis of joint j (0-based), world frame.
     #[inline]
     pub fn axis(&self, j: usize) -> Vec3 {
-        self.rot[j].column(2).into_owned()
+        self.axes[j]
     }
 }
 
 /// Forward kinematics at configuration `q` (full chain, locked joints at their values).
 pub fn forward(robot: &Robot, q: &JVec) -> Frames {
     let n = robot.links.len();
-    let mut rot = [Mat3::identity(); MAX_JOINTS + 1];
-    let mut org = [Vec3::zeros(); MAX_JOINTS + 1];
-    rot[0] = robot.base_rotation;
-    org[0] = robot.base_position;
+    let mut f = Frames {
+        n,
+        rot: [Mat3::identity(); MAX_JOINTS + 1],
+        org: [Vec3::zeros(); MAX_JOINTS + 1],
+        axes: [Vec3::zeros(); MAX_JOINTS],
+        pivot: [Vec3::zeros(); MAX_JOINTS],
+        sliding: [false; MAX_JOINTS],
+        flange_pos: Vec3::zeros(),
+        tool_rot: Mat3::identity(),
+        tool_pos: Vec3::zeros(),
+    };
+    f.rot[0] = robot.base_rotation;
+    f.org[0] = robot.base_position;
     for (j, l) in robot.links.iter().enumerate() {
-        let th = q[j] + l.offset;
-        // Exact, and common: locked joints (e.g. the 3-joint PUMA's wrist) sit at 0.
-        let (st, ct) = if th == 0.0 { (0.0, 1.0) } else { th.sin_cos() };
-        let (sa, ca) = l.twist_sin_cos();
-        // Rz(θ)·Rx(α) and the frame origin offset Rz(θ)·(a, 0, 0) + (0, 0, d).
-        let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
-        org[j + 1] = org[j] + rot[j] * Vec3::new(l.a * ct, l.a * st, l.d);
-        rot[j + 1] = rot[j] * local;
+        // Joint frame J_j in the world, then the link frame L_j = J_j·motion(q).
+        let rj = f.rot[j] * l.origin_rotation;
+        let pj = f.org[j] + f.rot[j] * l.origin_position;
+        let (rm, pm) = l.motion(q[j]);
+        f.axes[j] = rj * l.axis;
+        f.pivot[j] = pj;
+        f.sliding[j] = l.kind == JointKind::Prismatic;
+        f.rot[j + 1] = rj * rm;
+        f.org[j + 1] = pj + rj * pm;
     }
-    let tool_rot = rot[n] * robot.tool_rotation;
-    let tool_pos = org[n] + rot[n] * robot.tool_position;
-    Frames { n, rot, org, tool_rot, tool_pos }
+    f.flange_pos = f.org[n] + f.rot[n] * robot.flange_position;
+    let flange_rot = f.rot[n] * robot.flange_rotation;
+    f.tool_rot = flange_rot * robot.tool_rotation;
+    f.tool_pos = f.flange_pos + flange_rot * robot.tool_position;
+    f
 }
 
-/// World-frame geometric Jacobian at the tool point: column j = [z_j × (p − o_j); z_j].
-/// Columns of locked joints are zero.
+/// World-frame geometric Jacobian at the tool point: column j = [z_j × (p − o_j); z_j]
+/// for a revolute joint through o_j, [z_j; 0] for a prismatic one. Columns of locked
+/// joints are zero.
 pub fn jacobian(robot: &Robot, f: &Frames) -> Jacobian {
     let mut jac = Jacobian::zeros();
     for j in 0..f.n {
@@ -59,9 +82,13 @@ pub fn jacobian(robot: &Robot, f: &Frames) -> Jacobian {
             continue;
         }
         let z = f.axis(j);
-        let lin = z.cross(&(f.tool_pos - f.org[j]));
-        jac.fixed_view_mut::<3, 1>(0, j).copy_from(&lin);
-        jac.fixed_view_mut::<3, 1>(3, j).copy_from(&z);
+        if f.sliding[j] {
+            jac.fixed_view_mut::<3, 1>(0, j).copy_from(&z);
+        } else {
+            let lin = z.cross(&(f.tool_pos - f.pivot[j]));
+            jac.fixed_view_mut::<3, 1>(0, j).copy_from(&lin);
+            jac.fixed_view_mut::<3, 1>(3, j).copy_from(&z);
+        }
     }
     jac
 }
@@ -80,6 +107,9 @@ pub struct Motion {
 
 /// Forward recursion of the Newton–Euler algorithm. `base_acc` is the base
 /// origin's acceleration (−g to fold gravity in). Locked joints must have qd = qdd = 0.
+/// Link j+1's origin is a point of link j (on the joint's axis, for a revolute joint),
+/// or moves along the axis relative to it (prismatic: plus z·q̈ and the Coriolis term
+/// 2ω×z·q̇).
 pub fn motion(f: &Frames, qd: &JVec, qdd: &JVec, base_acc: &Vec3) -> Motion {
     let mut m = Motion {
         w: [Vec3::zeros(); MAX_JOINTS + 1],
@@ -89,13 +119,16 @@ pub fn motion(f: &Frames, qd: &JVec, qdd: &JVec, base_acc: &Vec3) -> Motion {
     m.acc[0] = *base_acc;
     for j in 0..f.n {
         let z = f.axis(j);
-        let w = m.w[j] + z * qd[j];
-        let wd = m.wd[j] + z * qdd[j] + m.w[j].cross(&z) * qd[j];
-        // o_j lies on joint j's axis, so it moves with link j and with link j+1 alike.
+        let (w0, wd0) = (m.w[j], m.wd[j]);
         let r = f.org[j + 1] - f.org[j];
-        m.acc[j + 1] = m.acc[j] + wd.cross(&r) + w.cross(&w.cross(&r));
-        m.w[j + 1] = w;
-        m.wd[j + 1] = wd;
+        let mut acc = m.acc[j] + wd0.cross(&r) + w0.cross(&w0.cross(&r));
+        if f.sliding[j] {
+            acc += z * qdd[j] + w0.cross(&z) * (2.0 * qd[j]);
+            (m.w[j + 1], m.wd[j + 1]) = (w0, wd0);
+        } else {
+            (m.w[j + 1], m.wd[j + 1]) = (w0 + z * qd[j], wd0 + z * qdd[j] + w0.cross(&z) * qd[j]);
+        }
+        m.acc[j + 1] = acc;
     }
     m
 }

@@ -1,30 +1,49 @@
-//! The constant description of a serial arm: DH chain, inertia, actuators, limits.
+//! The constant description of a serial arm: joint frames, inertia, actuators, limits.
 //! Nothing here changes while planning (Pinocchio's "model"); buffers live in the algorithms.
+//!
+//! One general form, whatever the robot came from (DH rows, [`super::dh`]; a URDF
+//! chain, [`super::urdf`]): link i's joint frame J_i sits at a fixed pose in link
+//! i−1's frame (the robot's base frame for i = 1), and the joint moves link i's frame
+//! L_i = J_i·R(axis, q_i + offset) (revolute) or J_i·T(axis·(q_i + offset))
+//! (prismatic). The last link's frame carries the flange, and the flange the tool.
 
 use crate::math::{JVec, MAX_JOINTS, Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
-/// One revolute joint and the link it moves, in standard Denavit–Hartenberg form:
-/// frame i = frame i−1 · Rz(q_i + offset) · Tz(d) · Tx(a) · Rx(alpha).
+/// How a joint moves its link.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+pub enum JointKind {
+    /// About its axis (q in rad).
+    #[default]
+    Revolute,
+    /// Along its axis (q in m).
+    Prismatic,
+}
+
+/// One joint and the link it moves.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Link {
-    /// DH offset along the previous z axis \[m].
-    pub d: f64,
-    /// DH length along the new x axis \[m].
-    pub a: f64,
-    /// DH twist about the new x axis \[rad].
-    pub alpha: f64,
-    /// Added to q before building the frame \[rad] (0 for the PUMA 560 table).
+    /// Its joint frame J's origin in the previous link's frame (the base frame for the
+    /// first link) \[m].
+    pub origin_position: Vec3,
+    /// …and J's rotation in it.
+    pub origin_rotation: Mat3,
+    /// The joint's axis in J (a unit vector): the link turns about it through J's
+    /// origin, or slides along it.
+    pub axis: Vec3,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Added to q before moving the link \[rad or m].
     pub offset: f64,
-    /// Joint position limits \[rad].
+    /// Joint position limits \[rad or m].
     pub q_min: f64,
     /// …and upper limit.
     pub q_max: f64,
     /// Link mass \[kg].
     pub mass: f64,
-    /// Centre of mass in this link's frame \[m].
+    /// Centre of mass in this link's frame L \[m].
     pub com: Vec3,
-    /// Inertia about the centre of mass, axes of this link's frame [kg m²].
+    /// Inertia about the centre of mass, axes of this link's frame L [kg m²].
     pub inertia: Mat3,
     /// Motor rotor inertia [kg m²], reflected to the joint as `jm·gear²`.
     pub jm: f64,
@@ -37,29 +56,52 @@ pub struct Link {
     pub coulomb_pos: f64,
     /// …for negative motor speed (≤ 0).
     pub coulomb_neg: f64,
-    /// Symmetric joint torque limit [N m]; `f64::INFINITY` for none.
+    /// Symmetric joint torque (force, prismatic) limit [N m or N]; `f64::INFINITY` for none.
     pub torque_limit: f64,
-    /// Joint speed limit |q̇| ≤ v \[rad/s]; `f64::INFINITY` for none.
+    /// Joint speed limit |q̇| ≤ v \[rad/s or m/s]; `f64::INFINITY` for none.
     pub velocity_limit: f64,
-    /// Joint acceleration limit |q̈| ≤ a [rad/s²]; `f64::INFINITY` for none.
+    /// Joint acceleration limit |q̈| ≤ a [rad/s² or m/s²]; `f64::INFINITY` for none.
     pub acceleration_limit: f64,
     /// `Some(q)`: the joint is locked at q and its link rides on the previous one.
     pub locked: Option<f64>,
 }
 
+impl Default for Link {
+    /// A massless revolute joint about z at the previous link's frame, without
+    /// friction or limits (a template to set fields on).
+    fn default() -> Self {
+        Self {
+            origin_position: Vec3::zeros(),
+            origin_rotation: Mat3::identity(),
+            axis: Vec3::z(),
+            kind: JointKind::Revolute,
+            offset: 0.0,
+            q_min: f64::NEG_INFINITY,
+            q_max: f64::INFINITY,
+            mass: 0.0,
+            com: Vec3::zeros(),
+            inertia: Mat3::zeros(),
+            jm: 0.0,
+            gear: 1.0,
+            viscous: 0.0,
+            coulomb_pos: 0.0,
+            coulomb_neg: 0.0,
+            torque_limit: f64::INFINITY,
+            velocity_limit: f64::INFINITY,
+            acceleration_limit: f64::INFINITY,
+            locked: None,
+        }
+    }
+}
+
 impl Link {
-    /// (sin α, cos α), exact for the usual twists 0 and ±π/2.
-    #[inline]
-    pub fn twist_sin_cos(&self) -> (f64, f64) {
-        use std::f64::consts::FRAC_PI_2;
-        if self.alpha == 0.0 {
-            (0.0, 1.0)
-        } else if self.alpha == FRAC_PI_2 {
-            (1.0, 0.0)
-        } else if self.alpha == -FRAC_PI_2 {
-            (-1.0, 0.0)
-        } else {
-            self.alpha.sin_cos()
+    /// The joint's motion at joint value `q` (offset added): link frame L in joint
+    /// frame J, as (rotation, translation). Exact for q + offset = 0.
+    pub fn motion(&self, q: f64) -> (Mat3, Vec3) {
+        let th = q + self.offset;
+        match self.kind {
+            JointKind::Revolute => (crate::math::axis_rotation(&self.axis, th), Vec3::zeros()),
+            JointKind::Prismatic => (Mat3::identity(), self.axis * th),
         }
     }
 
@@ -90,6 +132,34 @@ impl Link {
     }
 }
 
+/// Mass properties of rigidly joined parts, summed in one frame: Σm, Σm·c and the
+/// inertia about the frame's origin; [`MassSum::total`] gives them back about the
+/// common centre of mass.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct MassSum {
+    mass: f64,
+    moment: Vec3,
+    about_origin: Mat3,
+}
+
+impl MassSum {
+    /// Adds a part of mass `m` centred at `c` with inertia `inertia` about `c` (all in
+    /// the frame's axes).
+    pub fn add(&mut self, m: f64, c: Vec3, inertia: Mat3) {
+        self.mass += m;
+        self.moment += c * m;
+        self.about_origin += inertia + (Mat3::identity() * c.norm_squared() - c * c.transpose()) * m;
+    }
+
+    /// (mass, centre of mass, inertia about it). A massless sum may still have
+    /// inertia (the PUMA's first link); its centre is the origin.
+    pub fn total(&self) -> (f64, Vec3, Mat3) {
+        let m = self.mass;
+        let c = if m > 0.0 { self.moment / m } else { Vec3::zeros() };
+        (m, c, self.about_origin - (Mat3::identity() * c.norm_squared() - c * c.transpose()) * m)
+    }
+}
+
 /// The moving joints of a chain, as a slice of 0-based indices.
 #[derive(Clone, Copy, Debug)]
 pub struct ActiveJoints {
@@ -112,7 +182,7 @@ impl IntoIterator for ActiveJoints {
     }
 }
 
-/// A serial chain of revolute joints placed in the world.
+/// A serial chain of revolute and prismatic joints placed in the world.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Robot {
     /// Its name, in messages.
@@ -123,9 +193,14 @@ pub struct Robot {
     pub base_position: Vec3,
     /// Base rotation in the world.
     pub base_rotation: Mat3,
-    /// Tool frame relative to the last link frame.
+    /// The flange (the chain's end frame: a DH chain's last DH frame, a URDF chain's
+    /// tip link) in the last link's frame.
+    pub flange_position: Vec3,
+    /// …and its rotation.
+    pub flange_rotation: Mat3,
+    /// Tool frame relative to the flange.
     pub tool_position: Vec3,
-    /// Tool rotation relative to the last link frame.
+    /// Tool rotation relative to the flange.
     pub tool_rotation: Mat3,
 }
 
@@ -180,13 +255,18 @@ impl Robot {
         }
         for (j, l) in self.links.iter().enumerate() {
             let bad = |what: &str| ModelError::BadJoint { name: self.name.clone(), joint: j + 1, what: what.into() };
-            let finite = [l.d, l.a, l.alpha, l.offset, l.mass, l.jm, l.gear, l.viscous, l.coulomb_pos, l.coulomb_neg]
-                .iter()
-                .all(|v| v.is_finite())
-                && l.com.iter().all(|v| v.is_finite())
-                && l.inertia.iter().all(|v| v.is_finite());
+            let finite =
+                [l.offset, l.mass, l.jm, l.gear, l.viscous, l.coulomb_pos, l.coulomb_neg].iter().all(|v| v.is_finite())
+                    && l.com.iter().all(|v| v.is_finite())
+                    && l.inertia.iter().all(|v| v.is_finite());
             if !finite {
                 return Err(bad("a parameter is NaN or infinite"));
+            }
+            if !is_frame(&l.origin_position, &l.origin_rotation) {
+                return Err(bad("its joint frame is not finite or not a rotation (RᵀR ≠ I or det R < 0)"));
+            }
+            if !((l.axis.norm() - 1.0).abs() < 1e-9) {
+                return Err(bad("its axis must be a unit vector"));
             }
             if l.mass < 0.0 || l.jm < 0.0 || l.viscous < 0.0 {
                 return Err(bad("mass, rotor inertia and viscous friction must be ≥ 0"));
@@ -220,6 +300,7 @@ impl Robot {
         }
         for (frame, p, r) in [
             ("base", &self.base_position, &self.base_rotation),
+            ("flange", &self.flange_position, &self.flange_rotation),
             ("tool frame", &self.tool_position, &self.tool_rotation),
         ] {
             if !is_frame(p, r) {

@@ -1,5 +1,6 @@
 //! The PUMA 560 of the reference task (docs/reference-task.md) (Armstrong, Khatib & Burdick 1986; Corke & Armstrong-Hélouvry 1994).
 
+use super::dh::{self, Dh};
 use super::model::{Link, Robot};
 use crate::math::{Mat3, Vec3};
 use std::f64::consts::FRAC_PI_2;
@@ -106,37 +107,27 @@ pub fn puma560() -> Robot {
             tau: 21.3,
         },
     ];
-    let links = rows
+    let rows: Vec<(Dh, Link)> = rows
         .iter()
-        .map(|r| Link {
-            d: r.d,
-            a: r.a,
-            alpha: r.alpha,
-            offset: 0.0,
-            q_min: r.lim.0.to_radians(),
-            q_max: r.lim.1.to_radians(),
-            mass: r.m,
-            com: Vec3::from(r.r),
-            inertia: Mat3::from_diagonal(&Vec3::from(r.i)),
-            jm: r.jm,
-            gear: r.g,
-            viscous: r.b,
-            coulomb_pos: r.tc.0,
-            coulomb_neg: r.tc.1,
-            torque_limit: r.tau,
-            velocity_limit: f64::INFINITY,
-            acceleration_limit: f64::INFINITY,
-            locked: None,
+        .map(|r| {
+            let link = Link {
+                q_min: r.lim.0.to_radians(),
+                q_max: r.lim.1.to_radians(),
+                mass: r.m,
+                com: Vec3::from(r.r),
+                inertia: Mat3::from_diagonal(&Vec3::from(r.i)),
+                jm: r.jm,
+                gear: r.g,
+                viscous: r.b,
+                coulomb_pos: r.tc.0,
+                coulomb_neg: r.tc.1,
+                torque_limit: r.tau,
+                ..Link::default()
+            };
+            (Dh { d: r.d, a: r.a, alpha: r.alpha }, link)
         })
         .collect();
-    Robot {
-        name: "puma560".into(),
-        links,
-        base_position: Vec3::zeros(),
-        base_rotation: Mat3::identity(),
-        tool_position: Vec3::zeros(),
-        tool_rotation: Mat3::identity(),
-    }
+    dh::robot("puma560", &rows)
 }
 
 /// The paper's three-joint PUMA 560: joints 4–6 locked at 0, their links riding on link 3.

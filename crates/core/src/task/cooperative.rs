@@ -700,7 +700,7 @@ impl Task {
     /// Constraint labels, arm-major, moving joints in chain order.
     /// Torque rows first, then three grasp-force rows for every arm with a grasp-force
     /// limit, then a speed and an acceleration row for every moving joint with a finite
-    /// limit ([`super::rows::JointRateRows`]).
+    /// limit (written by `rows::JointRateRows`).
     pub fn labels(&self) -> Vec<ConstraintLabel> {
         let mut v = Vec::new();
         for (k, arm) in self.arms.iter().enumerate() {

@@ -1,12 +1,14 @@
 //! What task scripts can call, by concern. Every function checks its arguments and
 //! returns a script error (with the caller's line) instead of panicking.
 
+mod files;
 mod math;
 mod objects;
 mod paths;
 mod robots;
 mod task;
 
+pub(crate) use files::Files;
 pub(crate) use task::{PathSpec, TaskBuilder};
 
 use crate::values::Rotation;
@@ -16,8 +18,8 @@ use cotopp::task::segments::{NativePath, Orientation, Segment};
 use cotopp::task::{Grasp, Object};
 use rhai::Engine;
 
-/// Registers the whole task API.
-pub(crate) fn register(e: &mut Engine) {
+/// Registers the whole task API; files the script reads are confined by `files`.
+pub(crate) fn register(e: &mut Engine, files: Files) {
     e.register_type_with_name::<Jet>("Jet")
         .register_type_with_name::<JetRot>("PathRotation")
         .register_type_with_name::<Rotation>("Rotation")
@@ -32,6 +34,7 @@ pub(crate) fn register(e: &mut Engine) {
     math::register_jets(e);
     math::register_rotations(e);
     robots::register(e);
+    files::register(e, files);
     objects::register(e);
     paths::register(e);
     task::register(e);

@@ -2,6 +2,7 @@
 
 use crate::values::{Res, Rotation, err, keys, mat3, num, numbers, vec3};
 use cotopp::math::{Mat3, Vec3};
+use cotopp::robot::dh::{self, Dh};
 use cotopp::robot::{Link, Robot, puma560, puma560_3dof};
 use rhai::{Array, Dynamic, Engine, Map};
 
@@ -26,7 +27,8 @@ const LINK_KEYS: [&str; 18] = [
     "name",
 ];
 
-fn link(m: Map) -> Res<Link> {
+/// One DH row of `robot(name, [..])`, its mass properties in its DH frame.
+fn link(m: Map) -> Res<(Dh, Link)> {
     let get = keys(&m, &LINK_KEYS, "link")?;
     let f = |k: &str, default: Option<f64>| -> Res<f64> {
         match (get(k), default) {
@@ -45,10 +47,11 @@ fn link(m: Map) -> Res<Link> {
         }
         None => (0.0, 0.0),
     };
-    Ok(Link {
-        d: f("d", None)?,
-        a: f("a", None)?,
-        alpha: f("alpha", None)?,
+    let dh = Dh { d: f("d", None)?, a: f("a", None)?, alpha: f("alpha", None)? };
+    if ![dh.d, dh.a, dh.alpha].iter().all(|v| v.is_finite()) {
+        return err("d, a and alpha must be finite numbers");
+    }
+    let link = Link {
         offset: f("offset", Some(0.0))?,
         q_min: f("q_min", Some(f64::NEG_INFINITY)).or_else(|_| err("q_min must be a number"))?,
         q_max: f("q_max", Some(f64::INFINITY))?,
@@ -64,7 +67,9 @@ fn link(m: Map) -> Res<Link> {
         velocity_limit: f("velocity_limit", Some(f64::INFINITY))?,
         acceleration_limit: f("acceleration_limit", Some(f64::INFINITY))?,
         locked: get("locked").map(|v| num(v, "locked")).transpose()?,
-    })
+        ..Link::default()
+    };
+    Ok((dh, link))
 }
 
 pub(super) fn preset(name: &str) -> Res<Robot> {
@@ -88,14 +93,7 @@ pub(super) fn register(e: &mut Engine) {
             };
             ls.push(link(m).map_err(|e| format!("link {}: {}", k + 1, crate::describe_plain(&e)))?);
         }
-        let r = Robot {
-            name: name.into(),
-            links: ls,
-            base_position: Vec3::zeros(),
-            base_rotation: Mat3::identity(),
-            tool_position: Vec3::zeros(),
-            tool_rotation: Mat3::identity(),
-        };
+        let r = dh::robot(name, &ls);
         r.validate().map_err(|e| e.to_string())?;
         Ok(r)
     });
@@ -120,14 +118,10 @@ pub(super) fn register(e: &mut Engine) {
         Ok(r)
     });
     e.register_get("joints", |r: &mut Robot| r.dof() as i64);
-    // Per-joint limits on a robot already built (a preset): one number for every
-    // joint, or one per joint of the chain.
-    for (name, field) in [
-        ("torque_limit", LimitField::Torque),
-        ("velocity_limit", LimitField::Velocity),
-        ("acceleration_limit", LimitField::Acceleration),
-    ] {
-        e.register_fn(name, move |r: Robot, v: Dynamic| with_limits(r, field, name, &v));
+    // Per-joint values on a robot already built (a preset, a URDF): one number for
+    // every joint, or one per joint of the chain.
+    for field in JointField::ALL {
+        e.register_fn(field.name(), move |r: Robot, v: Dynamic| per_joint(r, field, &v));
     }
     // A kinematic-only robot: speed and acceleration limits alone.
     e.register_fn("no_torque_limit", |r: Robot| {
@@ -137,27 +131,66 @@ pub(super) fn register(e: &mut Engine) {
     });
 }
 
+/// A per-joint value a script may set on a built robot.
 #[derive(Clone, Copy)]
-enum LimitField {
+enum JointField {
     Torque,
     Velocity,
     Acceleration,
+    MotorInertia,
+    Gear,
+    Viscous,
+    Coulomb,
+}
+
+impl JointField {
+    const ALL: [JointField; 7] = [
+        Self::Torque,
+        Self::Velocity,
+        Self::Acceleration,
+        Self::MotorInertia,
+        Self::Gear,
+        Self::Viscous,
+        Self::Coulomb,
+    ];
+
+    /// The script function that sets it.
+    fn name(self) -> &'static str {
+        match self {
+            Self::Torque => "torque_limit",
+            Self::Velocity => "velocity_limit",
+            Self::Acceleration => "acceleration_limit",
+            Self::MotorInertia => "motor_inertia",
+            Self::Gear => "gear",
+            Self::Viscous => "viscous",
+            Self::Coulomb => "coulomb",
+        }
+    }
+
+    fn set(self, l: &mut Link, v: f64) {
+        match self {
+            Self::Torque => l.torque_limit = v,
+            Self::Velocity => l.velocity_limit = v,
+            Self::Acceleration => l.acceleration_limit = v,
+            Self::MotorInertia => l.jm = v,
+            Self::Gear => l.gear = v,
+            Self::Viscous => l.viscous = v,
+            // Symmetric: ±v for motion either way.
+            Self::Coulomb => (l.coulomb_pos, l.coulomb_neg) = (v, -v),
+        }
+    }
 }
 
 /// `robot.velocity_limit(v)` and its kin: `v` a number for every joint or an array
 /// with one per joint of the chain (locked ones included, as `robot(..)` lists them).
-fn with_limits(mut r: Robot, field: LimitField, name: &str, v: &Dynamic) -> Res<Robot> {
-    let n = r.dof();
+fn per_joint(mut r: Robot, field: JointField, v: &Dynamic) -> Res<Robot> {
+    let (n, name) = (r.dof(), field.name());
     let values = if v.is_array() { numbers(v, name)? } else { vec![num(v, name)?; n] };
     if values.len() != n {
         return err(format!("{name} needs one number or {n} (one per joint of '{}'), got {}", r.name, values.len()));
     }
     for (l, v) in r.links.iter_mut().zip(values) {
-        match field {
-            LimitField::Torque => l.torque_limit = v,
-            LimitField::Velocity => l.velocity_limit = v,
-            LimitField::Acceleration => l.acceleration_limit = v,
-        }
+        field.set(l, v);
     }
     r.validate().map_err(|e| e.to_string())?;
     Ok(r)

@@ -1,0 +1,256 @@
+//! A serial chain from a URDF robot description, between a base link and a tip link,
+//! in the general joint-frame form of [`Robot`]. The XML is read by urdf-rs.
+//!
+//! URDF's conventions are the model's: a joint's origin places its frame in the
+//! parent link's frame, and the child link's frame is that frame turned about (or
+//! moved along) the joint's axis. So each moving joint of the chain becomes one
+//! [`Link`]; fixed joints fold into the transforms around them; and every link
+//! rigidly attached to a moving link — by a fixed joint, or hanging off the chain by
+//! any joint (a gripper's fingers, held at their zero position) — adds its mass to
+//! that link. What the chain cannot carry is an error naming the file, the link or
+//! the joint.
+
+use super::model::{JointKind, Link, MassSum, Robot};
+use crate::math::{Mat3, Vec3};
+use std::collections::HashMap;
+
+/// Why a URDF chain cannot be loaded.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{file}: {what}")]
+pub struct UrdfError {
+    /// The file (as the caller named it).
+    pub file: String,
+    /// What is wrong, naming the link or joint.
+    pub what: String,
+}
+
+/// Which chain to take from a URDF, and what to take from it.
+#[derive(Clone, Debug)]
+pub struct UrdfChain {
+    /// The link the chain starts from: the robot's base frame.
+    pub base: String,
+    /// The link it ends at: its frame is the flange (the tool is set relative to it).
+    pub tip: String,
+    /// Take `<limit effort>` as torque (force) limits. Off: a kinematic robot
+    /// (no `<inertial>` needed).
+    pub torque_limits: bool,
+}
+
+/// The chain `chain` of the URDF text `xml`; `file` names it in errors.
+pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfError> {
+    let bad = |what: String| UrdfError { file: file.into(), what };
+    let doc = urdf_rs::read_from_string(xml).map_err(|e| bad(format!("not a URDF robot description: {e}")))?;
+    let links: HashMap<&str, &urdf_rs::Link> = doc.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    for name in [&chain.base, &chain.tip] {
+        if !links.contains_key(name.as_str()) {
+            let mut known: Vec<&str> = links.keys().copied().collect();
+            known.sort_unstable();
+            let more = known.len().saturating_sub(24);
+            known.truncate(24);
+            let tail = if more > 0 { format!(", … and {more} more") } else { String::new() };
+            return Err(bad(format!("there is no link '{name}' (links: {}{tail})", known.join(", "))));
+        }
+    }
+    let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
+    for j in &doc.joints {
+        if !links.contains_key(j.parent.link.as_str()) || !links.contains_key(j.child.link.as_str()) {
+            return Err(bad(format!("joint '{}' connects a link that does not exist", j.name)));
+        }
+        if parent_joint.insert(j.child.link.as_str(), j).is_some() {
+            return Err(bad(format!("link '{}' has two parent joints: not a tree", j.child.link)));
+        }
+    }
+    // The joints from the base down to the tip.
+    let mut path = Vec::new();
+    let mut at = chain.tip.as_str();
+    while at != chain.base {
+        let Some(j) = parent_joint.get(at) else {
+            return Err(bad(format!("link '{}' is not below link '{}': no chain joins them", chain.tip, chain.base)));
+        };
+        if path.len() > doc.joints.len() {
+            return Err(bad(format!("the joints above link '{}' form a cycle", chain.tip)));
+        }
+        path.push(*j);
+        at = j.parent.link.as_str();
+    }
+    path.reverse();
+    let on_chain: Vec<&str> = path.iter().map(|j| j.name.as_str()).collect();
+    let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
+    for j in doc.joints.iter().filter(|j| !on_chain.contains(&j.name.as_str())) {
+        children.entry(j.parent.link.as_str()).or_default().push(j);
+    }
+
+    // Walk the chain: `t` is the latest link frame in the current reference (the base
+    // frame, then the last moving link's frame).
+    let mut out: Vec<Link> = Vec::new();
+    let mut t = (Mat3::identity(), Vec3::zeros());
+    // Mass of the current moving link, in its frame.
+    let mut body = MassSum::default();
+    for j in &path {
+        let origin = pose(&j.origin);
+        let joint = compose(&t, &origin);
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Fixed => None,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Some(JointKind::Revolute),
+            urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic),
+            ref other => {
+                return Err(bad(format!(
+                    "joint '{}' is {other:?}: only revolute, continuous, prismatic and fixed joints make a serial chain",
+                    j.name
+                )));
+            }
+        };
+        if j.mimic.is_some() && kind.is_some() {
+            return Err(bad(format!("joint '{}' mimics another joint: not supported in a chain", j.name)));
+        }
+        t = match kind {
+            None => joint,
+            Some(kind) => {
+                finish(&mut out, &mut body);
+                out.push(moving_link(j, kind, joint, chain, &bad)?);
+                (Mat3::identity(), Vec3::zeros())
+            }
+        };
+        // The child link and everything hanging off it (but the chain) rides on the
+        // current moving link, at `t` in its frame.
+        if !out.is_empty() {
+            let mut stack = vec![(j.child.link.as_str(), t)];
+            while let Some((name, frame)) = stack.pop() {
+                add_inertial(&mut body, &links[name].inertial, &frame);
+                // An off-chain joint at zero: its child's frame is the joint's frame.
+                for c in children.get(name).into_iter().flatten() {
+                    stack.push((c.child.link.as_str(), compose(&frame, &pose(&c.origin))));
+                }
+            }
+        }
+    }
+    finish(&mut out, &mut body);
+    if out.is_empty() {
+        return Err(bad(format!("no joint moves between link '{}' and link '{}'", chain.base, chain.tip)));
+    }
+    let robot = Robot {
+        name: if doc.name.is_empty() { chain.tip.clone() } else { doc.name.clone() },
+        links: out,
+        base_position: Vec3::zeros(),
+        base_rotation: Mat3::identity(),
+        flange_position: t.1,
+        flange_rotation: t.0,
+        tool_position: Vec3::zeros(),
+        tool_rotation: Mat3::identity(),
+    };
+    if chain.torque_limits
+        && robot.links.iter().all(|l| l.mass == 0.0 && l.inertia == Mat3::zeros())
+        && robot.links.iter().any(|l| l.torque_limit.is_finite())
+    {
+        return Err(bad(format!(
+            "no link between '{}' and '{}' has an <inertial>: the torques cannot be computed (load it with torque_limits: false to plan its kinematic limits alone)",
+            chain.base, chain.tip
+        )));
+    }
+    robot.validate().map_err(|e| bad(e.to_string()))?;
+    Ok(robot)
+}
+
+/// Sets the last moving link's mass properties from `body`, and empties it for the next.
+fn finish(out: &mut [Link], body: &mut MassSum) {
+    if let Some(l) = out.last_mut() {
+        (l.mass, l.com, l.inertia) = body.total();
+    }
+    *body = MassSum::default();
+}
+
+/// The model's link for moving joint `j` of `kind`, its joint frame `joint` in the
+/// previous moving link's frame (mass added later).
+fn moving_link(
+    j: &urdf_rs::Joint,
+    kind: JointKind,
+    joint: (Mat3, Vec3),
+    chain: &UrdfChain,
+    bad: &impl Fn(String) -> UrdfError,
+) -> Result<Link, UrdfError> {
+    let axis = Vec3::from(j.axis.xyz.0);
+    if !(axis.iter().all(|v| v.is_finite()) && axis.norm() > 1e-9) {
+        return Err(bad(format!("joint '{}': its axis {:?} is not a direction", j.name, j.axis.xyz.0)));
+    }
+    let lim = &j.limit;
+    // A limit that is not given (0, or ∞ from URDF 1.2 on) is none; one that is
+    // negative or NaN is an error.
+    let limit = |what: &str, v: f64| -> Result<f64, UrdfError> {
+        if v.is_nan() || v < 0.0 {
+            Err(bad(format!("joint '{}': its {what} limit is {v}; it must be > 0", j.name)))
+        } else if v == 0.0 {
+            Ok(f64::INFINITY)
+        } else {
+            Ok(v)
+        }
+    };
+    let (q_min, q_max) = match j.joint_type {
+        urdf_rs::JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+        _ => {
+            if lim.lower.is_nan() || lim.upper.is_nan() || !(lim.lower < lim.upper) {
+                return Err(bad(format!(
+                    "joint '{}': its position limits [{}, {}] are not a range (lower < upper)",
+                    j.name, lim.lower, lim.upper
+                )));
+            }
+            (lim.lower, lim.upper)
+        }
+    };
+    let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
+    if !(damping >= 0.0 && friction >= 0.0) {
+        return Err(bad(format!("joint '{}': its <dynamics> damping and friction must be ≥ 0", j.name)));
+    }
+    Ok(Link {
+        origin_rotation: joint.0,
+        origin_position: joint.1,
+        axis: axis.normalize(),
+        kind,
+        q_min,
+        q_max,
+        viscous: damping,
+        coulomb_pos: friction,
+        coulomb_neg: -friction,
+        torque_limit: if chain.torque_limits { limit("effort", lim.effort)? } else { f64::INFINITY },
+        velocity_limit: limit("velocity", lim.velocity)?,
+        acceleration_limit: limit("acceleration", lim.acceleration)?,
+        ..Link::default()
+    })
+}
+
+/// A URDF pose: translation xyz, rotation Rz(yaw)·Ry(pitch)·Rx(roll).
+fn pose(p: &urdf_rs::Pose) -> (Mat3, Vec3) {
+    let [r, pi, y] = p.rpy.0;
+    let rot = crate::math::axis_rotation(&Vec3::z(), y)
+        * crate::math::axis_rotation(&Vec3::y(), pi)
+        * crate::math::axis_rotation(&Vec3::x(), r);
+    (rot, Vec3::from(p.xyz.0))
+}
+
+/// `a` then `b` (b given in a's frame).
+fn compose(a: &(Mat3, Vec3), b: &(Mat3, Vec3)) -> (Mat3, Vec3) {
+    (a.0 * b.0, a.1 + a.0 * b.1)
+}
+
+/// Adds a link's `<inertial>` (mass, centre and inertia in its own inertial frame),
+/// its link frame at `frame` in the body's frame, to `body`.
+fn add_inertial(body: &mut MassSum, inertial: &urdf_rs::Inertial, frame: &(Mat3, Vec3)) {
+    let i = &inertial.inertia;
+    let local = Mat3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let (rot, c) = compose(frame, &pose(&inertial.origin));
+    body.add(inertial.mass.value, c, rot * local * rot.transpose());
+}
+
+/// [`from_str`] on a file read whole (at most `max_bytes`).
+pub fn from_file(path: &std::path::Path, chain: &UrdfChain, max_bytes: u64) -> Result<Robot, UrdfError> {
+    let file = path.display().to_string();
+    let bad = |what: String| UrdfError { file: file.clone(), what };
+    let meta = std::fs::metadata(path).map_err(|e| bad(format!("cannot be read: {e}")))?;
+    if !meta.is_file() {
+        return Err(bad("is not a regular file".into()));
+    }
+    if meta.len() > max_bytes {
+        return Err(bad(format!("is {} bytes, more than a robot description may have ({max_bytes})", meta.len())));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot be read: {e}")))?;
+    from_str(&text, &file, chain)
+}
