@@ -43,7 +43,28 @@ def reduced(urdf, base, tip):
 
 @pytest.mark.parametrize("file,base,tip", CHAINS)
 def test_urdf_chains_match_pinocchio(file, base, tip, tmp_path):
-    urdf = ROBOTS / file
+    compare(ROBOTS / file, base, tip, ["robot", ROBOTS / file, "--base", base, "--tip", tip], tmp_path)
+
+
+def test_the_panda_preset_is_example_robot_datas_panda(tmp_path):
+    """cotopp's built-in Panda (its numbers typed in from the sources it cites) is
+    Pinocchio's reading of example-robot-data's Panda URDF without its hand, to the
+    flange (the preset is the arm alone)."""
+    import xml.etree.ElementTree as ET
+
+    doc = ET.parse(ROBOTS / CHAINS[0][0])
+    root = doc.getroot()
+    hand = {"panda_hand", "panda_hand_tcp", "panda_leftfinger", "panda_rightfinger"}
+    for e in list(root):
+        if (e.tag == "link" and e.get("name") in hand) or (e.tag == "joint" and e.find("child").get("link") in hand):
+            root.remove(e)
+    arm = tmp_path / "panda_arm.urdf"
+    doc.write(arm)
+    compare(arm, "panda_link0", "panda_link8", ["robot", "panda"], tmp_path)
+
+
+def compare(urdf, base, tip, command, tmp_path):
+    """cotopp's `command` (a `cotopp robot …`) against Pinocchio on `urdf`'s chain."""
     model = reduced(urdf, base, tip)
     data = model.createData()
     n = model.nq
@@ -61,7 +82,7 @@ def test_urdf_chains_match_pinocchio(file, base, tip, tmp_path):
     g_base = rb.T @ model.gravity.linear
     spec = tmp_path / "states.json"
     spec.write_text(json.dumps([{"q": list(q), "qd": list(v), "qdd": list(a), "gravity": list(g_base)} for q, v, a in states]))
-    got = json.loads(run("robot", urdf, "--base", base, "--tip", tip, "--states", spec).stdout)
+    got = json.loads(run(*command, "--states", spec).stdout)
     for (q, v, a), c in zip(states, got):
         pin.framesForwardKinematics(model, data, q)
         rel = base_pose.inverse() * data.oMf[tf]

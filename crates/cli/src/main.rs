@@ -36,17 +36,18 @@ enum Command {
         #[arg(long)]
         lib: Option<PathBuf>,
     },
-    /// Show what the planner makes of a URDF chain: its joints and limits, or (with
-    /// --states) its forward kinematics, Jacobian and inverse dynamics as JSON.
+    /// Show what the planner makes of a robot (a preset, or a URDF chain): its joints
+    /// and limits, or (with --states) its forward kinematics, Jacobian and inverse
+    /// dynamics as JSON.
     Robot {
-        /// The URDF file.
-        urdf: PathBuf,
-        /// The chain's base link (the robot's base frame).
+        /// A preset (puma560, puma560-3dof, ur5e, panda) or a URDF file.
+        robot: String,
+        /// A URDF chain's base link (the robot's base frame).
         #[arg(long)]
-        base: String,
-        /// The chain's tip link (the flange).
+        base: Option<String>,
+        /// A URDF chain's tip link (the flange).
         #[arg(long)]
-        tip: String,
+        tip: Option<String>,
         /// A JSON list of states {"q": [..], "qd": [..], "qdd": [..], "gravity": [x, y, z]}
         /// (moving joints in chain order; qd, qdd default to 0, gravity to (0, 0, −9.81)
         /// in the base frame): prints each one's flange pose, Jacobian and torques.
@@ -235,9 +236,25 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(())
         }
-        Command::Robot { urdf, base, tip, states } => {
-            let chain = cotopp::robot::urdf::UrdfChain { base, tip, torque_limits: true };
-            let robot = cotopp::robot::urdf::from_file(&urdf, &chain, cotopp_script::engine::limits::FILE_BYTES)?;
+        Command::Robot { robot, base, tip, states } => {
+            let robot = match (cotopp::robot::preset(&robot), base, tip) {
+                (Some(r), None, None) => r,
+                (Some(_), ..) => {
+                    return Err(format!("'{robot}' is a preset: --base and --tip are for URDF files").into());
+                }
+                (None, Some(base), Some(tip)) => {
+                    let chain = cotopp::robot::urdf::UrdfChain { base, tip, torque_limits: true };
+                    let limit = cotopp_script::engine::limits::FILE_BYTES;
+                    cotopp::robot::urdf::from_file(std::path::Path::new(&robot), &chain, limit)?
+                }
+                (None, ..) => {
+                    return Err(format!(
+                        "'{robot}' is no preset ({}); a URDF file needs --base and --tip",
+                        cotopp::robot::PRESETS.join(", ")
+                    )
+                    .into());
+                }
+            };
             match states {
                 None => print!("{}", cotopp_cli::robot::describe(&robot)),
                 Some(path) => {

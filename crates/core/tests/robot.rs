@@ -6,7 +6,7 @@ use cotopp::robot::dh::{self, Dh};
 use cotopp::robot::dynamics::{mass_geometry, mass_matrix, rnea};
 use cotopp::robot::ik::{self, IkOptions, Target};
 use cotopp::robot::kinematics::{forward, jacobian, velocity_product};
-use cotopp::robot::{JointKind, Link, Robot, puma560, puma560_3dof};
+use cotopp::robot::{JointKind, Link, Robot, panda, puma560, puma560_3dof, ur5e};
 
 fn q6(v: [f64; 6]) -> JVec {
     let mut q = JVec::zeros();
@@ -119,7 +119,7 @@ fn velocity_product_is_the_time_derivative_of_jacobian_times_rates() {
 
 #[test]
 fn mass_matrix_is_symmetric_positive_definite() {
-    for robot in [puma560(), puma560_3dof(), general_robot()] {
+    for robot in [puma560(), puma560_3dof(), general_robot(), ur5e(), panda()] {
         for c in CONFIGS {
             let m = mass_matrix(&robot, &forward(&robot, &q6(c)));
             assert!((&m - m.transpose()).abs().max() < 1e-10 * m.abs().max(), "{m}");
@@ -145,13 +145,13 @@ fn inverse_dynamics_balances_energy_along_a_motion() {
     // Power in = rate of change of energy: τ·q̇ = dE/dt. This checks the Coriolis and
     // gravity terms of RNEA against the mass matrix and the link heights alone.
     let g = Vec3::new(0.0, 0.0, -9.81);
-    for robot in [puma560(), puma560_3dof(), general_robot()] {
+    for robot in [puma560(), puma560_3dof(), general_robot(), ur5e(), panda()] {
         let act = robot.active_joints();
         let traj = |t: f64| -> (JVec, JVec, JVec) {
             let (mut q, mut qd, mut qdd) = (JVec::zeros(), JVec::zeros(), JVec::zeros());
             for &j in act.iter() {
                 let (a, w, p) = (0.6 + 0.1 * j as f64, 1.3 + 0.4 * j as f64, 0.2 * j as f64);
-                q[j] = CONFIGS[0][j] + a * (w * t + p).sin();
+                q[j] = CONFIGS[0][j % 6] + a * (w * t + p).sin();
                 qd[j] = a * w * (w * t + p).cos();
                 qdd[j] = -a * w * w * (w * t + p).sin();
             }
@@ -325,4 +325,14 @@ fn moving_joint_form_equals_the_full_chain() {
             }
         }
     }
+}
+
+#[test]
+fn the_ur5e_stands_where_universal_robots_says_at_zero() {
+    // UR's DH table puts the flange at (a2 + a3, −(d4 + d6), d1 − d5) at q = 0.
+    let p = forward(&ur5e(), &JVec::zeros()).tool_pos;
+    assert!((p - Vec3::new(-0.425 - 0.3922, -0.1333 - 0.0996, 0.1625 - 0.0997)).norm() < 1e-15, "{p}");
+    // …and the Panda's at (a7, 0, d1 + d3 + d5 − d_flange) pointing down, at q = 0.
+    let f = forward(&panda(), &JVec::zeros());
+    assert!((f.tool_pos - Vec3::new(0.088, 0.0, 0.333 + 0.316 + 0.384 - 0.107)).norm() < 1e-15, "{}", f.tool_pos);
 }

@@ -56,6 +56,9 @@ pub struct Chain {
     tool: Transform,
     /// Position limits (min, max) of every moving joint \[rad or m].
     pub limits: [(f64, f64); MAX_JOINTS],
+    /// A redundant arm's rule rows, which its inverse kinematics meets with the task
+    /// ([`Chain::with_extra`]; none by default).
+    pub extra: super::ik::Extra,
 }
 
 /// The chain's poses at one configuration (world frame); index k is moving joint k.
@@ -143,7 +146,13 @@ impl Chain {
         let tool = t
             .then(&Transform { rot: robot.flange_rotation, pos: robot.flange_position })
             .then(&Transform { rot: robot.tool_rotation, pos: robot.tool_position });
-        Self { joints, fixed, offset, sliding, bodies, armature, tool, limits }
+        Self { joints, fixed, offset, sliding, bodies, armature, tool, limits, extra: Default::default() }
+    }
+
+    /// The chain whose inverse kinematics also meets the redundancy rule `extra`.
+    pub fn with_extra(mut self, extra: super::ik::Extra) -> Self {
+        self.extra = extra;
+        self
     }
 
     /// Number of moving joints.

@@ -4,7 +4,7 @@
 
 use super::chain::{Chain, ChainFrames};
 use super::model::Robot;
-use crate::math::{JVec, Jacobian, Mat3, Mat6, Vec3, Vec6, rotation_vector};
+use crate::math::{JVec, Jacobian, MAX_JOINTS, Mat3, Mat6, Vec3, Vec6, rotation_vector};
 
 /// What the tool must reach: a point (3 task coordinates) or a full pose (6).
 #[derive(Clone, Copy, Debug)]
@@ -79,15 +79,41 @@ pub enum IkError {
     },
 }
 
-/// The square task Jacobian (task rows × moving joints), factored once. Both factor
-/// buffers live side by side so refactoring writes only the one in use.
+/// Rows A·q = b that complete a redundant arm's task (more moving joints than task
+/// coordinates) to a square system: the redundancy rule ([`crate::task::redundancy`]).
+/// A's rows are over the full chain (zero at locked joints); b is constant along the
+/// path, so A·q′ = A·q″ = 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Extra {
+    /// How many rows (0: the arm is not redundant).
+    pub n: usize,
+    /// The rows of A.
+    pub rows: [JVec; 4],
+    /// b.
+    pub values: [f64; 4],
+}
+
+impl Extra {
+    /// b − A·q: how far q is from the rule.
+    pub fn residual(&self, q: &JVec) -> [f64; 4] {
+        std::array::from_fn(|k| if k < self.n { self.values[k] - self.rows[k].dot(q) } else { 0.0 })
+    }
+}
+
+/// The square task Jacobian (task rows, then the redundancy rule's rows, × moving
+/// joints), factored once. The factor buffers live side by side so refactoring writes
+/// only the one in use.
 pub struct TaskSolve {
     /// Point grasps (m = 3): the 3×3 inverse.
     three: nalgebra::Matrix3<f64>,
     /// Rigid grasps (m = 6): LU of the 6×6.
     six: nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>,
-    active: [usize; 6],
+    /// Redundant arms: LU of the m + r rows, padded with the identity to 7×7.
+    seven: nalgebra::LU<f64, nalgebra::Const<MAX_JOINTS>, nalgebra::Const<MAX_JOINTS>>,
+    active: [usize; MAX_JOINTS],
     m: usize,
+    /// Rows of the redundancy rule (0: square without).
+    r: usize,
     /// The Hadamard ratio |det J| / Π‖columns‖ of the last factor (1: orthogonal
     /// columns, 0: singular).
     pub ratio: f64,
@@ -102,8 +128,10 @@ impl Default for TaskSolve {
         Self {
             three: nalgebra::Matrix3::identity(),
             six: Mat6::identity().lu(),
-            active: [0, 1, 2, 3, 4, 5],
+            seven: nalgebra::SMatrix::<f64, MAX_JOINTS, MAX_JOINTS>::identity().lu(),
+            active: std::array::from_fn(|j| j),
             m: 3,
+            r: 0,
             ratio: 1.0,
         }
     }
@@ -113,24 +141,42 @@ impl TaskSolve {
     /// Factors the columns `act` (chain indices of the moving joints) of `jac`'s first
     /// `m` rows (3 or 6, as many as `act`).
     pub fn new(act: &[usize], jac: &Jacobian, m: usize) -> Result<Self, IkError> {
+        Self::new_with(act, jac, m, &Extra::default())
+    }
+
+    /// [`TaskSolve::new`] with the redundancy rule's rows `extra` below the task's
+    /// (m + extra.n rows, as many as `act`).
+    pub fn new_with(act: &[usize], jac: &Jacobian, m: usize, extra: &Extra) -> Result<Self, IkError> {
         let mut ts = Self::default();
-        ts.factor(act, jac, m)?;
+        ts.factor_with(act, jac, m, extra)?;
         Ok(ts)
     }
 
     /// [`TaskSolve::new`] in place; after an error `self` must be factored again before use.
     pub fn factor(&mut self, act: &[usize], jac: &Jacobian, m: usize) -> Result<(), IkError> {
-        if act.len() != m || !(m == 3 || m == 6) {
-            return Err(IkError::Dimension { active: act.len(), task: m });
+        self.factor_with(act, jac, m, &Extra::default())
+    }
+
+    /// [`TaskSolve::new_with`] in place; after an error `self` must be factored again.
+    pub fn factor_with(&mut self, act: &[usize], jac: &Jacobian, m: usize, extra: &Extra) -> Result<(), IkError> {
+        let n = act.len();
+        if n != m + extra.n || !(m == 3 || m == 6) || n > MAX_JOINTS {
+            return Err(IkError::Dimension { active: n, task: m + extra.n });
         }
-        let mut colnorm2 = 1.0;
-        for (c, &j) in act.iter().enumerate() {
-            self.active[c] = j;
-            colnorm2 *= jac.fixed_view::<6, 1>(0, j).rows(0, m).norm_squared();
-        }
-        self.m = m;
+        self.active[..n].copy_from_slice(act);
+        (self.m, self.r) = (m, extra.n);
+        // Entry (row, column c) of the square system.
+        let entry = |row: usize, j: usize| if row < m { jac[(row, j)] } else { extra.rows[row - m][j] };
+        let colnorm2: f64 = act.iter().map(|&j| (0..n).map(|row| entry(row, j).powi(2)).sum::<f64>()).product();
         let active = &self.active;
-        let det = if m == 3 {
+        let det = if extra.n > 0 {
+            self.seven = nalgebra::SMatrix::<f64, MAX_JOINTS, MAX_JOINTS>::from_fn(|r, c| match (r < n, c < n) {
+                (true, true) => entry(r, active[c]),
+                _ => f64::from(u8::from(r == c)),
+            })
+            .lu();
+            self.seven.determinant()
+        } else if m == 3 {
             // The inverse from the cofactors, which give the determinant too.
             let (c0, c1, c2) = (
                 jac.fixed_view::<3, 1>(0, active[0]),
@@ -152,10 +198,28 @@ impl TaskSolve {
         if ratio > SINGULAR_RATIO { Ok(()) } else { Err(IkError::Singular { conditioning: ratio }) }
     }
 
-    /// Joint vector x (full chain, zeros at locked joints) with J_task·x = rhs.
+    /// Joint vector x (full chain, zeros at locked joints) with J_task·x = rhs (and,
+    /// for a redundant arm, A·x = 0: a rate or acceleration along the rule).
     pub fn solve(&self, rhs: &Vec6) -> JVec {
+        self.solve_with(rhs, &[0.0; 4])
+    }
+
+    /// [`TaskSolve::solve`] with A·x = `extra` for a redundant arm's rule rows.
+    pub fn solve_with(&self, rhs: &Vec6, extra: &[f64; 4]) -> JVec {
         let mut q = JVec::zeros();
-        if self.m == 3 {
+        if self.r > 0 {
+            let n = self.m + self.r;
+            let b = JVec::from_fn(|row, _| match row {
+                r if r < self.m => rhs[r],
+                r if r < n => extra[r - self.m],
+                _ => 0.0,
+            });
+            if let Some(x) = self.seven.solve(&b) {
+                for c in 0..n {
+                    q[self.active[c]] = x[c];
+                }
+            }
+        } else if self.m == 3 {
             let x = self.three * rhs.fixed_rows::<3>(0);
             for c in 0..3 {
                 q[self.active[c]] = x[c];
@@ -223,25 +287,27 @@ pub fn solve_in(
 ) -> Result<JVec, IkError> {
     let m = target.dim();
     let act = chain.joints;
-    if act.len() != m {
-        return Err(IkError::Dimension { active: act.len(), task: m });
+    let extra = &chain.extra;
+    if act.len() != m + extra.n {
+        return Err(IkError::Dimension { active: act.len(), task: m + extra.n });
     }
     let mut q = *start;
     let mut residual = f64::INFINITY;
     for _ in 0..opt.max_iterations {
         chain.forward(&q, &mut data.frames);
         let e = target.error(&data.frames.tool_pos, &data.frames.tool_rot);
-        residual = e.rows(0, m).norm();
+        let off = extra.residual(&q);
+        residual = (e.rows(0, m).norm_squared() + off.iter().map(|v| v * v).sum::<f64>()).sqrt();
         chain.jacobian(&data.frames, &mut data.jacobian);
-        let ts = data.solve.factor(&act, &data.jacobian, m);
+        let ts = data.solve.factor_with(&act, &data.jacobian, m, extra);
         if residual < opt.tolerance {
             check_limits(chain, &q)?;
             // The solution itself must be well-conditioned.
             return ts.map(|()| q);
         }
         let dq = match ts {
-            Ok(()) => data.solve.solve(&e),
-            Err(_) => damped_step(&data.jacobian, &act, m, &e),
+            Ok(()) => data.solve.solve_with(&e, &off),
+            Err(_) => damped_step(&data.jacobian, &act, m, &e, extra, &off),
         };
         let big = dq.amax();
         let scale = if big > opt.max_step { opt.max_step / big } else { 1.0 };
@@ -253,22 +319,28 @@ pub fn solve_in(
     Err(IkError::NoConvergence { residual, iterations: opt.max_iterations })
 }
 
-/// Damped least squares: Δq = Jᵀ(JJᵀ + λ²I)⁻¹e, for steps near singularities.
-fn damped_step(jac: &Jacobian, act: &[usize], m: usize, e: &Vec6) -> JVec {
+/// Damped least squares: Δq = Jᵀ(JJᵀ + λ²I)⁻¹e, for steps near singularities (J the
+/// task rows and the redundancy rule's, e their errors).
+fn damped_step(jac: &Jacobian, act: &[usize], m: usize, e: &Vec6, extra: &Extra, off: &[f64; 4]) -> JVec {
     const LAMBDA2: f64 = 1e-4;
-    let mut jj = Mat6::identity();
-    for r in 0..m {
-        for c in 0..m {
+    let rows = m + extra.n;
+    let entry = |row: usize, j: usize| if row < m { jac[(row, j)] } else { extra.rows[row - m][j] };
+    let mut jj = nalgebra::SMatrix::<f64, MAX_JOINTS, MAX_JOINTS>::identity();
+    for r in 0..rows {
+        for c in 0..rows {
             jj[(r, c)] =
-                act.iter().map(|&j| jac[(r, j)] * jac[(c, j)]).sum::<f64>() + if r == c { LAMBDA2 } else { 0.0 };
+                act.iter().map(|&j| entry(r, j) * entry(c, j)).sum::<f64>() + if r == c { LAMBDA2 } else { 0.0 };
         }
     }
-    let mut b = Vec6::zeros();
-    b.rows_mut(0, m).copy_from(&e.rows(0, m));
-    let y = jj.lu().solve(&b).unwrap_or_else(Vec6::zeros);
+    let b = JVec::from_fn(|r, _| match r {
+        r if r < m => e[r],
+        r if r < rows => off[r - m],
+        _ => 0.0,
+    });
+    let y = jj.lu().solve(&b).unwrap_or_else(JVec::zeros);
     let mut dq = JVec::zeros();
     for &j in act {
-        dq[j] = (0..m).map(|r| jac[(r, j)] * y[r]).sum();
+        dq[j] = (0..rows).map(|r| entry(r, j) * y[r]).sum();
     }
     dq
 }

@@ -10,7 +10,7 @@ use super::rows::{ArmTerms, FrictionRows, GraspForceRows, JointRateRows, NodeRow
 use crate::math::{JVec, Vec3, Vec6};
 use crate::robot::chain::{BodyGeometry, Chain};
 use crate::robot::dynamics::{friction, mass_geometry, rnea};
-use crate::robot::ik::{self, IkData, IkError, IkOptions, Target, TaskSolve};
+use crate::robot::ik::{self, Extra, IkData, IkError, IkOptions, Target, TaskSolve};
 use crate::robot::kinematics::{forward, jacobian, velocity_product};
 use crate::robot::{ModelError, Robot};
 use crate::topp::Constraints;
@@ -28,6 +28,22 @@ pub struct Arm {
     /// Largest force the grasp may carry along each axis of the object frame \[N]
     /// (|f_x|, |f_y|, |f_z| ≤ limit); `None`: only the torque limits bound it.
     pub grasp_force_limit: Option<f64>,
+    /// For an arm with more moving joints than its grasp needs: the posture of its
+    /// redundancy rule ([`super::redundancy`]), full chain \[rad]; `None`: the seed.
+    pub posture: Option<JVec>,
+}
+
+impl Arm {
+    /// The arm's redundancy rule (none unless it is redundant).
+    pub fn rule(&self) -> Result<Extra, String> {
+        super::redundancy::rule(&self.robot, &self.grasp, self.posture.as_ref().unwrap_or(&self.seed))
+    }
+
+    /// Its moving-joint chain, whose inverse kinematics meets the redundancy rule.
+    pub(crate) fn chain(&self) -> Chain {
+        // Validated tasks have a rule that can be made (Task::validate).
+        Chain::new(&self.robot).with_extra(self.rule().unwrap_or_default())
+    }
 }
 
 /// Everything that defines a planning problem.
@@ -681,18 +697,22 @@ impl Task {
                 return bad("the grasp force limit must be finite and > 0");
             }
             let active = arm.robot.active_joints().len();
-            if active != arm.grasp.dim() {
+            if active < arm.grasp.dim() {
                 return Err(TaskError::Arm {
                     arm: k + 1,
                     what: format!(
                         "{} moving joints cannot hold a {} grasp ({} task coordinates); \
-                         a point grasp needs 3 moving joints, a rigid grasp 6",
+                         a point grasp needs at least 3 moving joints, a rigid grasp 6",
                         active,
                         if arm.grasp.dim() == 3 { "point" } else { "rigid" },
                         arm.grasp.dim()
                     ),
                 });
             }
+            if arm.posture.is_some_and(|p| !p.iter().all(|v| v.is_finite())) {
+                return bad("the posture is not finite");
+            }
+            arm.rule().map_err(|what| TaskError::Arm { arm: k + 1, what })?;
         }
         Ok(())
     }
@@ -871,7 +891,7 @@ impl Task {
         let mut internal_rows = vec![0.0; s.len() * k * m_int];
         let mut internal_wrench = Vec::with_capacity(s.len() * na * m_int);
         let mut iw = vec![vec![Vec6::zeros(); na]; m_int];
-        let chains: Vec<Chain> = self.arms.iter().map(|a| Chain::new(&a.robot)).collect();
+        let chains: Vec<Chain> = self.arms.iter().map(Arm::chain).collect();
         let mut ik_data = IkData::default();
         let mut geo = BodyGeometry::default();
         let mut w1 = vec![Vec6::zeros(); na];
@@ -1235,10 +1255,13 @@ impl Task {
                 Grasp::Rigid(_, r_oi) => (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd)),
             };
             let err = |source| TaskError::Ik { arm: a + 1, s, source };
-            let q = ik::solve(robot, &target, &guess[a], &IkOptions::default()).map_err(err)?;
+            let rule = arm.rule().map_err(|what| TaskError::Arm { arm: a + 1, what })?;
+            let chain = Chain::new(robot).with_extra(rule);
+            let q =
+                ik::solve_in(&chain, &target, &guess[a], &IkOptions::default(), &mut IkData::default()).map_err(err)?;
             let fr = forward(robot, &q);
             let jac = jacobian(robot, &fr);
-            let ts = TaskSolve::new(&robot.active_joints(), &jac, target.dim()).map_err(err)?;
+            let ts = TaskSolve::new_with(&robot.active_joints(), &jac, target.dim(), &rule).map_err(err)?;
             let qd = ts.solve(&xd);
             let (bl, ba) = velocity_product(&fr, &qd);
             let qdd = ts.solve(&(xdd - wrench(bl, ba)));

@@ -8,6 +8,7 @@ pub mod jet;
 mod object;
 pub mod path;
 pub(crate) mod path_check;
+pub mod redundancy;
 pub mod reference;
 mod reversal;
 mod rows;

@@ -52,6 +52,7 @@ pub fn paper1989() -> Task {
             seed: seeds[i],
             grasp: Grasp::Point(Vec3::from(GRASP_POINTS[i])),
             grasp_force_limit: None,
+            posture: None,
         })
         .collect();
     paper_task("paper1989", arms)
@@ -68,6 +69,7 @@ pub fn paper1989_6dof() -> Task {
             seed: seeds[i],
             grasp: Grasp::Rigid(Vec3::from(GRASP_POINTS[i]), r_o),
             grasp_force_limit: None,
+            posture: None,
         })
         .collect();
     paper_task("paper1989-6dof", arms)

@@ -11,7 +11,6 @@
 use super::cooperative::{PathDynamics, Task, arm_target};
 use super::path_check::BRACKET;
 use crate::math::bracketed_root;
-use crate::robot::chain::Chain;
 use crate::robot::ik::{self, IkData, IkOptions};
 
 /// The brackets (l, r) of every joint reversal of `d` that is not bracketed yet:
@@ -25,7 +24,7 @@ pub(crate) fn unbracketed(task: &Task, d: &PathDynamics) -> Vec<(f64, f64)> {
     let mut roots: Vec<(f64, usize)> = Vec::new();
     let mut data = IkData::default();
     for (a, arm) in task.arms.iter().enumerate() {
-        let chain = Chain::new(&arm.robot);
+        let chain = arm.chain();
         let jp = &d.joints[a];
         for j in arm.robot.active_joints() {
             let l = &arm.robot.links[j];

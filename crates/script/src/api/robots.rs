@@ -73,17 +73,18 @@ fn link(m: Map) -> Res<(Dh, Link)> {
 }
 
 pub(super) fn preset(name: &str) -> Res<Robot> {
-    match name {
-        "puma560" => Ok(puma560()),
-        "puma560-3dof" | "puma560_3dof" => Ok(puma560_3dof()),
-        other => err(format!("unknown robot preset '{other}' (known: puma560, puma560-3dof)")),
-    }
+    cotopp::robot::preset(name).map_or_else(
+        || err(format!("unknown robot preset '{name}' (known: {})", cotopp::robot::PRESETS.join(", "))),
+        Ok,
+    )
 }
 
 /// Registers the robot functions.
 pub(super) fn register(e: &mut Engine) {
     e.register_fn("puma560", puma560);
     e.register_fn("puma560_3dof", puma560_3dof);
+    e.register_fn("ur5e", cotopp::robot::ur5e);
+    e.register_fn("panda", cotopp::robot::panda);
     e.register_fn("preset", |name: &str| preset(name));
     e.register_fn("robot", |name: &str, links: Array| -> Res<Robot> {
         let mut ls = Vec::new();

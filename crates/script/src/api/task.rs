@@ -31,7 +31,7 @@ pub(crate) struct TaskBuilder {
 }
 
 fn arm(m: Map) -> Res<Arm> {
-    let get = keys(&m, &["robot", "base", "base_rotation", "seed", "grasp", "grasp_force_limit"], "arm")?;
+    let get = keys(&m, &["robot", "base", "base_rotation", "seed", "posture", "grasp", "grasp_force_limit"], "arm")?;
     let robot: Robot = get("robot")
         .and_then(|v| v.clone().try_cast::<Robot>())
         .map_or_else(|| err("an arm needs 'robot' (e.g. puma560_3dof())"), Ok)?;
@@ -46,26 +46,10 @@ fn arm(m: Map) -> Res<Arm> {
     let grasp = get("grasp")
         .and_then(|v| v.clone().try_cast::<Grasp>())
         .map_or_else(|| err("an arm needs 'grasp' (point_grasp(..) or rigid_grasp(..))"), Ok)?;
-    let seed_v = get("seed").map_or(Ok(vec![]), |v| numbers(v, "seed"))?;
-    let n = robot.dof();
-    let active = robot.active_joints();
-    let seed: JVec = if seed_v.len() == n {
-        let mut q = JVec::zeros();
-        for (j, v) in seed_v.iter().enumerate() {
-            q[j] = *v;
-        }
-        robot.expand(&active.iter().map(|&j| q[j]).collect::<Vec<_>>())
-    } else if seed_v.len() == active.len() {
-        robot.expand(&seed_v)
-    } else if seed_v.is_empty() {
-        robot.expand(&vec![0.0; active.len()])
-    } else {
-        return err(format!(
-            "the seed has {} values; the robot has {} joints, {} of them moving",
-            seed_v.len(),
-            n,
-            active.len()
-        ));
+    let seed = configuration(&robot, &get("seed").map_or(Ok(vec![]), |v| numbers(v, "seed"))?, "seed")?;
+    let posture = match get("posture") {
+        None => None,
+        Some(v) => Some(configuration(&robot, &numbers(v, "posture")?, "posture")?),
     };
     let grasp_force_limit = match get("grasp_force_limit") {
         None => None,
@@ -74,7 +58,26 @@ fn arm(m: Map) -> Res<Arm> {
             _ => return err(format!("grasp_force_limit must be a positive number of newtons, got {v}")),
         },
     };
-    Ok(Arm { robot: robot.with_base(base, base_rot), seed, grasp, grasp_force_limit })
+    Ok(Arm { robot: robot.with_base(base, base_rot), seed, grasp, grasp_force_limit, posture })
+}
+
+/// A full-chain configuration from the moving joints' values or all joints' (the
+/// locked ones then take their locked values); none given: all zero.
+fn configuration(robot: &Robot, values: &[f64], what: &str) -> Res<JVec> {
+    let (n, active) = (robot.dof(), robot.active_joints());
+    if values.len() == n {
+        Ok(robot.expand(&active.iter().map(|&j| values[j]).collect::<Vec<_>>()))
+    } else if values.len() == active.len() {
+        Ok(robot.expand(values))
+    } else if values.is_empty() {
+        Ok(robot.expand(&vec![0.0; active.len()]))
+    } else {
+        err(format!(
+            "the {what} has {} values; the robot has {n} joints, {} of them moving",
+            values.len(),
+            active.len()
+        ))
+    }
 }
 
 /// Registers the task builder.
