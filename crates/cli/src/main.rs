@@ -332,8 +332,12 @@ fn report(p: &Plan, opt: &PlanOptions) {
             cotopp::task::RowKind::GraspForce => format!("grasp force {}", ["x", "y", "z"][sat.joint - 1]),
             cotopp::task::RowKind::Velocity => format!("joint {} speed", sat.joint),
             cotopp::task::RowKind::Acceleration => format!("joint {} acceleration", sat.joint),
+            cotopp::task::RowKind::ObjectSpeed => "object speed".into(),
+            cotopp::task::RowKind::ObjectAngularSpeed => "object angular speed".into(),
+            cotopp::task::RowKind::ObjectAcceleration => "object acceleration".into(),
         };
-        let _ = writeln!(out, "  arm {} {what}: s ∈ [{:.6}, {:.6}]", sat.arm, sat.s_from, sat.s_to);
+        let who = if sat.arm == 0 { String::new() } else { format!("arm {} ", sat.arm) };
+        let _ = writeln!(out, "  {who}{what}: s ∈ [{:.6}, {:.6}]", sat.s_from, sat.s_to);
     }
     use std::io::Write as _;
     let _ = std::io::stdout().write_all(out.as_bytes());

@@ -43,6 +43,7 @@ fn two_pandas() -> Task {
         sd_end: 0.0,
         friction: false,
         gravity: Vec3::new(0.0, 0.0, -9.81),
+        object_limits: Default::default(),
     }
 }
 

@@ -281,6 +281,7 @@ fn load_inner(
         sd_end: b.sd_end,
         friction: b.friction,
         gravity: b.gravity.unwrap_or(cotopp::math::Vec3::new(0.0, 0.0, -9.81)),
+        object_limits: b.object_limits,
     };
     task.validate().map_err(|e| bad(e.to_string()))?;
     Ok(task)

@@ -186,6 +186,7 @@ impl Plan {
             }
         }
         self.audit_rates(t, s, &smp, &states)?;
+        self.audit_object_motion(t, s, sd, sdd)?;
         // The object on its path, and moved by what the arms apply (Newton–Euler).
         let p = task.path.eval(s).map_err(|e| self.fail(t, s, format!("the path fails there: {e}")))?;
         let obj = Vec3::from(smp.object);
@@ -241,7 +242,7 @@ impl Plan {
             let (written, evaluated) = match l.kind {
                 RowKind::Velocity => (&smp.arms[l.arm - 1].qd, &states[l.arm - 1].qd),
                 RowKind::Acceleration => (&smp.arms[l.arm - 1].qdd, &states[l.arm - 1].qdd),
-                RowKind::Torque | RowKind::GraspForce => continue,
+                _ => continue,
             };
             let j = l.joint - 1;
             // The written columns are the moving joints in chain order.
@@ -257,6 +258,31 @@ impl Plan {
                         format!("{what} {how} {} {unit}, beyond its limit of {} {unit}", human(v), human(lim)),
                     ));
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// The object's speed, angular speed and acceleration at one instant, from the
+    /// path itself (the true norms: the plan met the acceleration on a polygon inside).
+    fn audit_object_motion(&self, t: f64, s: f64, sd: f64, sdd: f64) -> Result<(), PlanError> {
+        let lim = &self.task.object_limits;
+        if !lim.any() {
+            return Ok(());
+        }
+        let p = self.task.path.eval(s).map_err(|e| self.fail(t, s, format!("the path fails there: {e}")))?;
+        let checks = [
+            ("speed", "m/s", lim.speed, p.dpos.norm() * sd),
+            ("angular speed", "rad/s", lim.angular_speed, p.omega.norm() * sd),
+            ("acceleration", "m/s²", lim.acceleration, (p.dpos * sdd + p.ddpos * sd * sd).norm()),
+        ];
+        for (what, unit, limit, v) in checks {
+            if let Some(limit) = limit
+                && v > limit * (1.0 + TOLERANCE)
+            {
+                let what =
+                    format!("the object's {what} is {} {unit}, beyond its limit of {} {unit}", human(v), human(limit));
+                return Err(self.fail(t, s, what));
             }
         }
         Ok(())

@@ -261,12 +261,13 @@ pub struct PlanSample {
     pub active: Vec<usize>,
 }
 
-/// A stretch of s where one joint sits at its torque limit.
+/// A stretch of s where one limit binds.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Saturation {
-    /// Arm number (1-based).
+    /// Arm number (1-based; 0 for a limit of the object's motion).
     pub arm: usize,
-    /// Joint number (grasp-force axis 1–3 when `kind` is a grasp force).
+    /// Joint number (grasp-force axis 1–3 when `kind` is a grasp force; 1 for the
+    /// object's speeds, 0 for its acceleration).
     pub joint: usize,
     /// A joint torque or a grasp force.
     pub kind: RowKind,
@@ -892,12 +893,26 @@ impl Plan {
         }
         out.retain(|s| s.s_to > s.s_from);
         out.sort_by(|a, b| a.s_from.total_cmp(&b.s_from));
-        out
+        // One limit's rows (the object acceleration's polygon sides) report as one,
+        // where one takes over from another (across a break's bracket at most: a
+        // millionth of a grid step, far below a millionth of the path).
+        let gap = 1e-6 * (self.task.s_end - self.task.s_start);
+        let mut merged: Vec<Saturation> = Vec::with_capacity(out.len());
+        for s in out {
+            let same =
+                |m: &Saturation| (m.arm, m.joint, m.kind) == (s.arm, s.joint, s.kind) && s.s_from <= m.s_to + gap;
+            match merged.iter_mut().rev().find(|m| same(m)) {
+                Some(m) => m.s_to = m.s_to.max(s.s_to),
+                None => merged.push(s),
+            }
+        }
+        merged
     }
 
     fn saturation(&self, k: usize, s_from: f64, s_to: f64) -> Saturation {
         let l = &self.dynamics.labels[k];
-        Saturation { arm: l.arm, joint: l.joint, kind: l.kind, s_from, s_to }
+        let joint = if l.kind == RowKind::ObjectAcceleration { 0 } else { l.joint };
+        Saturation { arm: l.arm, joint, kind: l.kind, s_from, s_to }
     }
 
     /// Where each output sits, with names and units ([`layout::Layout`]).

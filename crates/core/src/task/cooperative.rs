@@ -4,9 +4,9 @@
 //! a·s̈ + b·ṡ² + c + d·ṡ (eqs. 17–18), sampled on a grid of s.
 
 use super::grasp::{Grasp, GraspMap};
-use super::object::Object;
+use super::object::{Object, ObjectLimits};
 use super::path::{ObjectPath, PathPoint};
-use super::rows::{ArmTerms, FrictionRows, GraspForceRows, JointRateRows, NodeRows, TorqueRows};
+use super::rows::{ArmTerms, FrictionRows, GraspForceRows, JointRateRows, NodeRows, ObjectRows, TorqueRows};
 use crate::math::{JVec, Vec3, Vec6};
 use crate::robot::chain::{BodyGeometry, Chain};
 use crate::robot::dynamics::{friction, mass_geometry, rnea};
@@ -69,6 +69,8 @@ pub struct Task {
     pub friction: bool,
     /// World gravity [m/s²].
     pub gravity: Vec3,
+    /// Limits on the object's speed, acceleration and angular speed.
+    pub object_limits: ObjectLimits,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -237,6 +239,13 @@ pub enum RowKind {
     Velocity,
     /// A joint's acceleration q̈ = q′·s̈ + q″·ṡ² [rad/s²].
     Acceleration,
+    /// The object's speed: the row is |ṗ|² = |P′|²·ṡ², its limit v² [m²/s²].
+    ObjectSpeed,
+    /// The object's angular speed: |ω|² = |Ω|²·ṡ², its limit w² [rad²/s²].
+    ObjectAngularSpeed,
+    /// One side `joint` (1-based) of the polygon that bounds the object's acceleration
+    /// ([`super::ACCELERATION_SIDES`]); its limit a·cos(π/(2·sides)) [m/s²].
+    ObjectAcceleration,
 }
 
 /// Which arm and joint (or grasp-force axis) a constraint row belongs to.
@@ -258,7 +267,10 @@ impl ConstraintLabel {
     /// else the row's bound.
     pub fn physical_limit(&self) -> f64 {
         match self.kind {
-            RowKind::Velocity => self.limit.sqrt(),
+            RowKind::Velocity | RowKind::ObjectSpeed | RowKind::ObjectAngularSpeed => self.limit.sqrt(),
+            RowKind::ObjectAcceleration => {
+                self.limit / (std::f64::consts::PI / (2 * super::ACCELERATION_SIDES) as f64).cos()
+            }
             _ => self.limit,
         }
     }
@@ -270,6 +282,9 @@ impl ConstraintLabel {
             RowKind::GraspForce => "N",
             RowKind::Velocity => "rad/s",
             RowKind::Acceleration => "rad/s²",
+            RowKind::ObjectSpeed => "m/s",
+            RowKind::ObjectAngularSpeed => "rad/s",
+            RowKind::ObjectAcceleration => "m/s²",
         }
     }
 }
@@ -283,6 +298,9 @@ impl std::fmt::Display for ConstraintLabel {
             }
             RowKind::Velocity => write!(f, "arm {} joint {} speed", self.arm, self.joint),
             RowKind::Acceleration => write!(f, "arm {} joint {} acceleration", self.arm, self.joint),
+            RowKind::ObjectSpeed => write!(f, "object speed"),
+            RowKind::ObjectAngularSpeed => write!(f, "object angular speed"),
+            RowKind::ObjectAcceleration => write!(f, "object acceleration"),
         }
     }
 }
@@ -680,6 +698,12 @@ impl Task {
         if !self.gravity.iter().all(|v| v.is_finite()) {
             return Err(TaskError::Invalid("gravity must be finite".into()));
         }
+        let ol = &self.object_limits;
+        for (what, v) in [("speed", ol.speed), ("acceleration", ol.acceleration), ("angular speed", ol.angular_speed)] {
+            if v.is_some_and(|v| !(v > 0.0 && v.is_finite())) {
+                return Err(TaskError::Invalid(format!("the object's {what} limit must be finite and > 0, got {v:?}")));
+            }
+        }
         for (k, arm) in self.arms.iter().enumerate() {
             arm.robot.validate().map_err(|source| TaskError::Model { arm: k + 1, source })?;
             let bad = |what: &str| Err(TaskError::Arm { arm: k + 1, what: what.into() });
@@ -744,6 +768,10 @@ impl Task {
             for (j, kind, limit) in super::rows::JointRateRows::limits(&arm.robot) {
                 v.push(ConstraintLabel { arm: k + 1, joint: j + 1, limit, kind });
             }
+        }
+        // The object's own rows: arm 0.
+        for (kind, joint, limit) in ObjectRows::limits(&self.object_limits) {
+            v.push(ConstraintLabel { arm: 0, joint, limit, kind });
         }
         v
     }
@@ -981,6 +1009,7 @@ impl Task {
             for (arm, jp) in self.arms.iter().zip(&joints) {
                 row = JointRateRows::write(&arm.robot, &jp.dq[i], &jp.ddq[i], &mut rows, row);
             }
+            ObjectRows::write(&self.object_limits, &p, &mut rows, row);
         }
         // A joint that does not move (q′ ≡ 0 but for rounding, as the base joint on a
         // vertical path) must not look as if it reversed at every node.

@@ -16,5 +16,5 @@ pub mod segments;
 
 pub use cooperative::{Arm, ArmState, ConstraintLabel, GridPoint, JointPath, PathDynamics, RowKind, Task, TaskError};
 pub use grasp::{Grasp, GraspMap};
-pub use object::Object;
+pub use object::{ACCELERATION_SIDES, Object, ObjectLimits};
 pub use path::{ObjectPath, PathPoint};

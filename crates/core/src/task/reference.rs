@@ -37,6 +37,7 @@ fn paper_task(name: &str, arms: Vec<Arm>) -> Task {
         sd_end: 0.0,
         friction: false,
         gravity: Vec3::new(0.0, 0.0, -9.81),
+        object_limits: Default::default(),
     }
 }
 

@@ -1,14 +1,15 @@
 //! The constraint rows a task contributes, one writer per kind (toppra's one class
 //! per constraint): [`TorqueRows`] (rigid body, armature and the arm's share of the
 //! object's wrench), [`FrictionRows`] (viscous and Coulomb, onto the torque rows) and
-//! [`GraspForceRows`] (the grasp force along the object's axes) and [`JointRateRows`]
-//! (joint speed and acceleration). Each writes the
+//! [`GraspForceRows`] (the grasp force along the object's axes), [`JointRateRows`]
+//! (joint speed and acceleration) and [`ObjectRows`] (the object's speed, angular
+//! speed and acceleration). Each writes the
 //! canonical coefficients `a·s̈ + b·ṡ² + c + d·ṡ` and the free-variable (internal
 //! force) coefficients of its own rows at one node, from the [`NodeTerms`] the task's
 //! sampling computed there; the rows' order is [`super::Task::labels`]'s. A new kind of
-//! limit (Cartesian speed, …) is a new writer here.
+//! limit is a new writer here.
 
-use crate::math::{JVec, Jacobian, Mat3, Vec6};
+use crate::math::{JVec, Jacobian, Mat3, Vec3, Vec6};
 use crate::robot::Robot;
 use crate::topp::Constraints;
 
@@ -219,6 +220,52 @@ impl JointRateRows {
             let abc = match kind {
                 super::RowKind::Velocity => [0.0, dq[j] * dq[j], 0.0],
                 _ => [dq[j], ddq[j], 0.0],
+            };
+            rows.set(row, abc, std::iter::repeat(0.0));
+            row += 1;
+        }
+        row
+    }
+}
+
+/// The object's speed |ṗ| = |P′|·ṡ (a row |P′|²·x within v²), angular speed
+/// |ω| = |Ω|·ṡ (|Ω|²·x within w²) and acceleration (the polygon of
+/// [`super::object::ACCELERATION_SIDES`] rows on (a_t, a_n)), at the path point `p`.
+pub(crate) struct ObjectRows;
+
+impl ObjectRows {
+    /// The rows of `limits`, in order: (kind, index, the row's bound).
+    pub fn limits(limits: &super::ObjectLimits) -> impl Iterator<Item = (super::RowKind, usize, f64)> {
+        use super::RowKind::{ObjectAcceleration, ObjectAngularSpeed, ObjectSpeed};
+        let sides = super::object::ACCELERATION_SIDES;
+        let inscribed = (std::f64::consts::PI / (2 * sides) as f64).cos();
+        let speed = limits.speed.map(|v| (ObjectSpeed, 1, v * v));
+        let angular = limits.angular_speed.map(|w| (ObjectAngularSpeed, 1, w * w));
+        let accel = limits
+            .acceleration
+            .into_iter()
+            .flat_map(move |a| (0..sides).map(move |k| (ObjectAcceleration, k + 1, a * inscribed)));
+        speed.into_iter().chain(angular).chain(accel)
+    }
+
+    /// Writes the rows from `first` on; returns the next free row.
+    pub fn write(limits: &super::ObjectLimits, p: &super::PathPoint, rows: &mut NodeRows, first: usize) -> usize {
+        let mut row = first;
+        let speed = p.dpos.norm();
+        // The tangent (where the path stops, at a fold, any: P′ = 0 and ṡ = 0 there).
+        let t = if speed > 0.0 { p.dpos / speed } else { Vec3::x() };
+        let along = p.ddpos.dot(&t);
+        let normal = (p.ddpos - t * along).norm();
+        let sides = super::object::ACCELERATION_SIDES;
+        for (kind, k, _) in Self::limits(limits) {
+            let abc = match kind {
+                super::RowKind::ObjectSpeed => [0.0, speed * speed, 0.0],
+                super::RowKind::ObjectAngularSpeed => [0.0, p.omega.norm_squared(), 0.0],
+                _ => {
+                    let phi = (k as f64 - 0.5) * std::f64::consts::PI / sides as f64;
+                    let (sn, cs) = phi.sin_cos();
+                    [cs * speed, cs * along + sn * normal, 0.0]
+                }
             };
             rows.set(row, abc, std::iter::repeat(0.0));
             row += 1;

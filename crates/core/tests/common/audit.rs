@@ -22,6 +22,8 @@ pub struct Audit {
     pub grasp: f64,
     /// Worst re-evaluated joint |q̇|/v or |q̈|/a over the links' own limits (0 without).
     pub rates: f64,
+    /// Worst object |ṗ|/v, |ω|/w or |p̈|/a over the task's limits (0 without).
+    pub object: f64,
 }
 
 /// Samples `m + 1` equally spaced instants of `p`.
@@ -83,6 +85,14 @@ pub fn audit(p: &Plan, m: usize) -> Audit {
             n += r.cross(&fa) + cotopp::math::Vec3::new(wr[3], wr[4], wr[5]);
         }
         out.newton = out.newton.max((f - need_f).norm()).max((n - need_n).norm());
+        let ol = &task.object_limits;
+        for (v, lim) in
+            [(pp.dpos.norm() * smp.sd, ol.speed), (w.norm(), ol.angular_speed), (acc.norm(), ol.acceleration)]
+        {
+            if let Some(lim) = lim {
+                out.object = out.object.max(v / lim);
+            }
+        }
         for l in p.labels().iter().filter(|l| l.kind == RowKind::GraspForce) {
             let wr = &smp.arms[l.arm - 1].wrench;
             let local = pp.rot.transpose() * cotopp::math::Vec3::new(wr[0], wr[1], wr[2]);

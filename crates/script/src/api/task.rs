@@ -4,7 +4,7 @@ use crate::values::{Res, Rotation, err, keys, num, numbers, vec3};
 use cotopp::math::{JVec, Mat3, Vec3};
 use cotopp::robot::Robot;
 use cotopp::task::segments::{NativePath, Segment};
-use cotopp::task::{Arm, Grasp, Object};
+use cotopp::task::{Arm, Grasp, Object, ObjectLimits};
 use rhai::{Array, Dynamic, Engine, FnPtr, Map};
 
 /// What a script assigns to `task.path`.
@@ -28,6 +28,7 @@ pub(crate) struct TaskBuilder {
     pub sd_end: f64,
     pub friction: bool,
     pub gravity: Option<Vec3>,
+    pub object_limits: ObjectLimits,
 }
 
 fn arm(m: Map) -> Res<Arm> {
@@ -118,6 +119,24 @@ pub(super) fn register(e: &mut Engine) {
         e.register_set(key, f);
     }
     e.register_set("friction", |t: &mut TaskBuilder, on: bool| t.friction = on);
+    e.register_set("object_limits", |t: &mut TaskBuilder, m: Map| -> Res<()> {
+        let get = keys(&m, &["speed", "acceleration", "angular_speed"], "object_limits")?;
+        let limit = |k: &str| -> Res<Option<f64>> {
+            match get(k) {
+                None => Ok(None),
+                Some(v) => match num(v, k)? {
+                    x if x > 0.0 && x.is_finite() => Ok(Some(x)),
+                    x => err(format!("object_limits: {k} must be a number > 0, got {x}")),
+                },
+            }
+        };
+        t.object_limits = ObjectLimits {
+            speed: limit("speed")?,
+            acceleration: limit("acceleration")?,
+            angular_speed: limit("angular_speed")?,
+        };
+        Ok(())
+    });
     e.register_set("gravity", |t: &mut TaskBuilder, g: Array| -> Res<()> {
         t.gravity = Some(vec3(&Dynamic::from(g), "gravity")?);
         Ok(())
