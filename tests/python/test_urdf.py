@@ -100,3 +100,40 @@ def test_a_urdf_chain_is_described_with_its_limits():
     assert out.startswith("robot 'panda': 7 joints") and "joint 4: revolute, q ∈ [-3.0718, -0.0698], torque ≤ 87, speed ≤ 2.175" in out
     bad = run("robot", ROBOTS / "panda_description/urdf/panda.urdf", "--base", "panda_link0", "--tip", "nowhere", check=False)
     assert bad.returncode != 0 and "there is no link 'nowhere'" in bad.stderr
+
+
+def test_baxters_own_two_arms_carry_a_box(tmp_path):
+    """A dual-arm task on Baxter's two seven-joint arms, read from example-robot-data's
+    URDF: both grippers hold a 1.2 m bar at its ends (rigid grasps, so each arm
+    follows the redundancy rule), lift it 0.1 m while moving it 0.05 m; it plans and
+    passes the audit (the CLI refuses a plan that does not), within Baxter's own
+    torque and speed limits."""
+    import shutil
+
+    urdf = tmp_path / "baxter.urdf"
+    shutil.copy(ROBOTS / "baxter_description/urdf/baxter.urdf", urdf)
+    pose = {"left": [-0.3, -0.2, 0.0, 1.8, 0.0, 0.0, 0.0], "right": [0.3, -0.2, 0.0, 1.8, 0.0, 0.0, 0.0]}
+    grippers = {}
+    for side, q in pose.items():
+        spec = tmp_path / f"{side}.json"
+        spec.write_text(json.dumps([{"q": q}]))
+        out = run("robot", urdf, "--base", "base", "--tip", f"{side}_gripper", "--states", spec).stdout
+        grippers[side] = json.loads(out)[0]
+    centre = (np.array(grippers["left"]["position"]) + np.array(grippers["right"]["position"])) / 2
+    arms = ""
+    for side, q in pose.items():
+        g = [float(v) for v in np.array(grippers[side]["position"]) - centre]
+        rot = grippers[side]["rotation"]
+        arms += (
+            f't.add_arm(#{{ robot: urdf("baxter.urdf", #{{ base: "base", tip: "{side}_gripper" }}), seed: {q}, '
+            f"grasp: rigid_grasp({g}, matrix({rot})) }});\n"
+        )
+    c = [float(v) for v in centre]
+    end = [float(v) for v in centre + [0.05, 0.0, 0.1]]
+    script = tmp_path / "baxter-bar.rhai"
+    script.write_text(f'let t = task("baxter-bar");\nt.object = cuboid(1.0, [0.05, 1.2, 0.05]);\n{arms}t.path = line({c}, {end});\nt\n')
+    for extra in ([], ["--load-sharing", "optimal"]):
+        out = run("plan", script, *extra).stdout
+        t = float(out.split("T = ")[1].split()[0])
+        assert 0.05 < t < 5.0, out
+        assert "saturated joints:\n  arm" in out, out
