@@ -336,3 +336,19 @@ fn the_ur5e_stands_where_universal_robots_says_at_zero() {
     let f = forward(&panda(), &JVec::zeros());
     assert!((f.tool_pos - Vec3::new(0.088, 0.0, 0.333 + 0.316 + 0.384 - 0.107)).norm() < 1e-15, "{}", f.tool_pos);
 }
+
+#[test]
+fn a_prismatic_joint_out_of_its_range_is_named_in_metres() {
+    let mut robot = general_robot();
+    robot.links[1].q_min = -0.05;
+    robot.links[1].q_max = 0.05;
+    let mut q = JVec::zeros();
+    q[1] = 0.07;
+    let e = ik::check_limits(&Chain::new(&robot), &q).unwrap_err();
+    assert_eq!(e.to_string(), "joint 2 at 0.070000 m is outside its limits [-0.0500 m, 0.0500 m]");
+    q[1] = 0.0;
+    q[0] = 10.0;
+    robot.links[0].q_max = 3.0;
+    let e = ik::check_limits(&Chain::new(&robot), &q).unwrap_err().to_string();
+    assert!(e.starts_with("joint 1 at 572.958°"), "{e}");
+}

@@ -145,5 +145,21 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, script, reachability, rigid, scaling);
+/// Robots in use today, rigid grasps, torque + speed + acceleration limits, the whole
+/// plan at N = 1 000 (target: two seven-joint arms under 5 ms on one core; min-norm
+/// sharing plans on one thread).
+fn robots(c: &mut Criterion) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
+    let mut g = c.benchmark_group("robots");
+    g.sample_size(20).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(2));
+    for name in ["two-pandas.rhai", "two-ur5e.rhai"] {
+        let task = cotopp_script::load(&dir.join(name)).unwrap();
+        g.bench_function(format!("{}/1000", task.name), |b| {
+            b.iter(|| black_box(cotopp::plan::plan(&task, &Default::default()).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, script, reachability, rigid, scaling, robots);
 criterion_main!(benches);

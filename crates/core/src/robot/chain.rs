@@ -160,6 +160,11 @@ impl Chain {
         self.joints.len()
     }
 
+    /// Whether moving joint k slides (prismatic) rather than turns.
+    pub fn slides(&self, k: usize) -> bool {
+        self.sliding[k]
+    }
+
     /// Whether no joint moves.
     pub fn is_empty(&self) -> bool {
         self.joints.is_empty()

@@ -58,7 +58,7 @@ pub enum IkError {
         conditioning: f64,
     },
     #[error("joint {joint} at {value_deg:.3}° is outside its limits [{min_deg:.1}°, {max_deg:.1}°]")]
-    /// The solution leaves a joint's range.
+    /// The solution leaves a revolute joint's range.
     JointLimit {
         /// 1-based joint number.
         joint: usize,
@@ -68,6 +68,18 @@ pub enum IkError {
         min_deg: f64,
         /// Its upper limit [°].
         max_deg: f64,
+    },
+    #[error("joint {joint} at {value:.6} m is outside its limits [{min:.4} m, {max:.4} m]")]
+    /// The solution leaves a prismatic joint's range.
+    TravelLimit {
+        /// 1-based joint number.
+        joint: usize,
+        /// Its position \[m].
+        value: f64,
+        /// Its lower limit \[m].
+        min: f64,
+        /// Its upper limit \[m].
+        max: f64,
     },
     #[error("the arm has {active} moving joints but the grasp constrains {task} task coordinates; they must be equal")]
     /// Moving joints and task coordinates differ in number.
@@ -108,8 +120,9 @@ pub struct TaskSolve {
     three: nalgebra::Matrix3<f64>,
     /// Rigid grasps (m = 6): LU of the 6×6.
     six: nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>,
-    /// Redundant arms: LU of the m + r rows, padded with the identity to 7×7.
-    seven: nalgebra::LU<f64, nalgebra::Const<MAX_JOINTS>, nalgebra::Const<MAX_JOINTS>>,
+    /// Redundant arms: LU of the m + r rows, padded with the identity to 7×7 (made
+    /// when first needed).
+    seven: Option<nalgebra::LU<f64, nalgebra::Const<MAX_JOINTS>, nalgebra::Const<MAX_JOINTS>>>,
     active: [usize; MAX_JOINTS],
     m: usize,
     /// Rows of the redundancy rule (0: square without).
@@ -128,7 +141,7 @@ impl Default for TaskSolve {
         Self {
             three: nalgebra::Matrix3::identity(),
             six: Mat6::identity().lu(),
-            seven: nalgebra::SMatrix::<f64, MAX_JOINTS, MAX_JOINTS>::identity().lu(),
+            seven: None,
             active: std::array::from_fn(|j| j),
             m: 3,
             r: 0,
@@ -167,15 +180,21 @@ impl TaskSolve {
         (self.m, self.r) = (m, extra.n);
         // Entry (row, column c) of the square system.
         let entry = |row: usize, j: usize| if row < m { jac[(row, j)] } else { extra.rows[row - m][j] };
-        let colnorm2: f64 = act.iter().map(|&j| (0..n).map(|row| entry(row, j).powi(2)).sum::<f64>()).product();
+        let colnorm2: f64 = if extra.n == 0 {
+            act.iter().map(|&j| jac.fixed_view::<6, 1>(0, j).rows(0, m).norm_squared()).product()
+        } else {
+            act.iter().map(|&j| (0..n).map(|row| entry(row, j).powi(2)).sum::<f64>()).product()
+        };
         let active = &self.active;
         let det = if extra.n > 0 {
-            self.seven = nalgebra::SMatrix::<f64, MAX_JOINTS, MAX_JOINTS>::from_fn(|r, c| match (r < n, c < n) {
+            let lu = nalgebra::SMatrix::<f64, MAX_JOINTS, MAX_JOINTS>::from_fn(|r, c| match (r < n, c < n) {
                 (true, true) => entry(r, active[c]),
                 _ => f64::from(u8::from(r == c)),
             })
             .lu();
-            self.seven.determinant()
+            let det = lu.determinant();
+            self.seven = Some(lu);
+            det
         } else if m == 3 {
             // The inverse from the cofactors, which give the determinant too.
             let (c0, c1, c2) = (
@@ -214,7 +233,7 @@ impl TaskSolve {
                 r if r < n => extra[r - self.m],
                 _ => 0.0,
             });
-            if let Some(x) = self.seven.solve(&b) {
+            if let Some(x) = self.seven.as_ref().and_then(|lu| lu.solve(&b)) {
                 for c in 0..n {
                     q[self.active[c]] = x[c];
                 }
@@ -296,7 +315,7 @@ pub fn solve_in(
     for _ in 0..opt.max_iterations {
         chain.forward(&q, &mut data.frames);
         let e = target.error(&data.frames.tool_pos, &data.frames.tool_rot);
-        let off = extra.residual(&q);
+        let off = if extra.n > 0 { extra.residual(&q) } else { [0.0; 4] };
         residual = (e.rows(0, m).norm_squared() + off.iter().map(|v| v * v).sum::<f64>()).sqrt();
         chain.jacobian(&data.frames, &mut data.jacobian);
         let ts = data.solve.factor_with(&act, &data.jacobian, m, extra);
@@ -350,11 +369,16 @@ pub fn check_limits(chain: &Chain, q: &JVec) -> Result<(), IkError> {
     for (k, &j) in chain.joints.iter().enumerate() {
         let (lo, hi) = chain.limits[k];
         if !(q[j] >= lo && q[j] <= hi) {
-            return Err(IkError::JointLimit {
-                joint: j + 1,
-                value_deg: q[j].to_degrees(),
-                min_deg: lo.to_degrees(),
-                max_deg: hi.to_degrees(),
+            let joint = j + 1;
+            return Err(if chain.slides(k) {
+                IkError::TravelLimit { joint, value: q[j], min: lo, max: hi }
+            } else {
+                IkError::JointLimit {
+                    joint,
+                    value_deg: q[j].to_degrees(),
+                    min_deg: lo.to_degrees(),
+                    max_deg: hi.to_degrees(),
+                }
             });
         }
     }

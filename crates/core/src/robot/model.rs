@@ -100,6 +100,8 @@ impl Link {
     pub fn motion(&self, q: f64) -> (Mat3, Vec3) {
         let th = q + self.offset;
         match self.kind {
+            // About z (every DH joint): Rz directly, exact in its z row and column.
+            JointKind::Revolute if self.axis == Vec3::z() => (crate::math::rot_z(th), Vec3::zeros()),
             JointKind::Revolute => (crate::math::axis_rotation(&self.axis, th), Vec3::zeros()),
             JointKind::Prismatic => (Mat3::identity(), self.axis * th),
         }

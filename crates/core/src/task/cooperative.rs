@@ -1009,7 +1009,9 @@ impl Task {
             for (arm, jp) in self.arms.iter().zip(&joints) {
                 row = JointRateRows::write(&arm.robot, &jp.dq[i], &jp.ddq[i], &mut rows, row);
             }
-            ObjectRows::write(&self.object_limits, &p, &mut rows, row);
+            if self.object_limits.any() {
+                ObjectRows::write(&self.object_limits, &p, &mut rows, row);
+            }
         }
         // A joint that does not move (q′ ≡ 0 but for rounding, as the base joint on a
         // vertical path) must not look as if it reversed at every node.
