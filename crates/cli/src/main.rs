@@ -258,7 +258,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             match states {
                 None => print!("{}", cotopp_cli::robot::describe(&robot)),
                 Some(path) => {
-                    let text = cotopp_script::engine::read_script(&path)?;
+                    let text = cotopp_script::engine::read_text(&path)?;
                     let states: Vec<cotopp_cli::robot::State> =
                         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
                     let out =

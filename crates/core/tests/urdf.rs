@@ -200,6 +200,26 @@ fn bad_descriptions_are_refused_naming_the_file_link_or_joint() {
         let e = from_str(&xml, "bad.urdf", &ch).err().unwrap_or_else(|| panic!("accepted: {needle}")).to_string();
         assert!(e.contains(needle) && e.starts_with("bad.urdf: "), "{e}\n  wanted: {needle}");
     }
+    // Hostile XML is refused before it is parsed: nesting that would overflow the
+    // parser's stack (an abort no handler catches) or take it minutes, and tags left open.
+    let deep = format!(
+        "<robot name=\"x\"><link name=\"a\">{}{}</link></robot>",
+        "<g>".repeat(200_000),
+        "</g>".repeat(200_000)
+    );
+    let e = from_str(&deep, "deep.urdf", &chain("a", "a")).unwrap_err().to_string();
+    assert!(e.contains("nests deeper than 64 levels"), "{e}");
+    for open in ["<robot name=\"x\"><link name=\"a\"", "<robot name=\"x\"><!-- open"] {
+        let e = from_str(open, "open.urdf", &chain("a", "a")).unwrap_err().to_string();
+        assert!(e.contains("is not closed"), "{e}");
+    }
+    // Comments, CDATA and a '>' inside an attribute are XML, not nesting.
+    let odd = good.replacen(
+        "<link name=\"base\"/>",
+        "<!-- <<< --><link name=\"base\" note=\"a>b\"><![CDATA[ <x> ]]></link>",
+        1,
+    );
+    assert!(from_str(&odd, "odd.urdf", &chain("base", "flange")).is_ok());
     // No <inertial> anywhere: no torques to compute, unless the torque limits are dropped.
     let massless = to_urdf(&puma560(), "")
         .split("<inertial>")

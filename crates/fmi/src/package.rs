@@ -134,7 +134,9 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
             let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
             let mut files = Vec::new();
             for (rel, abs) in scripts_below(dir)? {
-                files.push((rel, cotopp_script::engine::read_script(&abs)?.into_bytes()));
+                let urdf = rel.extension().is_some_and(|x| x == "urdf");
+                let read = if urdf { cotopp_script::engine::read_text } else { cotopp_script::engine::read_script };
+                files.push((rel, read(&abs)?.into_bytes()));
                 inputs.push(("the packaged script", abs));
             }
             let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();

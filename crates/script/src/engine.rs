@@ -139,6 +139,14 @@ pub fn stderr_sink() -> PrintSink {
 /// [`limits::FILE_BYTES`] and [`limits::FILE_LINES`] lines of at most as many
 /// characters, UTF-8 (a leading byte-order mark dropped).
 pub fn read_script(path: &Path) -> Result<String, ScriptError> {
+    let text = read_text(path)?;
+    check_text(&text).map_err(|msg| ScriptError::File { file: path.display().to_string(), msg })?;
+    Ok(text)
+}
+
+/// Reads a text file a task uses (a script, a URDF): a regular file of at most
+/// [`limits::FILE_BYTES`], UTF-8, a leading byte-order mark dropped.
+pub fn read_text(path: &Path) -> Result<String, ScriptError> {
     let file = path.display().to_string();
     let bad = |msg: String| ScriptError::File { file: file.clone(), msg };
     let meta = std::fs::metadata(path).map_err(|e| bad(format!("cannot read: {e}")))?;
@@ -164,7 +172,6 @@ pub fn read_script(path: &Path) -> Result<String, ScriptError> {
     }
     let text = String::from_utf8(bytes)
         .map_err(|e| bad(format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
-    check_text(&text).map_err(bad)?;
     Ok(strip_bom(text))
 }
 

@@ -177,6 +177,12 @@ fn cases() -> BTreeMap<&'static str, String> {
             &[("robots/fast.urdf", &puma_urdf.replacen("velocity=\"0\"", "velocity=\"-2\"", 1))],
         ),
     );
+    let deep = format!(
+        "<robot name=\"x\"><link name=\"a\">{}{}</link></robot>",
+        "<g>\n".repeat(100_000),
+        "</g>\n".repeat(100_000)
+    );
+    add("urdf-deep-xml", run("urdf-deep-xml", &urdf_arm("robots/deep.urdf"), d(), &[("robots/deep.urdf", &deep)]));
     add("urdf-outside", run("urdf-outside", &urdf_arm("../puma.urdf"), d(), &[("../puma.urdf", &puma_urdf)]));
     add(
         "wrong-grasp",

@@ -39,6 +39,7 @@ pub struct UrdfChain {
 /// The chain `chain` of the URDF text `xml`; `file` names it in errors.
 pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfError> {
     let bad = |what: String| UrdfError { file: file.into(), what };
+    check_shape(xml).map_err(&bad)?;
     let doc = urdf_rs::read_from_string(xml).map_err(|e| bad(format!("not a URDF robot description: {e}")))?;
     let links: HashMap<&str, &urdf_rs::Link> = doc.links.iter().map(|l| (l.name.as_str(), l)).collect();
     for name in [&chain.base, &chain.tip] {
@@ -215,6 +216,69 @@ fn moving_link(
         acceleration_limit: limit("acceleration", lim.acceleration)?,
         ..Link::default()
     })
+}
+
+/// Deepest element nesting and most elements a description may have. A URDF nests
+/// five deep (robot, link, visual, geometry, mesh); the XML readers urdf-rs uses
+/// recurse per level (a stack overflow aborts the host, which no error handler
+/// catches) and slow down with depth, so a file past these is refused before it is
+/// parsed.
+const MAX_DEPTH: usize = 64;
+const MAX_ELEMENTS: usize = 200_000;
+
+/// Element nesting and count of `xml`, by one pass over its tags (comments, CDATA,
+/// declarations and quoted attribute values skipped).
+fn check_shape(xml: &str) -> Result<(), String> {
+    let b = xml.as_bytes();
+    let find = |from: usize, pat: &[u8]| b[from..].windows(pat.len()).position(|w| w == pat).map(|p| from + p);
+    let (mut i, mut depth, mut count) = (0, 0usize, 0usize);
+    while let Some(lt) = b[i..].iter().position(|&c| c == b'<').map(|p| i + p) {
+        let rest = &b[lt + 1..];
+        let skip_to = |pat: &[u8]| find(lt + 1, pat).map(|e| e + pat.len());
+        let next = if rest.starts_with(b"!--") {
+            skip_to(b"-->")
+        } else if rest.starts_with(b"![CDATA[") {
+            skip_to(b"]]>")
+        } else if rest.starts_with(b"?") || rest.starts_with(b"!") {
+            skip_to(b">")
+        } else {
+            // The tag's end: the first '>' outside quotes.
+            let mut quote = None;
+            let end = rest.iter().position(|&c| match quote {
+                Some(q) if c == q => {
+                    quote = None;
+                    false
+                }
+                Some(_) => false,
+                None if c == b'"' || c == b'\'' => {
+                    quote = Some(c);
+                    false
+                }
+                None => c == b'>',
+            });
+            let Some(end) = end else { return Err("an XML tag is not closed".into()) };
+            if rest.first() == Some(&b'/') {
+                depth = depth.saturating_sub(1);
+            } else {
+                count += 1;
+                if end == 0 || rest[end - 1] != b'/' {
+                    depth += 1;
+                }
+                if depth > MAX_DEPTH {
+                    return Err(format!("its XML nests deeper than {MAX_DEPTH} levels: not a robot description"));
+                }
+                if count > MAX_ELEMENTS {
+                    return Err(format!("it has more than {MAX_ELEMENTS} XML elements: not a robot description"));
+                }
+            }
+            Some(lt + 1 + end + 1)
+        };
+        match next {
+            Some(n) => i = n,
+            None => return Err("an XML comment, CDATA section or declaration is not closed".into()),
+        }
+    }
+    Ok(())
 }
 
 /// A URDF pose: translation xyz, rotation Rz(yaw)·Ry(pitch)·Rx(roll).

@@ -52,7 +52,7 @@ pub(crate) fn register(e: &mut Engine, files: Files) {
         };
         let chain = UrdfChain { base: name("base")?, tip: name("tip")?, torque_limits };
         let real = files.confined(path)?;
-        let text = crate::engine::read_script(&real).map_err(|e| e.to_string())?;
+        let text = crate::engine::read_text(&real).map_err(|e| e.to_string())?;
         urdf::from_str(&text, path, &chain).map_err(|e| e.to_string().into())
     });
 }
