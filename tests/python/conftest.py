@@ -10,6 +10,30 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 CLI = ROOT / "target" / "release" / "cotopp"
 
 
+@pytest.fixture(autouse=True)
+def _fmpy_logger_proxy():
+    """Works around fmpy 0.3.32 keeping the last logger it was given in a C global:
+    `simulate_fmu(..., logger=f)` points fmpy's native logging proxy at a thunk of `f`
+    that is freed when the call returns, and the next simulation without a logger of
+    its own calls it through the proxy (a segmentation fault in fmpy's logging.so,
+    whatever FMU it runs). After each test the proxy points at fmpy's own printer
+    again, through a thunk kept alive here."""
+    yield
+    from ctypes import byref
+
+    from fmpy.fmi1 import printLogMessage
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.logging import addLoggerProxy
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(printLogMessage)
+    addLoggerProxy(byref(callbacks))
+    _KEPT.append(callbacks)
+
+
+_KEPT = []
+
+
 def run(*args, check=True):
     """Runs the cotopp CLI; returns the completed process."""
     p = subprocess.run([str(CLI), *map(str, args)], capture_output=True, text=True)

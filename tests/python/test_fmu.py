@@ -215,3 +215,17 @@ def test_a_task_with_urdf_robots_packs_its_robot_files(tmp_path):
     res = simulate_fmu(str(fmu), output_interval=0.01, stop_time=0.3, output=["duration", "done"])
     assert res["duration"][-1] == pytest.approx(cli_duration(ROOT / "scripts" / "paper1989.rhai"), abs=1e-9)
     assert res["done"][-1]
+
+
+def test_velocity_and_acceleration_scales_are_fmu_parameters(tmp_path):
+    """velocityScale and accelerationScale scale every joint's speed and acceleration
+    limits as --velocity-scale and --acceleration-scale do; a bad value is refused."""
+    script = ROOT / "scripts" / "two-ur5e.rhai"
+    fmu = tmp_path / "ur5e.fmu"
+    run("fmu", script, "-o", fmu)
+    for start, flags in [({}, []), ({"velocityScale": 0.5}, ["--velocity-scale", "0.5"]), ({"accelerationScale": 0.25}, ["--acceleration-scale", "0.25"])]:
+        res = simulate_fmu(str(fmu), output_interval=0.05, stop_time=0.1, start_values=start, output=["duration"])
+        assert res["duration"][-1] == pytest.approx(cli_duration(script, *flags), abs=1e-9), start
+    assert cli_duration(script, "--velocity-scale", "0.5") > cli_duration(script) * 1.05
+    with pytest.raises(Exception):
+        simulate_fmu(str(fmu), stop_time=0.1, start_values={"velocityScale": -1.0})

@@ -113,13 +113,22 @@ pub fn model_description(layout: &Layout, stop_time: Option<f64>) -> String {
     // Outputs depend on no inputs (there are none); initially, every output and the
     // calculated parameter depend on the parameters.
     let index = |name: &str| vars.iter().position(|v| v.name == name).unwrap() + 1;
-    let params: Vec<String> = ["torqueScale", "startTime", "gridPoints", "task", "solver", "loadSharing"]
-        .iter()
-        .map(|n| index(n))
-        .collect::<std::collections::BTreeSet<_>>()
-        .iter()
-        .map(|i| i.to_string())
-        .collect();
+    let params: Vec<String> = [
+        "torqueScale",
+        "startTime",
+        "velocityScale",
+        "accelerationScale",
+        "gridPoints",
+        "task",
+        "solver",
+        "loadSharing",
+    ]
+    .iter()
+    .map(|n| index(n))
+    .collect::<std::collections::BTreeSet<_>>()
+    .iter()
+    .map(|i| i.to_string())
+    .collect();
     let deps = params.join(" ");
     put(Event::Start(BytesStart::new("ModelStructure")));
     put(Event::Start(BytesStart::new("Outputs")));

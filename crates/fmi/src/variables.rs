@@ -57,7 +57,7 @@ pub struct Variable {
 }
 
 /// Where the Real variables sit: the outputs (value references 0..outputs), then
-/// `duration`, `torqueScale` and `startTime`.
+/// `duration`, `torqueScale`, `startTime`, `velocityScale` and `accelerationScale`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Reals {
     /// Number of Real outputs.
@@ -68,6 +68,10 @@ pub struct Reals {
     pub torque_scale: u32,
     /// Value reference of `startTime`.
     pub start_time: u32,
+    /// Value reference of `velocityScale`.
+    pub velocity_scale: u32,
+    /// Value reference of `accelerationScale`.
+    pub acceleration_scale: u32,
 }
 
 /// Value references of the fixed variables (Real outputs come first, 0..n_outputs).
@@ -99,15 +103,24 @@ impl Layout {
         cotopp::plan::Layout::len_for(&self.arms)
     }
 
-    /// Number of Real variables: the outputs, then `duration`, `torqueScale`, `startTime`.
+    /// Number of Real variables: the outputs, then `duration`, `torqueScale`,
+    /// `startTime`, `velocityScale`, `accelerationScale`.
     pub fn real_variables(&self) -> usize {
-        self.real_outputs() + 3
+        self.real_outputs() + 5
     }
 
     /// The Real value references, worked out once (an FMU's every get and set reads them).
     pub fn reals(&self) -> Reals {
         let n = self.real_outputs();
-        Reals { outputs: n, duration: n as u32, torque_scale: n as u32 + 1, start_time: n as u32 + 2 }
+        let n32 = n as u32;
+        Reals {
+            outputs: n,
+            duration: n32,
+            torque_scale: n32 + 1,
+            start_time: n32 + 2,
+            velocity_scale: n32 + 3,
+            acceleration_scale: n32 + 4,
+        }
     }
 
     /// Value reference of `duration` (right after the outputs).
@@ -173,6 +186,15 @@ impl Layout {
             "0".into(),
             Some("s"),
             "when the motion begins; before it the outputs hold the start pose",
+        ));
+        v.push(param("velocityScale", Kind::Real, n + 3, "1".into(), None, "factor on every joint speed limit"));
+        v.push(param(
+            "accelerationScale",
+            Kind::Real,
+            n + 4,
+            "1".into(),
+            None,
+            "factor on every joint acceleration limit",
         ));
         v.push(param(
             "gridPoints",

@@ -27,6 +27,8 @@ pub struct Params {
     pub grid: i32,
     pub torque_scale: f64,
     pub start_time: f64,
+    pub velocity_scale: f64,
+    pub acceleration_scale: f64,
     pub solver: Solver,
     pub load_sharing: LoadSharing,
 }
@@ -38,6 +40,8 @@ impl Params {
             grid: DEFAULT_GRID,
             torque_scale: 1.0,
             start_time: 0.0,
+            velocity_scale: 1.0,
+            acceleration_scale: 1.0,
             solver: Solver::PhasePlane,
             load_sharing: LoadSharing::MinNorm,
         }
@@ -77,7 +81,8 @@ pub struct Instance {
     time: f64,
     /// The plan and the parameters it was made with.
     plan: Option<(Params, Arc<Plan>)>,
-    /// Real outputs by value reference (CSV order), then duration, torqueScale, startTime.
+    /// Real outputs by value reference (CSV order), then duration, torqueScale, startTime,
+    /// velocityScale, accelerationScale.
     outputs: Vec<f64>,
     done: bool,
     pub phase: Phase,
@@ -161,6 +166,8 @@ impl Instance {
     fn sync_params(&mut self) {
         self.outputs[self.reals.torque_scale as usize] = self.params.torque_scale;
         self.outputs[self.reals.start_time as usize] = self.params.start_time;
+        self.outputs[self.reals.velocity_scale as usize] = self.params.velocity_scale;
+        self.outputs[self.reals.acceleration_scale as usize] = self.params.acceleration_scale;
     }
 
     fn require(&self, ok: &[Phase], what: &str) -> Res<()> {
@@ -271,6 +278,8 @@ impl Instance {
         let opt = PlanOptions {
             grid: params.grid as usize,
             torque_scale: params.torque_scale,
+            velocity_scale: params.velocity_scale,
+            acceleration_scale: params.acceleration_scale,
             algorithm: params.solver,
             load_sharing: params.load_sharing,
             ..Default::default()
@@ -340,7 +349,8 @@ impl Instance {
     }
 
     pub fn get_real(&mut self, r: u32) -> Res<f64> {
-        if r == self.reals.torque_scale || r == self.reals.start_time {
+        let reals = &self.reals;
+        if [reals.torque_scale, reals.start_time, reals.velocity_scale, reals.acceleration_scale].contains(&r) {
             return Ok(self.outputs[r as usize]);
         }
         if r > self.reals.duration {
@@ -392,6 +402,14 @@ impl Instance {
                 return Err(format!("startTime must be finite, got {v}"));
             }
             self.params.start_time = v;
+        } else if r == self.reals.velocity_scale || r == self.reals.acceleration_scale {
+            let speed = r == self.reals.velocity_scale;
+            let name = if speed { "velocityScale" } else { "accelerationScale" };
+            self.settable(name)?;
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!("{name} must be finite and > 0, got {v}"));
+            }
+            *(if speed { &mut self.params.velocity_scale } else { &mut self.params.acceleration_scale }) = v;
         } else {
             return Err(match self.name_of(Kind::Real, r) {
                 Some(n) => format!("'{n}' is not a parameter and cannot be set"),
@@ -488,13 +506,14 @@ impl Instance {
 }
 
 /// The state format and its version: a state of another version is refused.
-const MAGIC: &[u8; 8] = b"COTOPP03";
+const MAGIC: &[u8; 8] = b"COTOPP04";
 
 impl Snapshot {
     pub fn serialize(&self) -> Vec<u8> {
         let mut b = MAGIC.to_vec();
         b.extend_from_slice(&self.params.grid.to_le_bytes());
-        for v in [self.params.torque_scale, self.params.start_time, self.t_start, self.time] {
+        let p = &self.params;
+        for v in [p.torque_scale, p.start_time, self.t_start, self.time, p.velocity_scale, p.acceleration_scale] {
             b.extend_from_slice(&v.to_le_bytes());
         }
         b.push(self.phase as u8);
@@ -507,34 +526,38 @@ impl Snapshot {
 
     pub fn deserialize(b: &[u8]) -> Res<Self> {
         let bad = || "not a cotopp FMU state (wrong size or magic)".to_string();
-        if b.len() < 8 + 4 + 32 + 3 + 8 || &b[..8] != MAGIC {
+        // Magic, grid, six reals, three codes, the task's length: then the task.
+        const TASK: usize = 8 + 4 + 48 + 3 + 8;
+        if b.len() < TASK || &b[..8] != MAGIC {
             return Err(bad());
         }
         let f = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
         let grid = i32::from_le_bytes(b[8..12].try_into().unwrap());
-        let phase = match b[44] {
+        let phase = match b[60] {
             0 => Phase::Instantiated,
             1 => Phase::Initialization,
             2 => Phase::StepComplete,
             3 => Phase::Terminated,
             _ => return Err(bad()),
         };
-        let solver = match b[45] {
+        let solver = match b[61] {
             0 => Solver::PhasePlane,
             1 => Solver::Reachability,
             _ => return Err(bad()),
         };
-        let load_sharing = match b[46] {
+        let load_sharing = match b[62] {
             0 => LoadSharing::MinNorm,
             1 => LoadSharing::Optimal,
             _ => return Err(bad()),
         };
-        let len = u64::from_le_bytes(b[47..55].try_into().unwrap()) as usize;
-        if Some(b.len()) != len.checked_add(55) {
+        let len = u64::from_le_bytes(b[63..TASK].try_into().unwrap()) as usize;
+        if Some(b.len()) != len.checked_add(TASK) {
             return Err(bad());
         }
-        let task = String::from_utf8(b[55..].to_vec()).map_err(|_| bad())?;
-        let params = Params { task, grid, torque_scale: f(12), start_time: f(20), solver, load_sharing };
+        let task = String::from_utf8(b[TASK..].to_vec()).map_err(|_| bad())?;
+        let (torque_scale, start_time, velocity_scale, acceleration_scale) = (f(12), f(20), f(44), f(52));
+        let params =
+            Params { task, grid, torque_scale, start_time, velocity_scale, acceleration_scale, solver, load_sharing };
         let snap = Snapshot { params, t_start: f(28), time: f(36), phase, plan: None };
         snap.validate()?;
         Ok(snap)
@@ -544,8 +567,14 @@ impl Snapshot {
     fn validate(&self) -> Res<()> {
         let p = &self.params;
         check_grid(p.grid).map_err(|e| format!("the state is invalid: {e}"))?;
-        if !(p.torque_scale > 0.0 && p.torque_scale.is_finite()) {
-            return Err(format!("the state is invalid: torqueScale {} must be finite and > 0", p.torque_scale));
+        for (name, v) in [
+            ("torqueScale", p.torque_scale),
+            ("velocityScale", p.velocity_scale),
+            ("accelerationScale", p.acceleration_scale),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!("the state is invalid: {name} {v} must be finite and > 0"));
+            }
         }
         for (what, v) in [("startTime", p.start_time), ("its start time", self.t_start), ("its time", self.time)] {
             if !v.is_finite() {
@@ -573,8 +602,9 @@ fn variable_hint(e: &cotopp::plan::PlanError) -> &'static str {
             PlanOption::Grid => " (parameter gridPoints)",
             PlanOption::TorqueScale => " (parameter torqueScale)",
             PlanOption::Solver => " (parameter solver = \"reachability\")",
-            // The FMU plans its task's limits as the script states them.
-            PlanOption::SampleInterval | PlanOption::VelocityScale | PlanOption::AccelerationScale => "",
+            PlanOption::VelocityScale => " (parameter velocityScale)",
+            PlanOption::AccelerationScale => " (parameter accelerationScale)",
+            PlanOption::SampleInterval => "",
         },
         _ => "",
     }
