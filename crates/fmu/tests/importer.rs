@@ -435,6 +435,10 @@ fn fmu_state_round_trips_including_serialisation() {
     let (dir, layout) = resources("state");
     let c = fmu.instantiate("s", &layout.guid, &format!("file:{}", dir.display().to_string().replace(' ', "%20")));
     assert!(!c.is_null(), "file:/ form");
+    // Every parameter travels in the state: the scales too.
+    let r = layout.reals();
+    assert_eq!(fmu.set_real(c, r.velocity_scale, 0.5), Status::Ok);
+    assert_eq!(fmu.set_real(c, r.acceleration_scale, 0.75), Status::Ok);
     assert_eq!(fmu.init(c, 0.0), Status::Ok);
     assert_eq!(fmu.step(c, 0.0, 0.1), Status::Ok);
     let outs = all_outputs(&layout);
@@ -455,6 +459,7 @@ fn fmu_state_round_trips_including_serialisation() {
     assert_eq!(fmu.deserialize(c2, &buf, &mut st2), Status::Ok);
     assert_eq!(fmu.set_state(c2, st2), Status::Ok);
     assert_eq!(fmu.get_real(c2, &outs).1, at_01);
+    assert_eq!(fmu.get_real(c2, &[r.velocity_scale, r.acceleration_scale]).1, vec![0.5, 0.75]);
     assert_eq!(fmu.deserialize(c2, &buf[..buf.len() - 1], &mut st2), Status::Error);
     assert_eq!(fmu.free_state(c, &mut st), Status::Ok);
     assert!(st.is_null());
@@ -692,6 +697,12 @@ fn fmi_rows_of_the_catalogue_hold() {
             "fmi-bad-param" => {
                 let c = fmu.instantiate("p", &layout.guid, &uri);
                 status = fmu.set_real(c, layout.vr_torque_scale(), -1.0);
+                fmu.free(c);
+            }
+            "fmi-bad-scale" => {
+                let c = fmu.instantiate("q", &layout.guid, &uri);
+                status = fmu.set_real(c, layout.reals().velocity_scale, f64::NAN);
+                assert_eq!(fmu.set_real(c, layout.reals().acceleration_scale, 0.0), Status::Error);
                 fmu.free(c);
             }
             "fmi-bad-solver" => {
