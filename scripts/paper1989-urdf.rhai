@@ -1,7 +1,8 @@
 // The reference task (docs/reference-task.md) with both PUMA 560 arms read from a
 // URDF file, robots/puma560.urdf, instead of the built-in preset: it plans exactly
 // like paper1989.rhai. URDF carries the links and joints; what it has no element for
-// (motor inertia and gear ratio) the script adds per joint.
+// (motor inertia and gear ratio) the script adds per joint. Motor friction too would
+// come from the script (`viscous`, `coulomb`): without it `--friction` adds none here.
 
 fn puma_from_urdf() {
     urdf("robots/puma560.urdf", #{ base: "base_link", tip: "flange" })
