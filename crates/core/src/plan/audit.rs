@@ -11,7 +11,7 @@
 
 use super::{Plan, PlanError};
 use crate::math::{Vec3, human};
-use crate::task::{ArmState, RowKind, Task};
+use crate::task::{ArmState, Evaluator, RowKind, Task};
 
 /// Excess over a limit, and gap between written and re-evaluated torque, allowed
 /// per limit (the phase plane meets its limits to ~1e-8, the first-order
@@ -32,8 +32,9 @@ impl Plan {
         let t_end = self.duration();
         let at = |n: usize| (0..=n).map(move |k| t_end * k as f64 / n as f64);
         self.audit_consistency(&at(CONSISTENCY_INSTANTS).collect::<Vec<_>>())?;
+        let ev = self.evaluator()?;
         for t in at(REEVALUATED_INSTANTS) {
-            self.audit_instant(t)?;
+            self.audit_instant(&ev, t)?;
         }
         Ok(())
     }
@@ -42,13 +43,22 @@ impl Plan {
     /// at: all of them for consistency, at most `most` of them re-evaluated.
     pub fn audit_samples(&self, times: &[f64], most: usize) -> Result<(), PlanError> {
         self.audit_consistency(times)?;
+        let ev = self.evaluator()?;
         let step = times.len().div_ceil(most.max(1)).max(1);
         for (k, &t) in times.iter().enumerate() {
             if k % step == 0 || k + 1 == times.len() {
-                self.audit_instant(t)?;
+                self.audit_instant(&ev, t)?;
             }
         }
         Ok(())
+    }
+
+    /// The task's evaluator for the re-evaluated instants.
+    fn evaluator(&self) -> Result<Evaluator<'_>, PlanError> {
+        let t = self.duration();
+        self.task
+            .evaluator()
+            .map_err(|e| self.fail(t, self.task.s_start, format!("its motion cannot be re-evaluated: {e}")))
     }
 
     fn fail(&self, t: f64, s: f64, what: String) -> PlanError {
@@ -108,13 +118,13 @@ impl Plan {
     }
 
     /// One instant re-evaluated from first principles.
-    fn audit_instant(&self, t: f64) -> Result<(), PlanError> {
+    fn audit_instant(&self, ev: &Evaluator, t: f64) -> Result<(), PlanError> {
         let task: &Task = &self.task;
         let smp = self.sample(t);
         let (s, sd, sdd) = (smp.s, smp.sd, smp.sdd);
         let guess: Vec<_> = self.joint_path(s).iter().map(|j| j.0).collect();
         let lambda = self.internal_forces(s, sd, sdd);
-        let states = task
+        let states = ev
             .evaluate(s, sd, sdd, &guess, &lambda)
             .map_err(|e| self.fail(t, s, format!("its motion cannot be re-evaluated: {e}")))?;
         let mut row = 0;

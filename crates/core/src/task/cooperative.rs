@@ -1258,24 +1258,59 @@ impl Task {
         guess: &[JVec],
         internal: &[f64],
     ) -> Result<Vec<ArmState>, TaskError> {
-        let p = self.path.eval(s).map_err(|msg| TaskError::PathFailed { s, msg })?;
+        self.evaluator()?.evaluate(s, sd, sdd, guess, internal)
+    }
+
+    /// What [`Task::evaluate`] needs that does not change along the path (the grasp
+    /// map, each arm's redundancy rule), made once for many instants (the audit's).
+    pub fn evaluator(&self) -> Result<Evaluator<'_>, TaskError> {
+        let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
+        let rules = (self.arms.iter().enumerate())
+            .map(|(a, arm)| arm.rule().map_err(|what| TaskError::Arm { arm: a + 1, what }))
+            .collect::<Result<_, _>>()?;
+        let rules: Vec<Extra> = rules;
+        let chains = self.arms.iter().zip(&rules).map(|(arm, rule)| Chain::new(&arm.robot).with_extra(*rule)).collect();
+        Ok(Evaluator { task: self, gmap, rules, chains })
+    }
+}
+
+/// [`Task::evaluate`] with its constant parts made once ([`Task::evaluator`]).
+pub struct Evaluator<'a> {
+    task: &'a Task,
+    gmap: GraspMap,
+    /// Each arm's redundancy rule, and its chain that keeps it.
+    rules: Vec<Extra>,
+    chains: Vec<Chain>,
+}
+
+impl Evaluator<'_> {
+    /// [`Task::evaluate`].
+    pub fn evaluate(
+        &self,
+        s: f64,
+        sd: f64,
+        sdd: f64,
+        guess: &[JVec],
+        internal: &[f64],
+    ) -> Result<Vec<ArmState>, TaskError> {
+        let (this, gmap) = (self.task, &self.gmap);
+        let p = this.path.eval(s).map_err(|msg| TaskError::PathFailed { s, msg })?;
         let r = p.rot;
         let acc_o = p.dpos * sdd + p.ddpos * sd * sd;
         let w = p.omega * sd;
         let wd = p.omega * sdd + p.domega * sd * sd;
-        let f_o = self.object_wrench(&p, sd, sdd);
-        let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
-        let mut shares = vec![Vec6::zeros(); self.arms.len()];
+        let f_o = this.object_wrench(&p, sd, sdd);
+        let mut shares = vec![Vec6::zeros(); this.arms.len()];
         gmap.distribute(&r, &f_o, &mut shares);
-        let mut unit = vec![Vec6::zeros(); self.arms.len()];
+        let mut unit = vec![Vec6::zeros(); this.arms.len()];
         for (j, &lam) in internal.iter().enumerate() {
             gmap.internal(&r, j, &mut unit);
             for (sh, u) in shares.iter_mut().zip(&unit) {
                 *sh += u * lam;
             }
         }
-        let mut out = Vec::with_capacity(self.arms.len());
-        for (a, arm) in self.arms.iter().enumerate() {
+        let mut out = Vec::with_capacity(this.arms.len());
+        for (a, arm) in this.arms.iter().enumerate() {
             let robot = &arm.robot;
             let rel = r * arm.grasp.position();
             let pos = p.pos + rel;
@@ -1286,10 +1321,9 @@ impl Task {
                 Grasp::Rigid(_, r_oi) => (Target::Pose(pos, r * r_oi), wrench(vel, w), wrench(acc, wd)),
             };
             let err = |source| TaskError::Ik { arm: a + 1, s, source };
-            let rule = arm.rule().map_err(|what| TaskError::Arm { arm: a + 1, what })?;
-            let chain = Chain::new(robot).with_extra(rule);
-            let q =
-                ik::solve_in(&chain, &target, &guess[a], &IkOptions::default(), &mut IkData::default()).map_err(err)?;
+            let rule = self.rules[a];
+            let q = ik::solve_in(&self.chains[a], &target, &guess[a], &IkOptions::default(), &mut IkData::default())
+                .map_err(err)?;
             let fr = forward(robot, &q);
             let jac = jacobian(robot, &fr);
             let ts = TaskSolve::new_with(&robot.active_joints(), &jac, target.dim(), &rule).map_err(err)?;
@@ -1297,8 +1331,8 @@ impl Task {
             let (bl, ba) = velocity_product(&fr, &qd);
             let qdd = ts.solve(&(xdd - wrench(bl, ba)));
             let geo = mass_geometry(robot, &fr);
-            let mut tau = rnea(robot, &fr, &geo, &qd, &qdd, &self.gravity);
-            if self.friction && sd > 0.0 {
+            let mut tau = rnea(robot, &fr, &geo, &qd, &qdd, &this.gravity);
+            if this.friction && sd > 0.0 {
                 // Friction of the moving joints only (the model's); at rest (ṡ = 0) it
                 // is static, anywhere within the Coulomb values: the caller's to bound.
                 // A joint whose rate is rounding next to the arm's fastest does not move

@@ -14,7 +14,9 @@ mod reversal;
 mod rows;
 pub mod segments;
 
-pub use cooperative::{Arm, ArmState, ConstraintLabel, GridPoint, JointPath, PathDynamics, RowKind, Task, TaskError};
+pub use cooperative::{
+    Arm, ArmState, ConstraintLabel, Evaluator, GridPoint, JointPath, PathDynamics, RowKind, Task, TaskError,
+};
 pub use grasp::{Grasp, GraspMap};
 pub use object::{ACCELERATION_SIDES, Object, ObjectLimits};
 pub use path::{ObjectPath, PathPoint};
