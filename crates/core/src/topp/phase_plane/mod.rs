@@ -112,7 +112,7 @@ struct Solver<'a> {
     mid: Constraints,
     mvc: Vec<f64>,
     /// MVC at the interval midpoints, computed when first needed (slopes of the MVC).
-    mvc_mid: std::cell::OnceCell<Vec<f64>>,
+    mvc_mid: Vec<std::cell::OnceCell<f64>>,
     opt: &'a Options,
     scratch: Point,
     /// Some constraint has a ṡ-linear (viscous) term.
@@ -326,7 +326,7 @@ impl<'a> Solver<'a> {
             c,
             mid,
             mvc,
-            mvc_mid: std::cell::OnceCell::new(),
+            mvc_mid: vec![std::cell::OnceCell::new(); c.nodes() - 1],
             opt,
             scratch: Point::default(),
             viscous: c.d.iter().any(|&d| d != 0.0),
