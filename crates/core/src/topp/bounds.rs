@@ -315,27 +315,25 @@ fn largest_root_below(f: [f64; 3], below: f64) -> Option<f64> {
 /// pair repeats. `None` where rest is infeasible (the pairwise pass names the side)
 /// or the walk does not settle.
 fn first_crossing(v: &View, sides: &Sides) -> Option<(f64, f64)> {
-    let k = v.a.len();
-    let worst = |x: f64, up: bool| {
-        let mut best = (f64::NEG_INFINITY, usize::MAX);
-        for p in 0..k {
-            if v.a[p] == 0.0 {
-                continue;
+    // The rows with inertia (the others bound x alone: max_velocity_linear's).
+    let rows: smallvec::SmallVec<[usize; 64]> = (0..v.a.len()).filter(|&p| v.a[p] != 0.0).collect();
+    // The worst upper and lower side at x, in one pass (ties at x = ∞ to the larger C).
+    let worst_both = |x: f64| {
+        let (mut up, mut dn) = ((f64::NEG_INFINITY, usize::MAX), (f64::NEG_INFINITY, usize::MAX));
+        let infinite = x.is_infinite();
+        for &p in &rows {
+            let (bu, cu, bd, cd) = sides[p];
+            let (vu, vd) = if infinite { (bu, bd) } else { (bu * x + cu, bd * x + cd) };
+            if vu > up.0 || (infinite && vu == up.0 && up.1 != usize::MAX && cu > sides[up.1].1) {
+                up = (vu, p);
             }
-            let (b, c) = if up { (sides[p].0, sides[p].1) } else { (sides[p].2, sides[p].3) };
-            let val = if x.is_infinite() { b } else { b * x + c };
-            if val > best.0
-                || (x.is_infinite()
-                    && val == best.0
-                    && best.1 != usize::MAX
-                    && c > if up { sides[best.1].1 } else { sides[best.1].3 })
-            {
-                best = (val, p);
+            if vd > dn.0 || (infinite && vd == dn.0 && dn.1 != usize::MAX && cd > sides[dn.1].3) {
+                dn = (vd, p);
             }
         }
-        best.1
+        (up.1, dn.1)
     };
-    let (p0, q0) = (worst(0.0, true), worst(0.0, false));
+    let (p0, q0) = worst_both(0.0);
     if p0 == usize::MAX {
         return Some((1.0, 0.0));
     }
@@ -347,14 +345,14 @@ fn first_crossing(v: &View, sides: &Sides) -> Option<(f64, f64)> {
         let (q2, q0) = (sides[p].0 + sides[q].2, sides[p].1 + sides[q].3);
         (-q0.min(0.0), q2)
     };
-    let (mut p, mut q) = (worst(f64::INFINITY, true), worst(f64::INFINITY, false));
+    let (mut p, mut q) = worst_both(f64::INFINITY);
     let (mut num, mut den) = crossing(p, q);
     if den <= 0.0 {
         return Some((1.0, 0.0));
     }
     for _ in 0..64 {
         let x = num / den;
-        let (np, nq) = (worst(x, true), worst(x, false));
+        let (np, nq) = worst_both(x);
         if (np, nq) == (p, q) {
             return Some((num, den));
         }
