@@ -1265,10 +1265,9 @@ impl Task {
     /// map, each arm's redundancy rule), made once for many instants (the audit's).
     pub fn evaluator(&self) -> Result<Evaluator<'_>, TaskError> {
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
-        let rules = (self.arms.iter().enumerate())
+        let rules: Vec<Extra> = (self.arms.iter().enumerate())
             .map(|(a, arm)| arm.rule().map_err(|what| TaskError::Arm { arm: a + 1, what }))
             .collect::<Result<_, _>>()?;
-        let rules: Vec<Extra> = rules;
         let chains = self.arms.iter().zip(&rules).map(|(arm, rule)| Chain::new(&arm.robot).with_extra(*rule)).collect();
         Ok(Evaluator { task: self, gmap, rules, chains })
     }
