@@ -268,9 +268,7 @@ impl ConstraintLabel {
     pub fn physical_limit(&self) -> f64 {
         match self.kind {
             RowKind::Velocity | RowKind::ObjectSpeed | RowKind::ObjectAngularSpeed => self.limit.sqrt(),
-            RowKind::ObjectAcceleration => {
-                self.limit / (std::f64::consts::PI / (2 * super::ACCELERATION_SIDES) as f64).cos()
-            }
+            RowKind::ObjectAcceleration => self.limit / super::object::acceleration_inscribed(),
             _ => self.limit,
         }
     }

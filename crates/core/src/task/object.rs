@@ -44,6 +44,12 @@ pub struct ObjectLimits {
 /// disc, exact along the tangent, at most 1 − cos(π/32) = 0.48 % inside it elsewhere.
 pub const ACCELERATION_SIDES: usize = 16;
 
+/// The polygon's inradius over the disc's radius, cos(π/(2·sides)): each row's bound
+/// is the acceleration limit times this.
+pub fn acceleration_inscribed() -> f64 {
+    (std::f64::consts::PI / (2 * ACCELERATION_SIDES) as f64).cos()
+}
+
 impl ObjectLimits {
     /// Whether any limit is set.
     pub fn any(&self) -> bool {

@@ -237,8 +237,7 @@ impl ObjectRows {
     /// The rows of `limits`, in order: (kind, index, the row's bound).
     pub fn limits(limits: &super::ObjectLimits) -> impl Iterator<Item = (super::RowKind, usize, f64)> {
         use super::RowKind::{ObjectAcceleration, ObjectAngularSpeed, ObjectSpeed};
-        let sides = super::object::ACCELERATION_SIDES;
-        let inscribed = (std::f64::consts::PI / (2 * sides) as f64).cos();
+        let (sides, inscribed) = (super::object::ACCELERATION_SIDES, super::object::acceleration_inscribed());
         let speed = limits.speed.map(|v| (ObjectSpeed, 1, v * v));
         let angular = limits.angular_speed.map(|w| (ObjectAngularSpeed, 1, w * w));
         let accel = limits
