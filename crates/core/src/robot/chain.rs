@@ -10,24 +10,8 @@
 //! B_k = J_k·Rz(q_k + offset_k), or J_k·Tz(q_k + offset_k) for a prismatic joint;
 //! J_{k+1} = B_k·X_{k+1}, J_0 = X_0 (base included).
 
-use super::model::{ActiveJoints, JointKind, MassSum, Robot};
+use super::model::{ActiveJoints, JointKind, MassSum, Robot, Transform};
 use crate::math::{JVec, Jacobian, MAX_JOINTS, Mat3, Vec3};
-
-/// A rigid transform (rotation, then translation): x ↦ R·x + p.
-#[derive(Clone, Copy, Debug)]
-struct Transform {
-    rot: Mat3,
-    pos: Vec3,
-}
-
-impl Transform {
-    const IDENTITY: Self =
-        Self { rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), pos: Vec3::new(0.0, 0.0, 0.0) };
-
-    fn then(&self, next: &Transform) -> Transform {
-        Transform { rot: self.rot * next.rot, pos: self.pos + self.rot * next.pos }
-    }
-}
 
 /// Mass properties of one body in its own frame B_k.
 #[derive(Clone, Copy, Debug)]
@@ -116,10 +100,7 @@ impl Chain {
         for l in &robot.links {
             let joint = t.then(&Transform { rot: l.origin_rotation, pos: l.origin_position });
             match l.locked {
-                Some(v) => {
-                    let (rot, pos) = l.motion(v);
-                    t = joint.then(&Transform { rot, pos });
-                }
+                Some(v) => t = joint.then(&l.motion(v)),
                 None => {
                     let k = body.map_or(0, |k| k + 1);
                     // J_k turned so that its z axis is the joint's; the link frame is

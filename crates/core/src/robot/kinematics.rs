@@ -58,12 +58,12 @@ pub fn forward(robot: &Robot, q: &JVec) -> Frames {
         // Joint frame J_j in the world, then the link frame L_j = J_j·motion(q).
         let rj = f.rot[j] * l.origin_rotation;
         let pj = f.org[j] + f.rot[j] * l.origin_position;
-        let (rm, pm) = l.motion(q[j]);
+        let m = l.motion(q[j]);
         f.axes[j] = rj * l.axis;
         f.pivot[j] = pj;
         f.sliding[j] = l.kind == JointKind::Prismatic;
-        f.rot[j + 1] = rj * rm;
-        f.org[j + 1] = pj + rj * pm;
+        f.rot[j + 1] = rj * m.rot;
+        f.org[j + 1] = pj + rj * m.pos;
     }
     f.flange_pos = f.org[n] + f.rot[n] * robot.flange_position;
     let flange_rot = f.rot[n] * robot.flange_rotation;

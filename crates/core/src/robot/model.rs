@@ -10,6 +10,23 @@
 use crate::math::{JVec, MAX_JOINTS, Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
+/// A rigid transform (rotation, then translation): x ↦ R·x + p.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Transform {
+    pub rot: Mat3,
+    pub pos: Vec3,
+}
+
+impl Transform {
+    pub const IDENTITY: Self =
+        Self { rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), pos: Vec3::new(0.0, 0.0, 0.0) };
+
+    /// `self`, then `next` (given in this transform's frame).
+    pub fn then(&self, next: &Transform) -> Transform {
+        Transform { rot: self.rot * next.rot, pos: self.pos + self.rot * next.pos }
+    }
+}
+
 /// How a joint moves its link.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
 pub enum JointKind {
@@ -96,15 +113,16 @@ impl Default for Link {
 
 impl Link {
     /// The joint's motion at joint value `q` (offset added): link frame L in joint
-    /// frame J, as (rotation, translation). Exact for q + offset = 0.
-    pub fn motion(&self, q: f64) -> (Mat3, Vec3) {
+    /// frame J. Exact for q + offset = 0.
+    pub(crate) fn motion(&self, q: f64) -> Transform {
         let th = q + self.offset;
-        match self.kind {
+        let (rot, pos) = match self.kind {
             // About z (every DH joint): Rz directly, exact in its z row and column.
             JointKind::Revolute if self.axis == Vec3::z() => (crate::math::rot_z(th), Vec3::zeros()),
             JointKind::Revolute => (crate::math::axis_rotation(&self.axis, th), Vec3::zeros()),
             JointKind::Prismatic => (Mat3::identity(), self.axis * th),
-        }
+        };
+        Transform { rot, pos }
     }
 
     /// Reflected motor inertia Jm·G² [kg m²].

@@ -10,7 +10,7 @@
 //! that link. What the chain cannot carry is an error naming the file, the link or
 //! the joint.
 
-use super::model::{JointKind, Link, MassSum, Robot};
+use super::model::{JointKind, Link, MassSum, Robot, Transform};
 use crate::math::{Mat3, Vec3};
 use std::collections::HashMap;
 
@@ -84,12 +84,11 @@ pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfE
     // Walk the chain: `t` is the latest link frame in the current reference (the base
     // frame, then the last moving link's frame).
     let mut out: Vec<Link> = Vec::new();
-    let mut t = (Mat3::identity(), Vec3::zeros());
+    let mut t = Transform::IDENTITY;
     // Mass of the current moving link, in its frame.
     let mut body = MassSum::default();
     for j in &path {
-        let origin = pose(&j.origin);
-        let joint = compose(&t, &origin);
+        let joint = t.then(&pose(&j.origin));
         let kind = match j.joint_type {
             urdf_rs::JointType::Fixed => None,
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Some(JointKind::Revolute),
@@ -109,7 +108,7 @@ pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfE
             Some(kind) => {
                 finish(&mut out, &mut body);
                 out.push(moving_link(j, kind, joint, chain, &bad)?);
-                (Mat3::identity(), Vec3::zeros())
+                Transform::IDENTITY
             }
         };
         // The child link and everything hanging off it (but the chain) rides on the
@@ -120,7 +119,7 @@ pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfE
                 add_inertial(&mut body, &links[name].inertial, &frame);
                 // An off-chain joint at zero: its child's frame is the joint's frame.
                 for c in children.get(name).into_iter().flatten() {
-                    stack.push((c.child.link.as_str(), compose(&frame, &pose(&c.origin))));
+                    stack.push((c.child.link.as_str(), frame.then(&pose(&c.origin))));
                 }
             }
         }
@@ -134,8 +133,8 @@ pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfE
         links: out,
         base_position: Vec3::zeros(),
         base_rotation: Mat3::identity(),
-        flange_position: t.1,
-        flange_rotation: t.0,
+        flange_position: t.pos,
+        flange_rotation: t.rot,
         tool_position: Vec3::zeros(),
         tool_rotation: Mat3::identity(),
     };
@@ -165,7 +164,7 @@ fn finish(out: &mut [Link], body: &mut MassSum) {
 fn moving_link(
     j: &urdf_rs::Joint,
     kind: JointKind,
-    joint: (Mat3, Vec3),
+    joint: Transform,
     chain: &UrdfChain,
     bad: &impl Fn(String) -> UrdfError,
 ) -> Result<Link, UrdfError> {
@@ -202,8 +201,8 @@ fn moving_link(
         return Err(bad(format!("joint '{}': its <dynamics> damping and friction must be ≥ 0", j.name)));
     }
     Ok(Link {
-        origin_rotation: joint.0,
-        origin_position: joint.1,
+        origin_rotation: joint.rot,
+        origin_position: joint.pos,
         axis: axis.normalize(),
         kind,
         q_min,
@@ -282,26 +281,21 @@ fn check_shape(xml: &str) -> Result<(), String> {
 }
 
 /// A URDF pose: translation xyz, rotation Rz(yaw)·Ry(pitch)·Rx(roll).
-fn pose(p: &urdf_rs::Pose) -> (Mat3, Vec3) {
+fn pose(p: &urdf_rs::Pose) -> Transform {
     let [r, pi, y] = p.rpy.0;
     let rot = crate::math::axis_rotation(&Vec3::z(), y)
         * crate::math::axis_rotation(&Vec3::y(), pi)
         * crate::math::axis_rotation(&Vec3::x(), r);
-    (rot, Vec3::from(p.xyz.0))
-}
-
-/// `a` then `b` (b given in a's frame).
-fn compose(a: &(Mat3, Vec3), b: &(Mat3, Vec3)) -> (Mat3, Vec3) {
-    (a.0 * b.0, a.1 + a.0 * b.1)
+    Transform { rot, pos: Vec3::from(p.xyz.0) }
 }
 
 /// Adds a link's `<inertial>` (mass, centre and inertia in its own inertial frame),
 /// its link frame at `frame` in the body's frame, to `body`.
-fn add_inertial(body: &mut MassSum, inertial: &urdf_rs::Inertial, frame: &(Mat3, Vec3)) {
+fn add_inertial(body: &mut MassSum, inertial: &urdf_rs::Inertial, frame: &Transform) {
     let i = &inertial.inertia;
     let local = Mat3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-    let (rot, c) = compose(frame, &pose(&inertial.origin));
-    body.add(inertial.mass.value, c, rot * local * rot.transpose());
+    let Transform { rot, pos } = frame.then(&pose(&inertial.origin));
+    body.add(inertial.mass.value, pos, rot * local * rot.transpose());
 }
 
 /// [`from_str`] on a file read whole (at most `max_bytes`).
