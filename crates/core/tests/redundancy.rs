@@ -11,6 +11,7 @@ use cotopp::robot::kinematics::{forward, jacobian};
 use cotopp::robot::panda;
 use cotopp::task::path::line;
 use cotopp::task::redundancy::rule;
+use cotopp::task::reference::paper1989;
 use cotopp::task::{Arm, Grasp, Object, Task, TaskError};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -37,13 +38,8 @@ fn two_pandas() -> Task {
         arms: vec![arm(0.0, -0.15), arm(0.9, 0.15)],
         object: Object::cuboid(2.0, Vec3::new(0.1, 0.3, 0.1)),
         path: Arc::new(line(Vec3::new(0.45, 0.45, 0.30), Vec3::new(0.55, 0.45, 0.45), Mat3::identity())),
-        s_start: 0.0,
-        s_end: 1.0,
-        sd_start: 0.0,
-        sd_end: 0.0,
-        friction: false,
-        gravity: Vec3::new(0.0, 0.0, -9.81),
-        object_limits: Default::default(),
+        // s from 0 to 1, rest to rest, no friction, gravity, no object limits.
+        ..paper1989()
     }
 }
 
