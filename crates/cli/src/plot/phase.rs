@@ -3,7 +3,7 @@
 use super::{DrawResult, arm_colour, switch_colour};
 use cotopp::plan::Plan;
 use cotopp::task::RowKind;
-use cotopp::topp::{SwitchKind, View, max_velocity};
+use cotopp::topp::{SwitchKind, max_velocity};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -16,16 +16,7 @@ fn mvc_of(plan: &Plan, rows: std::ops::Range<usize>) -> Vec<f64> {
 
 /// ṡ_max of the rows in `rows` alone at node i.
 fn mvc_of_node(plan: &Plan, i: usize, r: std::ops::Range<usize>) -> f64 {
-    let v = plan.dynamics.constraints.node(i);
-    let sub = View {
-        a: &v.a[r.clone()],
-        b: &v.b[r.clone()],
-        c: &v.c[r.clone()],
-        d: &v.d[r.clone()],
-        lo: &v.lo[r.clone()],
-        hi: &v.hi[r],
-    };
-    max_velocity(&sub).map_or(0.0, |x| x.sqrt())
+    max_velocity(&plan.dynamics.constraints.node(i).rows(r)).map_or(0.0, |x| x.sqrt())
 }
 
 /// ṡ_max of the joint speed limits at every node (their rows bound ṡ² alone, each on

@@ -81,6 +81,20 @@ pub struct View<'a> {
     pub hi: &'a [f64],
 }
 
+impl<'a> View<'a> {
+    /// The constraints `r` alone.
+    pub fn rows(&self, r: std::ops::Range<usize>) -> View<'a> {
+        View {
+            a: &self.a[r.clone()],
+            b: &self.b[r.clone()],
+            c: &self.c[r.clone()],
+            d: &self.d[r.clone()],
+            lo: &self.lo[r.clone()],
+            hi: &self.hi[r],
+        }
+    }
+}
+
 /// Owned coefficients at one s (interpolated between nodes).
 #[derive(Clone, Debug, Default)]
 pub struct Point {
