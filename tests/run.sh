@@ -2,8 +2,9 @@
 # The whole test suite, as CI runs it: `bash tests/run.sh` from anywhere.
 # Checks formatting, lints and docs, builds everything, makes a Python venv with
 # fmpy, pytest, toppra and Pinocchio (with example-robot-data's URDFs) in .venv
-# (first run only), then runs the Rust tests (doc tests, then nextest), the Python suite and
-# valgrind memcheck (tests/memcheck.sh).
+# (first run only), then runs the Rust tests (doc tests, then nextest), the Python suite,
+# the Python package's own tests in a fresh venv (tests/package.sh) and valgrind
+# memcheck (tests/memcheck.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -33,6 +34,7 @@ else
     cargo test --release --workspace --no-fail-fast
 fi
 "$venv/bin/python" -m pytest -q tests/python
+bash tests/package.sh
 # Memory: valgrind memcheck on the FMU importer tests and an fmpy simulation.
 if command -v valgrind >/dev/null 2>&1; then
     bash tests/memcheck.sh

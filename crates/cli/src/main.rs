@@ -54,11 +54,18 @@ enum Command {
         #[arg(long)]
         states: Option<PathBuf>,
     },
+    /// Plan a task script at every combination of values of its parameters
+    /// (`param(..)` in the script) and write one table: the parameters, T or the
+    /// error, the saturated limits, the peak grasp force, the plan time.
+    Sweep(SweepArgs),
     /// Validate a task script without planning: it loads, the task is complete, and
     /// the path is reachable within the joint limits on a grid.
     Check {
         /// The task script (.rhai).
         task: PathBuf,
+        /// Set a script parameter: NAME=VALUE (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
         /// Grid intervals on which the path is checked.
         #[arg(long, default_value_t = 200)]
         grid: usize,
@@ -66,12 +73,30 @@ enum Command {
 }
 
 #[derive(clap::Args)]
-struct PlanArgs {
-    /// A task script (.rhai); without it, the built-in reference task.
-    task: Option<PathBuf>,
-    /// The six-joint variant of the reference task (rigid grasps, force and moment per arm).
+struct SweepArgs {
+    /// The task script (.rhai).
+    task: PathBuf,
+    /// A parameter's values: NAME=FROM:TO:STEP (both ends included), NAME=A,B,… or
+    /// NAME=VALUE (repeatable; every combination is planned, the last --set fastest).
+    #[arg(long = "set", value_name = "NAME=VALUES")]
+    set: Vec<String>,
+    /// Write the table to this CSV file (atomically, also every few seconds while
+    /// the sweep runs: an interrupted sweep keeps the rows it finished).
     #[arg(long)]
-    six_joint: bool,
+    csv: Option<PathBuf>,
+    /// Threads (default: every core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Run a sweep of more than 100 000 points.
+    #[arg(long)]
+    yes: bool,
+    #[command(flatten)]
+    plan: PlannerArgs,
+}
+
+/// How each plan is made: the options `plan` and `sweep` share.
+#[derive(clap::Args)]
+struct PlannerArgs {
     /// Turn joint friction (viscous and Coulomb) on.
     #[arg(long)]
     friction: bool,
@@ -87,6 +112,40 @@ struct PlanArgs {
     /// Scale every joint acceleration limit by this factor.
     #[arg(long, default_value_t = 1.0)]
     acceleration_scale: f64,
+    /// The time-optimal solver: phase-plane (switching points; exact with viscous
+    /// friction) or reachability (TOPP-RA; first-order in the grid, Coulomb friction only).
+    #[arg(long, default_value_t = cotopp::topp::Solver::PhasePlane)]
+    solver: cotopp::topp::Solver,
+    /// Split of the object's wrench: min-norm (W⁺, the paper's) or optimal
+    /// (internal forces chosen to minimise T: one with point grasps, six with rigid ones).
+    #[arg(long, default_value_t = cotopp::plan::LoadSharing::MinNorm)]
+    load_sharing: cotopp::plan::LoadSharing,
+}
+
+impl PlannerArgs {
+    fn options(&self) -> PlanOptions {
+        PlanOptions {
+            grid: self.grid,
+            torque_scale: self.torque_scale,
+            velocity_scale: self.velocity_scale,
+            acceleration_scale: self.acceleration_scale,
+            algorithm: self.solver,
+            load_sharing: self.load_sharing,
+            ..Default::default()
+        }
+    }
+}
+
+#[derive(clap::Args)]
+struct PlanArgs {
+    /// A task script (.rhai); without it, the built-in reference task.
+    task: Option<PathBuf>,
+    /// Set a script parameter: NAME=VALUE (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// The six-joint variant of the reference task (rigid grasps, force and moment per arm).
+    #[arg(long)]
+    six_joint: bool,
     /// Write samples every --dt seconds (and at T) to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -96,14 +155,6 @@ struct PlanArgs {
     /// Write the plan (T, switching points, saturations, samples) as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// The time-optimal solver: phase-plane (switching points; exact with viscous
-    /// friction) or reachability (TOPP-RA; first-order in the grid, Coulomb friction only).
-    #[arg(long, default_value_t = cotopp::topp::Solver::PhasePlane)]
-    solver: cotopp::topp::Solver,
-    /// Split of the object's wrench: min-norm (W⁺, the paper's) or optimal
-    /// (internal forces chosen to minimise T: one with point grasps, six with rigid ones).
-    #[arg(long, default_value_t = cotopp::plan::LoadSharing::MinNorm)]
-    load_sharing: cotopp::plan::LoadSharing,
     /// Write the solver's constraint coefficients (a, b, c, d, bounds at every grid
     /// point) as JSON, e.g. for toppra (examples/toppra_side_by_side.py).
     #[arg(long)]
@@ -115,6 +166,8 @@ struct PlanArgs {
     /// Plan this many times and report the fastest timing (warm caches, for benchmarks).
     #[arg(long, default_value_t = 1)]
     repeat: usize,
+    #[command(flatten)]
+    planner: PlannerArgs,
 }
 
 fn main() -> ExitCode {
@@ -155,8 +208,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     if args.six_joint {
                         return Err("--six-joint selects a built-in task; a script defines its own arms".into());
                     }
-                    let l = cotopp_script::load_with(path, &Default::default())?;
+                    let l = cotopp_script::load_with(path, &load_options(&args.set)?)?;
                     (l.task, l.sources)
+                }
+                None if !args.set.is_empty() => {
+                    return Err("--set sets a task script's parameters; the built-in tasks have none".into());
                 }
                 None if args.six_joint => (reference::paper1989_6dof(), Vec::new()),
                 None => (reference::paper1989(), Vec::new()),
@@ -178,16 +234,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 .map(|(k, p)| (if k == 0 { "the task script" } else { "the imported script" }, p.clone()))
                 .collect();
             cotopp::output::distinct(&outputs, &inputs)?;
-            task.friction |= args.friction;
-            let opt = PlanOptions {
-                grid: args.grid,
-                torque_scale: args.torque_scale,
-                velocity_scale: args.velocity_scale,
-                acceleration_scale: args.acceleration_scale,
-                algorithm: args.solver,
-                load_sharing: args.load_sharing,
-                ..Default::default()
-            };
+            task.friction |= args.planner.friction;
+            let opt = args.planner.options();
             let mut p = plan(&task, &opt)?;
             for _ in 1..args.repeat {
                 let again = plan(&task, &opt)?;
@@ -196,8 +244,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 p.timing.total = p.timing.total.min(again.timing.total);
             }
             // The rows every file gets, audited before anything is written or reported.
-            let times = if args.csv.is_some() || args.json.is_some() { p.sample_times(args.dt)? } else { Vec::new() };
-            p.audit_samples(&times, AUDITED_ROWS)?;
+            let times = if args.csv.is_some() || args.json.is_some() { p.audited_times(args.dt)? } else { Vec::new() };
             report(&p, &opt);
             if let Some(path) = &args.export_constraints {
                 cotopp::output::write_atomic(path, |w| {
@@ -206,7 +253,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 eprintln!("wrote {}", path.display());
             }
             if let Some(path) = &args.csv {
-                write_csv(&p, path, &times)?;
+                p.write_csv(path, &times)?;
                 eprintln!("wrote {}", path.display());
             }
             if let Some(path) = &args.json {
@@ -268,8 +315,16 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(())
         }
-        Command::Check { task, grid } => {
-            let t = cotopp_script::load(&task)?;
+        Command::Sweep(args) => cotopp_cli::sweep::run(
+            &args.task,
+            &args.set,
+            args.csv.as_deref(),
+            args.threads,
+            args.yes,
+            &cotopp_sweep::Options { plan: args.plan.options(), friction: args.plan.friction },
+        ),
+        Command::Check { task, grid, set } => {
+            let t = cotopp_script::load_with(&task, &load_options(&set)?)?.task;
             let pd = t.sample(grid, 1.0)?;
             let joints: Vec<String> = t.arms.iter().map(|a| a.robot.active_joints().len().to_string()).collect();
             println!(
@@ -285,6 +340,25 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         }
     }
+}
+
+/// Script parameters from `--set NAME=VALUE` flags (read as the type of the
+/// script's default when it reads them).
+fn load_options(set: &[String]) -> Result<cotopp_script::LoadOptions, String> {
+    let mut params = cotopp_script::params::Params::new();
+    for spec in set {
+        let Some((name, value)) = spec.split_once('=') else {
+            return Err(format!("--set {spec}: expected NAME=VALUE"));
+        };
+        let name = name.trim();
+        if !cotopp_script::params::valid_name(name) {
+            return Err(format!("--set {spec}: '{name}' is not a parameter name"));
+        }
+        if params.insert(name.to_string(), cotopp_script::params::Value::Text(value.to_string())).is_some() {
+            return Err(format!("--set {spec}: parameter '{name}' is set twice"));
+        }
+    }
+    Ok(cotopp_script::LoadOptions { params, ..Default::default() })
 }
 
 /// `target/fmu/cotopp.fmu` of the workspace the executable was built in (it lives in
@@ -327,17 +401,7 @@ fn report(p: &Plan, opt: &PlanOptions) {
     }
     let _ = writeln!(out, "saturated joints:");
     for sat in p.saturations() {
-        let what = match sat.kind {
-            cotopp::task::RowKind::Torque => format!("joint {}", sat.joint),
-            cotopp::task::RowKind::GraspForce => format!("grasp force {}", ["x", "y", "z"][sat.joint - 1]),
-            cotopp::task::RowKind::Velocity => format!("joint {} speed", sat.joint),
-            cotopp::task::RowKind::Acceleration => format!("joint {} acceleration", sat.joint),
-            cotopp::task::RowKind::ObjectSpeed => "object speed".into(),
-            cotopp::task::RowKind::ObjectAngularSpeed => "object angular speed".into(),
-            cotopp::task::RowKind::ObjectAcceleration => "object acceleration".into(),
-        };
-        let who = if sat.arm == 0 { String::new() } else { format!("arm {} ", sat.arm) };
-        let _ = writeln!(out, "  {who}{what}: s ∈ [{:.6}, {:.6}]", sat.s_from, sat.s_to);
+        let _ = writeln!(out, "  {sat}: s ∈ [{:.6}, {:.6}]", sat.s_from, sat.s_to);
     }
     use std::io::Write as _;
     let _ = std::io::stdout().write_all(out.as_bytes());
@@ -372,25 +436,6 @@ fn exported(p: &Plan) -> Exported<'_> {
     Exported { constraints: &p.dynamics.constraints, labels: p.labels(), joint_path }
 }
 
-/// Rows of a file re-evaluated from first principles before it is written (all of
-/// them are checked for consistency).
-const AUDITED_ROWS: usize = 2000;
-
-fn write_csv(p: &Plan, path: &std::path::Path, times: &[f64]) -> Result<(), Box<dyn std::error::Error>> {
-    cotopp::output::write_atomic(path, |w| {
-        let mut w = csv::Writer::from_writer(w);
-        let layout = p.layout();
-        w.write_record(std::iter::once("time").chain(layout.columns().iter().map(|c| c.name.as_str())))?;
-        let mut row = vec![0.0; 1 + layout.len()];
-        for &t in times {
-            row[0] = t;
-            p.write_outputs(t, &mut row[1..]);
-            w.write_record(row.iter().map(|v| format!("{v:.17e}")))?;
-        }
-        w.flush()
-    })?;
-    Ok(())
-}
 #[derive(serde::Serialize)]
 struct JsonPlan<'a> {
     task: &'a str,

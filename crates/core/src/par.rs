@@ -2,14 +2,20 @@
 //! projection searches for bounding rows, the segments the plan's check between
 //! knots samples. Scoped threads, joined before the call returns, so nothing outlives
 //! a plan or is left running in an FMU's host (and a part whose thread cannot be had
-//! runs on the caller's); how many: [`set_threads`] (by default the machine's cores;
-//! 1 where plans already run in parallel, one per thread).
+//! runs on the caller's); how many: [`set_threads`] (by default the machine's cores),
+//! and 1 inside [`serial`]: where plans already run in parallel, one per thread.
 
+use std::cell::Cell;
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Threads per split; 0 until set: the machine's cores.
 static THREADS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Whether this thread runs its plans without splitting them ([`serial`]).
+    static SERIAL: Cell<bool> = const { Cell::new(false) };
+}
 
 /// Sets how many threads a plan may split its work over (at least 1).
 pub fn set_threads(n: usize) {
@@ -18,10 +24,27 @@ pub fn set_threads(n: usize) {
 
 /// How many threads a plan may split its work over.
 pub fn threads() -> usize {
+    if SERIAL.with(Cell::get) {
+        return 1;
+    }
     match THREADS.load(Ordering::Relaxed) {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
     }
+}
+
+/// `f` with the plans it makes on this thread unsplit: for callers that run many
+/// plans on a pool of their own (sweeps, `plan_many`), where splitting one plan
+/// would only add threads to busy cores. Other threads are not affected.
+pub fn serial<R>(f: impl FnOnce() -> R) -> R {
+    struct Restore(bool);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            SERIAL.with(|s| s.set(self.0));
+        }
+    }
+    let _restore = Restore(SERIAL.with(|s| s.replace(true)));
+    f()
 }
 
 /// `f` on consecutive ranges that cover `0..len`, one per thread but with `min`
@@ -53,6 +76,16 @@ pub fn map_ranges<T: Send>(len: usize, min: usize, f: impl Fn(Range<usize>) -> T
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn serial_holds_on_its_thread_only_and_ends_with_its_call() {
+        set_threads(4);
+        assert_eq!(serial(|| (threads(), std::thread::spawn(threads).join().unwrap())), (1, 4));
+        assert_eq!(threads(), 4);
+        // Also after a panic inside.
+        let _ = std::panic::catch_unwind(|| serial(|| panic!("inside")));
+        assert_eq!(threads(), 4);
+    }
 
     #[test]
     fn the_ranges_cover_everything_once_and_in_order() {

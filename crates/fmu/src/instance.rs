@@ -261,7 +261,7 @@ impl Instance {
         // A script's print goes to the master's logger (capped by the sandbox).
         let print: cotopp_script::engine::PrintSink =
             Arc::new(move |s: &str| log_to(log, &name, Status::Ok, "logAll", &format!("[script] {s}")));
-        let task = cotopp_script::load_with(&path, &cotopp_script::LoadOptions { print })
+        let task = cotopp_script::load_with(&path, &cotopp_script::LoadOptions { print, ..Default::default() })
             .map_err(|e| format!("task script: {e}"))?
             .task;
         let arms: Vec<Vec<usize>> =

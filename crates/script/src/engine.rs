@@ -277,12 +277,13 @@ impl rhai::ModuleResolver for Confined {
 
 /// A sandboxed engine whose imports resolve inside `base_dir` (None: imports refused),
 /// spending `budget`, printing into `sink`; `seen` collects the imported files and
-/// the files the script reads (`urdf(..)`, confined alike).
-pub fn sandboxed(
+/// the files the script reads (`urdf(..)`, confined alike); `param(..)` reads `params`.
+pub(crate) fn sandboxed(
     base_dir: Option<&Path>,
     budget: Arc<Budget>,
     sink: PrintSink,
     seen: Arc<Mutex<Vec<PathBuf>>>,
+    params: Arc<crate::params::State>,
 ) -> Engine {
     let mut engine = Engine::new_raw();
     engine.register_global_module(rhai::packages::StandardPackage::new().as_shared_module());
@@ -326,5 +327,6 @@ pub fn sandboxed(
         }
     }
     crate::api::register(&mut engine, files);
+    crate::params::register(&mut engine, params);
     engine
 }

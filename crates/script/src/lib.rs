@@ -23,6 +23,7 @@
 pub mod alloc;
 pub(crate) mod api;
 pub mod engine;
+pub mod params;
 mod path;
 mod values;
 
@@ -155,16 +156,18 @@ fn located(file: &str, e: &EvalAltResult, budget: &engine::Budget) -> ScriptErro
     }
 }
 
-/// How a script is loaded: where its `print` goes.
+/// How a script is loaded: where its `print` goes, the parameters it is given.
 #[derive(Clone)]
 pub struct LoadOptions {
     /// Where the script's `print` and `debug` output goes (capped per plan).
     pub print: engine::PrintSink,
+    /// Values for the script's `param(..)` calls, by name; each must be read.
+    pub params: params::Params,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        Self { print: engine::stderr_sink() }
+        Self { print: engine::stderr_sink(), params: params::Params::new() }
     }
 }
 
@@ -175,6 +178,8 @@ pub struct Loaded {
     pub task: Task,
     /// The script and every file it imported, canonical.
     pub sources: Vec<PathBuf>,
+    /// The parameters the script read while it built the task, in order of first read.
+    pub params: Vec<params::Param>,
 }
 
 /// Loads a task from a script file; imports resolve inside its folder.
@@ -189,10 +194,12 @@ pub fn load_with(path: &Path, opt: &LoadOptions) -> Result<Loaded, ScriptError> 
     let dir: PathBuf = path.parent().map(Path::to_path_buf).unwrap_or_else(|| ".".into());
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
     let seen = Arc::new(std::sync::Mutex::new(Vec::new()));
-    let task = guarded(&file, || load_inner(&src, &file, Some(&dir), opt, seen.clone()))?;
+    let params = Arc::new(params::State { given: opt.params.clone(), ..Default::default() });
+    let task = guarded(&file, || load_inner(&src, &file, Some(&dir), opt, seen.clone(), params.clone()))?;
     let mut sources = vec![path.canonicalize().unwrap_or_else(|_| path.to_path_buf())];
     sources.extend(seen.lock().map(|s| s.clone()).unwrap_or_default());
-    Ok(Loaded { task, sources })
+    let params = params.read.lock().map(|r| r.clone()).unwrap_or_default();
+    Ok(Loaded { task, sources, params })
 }
 
 /// Loads a task from script text. `file` names it in errors; `base_dir` is where
@@ -200,7 +207,7 @@ pub fn load_with(path: &Path, opt: &LoadOptions) -> Result<Loaded, ScriptError> 
 pub fn load_str(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, ScriptError> {
     let src = engine::strip_bom(src.to_string());
     engine::check_text(&src).map_err(|msg| ScriptError::File { file: file.into(), msg })?;
-    guarded(file, || load_inner(&src, file, base_dir, &LoadOptions::default(), Arc::default()))
+    guarded(file, || load_inner(&src, file, base_dir, &LoadOptions::default(), Arc::default(), Arc::default()))
 }
 
 /// Nothing a script does may take the host down: a panic in a registered function
@@ -223,9 +230,10 @@ fn load_inner(
     base_dir: Option<&Path>,
     opt: &LoadOptions,
     seen: Arc<std::sync::Mutex<Vec<PathBuf>>>,
+    params: Arc<params::State>,
 ) -> Result<Task, ScriptError> {
     let budget = Arc::new(engine::Budget::default());
-    let engine = engine::sandboxed(base_dir, budget.clone(), opt.print.clone(), seen);
+    let engine = engine::sandboxed(base_dir, budget.clone(), opt.print.clone(), seen, params.clone());
     let mut ast = engine.compile(src).map_err(|e| {
         let pos = e.position();
         ScriptError::At {
@@ -248,6 +256,9 @@ fn load_inner(
         });
     };
     let bad = |msg: String| ScriptError::File { file: file.into(), msg };
+    if let Some(msg) = params.unread() {
+        return Err(bad(msg));
+    }
     let object = b
         .object
         .ok_or_else(|| bad("the task has no object: set `t.object = sphere(mass, diameter)` or similar".into()))?;

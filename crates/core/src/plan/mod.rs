@@ -2,10 +2,12 @@
 //! q, q̇, q̈, τ and the object's position.
 
 mod audit;
+mod export;
 pub mod layout;
 mod refine;
 
 pub use audit::TOLERANCE as AUDIT_TOLERANCE;
+pub use export::AUDITED_ROWS;
 pub use layout::{Column, Layout};
 
 use crate::math::{JVec, Vec6};
@@ -275,6 +277,29 @@ pub struct Saturation {
     pub s_from: f64,
     /// Where it ends.
     pub s_to: f64,
+}
+
+impl std::fmt::Display for Saturation {
+    /// The limit's name, as the CLI's summary and a sweep's table give it
+    /// (`arm 2 joint 3 speed`, `object speed`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.arm != 0 {
+            write!(f, "arm {} ", self.arm)?;
+        }
+        match self.kind {
+            RowKind::Torque => write!(f, "joint {}", self.joint),
+            RowKind::GraspForce => write!(
+                f,
+                "grasp force {}",
+                self.joint.checked_sub(1).and_then(|i| ["x", "y", "z"].get(i)).unwrap_or(&"?")
+            ),
+            RowKind::Velocity => write!(f, "joint {} speed", self.joint),
+            RowKind::Acceleration => write!(f, "joint {} acceleration", self.joint),
+            RowKind::ObjectSpeed => write!(f, "object speed"),
+            RowKind::ObjectAngularSpeed => write!(f, "object angular speed"),
+            RowKind::ObjectAcceleration => write!(f, "object acceleration"),
+        }
+    }
 }
 
 /// A time-optimal plan that passed its final audit: the task, its sampled path
@@ -907,6 +932,23 @@ impl Plan {
             }
         }
         merged
+    }
+
+    /// The largest force any arm applies to the object \[N] (the norm of its grasp
+    /// wrench's force part), over the profile's knots, either side of each: where
+    /// s̈ switches, so where the force peaks up to the grid's resolution.
+    pub fn peak_grasp_force(&self) -> f64 {
+        let mut peak: f64 = 0.0;
+        for kn in &self.profile.knots {
+            let sd = kn.x.max(0.0).sqrt();
+            for sdd in [kn.u_left, kn.u_right] {
+                for a in 0..self.task.arms.len() {
+                    let w = self.grasp_wrench(a, kn.s, sd, sdd);
+                    peak = peak.max((w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt());
+                }
+            }
+        }
+        peak
     }
 
     fn saturation(&self, k: usize, s_from: f64, s_to: f64) -> Saturation {

@@ -248,6 +248,11 @@ pub enum RowKind {
     ObjectAcceleration,
 }
 
+option_names!(RowKind, "row kind", {
+    Torque => "torque", GraspForce => "grasp-force", Velocity => "velocity", Acceleration => "acceleration",
+    ObjectSpeed => "object-speed", ObjectAngularSpeed => "object-angular-speed", ObjectAcceleration => "object-acceleration",
+});
+
 /// Which arm and joint (or grasp-force axis) a constraint row belongs to.
 #[derive(Clone, Debug, serde::Serialize, PartialEq)]
 pub struct ConstraintLabel {
