@@ -62,7 +62,7 @@ fn bad_axes_and_oversized_sweeps_are_refused_before_planning() {
 fn ctrl_c_stops_between_points_and_the_table_keeps_every_finished_row() {
     let d = dir("interrupt");
     let table = d.join("table.csv");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cotopp"))
+    let child = Command::new(env!("CARGO_BIN_EXE_cotopp"))
         .args(["sweep", &reference_script(), "--set", "mass=0.5:50:0.001", "--threads", "1", "--grid", "300"])
         .arg("--csv")
         .arg(&table)
