@@ -229,3 +229,19 @@ def test_velocity_and_acceleration_scales_are_fmu_parameters(tmp_path):
     assert cli_duration(script, "--velocity-scale", "0.5") > cli_duration(script) * 1.05
     with pytest.raises(Exception):
         simulate_fmu(str(fmu), stop_time=0.1, start_values={"velocityScale": -1.0})
+
+
+def test_script_parameters_are_fmu_parameters(reference_fmu):
+    # The reference FMU's script reads mass and base_y (param(..)): fmpy sees and sets them.
+    md = read_model_description(str(reference_fmu))
+    params = {v.name: v for v in md.modelVariables if v.name.startswith("params.")}
+    assert sorted(params) == ["params.base_y", "params.mass"]
+    mass = params["params.mass"]
+    assert (mass.type, mass.causality, mass.variability, float(mass.start)) == ("Real", "parameter", "fixed", 1.0)
+    res = simulate_fmu(str(reference_fmu), stop_time=0.35, output_interval=0.01,
+                       start_values={"params.mass": 2.0, "params.base_y": 0.95}, output=["duration", "s"])
+    assert res["duration"][-1] == pytest.approx(
+        cli_duration("scripts/paper1989.rhai", "--set", "mass=2", "--set", "base_y=0.95"), abs=1e-9)
+    assert res["s"][-1] == 1.0
+    default = simulate_fmu(str(reference_fmu), stop_time=0.3, output_interval=0.01, output=["duration"])
+    assert default["duration"][-1] == pytest.approx(cli_duration(), abs=1e-9)

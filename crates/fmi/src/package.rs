@@ -2,9 +2,9 @@
 //! task script with its imports in `resources/`, and `documentation/index.html`.
 
 use super::description::{MODEL_IDENTIFIER, model_description};
-use crate::variables::{LAYOUT_FILE, Layout};
+use crate::variables::{LAYOUT_FILE, Layout, ScriptParam};
 use cotopp::plan::{PlanOptions, plan};
-use cotopp::task::Task;
+use cotopp_script::Loaded;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -83,24 +83,47 @@ fn scripts_below(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, PackageError> {
     Ok(out)
 }
 
-/// The layout (variables) an FMU of `task` has, with `default_task` as the script.
-pub fn layout_for(task: &Task, default_task: &str) -> Layout {
+/// The layout (variables) an FMU of `loaded` has, with `default_task` as the script.
+pub fn layout_for(loaded: &Loaded, default_task: &str) -> Layout {
+    let task = &loaded.task;
     let arms: Vec<Vec<usize>> =
         task.arms.iter().map(|a| a.robot.active_joints().iter().map(|j| j + 1).collect()).collect();
+    let params = script_params(&loaded.params);
     Layout {
-        guid: Layout::guid_for(&arms),
+        guid: Layout::guid_for(&arms, &params),
         task: default_task.into(),
         model_name: format!("cotopp: {}", task.name),
         arms,
+        params,
     }
+}
+
+/// The FMU parameters of a script's parameters: numbers as Reals, integers that fit
+/// fmi2Integer as Integers; true/false and text have no FMU variable.
+fn script_params(params: &[cotopp_script::params::Param]) -> Vec<ScriptParam> {
+    use cotopp_script::params::Value;
+    params
+        .iter()
+        .filter_map(|p| match p.default {
+            Value::Number(x) => Some(ScriptParam { name: p.name.clone(), default: x, integer: false }),
+            Value::Integer(i) if i32::try_from(i).is_ok() => {
+                Some(ScriptParam { name: p.name.clone(), default: i as f64, integer: true })
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// The reference task's script, loaded.
+fn reference() -> Result<Loaded, PackageError> {
+    Ok(cotopp_script::load_str_with(REFERENCE_SCRIPT, REFERENCE_NAME, None, &Default::default())?)
 }
 
 /// What an FMU of the reference task carries in resources/ (the script and the
 /// layout), written into `dir`: an unpacked FMU for importers that load the library
 /// directly (tests, benches, fuzzing). Returns the layout.
 pub fn write_reference_resources(dir: &Path) -> Result<Layout, PackageError> {
-    let task = cotopp_script::load_str(REFERENCE_SCRIPT, REFERENCE_NAME, None)?;
-    let layout = layout_for(&task, REFERENCE_NAME);
+    let layout = layout_for(&reference()?, REFERENCE_NAME);
     std::fs::create_dir_all(dir).map_err(|e| PackageError::Write(dir.to_path_buf(), e.to_string()))?;
     for (name, text) in [(REFERENCE_NAME, REFERENCE_SCRIPT.to_string()), (LAYOUT_FILE, layout_json(&layout))] {
         std::fs::write(dir.join(name), text).map_err(|e| PackageError::Write(dir.join(name), e.to_string()))?;
@@ -122,14 +145,14 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
     // Every file read must survive the write.
     let mut inputs = vec![("the FMU library", lib.to_path_buf())];
     // The task (to know its variables) and the files of resources/.
-    let (task, default_task, resources): (Task, String, Vec<(PathBuf, Vec<u8>)>) = match script {
+    let (loaded, default_task, resources): (Loaded, String, Vec<(PathBuf, Vec<u8>)>) = match script {
         None => (
-            cotopp_script::load_str(REFERENCE_SCRIPT, REFERENCE_NAME, None)?,
+            reference()?,
             REFERENCE_NAME.into(),
             vec![(PathBuf::from(REFERENCE_NAME), REFERENCE_SCRIPT.as_bytes().to_vec())],
         ),
         Some(path) => {
-            let task = cotopp_script::load(path)?;
+            let loaded = cotopp_script::load_with(path, &Default::default())?;
             inputs.push(("the task script", path.to_path_buf()));
             let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
             let mut files = Vec::new();
@@ -140,12 +163,13 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
                 inputs.push(("the packaged script", abs));
             }
             let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-            (task, name, files)
+            (loaded, name, files)
         }
     };
+    let task = &loaded.task;
     cotopp::output::distinct(&[("the FMU", out.to_path_buf())], &inputs).map_err(PackageError::Overwrite)?;
-    let layout = layout_for(&task, &default_task);
-    let duration = plan(&task, &PlanOptions::default()).ok().map(|p| p.duration());
+    let layout = layout_for(&loaded, &default_task);
+    let duration = plan(task, &PlanOptions::default()).ok().map(|p| p.duration());
     let xml = model_description(&layout, duration);
     let lib_bytes = std::fs::read(lib).map_err(|e| PackageError::Read(lib.to_path_buf(), e))?;
 

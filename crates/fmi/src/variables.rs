@@ -18,6 +18,29 @@ pub struct Layout {
     pub arms: Vec<Vec<usize>>,
     /// modelName of the description.
     pub model_name: String,
+    /// The task script's numeric parameters (its `param(..)` calls with a number or
+    /// integer default): FMU parameters `params.<name>`, Real after
+    /// `accelerationScale`, Integer after `gridPoints`, in the order the script reads them.
+    #[serde(default)]
+    pub params: Vec<ScriptParam>,
+}
+
+/// A numeric parameter of the task script, as an FMU parameter.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ScriptParam {
+    /// Its name in the script (the variable is `params.<name>`).
+    pub name: String,
+    /// The script's default.
+    pub default: f64,
+    /// An fmi2Integer (the default is an integer) rather than an fmi2Real.
+    pub integer: bool,
+}
+
+impl ScriptParam {
+    /// The variable's name.
+    pub fn variable(&self) -> String {
+        format!("params.{}", self.name)
+    }
 }
 
 /// An FMI 2.0 variable type.
@@ -57,7 +80,8 @@ pub struct Variable {
 }
 
 /// Where the Real variables sit: the outputs (value references 0..outputs), then
-/// `duration`, `torqueScale`, `startTime`, `velocityScale` and `accelerationScale`.
+/// `duration`, `torqueScale`, `startTime`, `velocityScale`, `accelerationScale` and
+/// the Real script parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Reals {
     /// Number of Real outputs.
@@ -72,6 +96,8 @@ pub struct Reals {
     pub velocity_scale: u32,
     /// Value reference of `accelerationScale`.
     pub acceleration_scale: u32,
+    /// Value reference of the first Real script parameter (the others follow).
+    pub params: u32,
 }
 
 /// Value references of the fixed variables (Real outputs come first, 0..n_outputs).
@@ -104,9 +130,25 @@ impl Layout {
     }
 
     /// Number of Real variables: the outputs, then `duration`, `torqueScale`,
-    /// `startTime`, `velocityScale`, `accelerationScale`.
+    /// `startTime`, `velocityScale`, `accelerationScale` and the Real script parameters.
     pub fn real_variables(&self) -> usize {
-        self.real_outputs() + 5
+        self.real_outputs() + 5 + self.params.iter().filter(|p| !p.integer).count()
+    }
+
+    /// The value reference of script parameter `k` (of [`Layout::params`]) and its kind.
+    pub fn param_vr(&self, k: usize) -> (Kind, u32) {
+        let p = &self.params[k];
+        let before = self.params[..k].iter().filter(|q| q.integer == p.integer).count() as u32;
+        if p.integer {
+            (Kind::Integer, vr::GRID_POINTS + 1 + before)
+        } else {
+            (Kind::Real, self.reals().params + before)
+        }
+    }
+
+    /// The script parameter (index in [`Layout::params`]) with value reference `r` of `kind`.
+    pub fn param_at(&self, kind: Kind, r: u32) -> Option<usize> {
+        (0..self.params.len()).find(|&k| self.param_vr(k) == (kind, r))
     }
 
     /// The Real value references, worked out once (an FMU's every get and set reads them).
@@ -120,6 +162,7 @@ impl Layout {
             start_time: n32 + 2,
             velocity_scale: n32 + 3,
             acceleration_scale: n32 + 4,
+            params: n32 + 5,
         }
     }
 
@@ -228,6 +271,17 @@ impl Layout {
             None,
             "split of the object's wrench: min-norm (pseudo-inverse) or optimal (internal forces chosen to minimise T)",
         ));
+        for (k, p) in self.params.iter().enumerate() {
+            let (kind, r) = self.param_vr(k);
+            v.push(param(
+                &p.variable(),
+                kind,
+                r,
+                format!("{}", p.default),
+                None,
+                &format!("the task script's parameter '{}' (its default: the script's)", p.name),
+            ));
+        }
         v.push(Variable {
             name: "done".into(),
             kind: Kind::Boolean,
@@ -244,8 +298,14 @@ impl Layout {
 
     /// A GUID that changes exactly when the variable list changes (a stable
     /// 128-bit FNV-1a hash of names, kinds, references and causalities).
-    pub fn guid_for(arms: &[Vec<usize>]) -> String {
-        let probe = Layout { guid: String::new(), task: String::new(), arms: arms.to_vec(), model_name: String::new() };
+    pub fn guid_for(arms: &[Vec<usize>], params: &[ScriptParam]) -> String {
+        let probe = Layout {
+            guid: String::new(),
+            task: String::new(),
+            arms: arms.to_vec(),
+            model_name: String::new(),
+            params: params.to_vec(),
+        };
         let mut text = String::new();
         for v in probe.variables() {
             text.push_str(&format!("{}|{:?}|{}|{}|{}\n", v.name, v.kind, v.vr, v.causality, v.variability));
@@ -269,13 +329,21 @@ mod tests {
 
     #[test]
     fn guid_changes_exactly_when_the_variables_do() {
-        let a = Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]]);
-        assert_eq!(a, Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]]));
+        let a = Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]], &[]);
+        assert_eq!(a, Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]], &[]));
         for other in
             [vec![vec![1, 2, 3]], vec![vec![1, 2, 3], vec![1, 2, 4]], vec![vec![1, 2, 3, 4, 5, 6], vec![1, 2, 3]]]
         {
-            assert_ne!(a, Layout::guid_for(&other), "{other:?}");
+            assert_ne!(a, Layout::guid_for(&other, &[]), "{other:?}");
         }
+        let mass = ScriptParam { name: "mass".into(), default: 1.0, integer: false };
+        let with = Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]], std::slice::from_ref(&mass));
+        assert_ne!(a, with, "a parameter is a variable");
+        let n = ScriptParam { integer: true, ..mass.clone() };
+        assert_ne!(with, Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]], &[n]), "its kind too");
+        // Its default is not part of the interface.
+        let heavier = ScriptParam { default: 2.0, ..mass };
+        assert_eq!(with, Layout::guid_for(&[vec![1, 2, 3], vec![1, 2, 3]], &[heavier]));
         assert!(a.starts_with('{') && a.ends_with('}') && a.len() == 38);
     }
 
@@ -286,6 +354,11 @@ mod tests {
             task: "t.rhai".into(),
             arms: vec![vec![1, 2, 3], vec![1, 2, 3, 4, 5, 6]],
             model_name: "m".into(),
+            params: vec![
+                ScriptParam { name: "a".into(), default: 1.0, integer: false },
+                ScriptParam { name: "n".into(), default: 2.0, integer: true },
+                ScriptParam { name: "b".into(), default: 0.5, integer: false },
+            ],
         };
         let vars = l.variables();
         for kind in [Kind::Real, Kind::Integer, Kind::Boolean, Kind::String] {
@@ -297,5 +370,14 @@ mod tests {
         }
         assert_eq!(vars.iter().filter(|v| v.causality == "output" && v.kind == Kind::Real).count(), l.real_outputs());
         assert_eq!(l.real_outputs(), 3 + 4 * 9 + 3 + 2 * 3);
+        assert_eq!(vars.iter().filter(|v| v.kind == Kind::Real).count(), l.real_variables());
+        for k in 0..l.params.len() {
+            let (kind, r) = l.param_vr(k);
+            assert_eq!(l.param_at(kind, r), Some(k));
+            let v = vars.iter().find(|v| v.kind == kind && v.vr == r).unwrap();
+            assert_eq!(v.name, l.params[k].variable());
+        }
+        assert_eq!(l.param_vr(2), (Kind::Real, l.reals().params + 1));
+        assert_eq!(l.param_vr(1), (Kind::Integer, vr::GRID_POINTS + 1));
     }
 }

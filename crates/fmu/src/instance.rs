@@ -7,6 +7,7 @@ use cotopp::topp::Solver;
 use cotopp_fmi::variables::LAYOUT_FILE;
 use cotopp_fmi::variables::{DEFAULT_GRID, vr};
 use cotopp_fmi::variables::{Kind, Layout};
+use cotopp_script::params::Value;
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -31,12 +32,15 @@ pub struct Params {
     pub acceleration_scale: f64,
     pub solver: Solver,
     pub load_sharing: LoadSharing,
+    /// The task script's numeric parameters, as [`Layout::params`] lists them.
+    pub script: Vec<f64>,
 }
 
 impl Params {
-    fn defaults(task: &str) -> Self {
+    fn defaults(layout: &Layout) -> Self {
         Self {
-            task: task.into(),
+            task: layout.task.clone(),
+            script: layout.params.iter().map(|p| p.default).collect(),
             grid: DEFAULT_GRID,
             torque_scale: 1.0,
             start_time: 0.0,
@@ -133,7 +137,7 @@ impl Instance {
         if layout.guid != guid {
             return Err(format!("GUID mismatch: the master passed {guid}, this FMU is {}", layout.guid));
         }
-        let params = Params::defaults(&layout.task);
+        let params = Params::defaults(&layout);
         let n = layout.real_variables();
         let mut inst = Self {
             name: CString::new(name.replace('\0', "")).unwrap_or_default(),
@@ -261,7 +265,16 @@ impl Instance {
         // A script's print goes to the master's logger (capped by the sandbox).
         let print: cotopp_script::engine::PrintSink =
             Arc::new(move |s: &str| log_to(log, &name, Status::Ok, "logAll", &format!("[script] {s}")));
-        let task = cotopp_script::load_with(&path, &cotopp_script::LoadOptions { print, ..Default::default() })
+        // The script parameters the master changed (one left at its default is the
+        // script's own choice, and a script that does not read it is not wrong).
+        let mut set = cotopp_script::params::Params::new();
+        for (p, &v) in self.layout.params.iter().zip(&params.script) {
+            if v != p.default {
+                let v = if p.integer { Value::Integer(v as i64) } else { Value::Number(v) };
+                set.insert(p.name.clone(), v);
+            }
+        }
+        let task = cotopp_script::load_with(&path, &cotopp_script::LoadOptions { print, params: set })
             .map_err(|e| format!("task script: {e}"))?
             .task;
         let arms: Vec<Vec<usize>> =
@@ -324,7 +337,7 @@ impl Instance {
 
     /// Back to the state right after instantiation (parameters at their defaults).
     pub fn reset(&mut self) {
-        self.params = Params::defaults(&self.layout.task);
+        self.params = Params::defaults(&self.layout);
         self.t_start = 0.0;
         self.time = 0.0;
         self.done = false;
@@ -349,6 +362,9 @@ impl Instance {
     }
 
     pub fn get_real(&mut self, r: u32) -> Res<f64> {
+        if let Some(k) = self.layout.param_at(Kind::Real, r) {
+            return Ok(self.params.script[k]);
+        }
         let reals = &self.reals;
         if [reals.torque_scale, reals.start_time, reals.velocity_scale, reals.acceleration_scale].contains(&r) {
             return Ok(self.outputs[r as usize]);
@@ -361,6 +377,9 @@ impl Instance {
     }
 
     pub fn get_integer(&mut self, r: u32) -> Res<i32> {
+        if let Some(k) = self.layout.param_at(Kind::Integer, r) {
+            return Ok(self.params.script[k] as i32);
+        }
         if r == vr::GRID_POINTS { Ok(self.params.grid) } else { Err(format!("unknown Integer value reference {r}")) }
     }
 
@@ -390,6 +409,15 @@ impl Instance {
     }
 
     pub fn set_real(&mut self, r: u32, v: f64) -> Res<()> {
+        if let Some(k) = self.layout.param_at(Kind::Real, r) {
+            let name = self.layout.params[k].variable();
+            self.settable(&name)?;
+            if !v.is_finite() {
+                return Err(format!("{name} must be finite, got {v}"));
+            }
+            self.params.script[k] = v;
+            return Ok(());
+        }
         if r == self.reals.torque_scale {
             self.settable("torqueScale")?;
             if !(v > 0.0 && v.is_finite()) {
@@ -421,6 +449,11 @@ impl Instance {
     }
 
     pub fn set_integer(&mut self, r: u32, v: i32) -> Res<()> {
+        if let Some(k) = self.layout.param_at(Kind::Integer, r) {
+            self.settable(&self.layout.params[k].variable())?;
+            self.params.script[k] = v as f64;
+            return Ok(());
+        }
         if r != vr::GRID_POINTS {
             return Err(format!("unknown Integer value reference {r}"));
         }
@@ -479,6 +512,13 @@ impl Instance {
             return Err("cannot restore a state saved in the error state".into());
         }
         s.validate()?;
+        if s.params.script.len() != self.layout.params.len() {
+            return Err(format!(
+                "the state is invalid: it has {} script parameters, this FMU {}",
+                s.params.script.len(),
+                self.layout.params.len()
+            ));
+        }
         self.script_path(&s.params.task)?;
         let plan = match &s.plan {
             Some(p) => Some(p.clone()),
@@ -506,7 +546,7 @@ impl Instance {
 }
 
 /// The state format and its version: a state of another version is refused.
-const MAGIC: &[u8; 8] = b"COTOPP04";
+const MAGIC: &[u8; 8] = b"COTOPP05";
 
 impl Snapshot {
     pub fn serialize(&self) -> Vec<u8> {
@@ -521,12 +561,16 @@ impl Snapshot {
         b.push(self.params.load_sharing as u8);
         b.extend_from_slice(&(self.params.task.len() as u64).to_le_bytes());
         b.extend_from_slice(self.params.task.as_bytes());
+        for v in &self.params.script {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
         b
     }
 
     pub fn deserialize(b: &[u8]) -> Res<Self> {
         let bad = || "not a cotopp FMU state (wrong size or magic)".to_string();
-        // Magic, grid, six reals, three codes, the task's length: then the task.
+        // Magic, grid, six reals, three codes, the task's length: then the task and
+        // the script parameters' values.
         const TASK: usize = 8 + 4 + 48 + 3 + 8;
         if b.len() < TASK || &b[..8] != MAGIC {
             return Err(bad());
@@ -550,14 +594,26 @@ impl Snapshot {
             1 => LoadSharing::Optimal,
             _ => return Err(bad()),
         };
-        let len = u64::from_le_bytes(b[63..TASK].try_into().unwrap()) as usize;
-        if Some(b.len()) != len.checked_add(TASK) {
+        let len = u64::from_le_bytes(b[63..TASK].try_into().unwrap());
+        let end =
+            usize::try_from(len).ok().and_then(|l| l.checked_add(TASK)).filter(|&e| e <= b.len()).ok_or_else(bad)?;
+        if (b.len() - end) % 8 != 0 {
             return Err(bad());
         }
-        let task = String::from_utf8(b[TASK..].to_vec()).map_err(|_| bad())?;
+        let task = String::from_utf8(b[TASK..end].to_vec()).map_err(|_| bad())?;
+        let script: Vec<f64> = (end..b.len()).step_by(8).map(f).collect();
         let (torque_scale, start_time, velocity_scale, acceleration_scale) = (f(12), f(20), f(44), f(52));
-        let params =
-            Params { task, grid, torque_scale, start_time, velocity_scale, acceleration_scale, solver, load_sharing };
+        let params = Params {
+            task,
+            grid,
+            torque_scale,
+            start_time,
+            velocity_scale,
+            acceleration_scale,
+            solver,
+            load_sharing,
+            script,
+        };
         let snap = Snapshot { params, t_start: f(28), time: f(36), phase, plan: None };
         snap.validate()?;
         Ok(snap)
@@ -586,6 +642,9 @@ impl Snapshot {
                 "the state is invalid: its time {} is before its start time {}",
                 self.time, self.t_start
             ));
+        }
+        if let Some(v) = p.script.iter().find(|v| !v.is_finite()) {
+            return Err(format!("the state is invalid: a script parameter is {v}, not a finite number"));
         }
         if p.task.is_empty() || p.task.contains('\0') {
             return Err("the state is invalid: it names no task script".into());

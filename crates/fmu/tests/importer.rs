@@ -959,3 +959,54 @@ fn a_logger_that_calls_back_into_the_fmu_neither_deadlocks_nor_crashes() {
     // The logger freed the instance mid-call: it is gone now, and refused.
     assert_eq!(fmu.step(c, 0.0, 0.01), Status::Error);
 }
+
+#[test]
+fn script_parameters_are_fmu_parameters_and_travel_in_the_state() {
+    use cotopp_fmi::variables::Kind;
+    let fmu = Fmu::load();
+    let (dir, layout) = resources("script-params");
+    // The reference script reads mass and base_y: Real parameters after accelerationScale.
+    let names: Vec<&str> = layout.params.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["mass", "base_y"]);
+    let (kind, mass) = layout.param_vr(0);
+    assert_eq!((kind, mass), (Kind::Real, layout.reals().acceleration_scale + 1));
+    let c = fmu.instantiate("p", &layout.guid, &file_uri(&dir));
+    assert_eq!(fmu.get_real(c, &[mass]).1, vec![1.0], "the script's default");
+    assert_eq!(fmu.set_real(c, mass, f64::NAN), Status::Error);
+    assert!(logged("params.mass must be finite, got NaN"));
+    assert_eq!(fmu.set_real(c, mass, 2.5), Status::Ok);
+    assert_eq!(fmu.init(c, 0.0), Status::Ok);
+    let (_, d) = fmu.get_real(c, &[layout.vr_duration()]);
+    // The same as loading the script with mass = 2.5 and planning it here.
+    let load = cotopp_script::LoadOptions {
+        params: [("mass".to_string(), cotopp_script::params::Value::Number(2.5))].into(),
+        ..Default::default()
+    };
+    let task = cotopp_script::load_with(&dir.join("paper1989.rhai"), &load).unwrap().task;
+    let p = cotopp::plan::plan(&task, &Default::default()).unwrap();
+    assert_eq!(d[0], p.duration());
+    assert!(d[0] > 0.2693, "heavier than the reference's 1 kg: {}", d[0]);
+    assert_eq!(fmu.set_real(c, mass, 3.0), Status::Error, "fixed once initialised");
+    // Serialised and restored into an instance that has the default mass.
+    let mut st: *mut c_void = std::ptr::null_mut();
+    assert_eq!(fmu.get_state(c, &mut st), Status::Ok);
+    let buf = fmu.serialize(c, st);
+    let c2 = fmu.instantiate("p2", &layout.guid, &file_uri(&dir));
+    assert_eq!(fmu.init(c2, 0.0), Status::Ok);
+    let mut st2: *mut c_void = std::ptr::null_mut();
+    assert_eq!(fmu.deserialize(c2, &buf, &mut st2), Status::Ok);
+    assert_eq!(fmu.set_state(c2, st2), Status::Ok);
+    assert_eq!(fmu.get_real(c2, &[mass, layout.vr_duration()]).1, vec![2.5, d[0]]);
+    // A state with a parameter too many is refused.
+    let mut longer = buf.clone();
+    longer.extend(1.0f64.to_le_bytes().map(|b| b as c_char));
+    let mut st3: *mut c_void = std::ptr::null_mut();
+    assert_eq!(fmu.deserialize(c2, &longer, &mut st3), Status::Ok);
+    assert_eq!(fmu.set_state(c2, st3), Status::Error);
+    assert!(logged("it has 3 script parameters, this FMU 2"));
+    for s in [&mut st, &mut st2, &mut st3] {
+        let _ = fmu.free_state(c2, s);
+    }
+    fmu.free(c2);
+    fmu.free(c);
+}

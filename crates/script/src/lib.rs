@@ -193,21 +193,28 @@ pub fn load_with(path: &Path, opt: &LoadOptions) -> Result<Loaded, ScriptError> 
     let src = engine::read_script(path)?;
     let dir: PathBuf = path.parent().map(Path::to_path_buf).unwrap_or_else(|| ".".into());
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
-    let seen = Arc::new(std::sync::Mutex::new(Vec::new()));
-    let params = Arc::new(params::State { given: opt.params.clone(), ..Default::default() });
-    let task = guarded(&file, || load_inner(&src, &file, Some(&dir), opt, seen.clone(), params.clone()))?;
-    let mut sources = vec![path.canonicalize().unwrap_or_else(|_| path.to_path_buf())];
-    sources.extend(seen.lock().map(|s| s.clone()).unwrap_or_default());
-    let params = params.read.lock().map(|r| r.clone()).unwrap_or_default();
-    Ok(Loaded { task, sources, params })
+    let mut loaded = load_str_with(&src, &file, Some(&dir), opt)?;
+    loaded.sources.insert(0, path.canonicalize().unwrap_or_else(|_| path.to_path_buf()));
+    Ok(loaded)
 }
 
 /// Loads a task from script text. `file` names it in errors; `base_dir` is where
 /// `import` may look (None: imports refused).
 pub fn load_str(src: &str, file: &str, base_dir: Option<&Path>) -> Result<Task, ScriptError> {
+    load_str_with(src, file, base_dir, &LoadOptions::default()).map(|l| l.task)
+}
+
+/// [`load_str`] with options, returning the parameters read too (and, as sources,
+/// the files it imported).
+pub fn load_str_with(src: &str, file: &str, base_dir: Option<&Path>, opt: &LoadOptions) -> Result<Loaded, ScriptError> {
     let src = engine::strip_bom(src.to_string());
     engine::check_text(&src).map_err(|msg| ScriptError::File { file: file.into(), msg })?;
-    guarded(file, || load_inner(&src, file, base_dir, &LoadOptions::default(), Arc::default(), Arc::default()))
+    let seen = Arc::new(std::sync::Mutex::new(Vec::new()));
+    let params = Arc::new(params::State { given: opt.params.clone(), ..Default::default() });
+    let task = guarded(file, || load_inner(&src, file, base_dir, opt, seen.clone(), params.clone()))?;
+    let sources = seen.lock().map(|s| s.clone()).unwrap_or_default();
+    let params = params.read.lock().map(|r| r.clone()).unwrap_or_default();
+    Ok(Loaded { task, sources, params })
 }
 
 /// Nothing a script does may take the host down: a panic in a registered function
