@@ -597,7 +597,7 @@ impl Snapshot {
         let len = u64::from_le_bytes(b[63..TASK].try_into().unwrap());
         let end =
             usize::try_from(len).ok().and_then(|l| l.checked_add(TASK)).filter(|&e| e <= b.len()).ok_or_else(bad)?;
-        if (b.len() - end) % 8 != 0 {
+        if !(b.len() - end).is_multiple_of(8) {
             return Err(bad());
         }
         let task = String::from_utf8(b[TASK..end].to_vec()).map_err(|_| bad())?;
