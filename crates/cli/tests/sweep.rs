@@ -80,7 +80,7 @@ fn ctrl_c_stops_between_points_and_the_table_keeps_every_finished_row() {
     assert!(sent.success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("interrupted"), "{err}");
+    assert!(!out.status.success() && err.contains("interrupted: the table holds the rows that finished"), "{err}");
     let mut rd = csv::Reader::from_path(&table).unwrap();
     let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
     assert!(rows.len() >= 16 && rows.len() < 49_501, "{} rows", rows.len());

@@ -705,6 +705,11 @@ fn fmi_rows_of_the_catalogue_hold() {
                 assert_eq!(fmu.set_real(c, layout.reals().acceleration_scale, 0.0), Status::Error);
                 fmu.free(c);
             }
+            "fmi-bad-script-param" => {
+                let c = fmu.instantiate("p", &layout.guid, &uri);
+                status = fmu.set_real(c, layout.param_vr(0).1, f64::NAN);
+                fmu.free(c);
+            }
             "fmi-bad-solver" => {
                 let c = fmu.instantiate("s", &layout.guid, &uri);
                 status = fmu.set_string(c, cotopp_fmi::variables::vr::SOLVER, "simplex");

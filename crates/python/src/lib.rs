@@ -3,6 +3,12 @@
 //! many plans in parallel and sweeps; planning releases the GIL. The package
 //! `cotopp` (python/cotopp) re-exports it with its type stubs.
 
+// The extension's own allocations (not Python's): counted, so a script's memory
+// budget holds in Python as in the CLI and the FMU; mimalloc, as the CLI's, since
+// a script path allocates at every operation.
+#[global_allocator]
+static ALLOC: cotopp_script::alloc::Counting<mimalloc::MiMalloc> = cotopp_script::alloc::Counting(mimalloc::MiMalloc);
+
 mod convert;
 mod plan;
 mod sweep;

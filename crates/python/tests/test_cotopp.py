@@ -196,6 +196,15 @@ def test_errors_carry_the_clis_messages(tmp_path):
         p.to_csv(tmp_path / "no" / "such" / "folder.csv")
 
 
+def test_a_script_cannot_exhaust_the_interpreters_memory(tmp_path):
+    # 10 000 map entries each holding a copy of a 100 000-element array: ~16 GB
+    # unchecked; the sandbox stops it at its budget, as in the CLI.
+    mem = tmp_path / "mem.rhai"
+    mem.write_text('let m = #{}; let b = []; b.pad(99999, 1.0); for i in 0..9999 { m["k" + i] = b; }\nm\n')
+    with pytest.raises(cotopp.ScriptError, match="memory budget of 1024 MiB"):
+        cotopp.load(mem)
+
+
 def test_parameters_take_their_defaults_type():
     t = cotopp.load(SCRIPTS / "paper1989.rhai")
     assert t.params == {"mass": 1.0, "base_y": 1.0} == t.defaults

@@ -1,7 +1,7 @@
 //! A global allocator wrapper that counts the bytes live on each thread, so the
 //! script sandbox can stop a script at its memory budget with an error instead of
 //! the process aborting when an allocation fails. The library cannot choose the
-//! process's allocator: the CLI and the FMU install it; elsewhere the count stays 0
+//! process's allocator: the CLI, the FMU and the Python extension install it; elsewhere the count stays 0
 //! and the memory budget is not enforced.
 
 use std::alloc::{GlobalAlloc, Layout};

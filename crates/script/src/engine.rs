@@ -23,7 +23,7 @@ pub mod limits {
     /// every path evaluation, grid checks and refinement included (≈ 2–5 s).
     pub const PLAN_OPERATIONS: u64 = 50_000_000;
     /// Memory one script run may hold beyond what it started with \[bytes] (enforced
-    /// where the host counts allocations: the CLI and the FMU).
+    /// where the host counts allocations: the CLI, the FMU and the Python extension).
     pub const MEMORY: usize = 1 << 30;
     /// What a script may print for one plan \[bytes]; the rest is dropped.
     pub const PRINT_BYTES: usize = 64 * 1024;

@@ -34,7 +34,8 @@ fn rows() -> Vec<(String, String)> {
             let frag = last.split('`').nth(1).unwrap_or("").to_string();
             (id, frag)
         })
-        .filter(|(id, _)| !id.starts_with("fmi-"))
+        // FMI rows: fmu/tests/importer.rs; sweep rows: cli/tests/sweep.rs and the package's tests.
+        .filter(|(id, _)| !id.starts_with("fmi-") && !id.starts_with("sweep-"))
         .collect()
 }
 
@@ -42,6 +43,11 @@ fn rows() -> Vec<(String, String)> {
 /// does; returns the error text, or "T = …" for a plan (checked within the limits)
 /// with the note of a solver that stood in.
 fn run(id: &str, src: &str, opt: PlanOptions, extra: &[(&str, &str)]) -> String {
+    run_set(id, src, opt, extra, &[])
+}
+
+/// [`run`] with script parameters set as `cotopp plan --set NAME=VALUE` sets them.
+fn run_set(id: &str, src: &str, opt: PlanOptions, extra: &[(&str, &str)], set: &[(&str, &str)]) -> String {
     let dir = std::env::temp_dir().join(format!("cotopp-catalogue-{}", std::process::id())).join("scripts");
     std::fs::create_dir_all(&dir).unwrap();
     for (name, text) in extra {
@@ -50,8 +56,9 @@ fn run(id: &str, src: &str, opt: PlanOptions, extra: &[(&str, &str)]) -> String 
     }
     let path = dir.join(format!("{id}.rhai"));
     std::fs::write(&path, src).unwrap();
-    let task = match cotopp_script::load(&path) {
-        Ok(t) => t,
+    let params = set.iter().map(|(k, v)| (k.to_string(), cotopp_script::params::Value::Text(v.to_string()))).collect();
+    let task = match cotopp_script::load_with(&path, &cotopp_script::LoadOptions { params, ..Default::default() }) {
+        Ok(l) => l.task,
         Err(e) => return e.to_string(),
     };
     match plan(&task, &opt) {
@@ -85,6 +92,11 @@ fn cases() -> BTreeMap<&'static str, String> {
         m.insert(id, s);
     };
     add("syntax", run("syntax", "let t = task(\"x\"\n", d(), &[]));
+    let mass = || with_object("sphere(mass, 0.15)").replacen("let t", "let mass = param(\"mass\", 1.0);\nlet t", 1);
+    add("param-unread", run_set("param-unread", &mass(), d(), &[], &[("mas", "2")]));
+    add("param-type", run_set("param-type", &mass(), d(), &[], &[("mass", "heavy")]));
+    let twice = mass().replacen("let t", "let again = param(\"mass\", 2.0);\nlet t", 1);
+    add("param-two-defaults", run_set("param-two-defaults", &twice, d(), &[], &[]));
     add("runaway-loop", run("runaway-loop", "loop { }\n", d(), &[]));
     add("deep-recursion", run("deep-recursion", "fn f(x) { f(x + 1) } f(1)\n", d(), &[]));
     add("huge-array", run("huge-array", "let a = []; a.pad(50000000, 0); a\n", d(), &[]));
