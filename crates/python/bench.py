@@ -38,14 +38,33 @@ def main():
     print(f"plan_many of {args.plans} reference plans: 1 thread {one:.3f} s, 2 threads {two:.3f} s, "
           f"speed-up {one / two:.2f}x")
 
+    # Python's own cost, paired call by call against the planner's own clock (the
+    # machine's noise cancels): the call, and the conversion of a 1 ms-sampled
+    # result into numpy arrays (sample() against outputs(), which audit alike).
+    import statistics
+
     n = 200
-    plans = [cotopp.plan(task) for _ in range(n)]
-    native = min(p.timing["total"] for p in plans)
-    call = best(lambda: [cotopp.plan(task) for _ in range(n)]) / n
-    sampled = best(lambda: [cotopp.plan(task).sample() for _ in range(n)]) / n
-    print(f"one plan: {native * 1e3:.3f} ms in the planner; cotopp.plan {call * 1e3:.3f} ms "
-          f"(+{(call - native) / native * 100:.1f} %); plan + sample() at 1 ms {sampled * 1e3:.3f} ms "
-          f"(+{(sampled - native) / native * 100:.1f} %)")
+    plan_s, call_s, sample_s, outputs_s = [], [], [], []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        p = cotopp.plan(task)
+        t1 = time.perf_counter()
+        p.sample()
+        t2 = time.perf_counter()
+        p.outputs()
+        t3 = time.perf_counter()
+        plan_s.append(p.timing["total"])
+        call_s.append(t1 - t0 - p.timing["total"])
+        sample_s.append(t2 - t1)
+        outputs_s.append(t3 - t2)
+    med = statistics.median
+    planned = med(plan_s)
+    conversion = med(sample_s) - med(outputs_s)
+    print(f"one plan: {planned * 1e3:.3f} ms in the planner (median of {n}); Python's call adds "
+          f"{med(call_s) * 1e6:.0f} µs ({med(call_s) / planned * 100:.1f} %), the numpy conversion of a "
+          f"1 ms-sampled result {max(conversion, 0) * 1e6:.0f} µs ({max(conversion, 0) / planned * 100:.1f} %); "
+          f"sample() in all {med(sample_s) * 1e3:.3f} ms, nearly all of it the audit of the samples "
+          f"(what the CLI's --csv pays too)")
 
     side = max(1, int(round(args.sweep_points ** 0.5)))
     axes = {"mass": [0.5 + 2.5 * k / side for k in range(side)],
