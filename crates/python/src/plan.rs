@@ -175,14 +175,24 @@ impl Plan {
         }
     }
 
-    /// Every output at `times`, row-major (`len` per row).
-    fn outputs_at(&self, times: &[f64]) -> Vec<f64> {
+    /// The instants (as [`Plan::times`]) and every output at them, row-major
+    /// (`layout().len()` per row), computed without the GIL.
+    fn audited_rows(
+        &self,
+        py: Python<'_>,
+        times: Option<PyReadonlyArray1<'_, f64>>,
+        dt: f64,
+    ) -> PyResult<(Vec<f64>, Vec<f64>)> {
+        let times = self.times(py, times, dt)?;
         let n = self.inner.layout().len();
-        let mut out = vec![0.0; times.len() * n];
-        for (row, &t) in out.chunks_exact_mut(n.max(1)).zip(times) {
-            self.inner.write_outputs(t, row);
-        }
-        out
+        let out = py.detach(|| {
+            let mut out = vec![0.0; times.len() * n];
+            for (row, &t) in out.chunks_exact_mut(n.max(1)).zip(&times) {
+                self.inner.write_outputs(t, row);
+            }
+            out
+        });
+        Ok((times, out))
     }
 }
 
@@ -286,10 +296,9 @@ impl Plan {
         times: Option<PyReadonlyArray1<'py, f64>>,
         dt: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let times = self.times(py, times, dt)?;
+        let (times, out) = self.audited_rows(py, times, dt)?;
         let n = self.inner.layout().len();
         let rows = times.len();
-        let out = py.detach(|| self.outputs_at(&times));
         let col = |c: usize, w: usize| -> Vec<f64> {
             out.chunks_exact(n.max(1)).flat_map(|r| r[c..c + w].iter().copied()).collect()
         };
@@ -325,9 +334,8 @@ impl Plan {
         times: Option<PyReadonlyArray1<'py, f64>>,
         dt: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let times = self.times(py, times, dt)?;
+        let (times, out) = self.audited_rows(py, times, dt)?;
         let n = self.inner.layout().len();
-        let out = py.detach(|| self.outputs_at(&times));
         let mut table = Vec::with_capacity(times.len() * (n + 1));
         for (row, &t) in out.chunks_exact(n.max(1)).zip(&times) {
             table.push(t);

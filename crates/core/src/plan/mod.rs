@@ -939,11 +939,14 @@ impl Plan {
     /// s̈ switches, so where the force peaks up to the grid's resolution.
     pub fn peak_grasp_force(&self) -> f64 {
         let mut peak: f64 = 0.0;
+        let (mut warm_left, mut warm_right) = Default::default();
         for kn in &self.profile.knots {
             let sd = kn.x.max(0.0).sqrt();
-            for sdd in [kn.u_left, kn.u_right] {
+            let g = self.dynamics.at(self.dynamics.constraints.interval(kn.s), kn.s);
+            for (sdd, warm) in [(kn.u_left, &mut warm_left), (kn.u_right, &mut warm_right)] {
+                let lambda = self.internal_in(&g, sd, sdd, warm);
                 for a in 0..self.task.arms.len() {
-                    let w = self.grasp_wrench(a, kn.s, sd, sdd);
+                    let w = self.grasp_wrench_in(&g, a, sd, sdd, &lambda);
                     peak = peak.max((w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt());
                 }
             }
