@@ -29,6 +29,10 @@ pub fn run(
         cotopp::output::distinct(&[("--csv", out.to_path_buf())], &[("the task script", source)])?;
     }
     let names: Vec<String> = axes.iter().map(|a| a.name.clone()).collect();
+    // An unwritable table fails now, not after the sweep's work.
+    if let Some(out) = csv {
+        cotopp_sweep::write_table(out, &names, &[])?;
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     // A second Ctrl-C while the last rows finish is not needed: one stops between points.

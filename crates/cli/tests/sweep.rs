@@ -54,6 +54,13 @@ fn bad_axes_and_oversized_sweeps_are_refused_before_planning() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "a point that fails is a row, not the sweep's end");
     assert_eq!(text.matches("parameter 'mas' set but the script does not read it").count(), 2, "{text}");
+    // An unwritable table, or too many threads, fail before any plan.
+    let out = cotopp(&["sweep", &script, "--set", "mass=1:3:0.001", "--csv", "/no/such/folder/t.csv"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("cannot write /no/such/folder/t.csv"), "{err}");
+    assert!(!err.contains("points planned"), "{err}");
+    let out = cotopp(&["sweep", &script, "--set", "mass=1", "--threads", "100000"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("100000 threads is more than a sweep may use (1024)"));
     let out = cotopp(&["sweep", &script, "--set", "mass=1", "--csv", &script]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("the task script"), "never overwrite the script");
 }
@@ -70,9 +77,10 @@ fn ctrl_c_stops_between_points_and_the_table_keeps_every_finished_row() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // The table is saved every 2 s while the sweep runs.
+    // The table is saved every 2 s while the sweep runs (empty at the start).
     let start = Instant::now();
-    while !table.exists() {
+    let rows_saved = || std::fs::read_to_string(&table).map_or(0, |t| t.lines().count().saturating_sub(1));
+    while rows_saved() == 0 {
         assert!(start.elapsed() < Duration::from_secs(120), "no table saved while the sweep ran");
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -83,7 +91,7 @@ fn ctrl_c_stops_between_points_and_the_table_keeps_every_finished_row() {
     assert!(!out.status.success() && err.contains("interrupted: the table holds the rows that finished"), "{err}");
     let mut rd = csv::Reader::from_path(&table).unwrap();
     let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
-    assert!(rows.len() >= 16 && rows.len() < 49_501, "{} rows", rows.len());
+    assert!(rows.len() >= 16 && rows.len() < 49_501, "{} rows: at least the first save's", rows.len());
     for (k, r) in rows.iter().enumerate() {
         assert_eq!(r.len(), 7, "mass, then the six columns");
         let mass: f64 = r[0].parse().unwrap();

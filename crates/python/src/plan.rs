@@ -123,6 +123,13 @@ pub fn plan_many<'py>(
 ) -> PyResult<Bound<'py, PyList>> {
     let opt = options(grid, solver, load_sharing, torque_scale, velocity_scale, acceleration_scale)?;
     let tasks: Vec<Arc<cotopp::Task>> = tasks.iter().map(|t| with_friction(&t.inner, friction)).collect();
+    if threads.is_some_and(|n| n > cotopp_sweep::MAX_THREADS) {
+        return Err(PyValueError::new_err(format!(
+            "threads = {} is more than plan_many may use ({})",
+            threads.unwrap_or(0),
+            cotopp_sweep::MAX_THREADS
+        )));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
@@ -150,12 +157,23 @@ fn matrix<'py>(py: Python<'py>, v: Vec<f64>, rows: usize, cols: usize) -> PyResu
 impl Plan {
     /// The instants to sample: `times` (1-D, ascending, finite) or 0, dt, …, T;
     /// audited either way.
-    fn times(&self, py: Python<'_>, times: Option<PyReadonlyArray1<'_, f64>>, dt: f64) -> PyResult<Vec<f64>> {
+    fn times(&self, py: Python<'_>, times: Option<Bound<'_, PyAny>>, dt: f64) -> PyResult<Vec<f64>> {
         let p = &self.inner;
         match times {
             None => py.detach(|| p.audited_times(dt)).map_err(|e| PlanError::new_err(message(&e))),
             Some(t) => {
+                // Any array-like of numbers (a list, a float32 or strided array).
+                let t = py.import("numpy")?.call_method1("ascontiguousarray", (t, "float64"))?;
+                let t: PyReadonlyArray1<'_, f64> =
+                    t.extract().map_err(|_| PyValueError::new_err("times must be one-dimensional"))?;
                 let t = t.as_slice()?.to_vec();
+                if t.len() > cotopp::plan::MAX_SAMPLES {
+                    return Err(PyValueError::new_err(format!(
+                        "{} times is more than a plan is sampled at at once ({})",
+                        t.len(),
+                        cotopp::plan::MAX_SAMPLES
+                    )));
+                }
                 for (k, w) in t.iter().enumerate() {
                     if !w.is_finite() {
                         return Err(PyValueError::new_err(format!("times[{k}] = {w} is not finite")));
@@ -177,12 +195,7 @@ impl Plan {
 
     /// The instants (as [`Plan::times`]) and every output at them, row-major
     /// (`layout().len()` per row), computed without the GIL.
-    fn audited_rows(
-        &self,
-        py: Python<'_>,
-        times: Option<PyReadonlyArray1<'_, f64>>,
-        dt: f64,
-    ) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    fn audited_rows(&self, py: Python<'_>, times: Option<Bound<'_, PyAny>>, dt: f64) -> PyResult<(Vec<f64>, Vec<f64>)> {
         let times = self.times(py, times, dt)?;
         let n = self.inner.layout().len();
         let out = py.detach(|| {
@@ -290,12 +303,7 @@ impl Plan {
     /// and `arms`, a list of dicts per arm: `q`, `qd`, `qdd`, `tau` (n, joints) and
     /// `force` (n, 3), the force it applies to the object.
     #[pyo3(signature = (times = None, dt = 0.001))]
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        times: Option<PyReadonlyArray1<'py, f64>>,
-        dt: f64,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    fn sample<'py>(&self, py: Python<'py>, times: Option<Bound<'py, PyAny>>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
         let (times, out) = self.audited_rows(py, times, dt)?;
         let n = self.inner.layout().len();
         let rows = times.len();
@@ -328,12 +336,7 @@ impl Plan {
     /// Every output at `times` (default 0, dt, …, T), audited, as one (n, 1 + outputs)
     /// array whose first column is the time: the CSV's rows, `columns` naming the rest.
     #[pyo3(signature = (times = None, dt = 0.001))]
-    fn outputs<'py>(
-        &self,
-        py: Python<'py>,
-        times: Option<PyReadonlyArray1<'py, f64>>,
-        dt: f64,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn outputs<'py>(&self, py: Python<'py>, times: Option<Bound<'py, PyAny>>, dt: f64) -> PyResult<Bound<'py, PyAny>> {
         let (times, out) = self.audited_rows(py, times, dt)?;
         let n = self.inner.layout().len();
         let mut table = Vec::with_capacity(times.len() * (n + 1));

@@ -188,6 +188,18 @@ def test_errors_carry_the_clis_messages(tmp_path):
         p.sample(np.array([0.2, 0.1]))
     with pytest.raises(ValueError, match="not finite"):
         p.sample(np.array([0.0, np.nan]))
+    with pytest.raises(ValueError, match="times must be one-dimensional"):
+        p.sample(np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="1000001 times is more than a plan is sampled at at once"):
+        p.sample(np.zeros(1_000_001))
+    # Any array-like: a list, float32, a strided view, all the same instants.
+    t = np.linspace(0.0, p.duration, 9)
+    for same in (list(t), np.repeat(t, 2)[::2]):
+        assert np.array_equal(p.sample(same)["s"], p.sample(t)["s"])
+    t32 = t.astype(np.float32)
+    assert np.array_equal(p.sample(t32)["s"], p.sample(t32.astype(np.float64))["s"])
+    with pytest.raises(ValueError, match="more than plan_many may use"):
+        cotopp.plan_many([task], threads=10**6)
     with pytest.raises(cotopp.PlanError, match=r"the sample interval must be > 0 and finite, got 0 \(dt\)"):
         p.sample(dt=0.0)
     with pytest.raises(cotopp.PlanError, match=r"\(torque_scale\)"):

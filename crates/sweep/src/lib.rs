@@ -45,6 +45,10 @@ pub enum SweepError {
     Repeated(String),
 }
 
+/// The most threads a sweep (or `plan_many`) may ask for: far above any machine's
+/// cores, far below what would exhaust the host's threads.
+pub const MAX_THREADS: usize = 1024;
+
 /// The most points a sweep runs without the caller confirming (about 10 minutes of
 /// reference-task plans on two cores).
 pub const UNCONFIRMED_POINTS: usize = 100_000;

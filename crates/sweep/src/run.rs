@@ -85,6 +85,9 @@ pub fn run(
     mut finished: impl FnMut(&[Row]),
 ) -> Result<Vec<Row>, String> {
     use rayon::prelude::*;
+    if threads > crate::MAX_THREADS {
+        return Err(format!("{threads} threads is more than a sweep may use ({})", crate::MAX_THREADS));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|k| format!("cotopp-sweep-{k}"))
