@@ -52,9 +52,10 @@ pub fn sweep_points<'py>(py: Python<'py>, axes: &Bound<'py, PyDict>, cap: usize)
 /// or the parameter dicts `points` (a batch of a larger sweep). One dict per point,
 /// in order: its parameters, then `T` (None if it failed), `error` (None if it
 /// planned), `saturated` (limit names), `peak_grasp_force`, `plan_time` \[s] and
-/// `note`. A point that fails is a row, never an exception.
+/// `note`. A point that fails is a row, never an exception. `csv`: also write the
+/// table as `cotopp sweep --csv` does (atomically).
 #[pyfunction]
-#[pyo3(signature = (script, axes = None, points = None, threads = None, cap = cotopp_sweep::UNCONFIRMED_POINTS, grid = 1000, solver = "phase-plane", load_sharing = "min-norm", torque_scale = 1.0, velocity_scale = 1.0, acceleration_scale = 1.0, friction = false))]
+#[pyo3(signature = (script, axes = None, points = None, threads = None, cap = cotopp_sweep::UNCONFIRMED_POINTS, csv = None, grid = 1000, solver = "phase-plane", load_sharing = "min-norm", torque_scale = 1.0, velocity_scale = 1.0, acceleration_scale = 1.0, friction = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
@@ -63,6 +64,7 @@ pub fn sweep<'py>(
     points: Option<Vec<Bound<'py, PyDict>>>,
     threads: Option<usize>,
     cap: usize,
+    csv: Option<PathBuf>,
     grid: usize,
     solver: &str,
     load_sharing: &str,
@@ -91,6 +93,9 @@ pub fn sweep<'py>(
     let rows = py
         .detach(|| cotopp_sweep::run(&script, &points, &opt, threads.unwrap_or(0), &stop, |_| {}))
         .map_err(PlanError::new_err)?;
+    if let Some(path) = &csv {
+        cotopp_sweep::write_table(path, &names, &rows).map_err(|e| PlanError::new_err(e.to_string()))?;
+    }
     let out = PyList::empty(py);
     for r in &rows {
         let d = PyDict::new(py);

@@ -13,8 +13,19 @@ pub struct Task {
     pub inner: Arc<cotopp::Task>,
     /// The parameters the script read (name, default, value).
     params: Vec<cotopp_script::params::Param>,
-    /// The script, if the task came from one.
-    script: Option<PathBuf>,
+    /// How it was made, to make it again (pickling: dask sends tasks to workers).
+    origin: Origin,
+}
+
+enum Origin {
+    /// A script and the parameters set.
+    Script {
+        path: PathBuf,
+        given: cotopp_script::params::Params,
+    },
+    Reference {
+        six_joint: bool,
+    },
 }
 
 #[pymethods]
@@ -60,7 +71,26 @@ impl Task {
     /// The script the task was loaded from (None: built in).
     #[getter]
     fn script(&self) -> Option<PathBuf> {
-        self.script.clone()
+        match &self.origin {
+            Origin::Script { path, .. } => Some(path.clone()),
+            Origin::Reference { .. } => None,
+        }
+    }
+
+    /// Pickled as how it was made: the script's path and the parameters set (the
+    /// unpickling process loads the script again: it must be at that path), or the
+    /// built-in task.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let native = py.import("cotopp._native")?;
+        match &self.origin {
+            Origin::Script { path, given } => {
+                let args = (path.clone(), convert::params_to_py(py, given)?).into_pyobject(py)?.into_any();
+                Ok((native.getattr("load")?, args))
+            }
+            Origin::Reference { six_joint } => {
+                Ok((native.getattr("reference")?, (*six_joint,).into_pyobject(py)?.into_any()))
+            }
+        }
     }
 
     fn __repr__(&self) -> String {
@@ -79,7 +109,9 @@ pub fn load(py: Python<'_>, script: PathBuf, params: Option<&Bound<'_, PyDict>>)
     let opt = cotopp_script::LoadOptions { params, ..Default::default() };
     let loaded =
         py.detach(|| cotopp_script::load_with(&script, &opt)).map_err(|e| ScriptError::new_err(e.to_string()))?;
-    Ok(Task { inner: Arc::new(loaded.task), params: loaded.params, script: Some(script) })
+    // Absolute: a pickled task is loaded again in another process, maybe another folder.
+    let path = std::path::absolute(&script).unwrap_or(script);
+    Ok(Task { inner: Arc::new(loaded.task), params: loaded.params, origin: Origin::Script { path, given: opt.params } })
 }
 
 /// The built-in reference task (two three-joint PUMA 560 arms, the paper's path and
@@ -88,5 +120,5 @@ pub fn load(py: Python<'_>, script: PathBuf, params: Option<&Bound<'_, PyDict>>)
 #[pyo3(signature = (six_joint = false))]
 pub fn reference(six_joint: bool) -> Task {
     let task = if six_joint { cotopp::task::reference::paper1989_6dof() } else { cotopp::task::reference::paper1989() };
-    Task { inner: Arc::new(task), params: Vec::new(), script: None }
+    Task { inner: Arc::new(task), params: Vec::new(), origin: Origin::Reference { six_joint } }
 }

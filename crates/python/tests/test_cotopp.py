@@ -300,6 +300,28 @@ def test_sweep_equals_the_clis_table(tmp_path):
     assert [r["T"] for r in batch] == [r["T"] for r in rows[3:7]]
 
 
+def test_tasks_pickle_as_how_they_were_made(tmp_path, monkeypatch):
+    import pickle
+
+    t = cotopp.load(SCRIPTS / "paper1989.rhai", params={"mass": 2.0})
+    monkeypatch.chdir(tmp_path)  # a relative script path would not survive this
+    again = pickle.loads(pickle.dumps(t))
+    assert again.params == t.params and again.script == t.script
+    assert cotopp.plan(again, grid=200).duration == cotopp.plan(t, grid=200).duration
+    six = pickle.loads(pickle.dumps(cotopp.reference(six_joint=True)))
+    assert six.joints == [[1, 2, 3, 4, 5, 6]] * 2
+
+
+def test_a_python_sweep_writes_the_clis_table(tmp_path):
+    axes = {"mass": [1.0, 2.0], "base_y": [1.0, 1.1]}
+    cotopp.sweep(SCRIPTS / "paper1989.rhai", axes=axes, grid=200, csv=tmp_path / "py.csv")
+    cli("sweep", "scripts/paper1989.rhai", "--set", "mass=1.0,2.0", "--set", "base_y=1.0,1.1", "--grid", "200",
+        "--csv", tmp_path / "cli.csv")
+    strip = lambda rows: [{k: v for k, v in r.items() if k != "plan_ms"} for r in rows]
+    tables = [list(csv.DictReader(open(tmp_path / f, newline=""))) for f in ("py.csv", "cli.csv")]
+    assert len(tables[0]) == 4 and strip(tables[0]) == strip(tables[1])
+
+
 def test_sweep_refuses_bad_axes():
     with pytest.raises(cotopp.SweepError, match="step must be > 0"):
         cotopp.sweep_points({"mass": "1:2:0"})

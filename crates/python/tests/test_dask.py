@@ -22,6 +22,10 @@ def test_a_cluster_sweep_gives_the_local_table():
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
         with distributed.Client(c) as client:
             rows = cotopp.dask.sweep(client, SCRIPT, AXES, batch=3, grid=300)
+            # Tasks travel to the workers (pickled as their script and parameters).
+            task = cotopp.load(SCRIPT, params={"mass": 1.5})
+            remote = client.submit(lambda t: cotopp.plan(t, grid=300).duration, task).result()
+    assert remote == cotopp.plan(task, grid=300).duration
     assert len(rows) == 20
     assert without_time(rows) == without_time(local)
     # Arm 2 placed too far away cannot reach the path: rows that say so, in place.

@@ -42,24 +42,34 @@ pub struct Row {
 }
 
 /// Loads `script` with `params` and plans it. Never panics: a panic anywhere in
-/// loading or planning is this row's error and the sweep goes on.
+/// loading or planning is this row's error and the sweep goes on. The row's
+/// parameters are the values the script got (`--set mass=1.0` and `mass=1` are the
+/// same point), or as given where it did not load.
 pub fn plan_point(script: &Path, params: &Params, opt: &Options) -> Row {
     let start = std::time::Instant::now();
-    let result = std::panic::catch_unwind(|| summary(script, params, opt)).unwrap_or_else(|p| {
-        let msg = p
-            .downcast_ref::<String>()
-            .cloned()
-            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-            .unwrap_or_default();
-        Err(format!("internal error: {msg}"))
-    });
-    Row { params: params.clone(), result, seconds: start.elapsed().as_secs_f64() }
+    let mut got = params.clone();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| summary(script, params, opt, &mut got)))
+        .unwrap_or_else(|p| {
+            let msg = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            Err(format!("internal error: {msg}"))
+        });
+    Row { params: got, result, seconds: start.elapsed().as_secs_f64() }
 }
 
-fn summary(script: &Path, params: &Params, opt: &Options) -> Result<Summary, String> {
+fn summary(script: &Path, params: &Params, opt: &Options, got: &mut Params) -> Result<Summary, String> {
     // A sweep's scripts do not print into the table's terminal point by point.
     let load = cotopp_script::LoadOptions { print: std::sync::Arc::new(|_: &str| {}), params: params.clone() };
-    let mut task = cotopp_script::load_with(script, &load).map_err(|e| e.to_string())?.task;
+    let loaded = cotopp_script::load_with(script, &load).map_err(|e| e.to_string())?;
+    for p in &loaded.params {
+        if let Some(v) = got.get_mut(&p.name) {
+            *v = p.value.clone();
+        }
+    }
+    let mut task = loaded.task;
     task.friction |= opt.friction;
     let p = plan(&task, &opt.plan).map_err(|e| e.to_string())?;
     let mut saturated: Vec<String> = Vec::new();

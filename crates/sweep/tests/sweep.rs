@@ -26,7 +26,10 @@ fn every_row_is_the_plan_of_its_point_in_order() {
     let rows = run(&reference_script(), &pts, &options(), 2, &stop, |_| {}).unwrap();
     assert_eq!(rows.len(), 8);
     for (row, p) in rows.iter().zip(&pts) {
-        assert_eq!(&row.params, p);
+        // The values the script got: numbers, also where the axis listed text.
+        for (k, v) in p {
+            assert_eq!(row.params[k], v.coerce(&Value::Number(0.0)).unwrap(), "{k}");
+        }
         // Loaded and planned here, one by one, without the sweep.
         let load = cotopp_script::LoadOptions { params: p.clone(), ..Default::default() };
         let task = cotopp_script::load_with(&reference_script(), &load).unwrap().task;

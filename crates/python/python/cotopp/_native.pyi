@@ -43,7 +43,9 @@ class Task:
         """The parameters' defaults in the script."""
     @property
     def script(self) -> str | None:
-        """The script the task came from (None: built in)."""
+        """The script the task came from, absolute (None: built in)."""
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickled as its script's path and the parameters set (loaded again where unpickled)."""
 
 class SwitchPoint(TypedDict):
     s: float
@@ -187,6 +189,7 @@ def sweep(
     points: Sequence[dict[str, Scalar]] | None = None,
     threads: int | None = None,
     cap: int = 100000,
+    csv: str | PathLike[str] | None = None,
     grid: int = 1000,
     solver: Solver = "phase-plane",
     load_sharing: LoadSharing = "min-norm",
@@ -195,4 +198,5 @@ def sweep(
     acceleration_scale: float = 1.0,
     friction: bool = False,
 ) -> list[dict[str, Any]]:
-    """One row per point: its parameters, T, error, saturated, peak_grasp_force, plan_time, note."""
+    """One row per point: its parameters, T, error, saturated, peak_grasp_force, plan_time, note;
+    with csv, the table of `cotopp sweep --csv` too."""
