@@ -226,9 +226,8 @@ pub enum TaskError {
     Invalid(String),
 }
 
-/// What a constraint row limits.
-#[derive(Clone, Copy, Debug, serde::Serialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
+/// What a constraint row limits; written by its kebab-case name (`grasp-force`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RowKind {
     /// A joint torque [N m]; `joint` is the joint number.
     Torque,
@@ -252,6 +251,13 @@ option_names!(RowKind, "row kind", {
     Torque => "torque", GraspForce => "grasp-force", Velocity => "velocity", Acceleration => "acceleration",
     ObjectSpeed => "object-speed", ObjectAngularSpeed => "object-angular-speed", ObjectAcceleration => "object-acceleration",
 });
+
+// One table of names: JSON files write a kind as Display does.
+impl serde::Serialize for RowKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
 
 /// Which arm and joint (or grasp-force axis) a constraint row belongs to.
 #[derive(Clone, Debug, serde::Serialize, PartialEq)]
