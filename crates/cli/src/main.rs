@@ -321,7 +321,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             args.csv.as_deref(),
             args.threads,
             args.yes,
-            &cotopp_sweep::Options { plan: args.plan.options(), friction: args.plan.friction },
+            &cotopp_sweep::Options { plan: args.plan.options(), friction: args.plan.friction.then_some(true) },
         ),
         Command::Check { task, grid, set } => {
             let t = cotopp_script::load_with(&task, &load_options(&set)?)?.task;

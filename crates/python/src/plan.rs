@@ -5,9 +5,10 @@ use crate::task::Task;
 use crate::{Error, PlanError};
 use cotopp::plan::{LoadSharing, PlanOptions};
 use cotopp::topp::Solver;
+use cotopp_sweep::Options;
 use numpy::prelude::*;
 use numpy::{PyArray1, PyReadonlyArray1};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
@@ -19,26 +20,34 @@ pub struct Plan {
     inner: Arc<cotopp::Plan>,
 }
 
-/// The planner's options from keyword arguments (the CLI's flags, same names).
-pub fn options(
-    grid: usize,
-    solver: &str,
-    load_sharing: &str,
-    torque_scale: f64,
-    velocity_scale: f64,
-    acceleration_scale: f64,
-) -> PyResult<PlanOptions> {
-    let algorithm: Solver = solver.parse().map_err(PyValueError::new_err)?;
-    let load_sharing: LoadSharing = load_sharing.parse().map_err(PyValueError::new_err)?;
-    Ok(PlanOptions {
-        grid,
-        torque_scale,
-        velocity_scale,
-        acceleration_scale,
-        algorithm,
-        load_sharing,
-        ..Default::default()
-    })
+/// The planner's options from the keyword arguments `plan`, `plan_many` and `sweep`
+/// share (the CLI's flags, same names and defaults): `grid` (1000), `solver`
+/// ("phase-plane" or "reachability"), `load_sharing` ("min-norm" or "optimal"),
+/// `torque_scale`, `velocity_scale`, `acceleration_scale` (1.0) and `friction` (None:
+/// as the task says). Any other name is a TypeError.
+pub fn parse_options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Options> {
+    let mut o = Options { plan: PlanOptions::default(), friction: None };
+    let Some(kw) = kwargs else { return Ok(o) };
+    for (k, v) in kw.iter() {
+        let name: String = k.extract()?;
+        match name.as_str() {
+            "grid" => o.plan.grid = v.extract()?,
+            "solver" => o.plan.algorithm = v.extract::<String>()?.parse::<Solver>().map_err(PyValueError::new_err)?,
+            "load_sharing" => {
+                o.plan.load_sharing = v.extract::<String>()?.parse::<LoadSharing>().map_err(PyValueError::new_err)?
+            }
+            "torque_scale" => o.plan.torque_scale = v.extract()?,
+            "velocity_scale" => o.plan.velocity_scale = v.extract()?,
+            "acceleration_scale" => o.plan.acceleration_scale = v.extract()?,
+            "friction" => o.friction = v.extract()?,
+            other => {
+                return Err(PyTypeError::new_err(format!(
+                    "unknown option '{other}' (the options are grid, solver, load_sharing, torque_scale, velocity_scale, acceleration_scale and friction)"
+                )));
+            }
+        }
+    }
+    Ok(o)
 }
 
 /// The task with friction set as asked (None: as the task says).
@@ -78,26 +87,13 @@ fn plan_one(task: &cotopp::Task, opt: &PlanOptions) -> Result<cotopp::Plan, Stri
         .unwrap_or_else(|_| Err("internal error while planning (a panic); please report it".into()))
 }
 
-/// Plans `task` (the GIL released meanwhile). Options as the CLI's flags: `grid`
-/// intervals, `solver` "phase-plane" or "reachability", `load_sharing` "min-norm"
-/// or "optimal", the limits' scales, `friction` (None: as the task says).
+/// Plans `task` (the GIL released meanwhile), with the options of [`parse_options`].
 #[pyfunction]
-#[pyo3(signature = (task, grid = 1000, solver = "phase-plane", load_sharing = "min-norm", torque_scale = 1.0, velocity_scale = 1.0, acceleration_scale = 1.0, friction = None))]
-#[allow(clippy::too_many_arguments)]
-pub fn plan(
-    py: Python<'_>,
-    task: &Task,
-    grid: usize,
-    solver: &str,
-    load_sharing: &str,
-    torque_scale: f64,
-    velocity_scale: f64,
-    acceleration_scale: f64,
-    friction: Option<bool>,
-) -> PyResult<Plan> {
-    let opt = options(grid, solver, load_sharing, torque_scale, velocity_scale, acceleration_scale)?;
-    let t = with_friction(&task.inner, friction);
-    let p = py.detach(|| plan_one(&t, &opt)).map_err(PlanError::new_err)?;
+#[pyo3(signature = (task, **options))]
+pub fn plan(py: Python<'_>, task: &Task, options: Option<&Bound<'_, PyDict>>) -> PyResult<Plan> {
+    let o = parse_options(options)?;
+    let t = with_friction(&task.inner, o.friction);
+    let p = py.detach(|| plan_one(&t, &o.plan)).map_err(PlanError::new_err)?;
     Ok(Plan { inner: Arc::new(p) })
 }
 
@@ -106,22 +102,15 @@ pub fn plan(
 /// place in the list), or with `return_exceptions=True` stands in the list as its
 /// `PlanError`.
 #[pyfunction]
-#[pyo3(signature = (tasks, threads = None, return_exceptions = false, grid = 1000, solver = "phase-plane", load_sharing = "min-norm", torque_scale = 1.0, velocity_scale = 1.0, acceleration_scale = 1.0, friction = None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (tasks, threads = None, return_exceptions = false, **options))]
 pub fn plan_many<'py>(
     py: Python<'py>,
     tasks: Vec<PyRef<'py, Task>>,
     threads: Option<usize>,
     return_exceptions: bool,
-    grid: usize,
-    solver: &str,
-    load_sharing: &str,
-    torque_scale: f64,
-    velocity_scale: f64,
-    acceleration_scale: f64,
-    friction: Option<bool>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyList>> {
-    let opt = options(grid, solver, load_sharing, torque_scale, velocity_scale, acceleration_scale)?;
+    let Options { plan: opt, friction } = parse_options(options)?;
     let tasks: Vec<Arc<cotopp::Task>> = tasks.iter().map(|t| with_friction(&t.inner, friction)).collect();
     if threads.is_some_and(|n| n > cotopp_sweep::MAX_THREADS) {
         return Err(PyValueError::new_err(format!(

@@ -3,7 +3,7 @@
 
 use crate::{PlanError, SweepError, convert};
 use cotopp_script::params::Params;
-use cotopp_sweep::{Axis, Options};
+use cotopp_sweep::Axis;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
@@ -55,7 +55,7 @@ pub fn sweep_points<'py>(py: Python<'py>, axes: &Bound<'py, PyDict>, cap: usize)
 /// `note`. A point that fails is a row, never an exception. `csv`: also write the
 /// table as `cotopp sweep --csv` does (atomically).
 #[pyfunction]
-#[pyo3(signature = (script, axes = None, points = None, threads = None, cap = cotopp_sweep::UNCONFIRMED_POINTS, csv = None, grid = 1000, solver = "phase-plane", load_sharing = "min-norm", torque_scale = 1.0, velocity_scale = 1.0, acceleration_scale = 1.0, friction = false))]
+#[pyo3(signature = (script, axes = None, points = None, threads = None, cap = cotopp_sweep::UNCONFIRMED_POINTS, csv = None, **options))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
@@ -65,15 +65,9 @@ pub fn sweep<'py>(
     threads: Option<usize>,
     cap: usize,
     csv: Option<PathBuf>,
-    grid: usize,
-    solver: &str,
-    load_sharing: &str,
-    torque_scale: f64,
-    velocity_scale: f64,
-    acceleration_scale: f64,
-    friction: bool,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyList>> {
-    let plan = crate::plan::options(grid, solver, load_sharing, torque_scale, velocity_scale, acceleration_scale)?;
+    let opt = crate::plan::parse_options(options)?;
     // The rows' parameters in the axes' order (or the first point's).
     let (names, points): (Vec<String>, Vec<Params>) = match (axes, points) {
         (Some(a), None) => {
@@ -88,7 +82,6 @@ pub fn sweep<'py>(
         (None, None) => (Vec::new(), vec![Params::new()]),
         (Some(_), Some(_)) => return Err(PyTypeError::new_err("give axes or points, not both")),
     };
-    let opt = Options { plan, friction };
     let stop = AtomicBool::new(false);
     let rows = py
         .detach(|| cotopp_sweep::run(&script, &points, &opt, threads.unwrap_or(0), &stop, |_| {}))

@@ -183,6 +183,10 @@ def test_errors_carry_the_clis_messages(tmp_path):
         cotopp.plan(task, solver="fast")
     with pytest.raises(ValueError, match="unknown load sharing"):
         cotopp.plan(task, load_sharing="even")
+    for call in (lambda: cotopp.plan(task, gird=500), lambda: cotopp.plan_many([task], gird=500),
+                 lambda: cotopp.sweep(SCRIPTS / "paper1989.rhai", gird=500)):
+        with pytest.raises(TypeError, match=r"unknown option 'gird' \(the options are grid, solver"):
+            call()
     p = cotopp.plan(task, grid=200)
     with pytest.raises(ValueError, match=r"times must be ascending: times\[0\] = 0.2 > times\[1\] = 0.1"):
         p.sample(np.array([0.2, 0.1]))
@@ -332,5 +336,9 @@ def test_sweep_refuses_bad_axes():
     with pytest.raises(cotopp.SweepError, match=r"121 points, more than 100 "):
         cotopp.sweep_points({"a": "0:10:1", "b": "0:1:0.1"}, cap=100)
     assert len(cotopp.sweep_points({"a": "0:10:1", "b": "0:1:0.1"}, cap=121)) == 121
+    # friction=True / False forces it on / off, None leaves each script's own.
+    on = cotopp.sweep(SCRIPTS / "paper1989.rhai", axes={"mass": [1.0]}, grid=200, friction=True)[0]["T"]
+    off = cotopp.sweep(SCRIPTS / "paper1989.rhai", axes={"mass": [1.0]}, grid=200, friction=False)[0]["T"]
+    assert on == cotopp.plan(cotopp.load(SCRIPTS / "paper1989.rhai"), grid=200, friction=True).duration > off
     rows = cotopp.sweep(SCRIPTS / "paper1989.rhai", axes={"mas": [1.0]}, grid=100)
     assert "parameter 'mas' set but the script does not read it" in rows[0]["error"]

@@ -12,8 +12,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 pub struct Options {
     /// The planner's options.
     pub plan: PlanOptions,
-    /// Joint friction on, whatever the script says.
-    pub friction: bool,
+    /// Joint friction on or off, whatever the script says (None: as it says).
+    pub friction: Option<bool>,
 }
 
 /// What a plan that succeeded reports.
@@ -70,7 +70,9 @@ fn summary(script: &Path, params: &Params, opt: &Options, got: &mut Params) -> R
         }
     }
     let mut task = loaded.task;
-    task.friction |= opt.friction;
+    if let Some(f) = opt.friction {
+        task.friction = f;
+    }
     let p = plan(&task, &opt.plan).map_err(|e| e.to_string())?;
     let mut saturated: Vec<String> = Vec::new();
     for s in p.saturations() {

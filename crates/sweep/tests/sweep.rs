@@ -12,7 +12,7 @@ fn reference_script() -> PathBuf {
 }
 
 fn options() -> Options {
-    Options { plan: cotopp::PlanOptions { grid: 200, ..Default::default() }, friction: false }
+    Options { plan: cotopp::PlanOptions { grid: 200, ..Default::default() }, friction: None }
 }
 
 fn axes(specs: &[&str]) -> Vec<Axis> {

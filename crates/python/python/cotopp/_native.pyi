@@ -196,7 +196,7 @@ def sweep(
     torque_scale: float = 1.0,
     velocity_scale: float = 1.0,
     acceleration_scale: float = 1.0,
-    friction: bool = False,
+    friction: bool | None = None,
 ) -> list[dict[str, Any]]:
     """One row per point: its parameters, T, error, saturated, peak_grasp_force, plan_time, note;
     with csv, the table of `cotopp sweep --csv` too."""
