@@ -245,3 +245,26 @@ def test_script_parameters_are_fmu_parameters(reference_fmu):
     assert res["s"][-1] == 1.0
     default = simulate_fmu(str(reference_fmu), stop_time=0.3, output_interval=0.01, output=["duration"])
     assert default["duration"][-1] == pytest.approx(cli_duration(), abs=1e-9)
+
+
+def test_integer_and_text_script_parameters(tmp_path):
+    # An integer parameter is an fmi2Integer; text and true/false have no variable.
+    script = tmp_path / "lift.rhai"
+    script.write_text("""let turns = param("turns", 1);
+let label = param("label", "lift");
+let t = task(label);
+t.object = sphere(1.0, 0.15);
+t.add_arm(#{ robot: puma560_3dof(), seed: deg([69, -9, -196]), grasp: point_grasp([0.0, 0.0, 0.0]) });
+t.path = |s| #{ position: [0.3, 0.3 + 0.01 * turns * s, 0.22 + 0.05 * s] };
+t
+""")
+    fmu = tmp_path / "lift.fmu"
+    run("fmu", script, "-o", fmu)
+    md = read_model_description(str(fmu))
+    params = {v.name: v for v in md.modelVariables if v.name.startswith("params.")}
+    assert list(params) == ["params.turns"] and params["params.turns"].type == "Integer"
+    assert params["params.turns"].start == "1"
+    res = simulate_fmu(str(fmu), stop_time=0.1, output_interval=0.05, start_values={"params.turns": 3},
+                       output=["duration"])
+    assert res["duration"][-1] == pytest.approx(cli_duration(script, "--set", "turns=3"), abs=1e-9)
+    assert cli_duration(script, "--set", "turns=3") != cli_duration(script)
