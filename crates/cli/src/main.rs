@@ -244,7 +244,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 p.timing.total = p.timing.total.min(again.timing.total);
             }
             // The rows every file gets, audited before anything is written or reported.
-            let times = if args.csv.is_some() || args.json.is_some() { p.audited_times(args.dt)? } else { Vec::new() };
+            let (times, rows) = if args.csv.is_some() || args.json.is_some() {
+                p.audited_outputs(args.dt)?
+            } else {
+                Default::default()
+            };
             report(&p, &opt);
             if let Some(path) = &args.export_constraints {
                 cotopp::output::write_atomic(path, |w| {
@@ -253,7 +257,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 eprintln!("wrote {}", path.display());
             }
             if let Some(path) = &args.csv {
-                p.write_csv(path, &times)?;
+                p.write_csv(path, &times, &rows)?;
                 eprintln!("wrote {}", path.display());
             }
             if let Some(path) = &args.json {

@@ -144,57 +144,41 @@ fn matrix<'py>(py: Python<'py>, v: Vec<f64>, rows: usize, cols: usize) -> PyResu
 }
 
 impl Plan {
-    /// The instants to sample: `times` (1-D, ascending, finite) or 0, dt, …, T;
-    /// audited either way.
-    fn times(&self, py: Python<'_>, times: Option<Bound<'_, PyAny>>, dt: f64) -> PyResult<Vec<f64>> {
+    /// The instants to sample, `times` (any 1-D array-like, ascending, finite) or
+    /// 0, dt, …, T, and every output at them (row-major, `layout().len()` an instant),
+    /// audited as a file is; the work done without the GIL.
+    fn audited_rows(&self, py: Python<'_>, times: Option<Bound<'_, PyAny>>, dt: f64) -> PyResult<(Vec<f64>, Vec<f64>)> {
         let p = &self.inner;
-        match times {
-            None => py.detach(|| p.audited_times(dt)).map_err(|e| PlanError::new_err(message(&e))),
-            Some(t) => {
-                // Any array-like of numbers (a list, a float32 or strided array).
-                let t = py.import("numpy")?.call_method1("ascontiguousarray", (t, "float64"))?;
-                let t: PyReadonlyArray1<'_, f64> =
-                    t.extract().map_err(|_| PyValueError::new_err("times must be one-dimensional"))?;
-                let t = t.as_slice()?.to_vec();
-                if t.len() > cotopp::plan::MAX_SAMPLES {
-                    return Err(PyValueError::new_err(format!(
-                        "{} times is more than a plan is sampled at at once ({})",
-                        t.len(),
-                        cotopp::plan::MAX_SAMPLES
-                    )));
-                }
-                for (k, w) in t.iter().enumerate() {
-                    if !w.is_finite() {
-                        return Err(PyValueError::new_err(format!("times[{k}] = {w} is not finite")));
-                    }
-                    if k > 0 && t[k - 1] > *w {
-                        return Err(PyValueError::new_err(format!(
-                            "times must be ascending: times[{}] = {} > times[{k}] = {w}",
-                            k - 1,
-                            t[k - 1]
-                        )));
-                    }
-                }
-                py.detach(|| p.audit_samples(&t, cotopp::plan::AUDITED_ROWS))
-                    .map_err(|e| PlanError::new_err(message(&e)))?;
-                Ok(t)
+        let err = |e: cotopp::PlanError| PlanError::new_err(message(&e));
+        let Some(t) = times else {
+            return py.detach(|| p.audited_outputs(dt)).map_err(err);
+        };
+        // Any array-like of numbers (a list, a float32 or strided array).
+        let t = py.import("numpy")?.call_method1("ascontiguousarray", (t, "float64"))?;
+        let t: PyReadonlyArray1<'_, f64> =
+            t.extract().map_err(|_| PyValueError::new_err("times must be one-dimensional"))?;
+        let t = t.as_slice()?.to_vec();
+        if t.len() > cotopp::plan::MAX_SAMPLES {
+            return Err(PyValueError::new_err(format!(
+                "{} times is more than a plan is sampled at at once ({})",
+                t.len(),
+                cotopp::plan::MAX_SAMPLES
+            )));
+        }
+        for (k, w) in t.iter().enumerate() {
+            if !w.is_finite() {
+                return Err(PyValueError::new_err(format!("times[{k}] = {w} is not finite")));
+            }
+            if k > 0 && t[k - 1] > *w {
+                return Err(PyValueError::new_err(format!(
+                    "times must be ascending: times[{}] = {} > times[{k}] = {w}",
+                    k - 1,
+                    t[k - 1]
+                )));
             }
         }
-    }
-
-    /// The instants (as [`Plan::times`]) and every output at them, row-major
-    /// (`layout().len()` per row), computed without the GIL.
-    fn audited_rows(&self, py: Python<'_>, times: Option<Bound<'_, PyAny>>, dt: f64) -> PyResult<(Vec<f64>, Vec<f64>)> {
-        let times = self.times(py, times, dt)?;
-        let n = self.inner.layout().len();
-        let out = py.detach(|| {
-            let mut out = vec![0.0; times.len() * n];
-            for (row, &t) in out.chunks_exact_mut(n.max(1)).zip(&times) {
-                self.inner.write_outputs(t, row);
-            }
-            out
-        });
-        Ok((times, out))
+        let rows = py.detach(|| p.audit_samples(&t, cotopp::plan::AUDITED_ROWS)).map_err(err)?;
+        Ok((t, rows))
     }
 }
 
@@ -341,8 +325,8 @@ impl Plan {
     fn to_csv(&self, py: Python<'_>, path: PathBuf, dt: f64) -> PyResult<()> {
         let p = &self.inner;
         py.detach(|| -> Result<(), String> {
-            let times = p.audited_times(dt).map_err(|e| message(&e))?;
-            p.write_csv(&path, &times).map_err(|e| e.to_string())
+            let (times, rows) = p.audited_outputs(dt).map_err(|e| message(&e))?;
+            p.write_csv(&path, &times, &rows).map_err(|e| e.to_string())
         })
         .map_err(PlanError::new_err)
     }

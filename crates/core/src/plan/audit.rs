@@ -31,7 +31,8 @@ impl Plan {
     pub fn audit(&self) -> Result<(), PlanError> {
         let t_end = self.duration();
         let at = |n: usize| (0..=n).map(move |k| t_end * k as f64 / n as f64);
-        self.audit_consistency(&at(CONSISTENCY_INSTANTS).collect::<Vec<_>>())?;
+        let times: Vec<f64> = at(CONSISTENCY_INSTANTS).collect();
+        self.audit_consistency(&times, &self.outputs_at(&times))?;
         let ev = self.evaluator()?;
         for t in at(REEVALUATED_INSTANTS) {
             self.audit_instant(&ev, t)?;
@@ -40,9 +41,11 @@ impl Plan {
     }
 
     /// The audit of the instants `times` (ascending) a file is about to be written
-    /// at: all of them for consistency, at most `most` of them re-evaluated.
-    pub fn audit_samples(&self, times: &[f64], most: usize) -> Result<(), PlanError> {
-        self.audit_consistency(times)?;
+    /// at: all of them for consistency, at most `most` of them re-evaluated. Returns
+    /// the outputs audited ([`Plan::outputs_at`]), for the file to write.
+    pub fn audit_samples(&self, times: &[f64], most: usize) -> Result<Vec<f64>, PlanError> {
+        let rows = self.outputs_at(times);
+        self.audit_consistency(times, &rows)?;
         let ev = self.evaluator()?;
         let step = times.len().div_ceil(most.max(1)).max(1);
         for (k, &t) in times.iter().enumerate() {
@@ -50,7 +53,7 @@ impl Plan {
                 self.audit_instant(&ev, t)?;
             }
         }
-        Ok(())
+        Ok(rows)
     }
 
     /// The task's evaluator for the re-evaluated instants.
@@ -65,14 +68,14 @@ impl Plan {
         PlanError::Audit { t, s, what, hint: "the grid may not resolve the task there" }
     }
 
-    /// Outputs finite, and each arm's q, q̇, q̈ consistent between consecutive instants:
-    /// Δq = ∫q̇ (trapezoid) and |Δq̇| = |∫q̈| within what q̈ at and around them allows.
-    fn audit_consistency(&self, times: &[f64]) -> Result<(), PlanError> {
+    /// Outputs `values` (row-major, [`Plan::outputs_at`] of `times`) finite, and each
+    /// arm's q, q̇, q̈ consistent between consecutive instants: Δq = ∫q̇ (trapezoid) and
+    /// |Δq̇| = |∫q̈| within what q̈ at and around them allows.
+    fn audit_consistency(&self, times: &[f64], values: &[f64]) -> Result<(), PlanError> {
         let layout = self.layout();
         let n = layout.len();
-        let mut rows = vec![vec![0.0; n]; times.len()];
-        for (row, &t) in rows.iter_mut().zip(times) {
-            self.write_outputs(t, row);
+        let rows: Vec<&[f64]> = values.chunks_exact(n.max(1)).collect();
+        for (row, &t) in rows.iter().zip(times) {
             if let Some(k) = row.iter().position(|v| !v.is_finite()) {
                 let what = format!("{} is {}", layout.columns()[k].name, human(row[k]));
                 return Err(PlanError::Audit {
@@ -88,7 +91,7 @@ impl Plan {
             for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
                 let (q, qd, qdd) = (cols.q + jj, cols.qd() + jj, cols.qdd() + jj);
                 for k in 0..times.len().saturating_sub(1) {
-                    let (ra, rb, tau) = (&rows[k], &rows[k + 1], times[k + 1] - times[k]);
+                    let (ra, rb, tau) = (rows[k], rows[k + 1], times[k + 1] - times[k]);
                     // The largest |q̈| around the step (a switch makes q̈ jump).
                     let window = &rows[k.saturating_sub(1)..(k + 3).min(rows.len())];
                     let acc = window.iter().map(|r| r[qdd].abs()).fold(0.0, f64::max);
