@@ -105,8 +105,15 @@ impl Task {
 #[pyo3(signature = (script, params = None))]
 pub fn load(py: Python<'_>, script: PathBuf, params: Option<&Bound<'_, PyDict>>) -> PyResult<Task> {
     let params = convert::params(params)?;
-    // The script's print goes to Python's stderr, as the CLI's does.
-    let opt = cotopp_script::LoadOptions { params, ..Default::default() };
+    // The script's print goes to Python's sys.stderr (a notebook shows it), tagged as
+    // the CLI's is; also from a plan's threads, which take the GIL for it.
+    let print: cotopp_script::engine::PrintSink = Arc::new(|s: &str| {
+        Python::attach(|py| {
+            let line = format!("[script] {s}\n");
+            let _ = py.import("sys").and_then(|sys| sys.getattr("stderr")?.call_method1("write", (line,)));
+        })
+    });
+    let opt = cotopp_script::LoadOptions { params, print };
     let loaded =
         py.detach(|| cotopp_script::load_with(&script, &opt)).map_err(|e| ScriptError::new_err(e.to_string()))?;
     // Absolute: a pickled task is loaded again in another process, maybe another folder.

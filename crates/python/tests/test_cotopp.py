@@ -221,6 +221,19 @@ def test_a_script_cannot_exhaust_the_interpreters_memory(tmp_path):
         cotopp.load(mem)
 
 
+def test_a_scripts_print_reaches_sys_stderr(tmp_path, capsys):
+    src = (SCRIPTS / "paper1989.rhai").read_text()
+    noisy = tmp_path / "noisy.rhai"
+    noisy.write_text('print("loading");\n' + src.replace("t.path = |s| #{", 't.path = |s| { if s < 1e-12 { print("at the start") } #{')
+                     .replace("rotation: rot_z(PI() * s / 6.0),\n};", "rotation: rot_z(PI() * s / 6.0),\n}};"))
+    task = cotopp.load(noisy)
+    assert capsys.readouterr().err == "[script] loading\n"
+    # The path prints from the pool's threads, which take the GIL for it.
+    cotopp.plan_many([task, task], grid=100, threads=2)
+    err = capsys.readouterr().err
+    assert err and set(err.splitlines()) == {"[script] at the start"}
+
+
 def test_parameters_take_their_defaults_type():
     t = cotopp.load(SCRIPTS / "paper1989.rhai")
     assert t.params == {"mass": 1.0, "base_y": 1.0} == t.defaults
