@@ -295,8 +295,9 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
                 (None, Some(base), Some(tip)) => {
                     let chain = cotopp::robot::urdf::UrdfChain { base, tip, torque_limits: true };
-                    let limit = cotopp_script::engine::limits::FILE_BYTES;
-                    cotopp::robot::urdf::from_file(std::path::Path::new(&robot), &chain, limit)?
+                    // Read as a script reads a URDF: a regular file, bounded, UTF-8.
+                    let text = cotopp_script::engine::read_text(std::path::Path::new(&robot))?;
+                    cotopp::robot::urdf::from_str(&text, &robot, &chain)?
                 }
                 (None, ..) => {
                     return Err(format!(

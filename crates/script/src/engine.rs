@@ -152,12 +152,12 @@ pub fn read_text(path: &Path) -> Result<String, ScriptError> {
     let meta = std::fs::metadata(path).map_err(|e| bad(format!("cannot read: {e}")))?;
     if !meta.is_file() {
         return Err(bad(
-            "cannot read: not a regular file (a script must be a file, not a folder, device or pipe)".into()
+            "cannot read: not a regular file (a script or robot description must be a file, not a folder, device or pipe)".into()
         ));
     }
     if meta.len() > limits::FILE_BYTES {
         return Err(bad(format!(
-            "cannot read: {} bytes is larger than a script may be ({} MiB)",
+            "cannot read: {} bytes is larger than a script or robot description may be ({} MiB)",
             meta.len(),
             limits::FILE_BYTES >> 20
         )));
@@ -168,7 +168,10 @@ pub fn read_text(path: &Path) -> Result<String, ScriptError> {
         .and_then(|f| f.take(limits::FILE_BYTES + 1).read_to_end(&mut bytes))
         .map_err(|e| bad(format!("cannot read: {e}")))?;
     if bytes.len() as u64 > limits::FILE_BYTES {
-        return Err(bad(format!("cannot read: larger than a script may be ({} MiB)", limits::FILE_BYTES >> 20)));
+        return Err(bad(format!(
+            "cannot read: larger than a script or robot description may be ({} MiB)",
+            limits::FILE_BYTES >> 20
+        )));
     }
     let text = String::from_utf8(bytes)
         .map_err(|e| bad(format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;

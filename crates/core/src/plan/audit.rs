@@ -11,7 +11,7 @@
 
 use super::{Plan, PlanError};
 use crate::math::{Vec3, human};
-use crate::task::{ArmState, Evaluator, RowKind, Task};
+use crate::task::{ArmState, Evaluator, PathPoint, RowKind, Task};
 
 /// Excess over a limit, and gap between written and re-evaluated torque, allowed
 /// per limit (the phase plane meets its limits to ~1e-8, the first-order
@@ -199,9 +199,9 @@ impl Plan {
             }
         }
         self.audit_rates(t, s, &smp, &states)?;
-        self.audit_object_motion(t, s, sd, sdd)?;
         // The object on its path, and moved by what the arms apply (Newton–Euler).
         let p = task.path.eval(s).map_err(|e| self.fail(t, s, format!("the path fails there: {e}")))?;
+        self.audit_object_motion(t, s, &p, sd, sdd)?;
         let obj = Vec3::from(smp.object);
         if (obj - p.pos).norm() > 1e-6 * (1.0 + p.pos.norm()) {
             return Err(self.fail(
@@ -277,13 +277,9 @@ impl Plan {
     }
 
     /// The object's speed, angular speed and acceleration at one instant, from the
-    /// path itself (the true norms: the plan met the acceleration on a polygon inside).
-    fn audit_object_motion(&self, t: f64, s: f64, sd: f64, sdd: f64) -> Result<(), PlanError> {
+    /// path point `p` itself (the true norms: the plan met the acceleration on a polygon inside).
+    fn audit_object_motion(&self, t: f64, s: f64, p: &PathPoint, sd: f64, sdd: f64) -> Result<(), PlanError> {
         let lim = &self.task.object_limits;
-        if !lim.any() {
-            return Ok(());
-        }
-        let p = self.task.path.eval(s).map_err(|e| self.fail(t, s, format!("the path fails there: {e}")))?;
         let checks = [
             ("speed", "m/s", lim.speed, p.dpos.norm() * sd),
             ("angular speed", "rad/s", lim.angular_speed, p.omega.norm() * sd),

@@ -297,18 +297,3 @@ fn add_inertial(body: &mut MassSum, inertial: &urdf_rs::Inertial, frame: &Transf
     let Transform { rot, pos } = frame.then(&pose(&inertial.origin));
     body.add(inertial.mass.value, pos, rot * local * rot.transpose());
 }
-
-/// [`from_str`] on a file read whole (at most `max_bytes`).
-pub fn from_file(path: &std::path::Path, chain: &UrdfChain, max_bytes: u64) -> Result<Robot, UrdfError> {
-    let file = path.display().to_string();
-    let bad = |what: String| UrdfError { file: file.clone(), what };
-    let meta = std::fs::metadata(path).map_err(|e| bad(format!("cannot be read: {e}")))?;
-    if !meta.is_file() {
-        return Err(bad("is not a regular file".into()));
-    }
-    if meta.len() > max_bytes {
-        return Err(bad(format!("is {} bytes, more than a robot description may have ({max_bytes})", meta.len())));
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot be read: {e}")))?;
-    from_str(&text, &file, chain)
-}

@@ -163,15 +163,8 @@ impl Constraints {
 
     /// Coefficients and bounds of every constraint at node i.
     pub fn node(&self, i: usize) -> View<'_> {
-        let r = i * self.k..(i + 1) * self.k;
-        View {
-            a: &self.a[r.clone()],
-            b: &self.b[r.clone()],
-            c: &self.c[r.clone()],
-            d: &self.d[r.clone()],
-            lo: &self.lo[r.clone()],
-            hi: &self.hi[r],
-        }
+        let all = View { a: &self.a, b: &self.b, c: &self.c, d: &self.d, lo: &self.lo, hi: &self.hi };
+        all.rows(i * self.k..(i + 1) * self.k)
     }
 
     /// Whether node i is a fold: every constraint's coefficient of s̈ vanishes there
