@@ -40,6 +40,11 @@ pub fn params(d: Option<&Bound<'_, PyDict>>) -> PyResult<Params> {
         for (k, v) in d.iter() {
             let name: String =
                 k.extract().map_err(|_| PyTypeError::new_err(format!("a parameter's name must be a str, got {k}")))?;
+            if !cotopp_script::params::valid_name(&name) {
+                return Err(PyValueError::new_err(format!(
+                    "'{name}' is not a parameter name (a letter or _, then letters, digits or _; at most 64)"
+                )));
+            }
             let val = value(&v, &name)?;
             out.insert(name, val);
         }

@@ -30,16 +30,22 @@ pub fn parse_options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Options> {
     let Some(kw) = kwargs else { return Ok(o) };
     for (k, v) in kw.iter() {
         let name: String = k.extract()?;
+        // A value of the wrong type names its option (PyO3's own message does not).
+        let bad = |what: &str| PyTypeError::new_err(format!("{name} must be {what}, got {v}"));
         match name.as_str() {
-            "grid" => o.plan.grid = v.extract()?,
-            "solver" => o.plan.algorithm = v.extract::<String>()?.parse::<Solver>().map_err(PyValueError::new_err)?,
-            "load_sharing" => {
-                o.plan.load_sharing = v.extract::<String>()?.parse::<LoadSharing>().map_err(PyValueError::new_err)?
+            "grid" => o.plan.grid = v.extract().map_err(|_| bad("an integer ≥ 0"))?,
+            "solver" | "load_sharing" => {
+                let text: String = v.extract().map_err(|_| bad("a str"))?;
+                if name == "solver" {
+                    o.plan.algorithm = text.parse::<Solver>().map_err(PyValueError::new_err)?;
+                } else {
+                    o.plan.load_sharing = text.parse::<LoadSharing>().map_err(PyValueError::new_err)?;
+                }
             }
-            "torque_scale" => o.plan.torque_scale = v.extract()?,
-            "velocity_scale" => o.plan.velocity_scale = v.extract()?,
-            "acceleration_scale" => o.plan.acceleration_scale = v.extract()?,
-            "friction" => o.friction = v.extract()?,
+            "torque_scale" => o.plan.torque_scale = v.extract().map_err(|_| bad("a number"))?,
+            "velocity_scale" => o.plan.velocity_scale = v.extract().map_err(|_| bad("a number"))?,
+            "acceleration_scale" => o.plan.acceleration_scale = v.extract().map_err(|_| bad("a number"))?,
+            "friction" => o.friction = v.extract().map_err(|_| bad("True, False or None"))?,
             other => {
                 return Err(PyTypeError::new_err(format!(
                     "unknown option '{other}' (the options are grid, solver, load_sharing, torque_scale, velocity_scale, acceleration_scale and friction)"

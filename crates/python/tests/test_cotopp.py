@@ -173,6 +173,8 @@ def test_errors_carry_the_clis_messages(tmp_path):
         cotopp.load(SCRIPTS / "paper1989.rhai", params={"mass": [1.0]})
     with pytest.raises(ValueError, match="must be finite"):
         cotopp.load(SCRIPTS / "paper1989.rhai", params={"mass": float("nan")})
+    with pytest.raises(ValueError, match="'ma ss' is not a parameter name"):
+        cotopp.load(SCRIPTS / "paper1989.rhai", params={"ma ss": 1.0})
     with pytest.raises(cotopp.ScriptError, match="cannot read"):
         cotopp.load(tmp_path / "missing.rhai")
     task = cotopp.reference()
@@ -187,6 +189,11 @@ def test_errors_carry_the_clis_messages(tmp_path):
                  lambda: cotopp.sweep(SCRIPTS / "paper1989.rhai", gird=500)):
         with pytest.raises(TypeError, match=r"unknown option 'gird' \(the options are grid, solver"):
             call()
+    for bad, says in [({"grid": -1}, "grid must be an integer ≥ 0, got -1"), ({"grid": 1.5}, "grid must be an integer"),
+                      ({"solver": 3}, "solver must be a str, got 3"), ({"torque_scale": "x"}, "torque_scale must be a number"),
+                      ({"friction": "yes"}, "friction must be True, False or None")]:
+        with pytest.raises(TypeError, match=says):
+            cotopp.plan(task, **bad)
     p = cotopp.plan(task, grid=200)
     with pytest.raises(ValueError, match=r"times must be ascending: times\[0\] = 0.2 > times\[1\] = 0.1"):
         p.sample(np.array([0.2, 0.1]))

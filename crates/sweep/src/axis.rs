@@ -63,6 +63,7 @@ fn range(rhs: &str) -> Result<Vec<Value>, String> {
     }
     let steps = ((to - from) / step + 1e-9).floor();
     if !(steps < MAX_RANGE) {
+        let steps = if steps.is_finite() { cotopp::math::human(steps) } else { "unboundedly many".into() };
         return Err(format!("{steps} steps is more than a range may have ({MAX_POINTS})"));
     }
     let n = steps as usize + 1;
@@ -134,7 +135,8 @@ mod tests {
             ("m=2:1:0.5", "runs backwards"),
             ("m=1:2", "FROM:TO:STEP"),
             ("m=a:2:1", "FROM 'a'"),
-            ("m=0:1e300:1e-300", "more than a range may have"),
+            ("m=0:1e300:1e-300", "unboundedly many steps is more than a range may have"),
+            ("m=0:1e12:1", "1e12 steps is more than a range may have (10000000)"),
             ("m=1,,2", "empty value"),
         ] {
             let e = spec.parse::<Axis>().unwrap_err().to_string();

@@ -48,11 +48,28 @@ pub fn write_csv(w: &mut dyn std::io::Write, names: &[String], rows: &[Row]) -> 
     }
 }
 
-/// A parameter's value as a cell: numbers in full precision, text as given.
+/// A parameter's value as a cell: numbers in full precision and shortest form (1e-300,
+/// not 300 digits), text as given.
 fn cell(v: &Value) -> String {
     match v {
-        Value::Number(x) => format!("{x}"),
+        Value::Number(x) => format!("{x:?}"),
         Value::Text(t) => t.clone(),
         other => other.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_are_exact_and_short() {
+        for (x, text) in
+            [(1.0, "1.0"), (0.95, "0.95"), (1e-300, "1e-300"), (1e308, "1e308"), (0.1 + 0.2, "0.30000000000000004")]
+        {
+            assert_eq!(cell(&Value::Number(x)), text);
+            assert_eq!(text.parse::<f64>().unwrap(), x);
+        }
+        assert_eq!(cell(&Value::Text("left".into())), "left");
     }
 }
