@@ -2,7 +2,7 @@
 //! returns a script error (with the caller's line) instead of panicking.
 
 mod files;
-mod math;
+pub(crate) mod math;
 mod objects;
 mod paths;
 mod robots;
