@@ -40,16 +40,25 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-/// The script's share: the reference task from `scripts/paper1989.rhai` (path on
-/// jets in Rhai) against the built-in one, and the path evaluation alone.
+/// The script's share: the reference task from `scripts/paper1989.rhai` (its path
+/// compiled to native jet code) against the built-in one, and the path evaluation
+/// alone, compiled and, with a branch that keeps it in the interpreter, interpreted.
 fn script(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/paper1989.rhai");
     let task = cotopp_script::load(&path).unwrap();
+    let src = std::fs::read_to_string(&path).unwrap();
+    let branching = src.replace("rotation: rot_z(", "rotation: if s < -1.0 { identity() } else { rot_z(");
+    let branching = branching.replace("s / 6.0),\n", "s / 6.0) },\n");
+    assert_ne!(branching, src);
+    let interpreted = cotopp_script::load_str(&branching, "branching.rhai", None).unwrap();
     let grid: Vec<f64> = (0..=1000).map(|i| i as f64 / 1000.0).collect();
     let mut g = c.benchmark_group("script");
     g.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     g.bench_function("load", |b| b.iter(|| black_box(cotopp_script::load(&path).unwrap())));
     g.bench_function("path_eval/1000", |b| b.iter(|| black_box(task.path.eval_many(&grid).unwrap())));
+    g.bench_function("path_eval/1000/interpreted", |b| {
+        b.iter(|| black_box(interpreted.path.eval_many(&grid).unwrap()))
+    });
     g.bench_function("plan/1000", |b| b.iter(|| black_box(cotopp::plan::plan(&task, &Default::default()).unwrap())));
     g.finish();
 }

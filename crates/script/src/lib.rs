@@ -285,7 +285,8 @@ fn load_inner(
             (Arc::new(*n), l)
         }
         Some(PathSpec::Script(f)) => {
-            (Arc::new(ScriptPath { engine: Arc::new(engine), ast: Arc::new(ast), f, budget }), 1.0)
+            let range = (b.s_start.unwrap_or(0.0), b.s_end.unwrap_or(1.0));
+            (Arc::new(ScriptPath::new(Arc::new(engine), Arc::new(ast), f, budget, range)), 1.0)
         }
     };
     let task = Task {
