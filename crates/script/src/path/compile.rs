@@ -7,13 +7,15 @@
 //! any error it raises. What compiles is checked against the interpreter's own result
 //! before it is used (`ScriptPath::new`).
 
-use super::native::{Code, Op, Program, Val, arity_ok, fold};
+use super::native::{Code, MAX_ARRAY, Op, Program, Val, arity_ok, fold};
 use crate::api::math::{AXIS_ROTATIONS, JET_ARITH, JET_FUNCTIONS, axis_angle};
 use rhai::{AST, ASTNode, Expr, FnPtr, Stmt};
 
 /// What a name in the body stands for.
 enum Name {
     S,
+    /// A value the closure captured, converted when the body reads it.
+    Captured(rhai::Dynamic),
     Value(Val),
     Local(usize),
 }
@@ -21,7 +23,7 @@ enum Name {
 struct Compiler<'a> {
     ast: &'a AST,
     /// Innermost last: the body's `let`s after the closure's parameters.
-    names: Vec<(String, Option<Name>)>,
+    names: Vec<(String, Name)>,
     lets: Vec<Code>,
     point: Option<([Code; 3], Option<Code>)>,
 }
@@ -32,9 +34,8 @@ pub(crate) fn compile(ast: &AST, f: &FnPtr) -> Option<Program> {
     let def = ast.shared_lib().get_script_fn(f.fn_name(), n)?;
     let mut names = Vec::new();
     for (k, p) in def.params.iter().enumerate() {
-        // Captured values come first (curried), s last; a capture outside the subset
-        // (the task builder, say) only matters if the body reads it.
-        let name = if k + 1 == n { Some(Name::S) } else { Val::from_dynamic(&f.curry()[k]).map(Name::Value) };
+        // Captured values come first (curried), s last.
+        let name = if k + 1 == n { Name::S } else { Name::Captured(f.curry()[k].clone()) };
         names.push((p.to_string(), name));
     }
     let mut c = Compiler { ast, names, lets: Vec::new(), point: None };
@@ -72,7 +73,7 @@ impl Compiler<'_> {
                         Name::Local(self.lets.len() - 1)
                     }
                 };
-                self.names.push((ident.name.to_string(), Some(name)));
+                self.names.push((ident.name.to_string(), name));
             }
             Stmt::Expr(e) => self.point = Some(self.point_of(e)?),
             Stmt::Return(Some(e), _, _) => self.point = Some(self.point_of(e)?),
@@ -113,7 +114,7 @@ impl Compiler<'_> {
             Expr::FloatConstant(x, _) => Code::Const(Val::Num(**x)),
             Expr::IntegerConstant(i, _) => Code::Const(Val::Int(*i)),
             Expr::DynamicConstant(d, _) => Code::Const(Val::from_dynamic(d)?),
-            Expr::Array(items, _) => {
+            Expr::Array(items, _) if items.len() <= MAX_ARRAY => {
                 let v = items.iter().map(|i| match self.expr(i)? {
                     Code::Const(v) => Some(v),
                     _ => None,
@@ -125,8 +126,9 @@ impl Compiler<'_> {
                 if !ns.is_empty() {
                     return None;
                 }
-                match self.names.iter().rev().find(|(n, _)| n == name.as_str())?.1.as_ref()? {
+                match &self.names.iter().rev().find(|(n, _)| n == name.as_str())?.1 {
                     Name::S => Code::S,
+                    Name::Captured(d) => Code::Const(Val::from_dynamic(d)?),
                     Name::Value(v) => Code::Const(v.clone()),
                     Name::Local(k) => Code::Local(*k),
                 }

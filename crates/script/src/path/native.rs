@@ -43,7 +43,8 @@ impl Val {
         if let Some(r) = d.clone().try_cast::<JetRot>() {
             return Some(Val::JetRot(Box::new(r)));
         }
-        let a = d.try_cast::<rhai::Array>()?;
+        // Arrays serve as axes here: a long one is no constant of a compiled path.
+        let a = d.try_cast::<rhai::Array>().filter(|a| a.len() <= MAX_ARRAY)?;
         a.iter().map(Val::from_dynamic).collect::<Option<Vec<_>>>().map(Val::Array)
     }
 
@@ -191,6 +192,9 @@ pub(crate) struct Program {
     pub position: [Code; 3],
     pub rotation: Option<Code>,
 }
+
+/// The longest constant array a compiled path holds.
+pub(crate) const MAX_ARRAY: usize = 16;
 
 /// The most arguments an operation takes (`rpy`).
 const MAX_ARGS: usize = 3;

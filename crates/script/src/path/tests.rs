@@ -113,6 +113,10 @@ const INTERPRETED: &[&str] = &[
     "|s| #{ position: [s, 0.0, 0.0], rotation: 1.0 }",
     "|s| [sin(1), s, s]",
     "|s| [pow(2.0, s), s, s]",
+    "let big = []; big.pad(100, 1.0); |s| #{ position: [s, s, s], rotation: axis_angle(big, s) }",
+    "|s| { let g = |x| x; [s, s, s] }",
+    "fn PI() { 3.0 } |s| [PI() * s, s, s]",
+    "|s| [global::X, s, s]",
 ];
 
 #[test]
