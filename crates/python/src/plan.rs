@@ -18,6 +18,20 @@ use std::sync::Arc;
 #[pyclass(frozen, module = "cotopp")]
 pub struct Plan {
     inner: Arc<cotopp::Plan>,
+    /// The task and the keyword options it was planned with, to plan it again when
+    /// unpickled (planning is deterministic: the same bits).
+    task: Py<Task>,
+    options: Py<PyDict>,
+}
+
+impl Plan {
+    fn new(py: Python<'_>, p: cotopp::Plan, task: Py<Task>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let options = match options {
+            Some(d) => d.copy()?.unbind(),
+            None => PyDict::new(py).unbind(),
+        };
+        Ok(Plan { inner: Arc::new(p), task, options })
+    }
 }
 
 /// The planner's options from the keyword arguments `plan`, `plan_many` and `sweep`
@@ -96,11 +110,18 @@ fn plan_one(task: &cotopp::Task, opt: &PlanOptions) -> Result<cotopp::Plan, Stri
 /// Plans `task` (the GIL released meanwhile), with the options of [`parse_options`].
 #[pyfunction]
 #[pyo3(signature = (task, **options))]
-pub fn plan(py: Python<'_>, task: &Task, options: Option<&Bound<'_, PyDict>>) -> PyResult<Plan> {
+pub fn plan(py: Python<'_>, task: Py<Task>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Plan> {
     let o = parse_options(options)?;
-    let t = with_friction(&task.inner, o.friction);
+    let t = with_friction(&task.get().inner, o.friction);
     let p = py.detach(|| plan_one(&t, &o.plan)).map_err(PlanError::new_err)?;
-    Ok(Plan { inner: Arc::new(p) })
+    Plan::new(py, p, task, options)
+}
+
+/// What an unpickled [`Plan`] calls: [`plan`] with the options as a dict.
+#[pyfunction]
+#[pyo3(name = "_plan_again")]
+pub fn plan_again(py: Python<'_>, task: Py<Task>, options: Bound<'_, PyDict>) -> PyResult<Plan> {
+    plan(py, task, Some(&options))
 }
 
 /// Plans every task in parallel on `threads` threads (None: every core), each with
@@ -111,13 +132,13 @@ pub fn plan(py: Python<'_>, task: &Task, options: Option<&Bound<'_, PyDict>>) ->
 #[pyo3(signature = (tasks, threads = None, return_exceptions = false, **options))]
 pub fn plan_many<'py>(
     py: Python<'py>,
-    tasks: Vec<PyRef<'py, Task>>,
+    tasks: Vec<Py<Task>>,
     threads: Option<usize>,
     return_exceptions: bool,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyList>> {
     let Options { plan: opt, friction } = parse_options(options)?;
-    let tasks: Vec<Arc<cotopp::Task>> = tasks.iter().map(|t| with_friction(&t.inner, friction)).collect();
+    let inner: Vec<Arc<cotopp::Task>> = tasks.iter().map(|t| with_friction(&t.get().inner, friction)).collect();
     if threads.is_some_and(|n| n > cotopp_sweep::MAX_THREADS) {
         return Err(PyValueError::new_err(format!(
             "threads = {} is more than plan_many may use ({})",
@@ -131,14 +152,14 @@ pub fn plan_many<'py>(
         .map_err(|e| Error::new_err(format!("cannot start plan_many's threads: {e}")))?;
     let results: Vec<Result<cotopp::Plan, String>> = py.detach(|| {
         use rayon::prelude::*;
-        pool.install(|| tasks.par_iter().map(|t| cotopp::par::serial(|| plan_one(t, &opt))).collect())
+        pool.install(|| inner.par_iter().map(|t| cotopp::par::serial(|| plan_one(t, &opt))).collect())
     });
     let out = PyList::empty(py);
-    for (k, (r, t)) in results.into_iter().zip(&tasks).enumerate() {
+    for (k, (r, t)) in results.into_iter().zip(tasks).enumerate() {
         match r {
-            Ok(p) => out.append(Plan { inner: Arc::new(p) })?,
+            Ok(p) => out.append(Plan::new(py, p, t, options)?)?,
             Err(e) if return_exceptions => out.append(PlanError::new_err(e).into_value(py))?,
-            Err(e) => return Err(PlanError::new_err(format!("task {k} ('{}'): {e}", t.name))),
+            Err(e) => return Err(PlanError::new_err(format!("task {k} ('{}'): {e}", t.get().inner.name))),
         }
     }
     Ok(out)
@@ -361,6 +382,14 @@ impl Plan {
         }
         d.set_item("labels", labels)?;
         Ok(d)
+    }
+
+    /// Pickled as the task and options it was planned with: unpickling plans again
+    /// (deterministic, so the same plan; a script task needs its script at that path).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let again = py.import("cotopp._native")?.getattr("_plan_again")?;
+        let args = (self.task.clone_ref(py), self.options.clone_ref(py)).into_pyobject(py)?.into_any();
+        Ok((again, args))
     }
 
     fn __repr__(&self) -> String {

@@ -336,6 +336,28 @@ def test_tasks_pickle_as_how_they_were_made(tmp_path, monkeypatch):
     assert six.joints == [[1, 2, 3, 4, 5, 6]] * 2
 
 
+def test_plans_pickle_as_their_task_and_options_and_come_back_the_same():
+    import pickle
+
+    t = cotopp.load(SCRIPTS / "paper1989.rhai", params={"mass": 2.0})
+    p = cotopp.plan(t, grid=300, friction=True, load_sharing="optimal")
+    again = pickle.loads(pickle.dumps(p))
+    assert again.duration == p.duration and again.grid == p.grid
+    a, b = p.sample(dt=0.01), again.sample(dt=0.01)
+    def same(x, y):  # arrays, lists of them and dicts of them (the arms), to the bit
+        if isinstance(x, dict):
+            return x.keys() == y.keys() and all(same(x[k], y[k]) for k in x)
+        if isinstance(x, list):
+            return len(x) == len(y) and all(map(same, x, y))
+        return np.array_equal(x, y)
+
+    assert same(a, b)
+    # The options came along: without them the plan differs.
+    assert cotopp.plan(t, grid=300).duration != p.duration
+    many = cotopp.plan_many([cotopp.reference(), t], grid=200)
+    assert [q.duration for q in pickle.loads(pickle.dumps(many))] == [q.duration for q in many]
+
+
 def test_a_python_sweep_writes_the_clis_table(tmp_path):
     axes = {"mass": [1.0, 2.0], "base_y": [1.0, 1.1]}
     cotopp.sweep(SCRIPTS / "paper1989.rhai", axes=axes, grid=200, csv=tmp_path / "py.csv")

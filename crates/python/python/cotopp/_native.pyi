@@ -112,7 +112,8 @@ class Constraints(TypedDict):
     labels: list[Label]
 
 class Plan:
-    """A time-optimal plan that passed its audit."""
+    """A time-optimal plan that passed its audit. It pickles as the task and options
+    it was planned with: unpickling plans again (deterministic, so the same plan)."""
 
     @property
     def duration(self) -> float:
