@@ -208,7 +208,7 @@ pub const VERIFY_TOLERANCE: f64 = 1e-4;
 
 /// Rounds in which a phase-plane plan that breaks a limit between its knots has the
 /// grid halved there and is planned again, before the stand-in (or an error).
-const CHECK_ROUNDS: usize = 3;
+const CHECK_ROUNDS: usize = 8;
 
 /// Where a phase-plane plan's own torques break a limit between its knots.
 struct Violation {
@@ -377,6 +377,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let viscous = dynamics.constraints.d.iter().any(|&d| d != 0.0);
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !viscous;
     let cap = refinement_cap(task, opt);
+    let mut first_nodes = None;
     let mut round = 0;
     let mut projected = None;
     let (why, refused) = loop {
@@ -391,7 +392,11 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                     // The timing law missed the field between knots (it changes fast
                     // there: a row of almost zero inertia, a reversal): halve the grid
                     // there and plan again.
-                    Some(v) if round < CHECK_ROUNDS && p.dynamics.s.len() < cap => {
+                    Some(v)
+                        if round < CHECK_ROUNDS
+                            && p.dynamics.s.len()
+                                < check_cap(cap, first_nodes.get_or_insert(p.dynamics.s.len()), task) =>
+                    {
                         timing = p.timing;
                         let clock = std::time::Instant::now();
                         dynamics = refine::halved(task, &p.dynamics, &v.intervals, opt.torque_scale)?;
@@ -427,6 +432,13 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let mut p = Plan::new(task, dynamics, profile, trajectory, timing, fallback);
     p.audited()?;
     Ok(p)
+}
+
+/// The most nodes the check's rounds may reach: the refinement cap, or twice the
+/// nodes of the first plan where refining the coefficients already went past it (a
+/// round adds nodes only in the intervals it flags), within the memory budget.
+fn check_cap(cap: usize, first_nodes: &usize, task: &Task) -> usize {
+    cap.max(2 * first_nodes).min(MEMORY_BUDGET / task.bytes_per_node())
 }
 
 /// The most nodes refinement may reach: 8× those asked for (256 for coarse grids),

@@ -1,0 +1,58 @@
+//! Wiggly splines with rigid grasps: six-joint arms on a random C² spline through
+//! seven or eight waypoints (dozens of joint reversals) with a rotation spline. The
+//! phase plane's plan broke a limit between its knots where the switching structure
+//! is dense, and three rounds of halving the grid there (within a cap the coefficients'
+//! own refinement had already passed at N = 50) left these on the reachability
+//! stand-in, or refused them with friction. Each must now plan by the phase plane and
+//! converge: T against the same task on a grid 80 (N = 50) or 4 (N = 1000) times finer.
+
+use cotopp::plan::{LoadSharing, PlanOptions, plan};
+
+/// The two arms, object and grasps of scripts/lift-and-turn.rhai on `path`.
+fn task(path: &str) -> cotopp::task::Task {
+    let src = format!(
+        r#"import "lib/paper" as paper;
+let t = task("wiggly");
+t.object = cylinder(4.0, 0.06, 0.15);
+let r_o = paper::tool_rotation();
+t.add_arm(#{{ robot: puma560(), base: [0.0, 0.0, 0.0], seed: deg([70, -9, -196, 52, 57, -152]), grasp: rigid_grasp(paper::GRASP_1, r_o) }});
+t.add_arm(#{{ robot: puma560(), base: paper::BASE_2, seed: deg([-60, -19, -114, 66, -42, 70]), grasp: rigid_grasp(paper::GRASP_2, r_o) }});
+{path}
+t"#
+    );
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
+    cotopp_script::load_str(&src, "wiggly.rhai", Some(&dir)).unwrap()
+}
+
+const SEVEN_WAYPOINTS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2506, 0.2279, 0.2107], [0.2615, 0.2343, 0.2434], [0.2558, 0.2472, 0.2601], [0.2985, 0.2626, 0.2526], [0.3289, 0.2883, 0.2427], [0.3717, 0.3467, 0.2775]]);
+t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-8.29)) * rot_x(deg(4.60)), rot_z(deg(32.92)) * rot_x(deg(3.68))]));"#;
+
+const EIGHT_WAYPOINTS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2104, 0.2223, 0.2452], [0.2478, 0.2510, 0.2576], [0.2850, 0.2908, 0.2476], [0.2591, 0.2749, 0.2473], [0.2986, 0.2792, 0.2255], [0.2886, 0.3150, 0.2281], [0.2731, 0.3631, 0.2293]]);
+t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-20.29)) * rot_x(deg(2.35))]));"#;
+
+fn converges(path: &str, grid: usize, finer: usize, load_sharing: LoadSharing, friction: bool, tol: f64) {
+    let mut t = task(path);
+    t.friction = friction;
+    let run = |n| plan(&t, &PlanOptions { grid: n, load_sharing, ..Default::default() });
+    let what = format!("N = {grid}, {load_sharing}, friction {friction}");
+    let p = run(grid).unwrap_or_else(|e| panic!("{what}: {e}"));
+    assert_eq!(p.fallback, None, "{what}: the stand-in planned it");
+    let reference = run(finer).unwrap_or_else(|e| panic!("{what}, N = {finer}: {e}")).duration();
+    let gap = (p.duration() / reference - 1.0).abs();
+    eprintln!("{what}: T = {:.9} s, N = {finer}: {reference:.9} s, gap {gap:.1e}", p.duration());
+    assert!(gap < tol, "{what}: T = {} against {reference} at N = {finer}", p.duration());
+}
+
+#[test]
+fn wiggly_splines_plan_by_the_phase_plane_on_a_coarse_grid() {
+    for path in [SEVEN_WAYPOINTS, EIGHT_WAYPOINTS] {
+        for ls in [LoadSharing::MinNorm, LoadSharing::Optimal] {
+            converges(path, 50, 4000, ls, false, 1e-4);
+        }
+    }
+}
+
+#[test]
+fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_at_n_1000() {
+    converges(SEVEN_WAYPOINTS, 1000, 4000, LoadSharing::Optimal, true, 1e-6);
+}
