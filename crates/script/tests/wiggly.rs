@@ -52,6 +52,14 @@ fn wiggly_splines_plan_by_the_phase_plane_on_a_coarse_grid() {
     }
 }
 
+/// The first reversal's bracket came 1.6 mm into the path, before the first inner
+/// node: a smooth segment of two nodes, interpolated linearly, was taken for a bracket
+/// and never refined, and the audit refused the torque 0.4 mm in.
+#[test]
+fn a_wiggly_spline_with_friction_plans_on_a_coarse_grid() {
+    converges(SEVEN_WAYPOINTS, 50, 4000, LoadSharing::MinNorm, true, 1e-4);
+}
+
 #[test]
 fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_at_n_1000() {
     converges(SEVEN_WAYPOINTS, 1000, 4000, LoadSharing::Optimal, true, 1e-6);

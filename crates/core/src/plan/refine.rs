@@ -98,12 +98,14 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<(us
         let mid = 0.5 * (s[i] + s[i + 1]);
         // The stencil the solver uses, and its neighbour within the same smooth segment
         // (between curvature breaks). A segment of fewer than five nodes has no
-        // neighbour to compare with: refine it, unless it is a break's own bracket.
+        // neighbour to compare with: refine it, unless this is a break's own bracket
+        // (a smooth segment of two nodes, from the start to a reversal's bracket say,
+        // is interpolated linearly and must be split too).
         let (lo_node, hi_node) = c.segment(i);
         let (i0, m, w0) = c.weights_in(i, mid);
         let i1 = if i0 > lo_node { i0 - 1 } else { i0 + 1 };
         if m < 4 || i1 + 3 > hi_node {
-            if hi_node - lo_node > 1 {
+            if !c.is_break(i) {
                 out.push((i, 2));
             }
             continue;
