@@ -60,6 +60,14 @@ fn a_wiggly_spline_with_friction_plans_on_a_coarse_grid() {
     converges(SEVEN_WAYPOINTS, 50, 4000, LoadSharing::MinNorm, true, 1e-4);
 }
 
+/// With optimal sharing the coarse grid hid a switching point between its nodes ("no
+/// switching point found" for s in [0.028, 0.205]): the stretch searched is halved and
+/// planned again.
+#[test]
+fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_on_a_coarse_grid() {
+    converges(SEVEN_WAYPOINTS, 50, 4000, LoadSharing::Optimal, true, 1e-4);
+}
+
 #[test]
 fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_at_n_1000() {
     converges(SEVEN_WAYPOINTS, 1000, 4000, LoadSharing::Optimal, true, 1e-6);

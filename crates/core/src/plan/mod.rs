@@ -415,6 +415,20 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                 (dynamics, timing) = (p.dynamics, p.timing);
                 break verdict;
             }
+            // A coarse grid can hide the switching point between its nodes (the MVC's
+            // dip between them): halve the stretch searched and plan again.
+            Err(PlanError::Topp(_, ToppError::NoSwitchPoint { from, to }))
+                if round < CHECK_ROUNDS
+                    && dynamics.s.len() < check_cap(cap, first_nodes.get_or_insert(dynamics.s.len()), task) =>
+            {
+                let c = &dynamics.constraints;
+                let stretch: Vec<usize> =
+                    (0..c.s.len() - 1).filter(|&i| c.s[i + 1] > from && c.s[i] < to && !c.is_break(i)).collect();
+                let clock = std::time::Instant::now();
+                dynamics = refine::halved(task, &dynamics, &stretch, opt.torque_scale)?;
+                timing.coefficients += clock.elapsed().as_secs_f64();
+                round += 1;
+            }
             Err(PlanError::Topp(
                 msg,
                 e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. } | ToppError::CannotProject(_)),
