@@ -30,6 +30,9 @@ t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-8.29
 const EIGHT_WAYPOINTS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2104, 0.2223, 0.2452], [0.2478, 0.2510, 0.2576], [0.2850, 0.2908, 0.2476], [0.2591, 0.2749, 0.2473], [0.2986, 0.2792, 0.2255], [0.2886, 0.3150, 0.2281], [0.2731, 0.3631, 0.2293]]);
 t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-20.29)) * rot_x(deg(2.35))]));"#;
 
+const SEVEN_ROTATION_KEYS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2428, 0.2289, 0.2335], [0.2230, 0.2845, 0.2417], [0.2514, 0.3106, 0.2254], [0.2558, 0.3025, 0.2552]]);
+t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(29.09)) * rot_x(deg(5.73)), rot_z(deg(38.02)) * rot_x(deg(-9.42)), rot_z(deg(35.65)) * rot_x(deg(-5.55)), rot_z(deg(-20.94)) * rot_x(deg(1.95)), rot_z(deg(28.72)) * rot_x(deg(9.13)), rot_z(deg(-4.50)) * rot_x(deg(6.55))]));"#;
+
 fn converges(path: &str, grid: usize, finer: usize, load_sharing: LoadSharing, friction: bool, tol: f64) {
     let mut t = task(path);
     t.friction = friction;
@@ -71,4 +74,12 @@ fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_on_a_coarse_grid() {
 #[test]
 fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_at_n_1000() {
     converges(SEVEN_WAYPOINTS, 1000, 4000, LoadSharing::Optimal, true, 1e-6);
+}
+
+/// Seven rotation keys: just before a joint reversal the plan brakes hard for 0.3 ms
+/// (s̈ ≈ −26 against −0.6 around), between two of the audit's 1024 samples, which
+/// took q̇'s fall for a jump and refused the plan; the audit now looks between them.
+#[test]
+fn a_brake_between_the_audits_samples_is_no_jump() {
+    converges(SEVEN_ROTATION_KEYS, 1000, 4000, LoadSharing::MinNorm, true, 1e-6);
 }

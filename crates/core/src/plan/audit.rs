@@ -95,12 +95,16 @@ impl Plan {
                     // The largest |q̈| around the step (a switch makes q̈ jump).
                     let window = &rows[k.saturating_sub(1)..(k + 3).min(rows.len())];
                     let acc = window.iter().map(|r| r[qdd].abs()).fold(0.0, f64::max);
-                    let speed = ra[qd].abs().max(rb[qd].abs());
                     let dq = rb[q] - ra[q];
-                    let pos_err = (dq - 0.5 * tau * (ra[qd] + rb[qd])).abs();
-                    let pos_ok = pos_err <= 1e-9 + 1e-3 * tau * speed + tau * tau * acc;
-                    let vel_ok = (rb[qd] - ra[qd]).abs() <= 1e-9 + 1e-3 * speed + 4.0 * tau * acc;
-                    if !(pos_ok && vel_ok) {
+                    if !integrate(ra, rb, tau, acc, (q, qd))
+                        && !integrate_finer(
+                            &|t| self.outputs_at(&[t]),
+                            (times[k], ra),
+                            (times[k + 1], rb),
+                            (q, qd, qdd),
+                            FINER_DEPTH,
+                        )
+                    {
                         let what = format!(
                             "arm {} joint {}: q, q̇ and q̈ do not integrate into each other between t = {} s and {} s (q changes by {} rad, q̇ from {} to {} rad/s, |q̈| ≤ {} rad/s²)",
                             a + 1,
@@ -295,5 +299,81 @@ impl Plan {
             }
         }
         Ok(())
+    }
+}
+
+/// Most halvings of a step whose q, q̇ and q̈ do not integrate before the audit refuses
+/// it (a 1024th of the step).
+const FINER_DEPTH: usize = 10;
+
+/// Whether the step from (ta, ra) to (tb, rb) integrates when split in halves (the
+/// outputs at its midpoint from `rows_at`), each half directly or split again, `depth`
+/// times at most: a short burst of q̈ between the samples (hard braking just before a
+/// joint reversal, say) shows there, while a jump of q̇ stays whatever the step.
+fn integrate_finer(
+    rows_at: &dyn Fn(f64) -> Vec<f64>,
+    (ta, ra): (f64, &[f64]),
+    (tb, rb): (f64, &[f64]),
+    cols: (usize, usize, usize),
+    depth: usize,
+) -> bool {
+    if depth == 0 {
+        return false;
+    }
+    let tm = 0.5 * (ta + tb);
+    let rm = rows_at(tm);
+    let (q, qd, qdd) = cols;
+    [((ta, ra), (tm, &rm[..])), ((tm, &rm[..]), (tb, rb))].into_iter().all(|((t0, r0), (t1, r1))| {
+        let acc = r0[qdd].abs().max(r1[qdd].abs());
+        integrate(r0, r1, t1 - t0, acc, (q, qd)) || integrate_finer(rows_at, (t0, r0), (t1, r1), cols, depth - 1)
+    })
+}
+
+/// Δq = ∫q̇ (trapezoid) and |Δq̇| = |∫q̈| between rows `ra` and `rb`, `tau` apart, for
+/// the joint in columns (q, qd), within what `acc` (the largest |q̈| around) allows.
+fn integrate(ra: &[f64], rb: &[f64], tau: f64, acc: f64, (q, qd): (usize, usize)) -> bool {
+    let speed = ra[qd].abs().max(rb[qd].abs());
+    let pos_err = (rb[q] - ra[q] - 0.5 * tau * (ra[qd] + rb[qd])).abs();
+    let pos_ok = pos_err <= 1e-9 + 1e-3 * tau * speed + tau * tau * acc;
+    let vel_ok = (rb[qd] - ra[qd]).abs() <= 1e-9 + 1e-3 * speed + 4.0 * tau * acc;
+    pos_ok && vel_ok
+}
+
+#[cfg(test)]
+mod consistency {
+    use super::*;
+
+    /// A joint braking hard for 0.2 ms at t = 0.5 ms: q̇ falls from 1 to 0.9 rad/s by a
+    /// q̈ of −500 rad/s² that no sample 0.8 ms apart sees; or q̇ jumping at that instant.
+    fn motion(jump: bool) -> impl Fn(f64) -> Vec<f64> {
+        move |t: f64| {
+            let (t0, w, dv) = (0.5e-3, 0.2e-3, -0.1);
+            if jump {
+                let v = if t < t0 { 1.0 } else { 1.0 + dv };
+                return vec![t + dv * (t - t0).max(0.0), v, 0.0];
+            }
+            // q̇ = 1 + dv·ramp over [t0, t0 + w], q̈ = dv / w there.
+            let r = ((t - t0) / w).clamp(0.0, 1.0);
+            let q = t + dv
+                * (if t < t0 {
+                    0.0
+                } else if t < t0 + w {
+                    0.5 * w * r * r
+                } else {
+                    t - t0 - 0.5 * w
+                });
+            vec![q, 1.0 + dv * r, if (t0..t0 + w).contains(&t) { dv / w } else { 0.0 }]
+        }
+    }
+
+    #[test]
+    fn a_burst_between_samples_integrates_and_a_jump_does_not() {
+        for (jump, ok) in [(false, true), (true, false)] {
+            let f = motion(jump);
+            let (a, b) = (f(0.0), f(0.8e-3));
+            assert!(!integrate(&a, &b, 0.8e-3, 0.0, (0, 1)), "the samples alone must not tell (jump {jump})");
+            let finer = integrate_finer(&f, (0.0, &a), (0.8e-3, &b), (0, 1, 2), FINER_DEPTH);
+            assert_eq!(finer, ok, "jump {jump}");
+        }
     }
 }
