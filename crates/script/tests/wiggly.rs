@@ -6,6 +6,10 @@
 //! stand-in, or refused them with friction. Each must now plan by the phase plane and
 //! converge: T against the same task on a grid 80 (N = 50) or 4 (N = 1000) times finer.
 
+#[path = "../../core/tests/common/mod.rs"]
+mod common;
+
+use common::rng::Rng;
 use cotopp::plan::{LoadSharing, PlanOptions, plan};
 
 /// The two arms, object and grasps of scripts/lift-and-turn.rhai on `path`.
@@ -82,4 +86,75 @@ fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_at_n_1000() {
 #[test]
 fn a_brake_between_the_audits_samples_is_no_jump() {
     converges(SEVEN_ROTATION_KEYS, 1000, 4000, LoadSharing::MinNorm, true, 1e-6);
+}
+
+/// A random wiggly task: five to eight waypoints, each a random step from the last
+/// (−3 to +5 cm in x and z, −3 to +6 cm in y), and two to seven rotation keys (about
+/// z by −30° to 40°, then x by ±10°).
+fn random_path(rng: &mut Rng) -> String {
+    let n = 5 + (rng.next() * 4.0) as usize;
+    let mut p = [0.22, 0.22, 0.22];
+    let mut pts = vec![format!("[{:.4}, {:.4}, {:.4}]", p[0], p[1], p[2])];
+    for _ in 1..n {
+        p = [p[0] + rng.range(-0.03, 0.05), p[1] + rng.range(-0.03, 0.06), p[2] + rng.range(-0.03, 0.05)];
+        pts.push(format!("[{:.4}, {:.4}, {:.4}]", p[0], p[1], p[2]));
+    }
+    let m = 2 + (rng.next() * 6.0) as usize;
+    let mut keys = vec!["identity()".to_string()];
+    for _ in 1..m {
+        keys.push(format!("rot_z(deg({:.2})) * rot_x(deg({:.2}))", rng.range(-30.0, 40.0), rng.range(-10.0, 10.0)));
+    }
+    format!(
+        "let p = spline([{}]);\nt.path = compose([p]).with_rotation(rotation_spline([{}]));",
+        pts.join(", "),
+        keys.join(", ")
+    )
+}
+
+/// The campaign: random wiggly paths at N = 50 and 1000, both sharings, friction off
+/// and on. Each plans by the phase plane (never the stand-in), converged (N = 50 within
+/// 10⁻⁴ of N = 1000), or is refused naming where. `cargo test --release --test wiggly
+/// -- --nocapture` prints the counts.
+#[test]
+fn random_wiggly_paths_plan_by_the_phase_plane_or_are_refused_clearly() {
+    const PATHS: usize = 12;
+    let mut rng = Rng(0x3157_1A6E);
+    let (mut planned, mut refused, mut out_of_reach) = (0, 0, 0);
+    for k in 0..PATHS {
+        let path = random_path(&mut rng);
+        let Ok(t) = std::panic::catch_unwind(|| task(&path)) else { panic!("path {k}: {path}") };
+        for ls in [LoadSharing::MinNorm, LoadSharing::Optimal] {
+            for friction in [false, true] {
+                let mut t = t.clone();
+                t.friction = friction;
+                let mut ts = Vec::new();
+                for grid in [50, 1000] {
+                    match plan(&t, &PlanOptions { grid, load_sharing: ls, ..Default::default() }) {
+                        Ok(p) => {
+                            assert_eq!(p.fallback, None, "path {k}, N = {grid}, {ls}, friction {friction}: {path}");
+                            planned += 1;
+                            ts.push(p.duration());
+                        }
+                        Err(e) => {
+                            let msg = e.to_string();
+                            assert!(msg.contains("s = ") || msg.contains("s in ["), "path {k}: {msg}");
+                            if msg.contains("inverse-kinematics") {
+                                out_of_reach += 1;
+                            } else {
+                                refused += 1;
+                                eprintln!("path {k}, N = {grid}, {ls}, friction {friction}: {msg}");
+                            }
+                        }
+                    }
+                }
+                if let [coarse, fine] = ts[..] {
+                    assert!(
+                        (coarse / fine - 1.0).abs() < 1e-4,
+                        "path {k}, {ls}, friction {friction}: {coarse} against {fine}"
+                    );
+                }
+            }
+        }
+    }
+    eprintln!("{} plans: {planned} by the phase plane, {out_of_reach} out of reach, {refused} refused", PATHS * 8);
 }
