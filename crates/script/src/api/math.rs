@@ -1,7 +1,7 @@
 //! Units, jets (functions of s with exact derivatives) and rotations.
 
 use crate::values::{Res, Rotation, as_jet, check_rotation, err, mat3, numbers, vec3};
-use cotopp::math::{Mat3, rot_x, rot_y, rot_z};
+use cotopp::math::{Mat3, Vec3, rot_x, rot_y, rot_z};
 use cotopp::task::jet::{Jet, JetRot};
 use rhai::{Array, Dynamic, Engine};
 
@@ -71,24 +71,25 @@ pub(crate) const JET_ARITH: [(&str, Arith, bool); 7] = [
     ("atan", Arith::Atan2, true),
 ];
 
-/// The one-argument functions on jets.
-/// A function of one jet.
-pub(crate) type JetFn = fn(Jet) -> Jet;
+/// A one-argument function: its name, of a jet, and the f64 function Rhai's own
+/// library has under that name (compiled paths fold constants with it).
+pub(crate) type JetFunction = (&'static str, fn(Jet) -> Jet, fn(f64) -> f64);
 
-pub(crate) const JET_FUNCTIONS: [(&str, JetFn); 13] = [
-    ("sin", Jet::sin),
-    ("cos", Jet::cos),
-    ("tan", Jet::tan),
-    ("sqrt", Jet::sqrt),
-    ("exp", Jet::exp),
-    ("ln", Jet::ln),
-    ("asin", Jet::asin),
-    ("acos", Jet::acos),
-    ("atan", Jet::atan),
-    ("sinh", Jet::sinh),
-    ("cosh", Jet::cosh),
-    ("tanh", Jet::tanh),
-    ("abs", Jet::abs),
+/// The one-argument functions on jets.
+pub(crate) const JET_FUNCTIONS: [JetFunction; 13] = [
+    ("sin", Jet::sin, f64::sin),
+    ("cos", Jet::cos, f64::cos),
+    ("tan", Jet::tan, f64::tan),
+    ("sqrt", Jet::sqrt, f64::sqrt),
+    ("exp", Jet::exp, f64::exp),
+    ("ln", Jet::ln, f64::ln),
+    ("asin", Jet::asin, f64::asin),
+    ("acos", Jet::acos, f64::acos),
+    ("atan", Jet::atan, f64::atan),
+    ("sinh", Jet::sinh, f64::sinh),
+    ("cosh", Jet::cosh, f64::cosh),
+    ("tanh", Jet::tanh, f64::tanh),
+    ("abs", Jet::abs, f64::abs),
 ];
 
 pub(super) fn register_jets(e: &mut Engine) {
@@ -113,7 +114,7 @@ pub(super) fn register_jets(e: &mut Engine) {
     compare!(f64);
     compare!(i64);
     e.register_fn("<", |a: Jet, b: Jet| a.v < b.v).register_fn(">", |a: Jet, b: Jet| a.v > b.v);
-    for (name, f) in JET_FUNCTIONS {
+    for (name, f, _) in JET_FUNCTIONS {
         e.register_fn(name, f);
     }
     e.register_get("value", |j: &mut Jet| j.v);
@@ -135,7 +136,7 @@ pub(crate) fn rpy(r: Dynamic, p: Dynamic, y: Dynamic) -> Res<Dynamic> {
         return err("rpy(roll, pitch, yaw) takes numbers or functions of s");
     };
     let any_jet = [&r, &p, &y].iter().any(|d| d.is::<Jet>());
-    let m = JetRot::rot_z(jy) * JetRot::rot_y(jp) * JetRot::rot_x(jr);
+    let m = rpy_jets(jr, jp, jy);
     if any_jet {
         return Ok(Dynamic::from(m));
     }
@@ -144,17 +145,32 @@ pub(crate) fn rpy(r: Dynamic, p: Dynamic, y: Dynamic) -> Res<Dynamic> {
 
 /// The rotation by `angle` about `axis`; a function of s if the angle is one.
 pub(crate) fn axis_angle(axis: Array, angle: Dynamic) -> Res<Dynamic> {
-    let ax = vec3(&Dynamic::from(axis), "axis")?;
-    if ax.norm() == 0.0 {
-        return err("the rotation axis must not be zero");
-    }
-    let ax = ax.normalize();
+    let ax = unit_axis(axis)?;
     let Some(a) = as_jet(&angle) else { return err("the angle must be a number or a function of s") };
-    let m = JetRot::exp(&[a * ax.x, a * ax.y, a * ax.z]);
+    let m = axis_angle_jets(ax, a);
     if angle.is::<Jet>() {
         return Ok(Dynamic::from(m));
     }
     check_rotation(m.split().0, "axis_angle(axis, angle) with these numbers").map(Dynamic::from)
+}
+
+/// Rz(yaw)·Ry(pitch)·Rx(roll) of jets.
+pub(crate) fn rpy_jets(roll: Jet, pitch: Jet, yaw: Jet) -> JetRot {
+    JetRot::rot_z(yaw) * JetRot::rot_y(pitch) * JetRot::rot_x(roll)
+}
+
+/// `axis_angle`'s axis: three finite numbers, not all zero, normalised.
+pub(crate) fn unit_axis(axis: Array) -> Res<Vec3> {
+    let ax = vec3(&Dynamic::from(axis), "axis")?;
+    if ax.norm() == 0.0 {
+        return err("the rotation axis must not be zero");
+    }
+    Ok(ax.normalize())
+}
+
+/// The rotation by angle `a` about the unit axis `ax`, of a jet.
+pub(crate) fn axis_angle_jets(ax: Vec3, a: Jet) -> JetRot {
+    JetRot::exp(&[a * ax.x, a * ax.y, a * ax.z])
 }
 
 /// `rot_x(a)` and its kin of a number: a finite angle, else an error naming it.

@@ -8,7 +8,7 @@
 //! before it is used (`ScriptPath::new`).
 
 use super::native::{Code, MAX_ARRAY, Op, Program, Val, arity_ok, fold};
-use crate::api::math::{AXIS_ROTATIONS, JET_ARITH, JET_FUNCTIONS, axis_angle};
+use crate::api::math::{AXIS_ROTATIONS, JET_ARITH, JET_FUNCTIONS, axis_angle, unit_axis};
 use rhai::{AST, ASTNode, Expr, FnPtr, Stmt};
 
 /// What a name in the body stands for.
@@ -160,7 +160,8 @@ impl Compiler<'_> {
                             let r = axis_angle(axis.to_dynamic().cast(), angle.to_dynamic()).ok()?;
                             return Some(Code::Const(Val::from_dynamic(&r)?));
                         }
-                        Op::AxisAngle(axis_of(axis)?)
+                        let Val::Array(_) = &axis else { return None };
+                        Op::AxisAngle(unit_axis(axis.to_dynamic().cast()).ok()?)
                     }
                     (_, 1) if let Some(k) = JET_FUNCTIONS.iter().position(|f| f.0 == name) => Op::Fn1(k),
                     (_, 1) if let Some(k) = AXIS_ROTATIONS.iter().position(|f| f.0 == name) => Op::AxisRot(k),
@@ -184,21 +185,4 @@ impl Compiler<'_> {
             _ => return None,
         })
     }
-}
-
-/// `axis_angle`'s constant axis, as the script's function takes it: three numbers,
-/// not zero, normalised.
-fn axis_of(v: Val) -> Option<cotopp::math::Vec3> {
-    let Val::Array(a) = v else { return None };
-    let n: Vec<f64> = a
-        .iter()
-        .map(|x| match x {
-            Val::Num(x) if x.is_finite() => Some(*x),
-            Val::Int(i) => Some(*i as f64),
-            _ => None,
-        })
-        .collect::<Option<_>>()?;
-    let [x, y, z] = n[..] else { return None };
-    let ax = cotopp::math::Vec3::new(x, y, z);
-    (ax.norm() > 0.0).then(|| ax.normalize())
 }

@@ -3,7 +3,7 @@
 //! (`crate::api::math`), so a compiled path gives the script's bits at a fraction of
 //! the interpreter's cost (≈ 45 % of a plan's instructions for `scripts/paper1989.rhai`).
 
-use crate::api::math::{AXIS_ROTATIONS, Arith, JET_FUNCTIONS, axis_rotation, rpy};
+use crate::api::math::{AXIS_ROTATIONS, Arith, JET_FUNCTIONS, axis_angle_jets, axis_rotation, rpy, rpy_jets};
 use crate::values::Rotation;
 use cotopp::math::{Mat3, Vec3};
 use cotopp::task::PathPoint;
@@ -92,23 +92,6 @@ pub(crate) enum Op {
     Deg,
 }
 
-/// The f64 functions Rhai's standard library has under the names of `JET_FUNCTIONS`.
-const FLOAT_FUNCTIONS: [fn(f64) -> f64; 13] = [
-    f64::sin,
-    f64::cos,
-    f64::tan,
-    f64::sqrt,
-    f64::exp,
-    f64::ln,
-    f64::asin,
-    f64::acos,
-    f64::atan,
-    f64::sinh,
-    f64::cosh,
-    f64::tanh,
-    f64::abs,
-];
-
 /// Rhai's own arithmetic on two floats (an integer operand converts to f64).
 fn float_arith(op: Arith, a: f64, b: f64) -> Option<f64> {
     Some(match op {
@@ -146,7 +129,7 @@ pub(crate) fn apply(op: Op, args: &[Val]) -> Option<Val> {
         (Op::Neg, [Val::Num(x)]) => Val::Num(-*x),
         (Op::Plus, [Val::Jet(x)]) => Val::Jet(*x),
         (Op::Fn1(k), [Val::Jet(x)]) => Val::Jet(JET_FUNCTIONS[k].1(*x)),
-        (Op::Fn1(k), [Val::Num(x)]) => Val::Num(FLOAT_FUNCTIONS[k](*x)),
+        (Op::Fn1(k), [Val::Num(x)]) => Val::Num(JET_FUNCTIONS[k].2(*x)),
         (Op::AxisRot(k), [Val::Jet(x)]) => Val::JetRot(Box::new(AXIS_ROTATIONS[k].2(*x))),
         (Op::AxisRot(k), [Val::Num(x)]) => {
             Val::Rot(Box::new(axis_rotation(AXIS_ROTATIONS[k].0, AXIS_ROTATIONS[k].1, *x).ok()?.0))
@@ -155,9 +138,9 @@ pub(crate) fn apply(op: Op, args: &[Val]) -> Option<Val> {
         (Op::Rpy, [r, p, y]) if args.iter().any(|v| matches!(v, Val::Jet(_))) => {
             // Of constants alone, `fold` runs the script's own `rpy`, which checks them.
             let (r, p, y) = (r.jet()?, p.jet()?, y.jet()?);
-            Val::JetRot(Box::new(JetRot::rot_z(y) * JetRot::rot_y(p) * JetRot::rot_x(r)))
+            Val::JetRot(Box::new(rpy_jets(r, p, y)))
         }
-        (Op::AxisAngle(ax), [Val::Jet(a)]) => Val::JetRot(Box::new(JetRot::exp(&[*a * ax.x, *a * ax.y, *a * ax.z]))),
+        (Op::AxisAngle(ax), [Val::Jet(a)]) => Val::JetRot(Box::new(axis_angle_jets(ax, *a))),
         (Op::Deg, [Val::Num(x)]) => Val::Num(x.to_radians()),
         (Op::Deg, [Val::Int(x)]) => Val::Num((*x as f64).to_radians()),
         _ => return None,
