@@ -37,6 +37,12 @@ t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-20.2
 const SEVEN_ROTATION_KEYS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2428, 0.2289, 0.2335], [0.2230, 0.2845, 0.2417], [0.2514, 0.3106, 0.2254], [0.2558, 0.3025, 0.2552]]);
 t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(29.09)) * rot_x(deg(5.73)), rot_z(deg(38.02)) * rot_x(deg(-9.42)), rot_z(deg(35.65)) * rot_x(deg(-5.55)), rot_z(deg(-20.94)) * rot_x(deg(1.95)), rot_z(deg(28.72)) * rot_x(deg(9.13)), rot_z(deg(-4.50)) * rot_x(deg(6.55))]));"#;
 
+const EIGHT_WAYPOINTS_SIX_KEYS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2179, 0.2612, 0.2661], [0.2129, 0.3003, 0.2629], [0.1960, 0.3017, 0.2930], [0.1778, 0.3310, 0.2911], [0.1613, 0.3397, 0.2920], [0.1682, 0.3890, 0.3356], [0.1563, 0.4479, 0.3546]]);
+t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(34.21)) * rot_x(deg(-8.78)), rot_z(deg(-7.09)) * rot_x(deg(6.49)), rot_z(deg(35.95)) * rot_x(deg(-2.83)), rot_z(deg(20.79)) * rot_x(deg(3.45)), rot_z(deg(-17.01)) * rot_x(deg(6.79))]));"#;
+
+const FIVE_WAYPOINTS_FIVE_KEYS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2234, 0.2276, 0.2125], [0.2609, 0.2867, 0.2205], [0.3080, 0.2732, 0.2327], [0.3410, 0.2445, 0.2773]]);
+t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-25.15)) * rot_x(deg(5.88)), rot_z(deg(-13.74)) * rot_x(deg(-5.35)), rot_z(deg(-27.04)) * rot_x(deg(9.95)), rot_z(deg(21.71)) * rot_x(deg(7.50))]));"#;
+
 fn converges(path: &str, grid: usize, finer: usize, load_sharing: LoadSharing, friction: bool, tol: f64) {
     let mut t = task(path);
     t.friction = friction;
@@ -86,6 +92,24 @@ fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_at_n_1000() {
 #[test]
 fn a_brake_between_the_audits_samples_is_no_jump() {
     converges(SEVEN_ROTATION_KEYS, 1000, 4000, LoadSharing::MinNorm, true, 1e-6);
+}
+
+/// Two zero-inertia points 3.4 mm apart (s = 0.1327 and 0.1362): the backward curve
+/// from the second meets the first one's forward curve inside the step next to it,
+/// where the field is too stiff to integrate to the next node; that step was taken for
+/// the MVC, every candidate after it failed alike ("no switching point" at N = 500 to
+/// 2 000, then the stand-in, 84 s at N = 1 000). A curve that cannot finish a step now
+/// looks inside it for the profile it runs against.
+#[test]
+fn a_backward_curve_meets_the_profile_inside_a_stiff_step() {
+    converges(EIGHT_WAYPOINTS_SIX_KEYS, 1000, 4000, LoadSharing::Optimal, false, 1e-6);
+}
+
+/// The same with friction, beside a joint reversal ("no switching point found for s in
+/// [0.147547, 0.171897]" at every N).
+#[test]
+fn a_backward_curve_meets_the_profile_inside_a_stiff_step_with_friction() {
+    converges(FIVE_WAYPOINTS_FIVE_KEYS, 1000, 4000, LoadSharing::MinNorm, true, 1e-6);
 }
 
 /// A random wiggly task: five to eight waypoints, each a random step from the last

@@ -15,6 +15,10 @@ const NUDGE: f64 = 1e-9;
 /// √|s − s_rest| term, and what it misses moves T at first order in h.
 const NEAR_REST: f64 = 16.0;
 
+/// Halvings of a step that a curve cannot finish, in search of where it meets the
+/// curves it runs against ([`Solver::crossing_inside`]): to 2⁻²⁴ of the step.
+const CROSSING_BISECTIONS: usize = 24;
+
 impl Solver<'_> {
     /// One RK4 step of dx/ds = 2u over [s0, s1] (either direction).
     /// One RK4 step; also returns u at the step's start (k1 / 2).
@@ -207,6 +211,39 @@ impl Solver<'_> {
         self.substeps(kind, mid, xm, s1, depth - 1)
     }
 
+    /// Where a curve that cannot finish the step (s0, x0) → s1 under the MVC (its
+    /// substeps fail: it reaches the MVC inside) first meets `env`, the curves it runs
+    /// against, if they lie under the MVC there: the point (s, x) of it at or above
+    /// them, found by bisecting how far the step can be taken. (A backward curve that
+    /// meets the profile beside a zero-inertia point, where the field is too stiff to
+    /// integrate to the next node.)
+    pub(super) fn crossing_inside(
+        &mut self,
+        kind: CurveKind,
+        (s0, x0): (f64, f64),
+        s1: f64,
+        env: &impl Fn(f64) -> f64,
+    ) -> Option<(f64, f64)> {
+        if !(x0 < env(s0)) {
+            return None;
+        }
+        let (mut good, mut bad) = (s0, s1);
+        for _ in 0..CROSSING_BISECTIONS {
+            let m = 0.5 * (good + bad);
+            match self.substeps(kind, s0, x0, m, SUBSTEP_DEPTH) {
+                Some(xm) => {
+                    let e = env(m);
+                    if xm >= e && e.is_finite() && self.under_mvc(m, e) {
+                        return Some((m, xm));
+                    }
+                    good = m;
+                }
+                None => bad = m,
+            }
+        }
+        None
+    }
+
     /// A step that starts at rest (x = 0). There x ≈ 2u·|s − s0| and √x (viscous
     /// friction) is not Lipschitz in x, which costs RK4 in s its order; in time the
     /// motion is regular: ṗ = y, ẏ = ±u(s0 ± p, y²). Integrate in t and land on
@@ -312,8 +349,13 @@ impl Solver<'_> {
         // The field at (prev_s, xc) and the constraint giving it, when the last step's
         // check computed them already.
         let mut here: Option<(f64, usize)> = None;
+        // What the curve runs against at s (forward: the end curve; backward: the lower
+        // envelope of the profile so far); infinite where nothing covers s.
+        let env_at = |s: f64| match target {
+            Some(t) if t.covers(s, s) => t.value(s),
+            _ => against.iter().filter(|cv| cv.covers(s, s)).map(|cv| cv.value(s)).fold(f64::INFINITY, f64::min),
+        };
         while !at_boundary(next) {
-            self.work += 1;
             let s1 = c.s[next];
             let h = s1 - prev_s;
             // Next to rest s̈ changes fastest in time (s ∝ t², and the step from rest is
@@ -387,10 +429,21 @@ impl Solver<'_> {
                         subdivided = true;
                         (xe, None)
                     }
-                    None => {
-                        end = End::HitMvc(next);
-                        break;
-                    }
+                    // It reaches the MVC inside this step; where the curves it runs
+                    // against lie under the MVC there, it meets them first.
+                    None => match self.crossing_inside(kind, (prev_s, xc), s1, &env_at) {
+                        Some((sm, xm)) => {
+                            u.push(u_prev);
+                            s.push(sm);
+                            x.push(xm);
+                            end = End::Crossed(next);
+                            break;
+                        }
+                        None => {
+                            end = End::HitMvc(next);
+                            break;
+                        }
+                    },
                 }
             };
             // A change of the active constraint inside the step is a corner of s̈:
@@ -429,10 +482,7 @@ impl Solver<'_> {
             let cap = self.mvc[next] * (1.0 + self.opt.mvc_tolerance);
             // Meeting the curves it runs against (forward: the end curve; backward:
             // the profile so far) counts first, as long as they are under the MVC there.
-            let env = match target {
-                Some(t) if t.covers(s1, s1) => t.value(s1),
-                _ => against.iter().filter(|cv| cv.covers(s1, s1)).map(|cv| cv.value(s1)).fold(f64::INFINITY, f64::min),
-            };
+            let env = env_at(s1);
             if xn >= env && env <= cap {
                 end = End::Crossed(next);
                 break;

@@ -113,18 +113,33 @@ struct Solver<'a> {
     mvc: Vec<f64>,
     /// MVC at the interval midpoints, computed when first needed (slopes of the MVC).
     mvc_mid: Vec<std::cell::OnceCell<f64>>,
+    /// g at each node ([`Solver::candidates`]), when first needed.
+    g_node: Vec<std::cell::OnceCell<f64>>,
+    /// The sign changes of g located so far, by the node after them and whether the
+    /// bracket could move right and left ([`Solver::candidates`]): each search looks
+    /// over the rest of the path again, and locating one takes 40 evaluations of g.
+    sign_changes: std::collections::HashMap<(usize, bool, bool), (f64, SwitchKind)>,
     opt: &'a Options,
     scratch: Point,
     /// Some constraint has a ṡ-linear (viscous) term.
     viscous: bool,
-    /// Integration steps taken so far (the search's budget, [`WORK_PER_NODE`]).
-    work: usize,
+    /// Evaluations of the field so far (the search's budget, [`EVALS_PER_NODE`]).
+    evals: std::cell::Cell<usize>,
 }
 
-/// Integration steps the search may take per grid node before it gives up (an error
-/// the plan answers with the reachability solver): keeps the solve linear in N where
-/// no candidate switching point is accepted and each is integrated back far.
-const WORK_PER_NODE: usize = 64;
+/// Evaluations of the field (s̈ bounds at one (s, ṡ)) the solve may spend per grid
+/// node before the search gives up (an error the plan answers with a finer grid or
+/// the reachability solver): keeps the solve linear in N where no candidate
+/// switching point is accepted and each is integrated back far, or where steps next
+/// to zero-inertia rows are split many times. Plans take 3–63 per node at N = 1 000;
+/// searches that fail took up to 860 before this was counted in evaluations rather
+/// than node steps (one step may take thousands). Coarse grids refined in a few
+/// stretches need more per node: [`EVALS_FLOOR`] in all at least.
+const EVALS_PER_NODE: usize = 512;
+
+/// The least budget of field evaluations: wiggly paths with friction at N = 50 took
+/// up to 300 000 (2 400 per node on 99 nodes).
+const EVALS_FLOOR: usize = 1_000_000;
 
 /// Finds the time-optimal profile for `lo ≤ a·s̈ + b·ṡ² + c + d·ṡ ≤ hi` from
 /// ṡ(s_0)² = `x_start` to ṡ(s_N)² = `x_end`.
@@ -254,7 +269,7 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
                 for strict in [true, false] {
                     let list = if strict { sv.candidates(from, to) } else { std::mem::take(&mut deferred) };
                     for (sigma, kind) in list {
-                        if sv.work > WORK_PER_NODE * c.nodes() {
+                        if sv.evals.get() > (EVALS_PER_NODE * c.nodes()).max(EVALS_FLOOR) {
                             break;
                         }
                         // Progress: a switching point whose forward curve met the MVC at
@@ -327,10 +342,12 @@ impl<'a> Solver<'a> {
             mid,
             mvc,
             mvc_mid: vec![std::cell::OnceCell::new(); c.nodes() - 1],
+            g_node: vec![std::cell::OnceCell::new(); c.nodes()],
+            sign_changes: std::collections::HashMap::new(),
             opt,
             scratch: Point::default(),
             viscous: c.d.iter().any(|&d| d != 0.0),
-            work: 0,
+            evals: std::cell::Cell::new(0),
         })
     }
 
@@ -340,6 +357,7 @@ impl<'a> Solver<'a> {
 
     /// The field and the constraint that gives it.
     fn field_k(&self, kind: CurveKind, v: &View, x: f64) -> (f64, usize) {
+        self.evals.set(self.evals.get() + 1);
         let (beta, kb, alpha, ka) = accel_bounds_active(v, x.max(0.0));
         match kind {
             CurveKind::Accel => (alpha, ka),

@@ -41,35 +41,25 @@ impl Solver<'_> {
         let c = self.c;
         let mut out = Vec::new();
         let node_g = |sv: &Self, i: usize| -> f64 {
-            let (beta, alpha) = accel_bounds(&c.node(i), sv.mvc[i]);
-            (alpha + beta) - sv.node_slope(i)
+            *sv.g_node[i].get_or_init(|| {
+                let (beta, alpha) = accel_bounds(&c.node(i), sv.mvc[i]);
+                (alpha + beta) - sv.node_slope(i)
+            })
         };
         let mut prev = node_g(self, from);
         for i in from + 1..=to {
             let gi = node_g(self, i);
             if prev > 0.0 && gi <= 0.0 && self.mvc[i - 1].is_finite() && self.mvc[i].is_finite() {
-                // The node values of g see the MVC's slope over half an interval each
-                // side: a kink of the MVC just past node i (where the active pair of
-                // constraints changes) shows between i − 1 and i. Bracket the sign change
-                // of g itself, one interval either way.
-                let (mut a, mut b) = (c.s[i - 1], c.s[i]);
-                if self.g(b) > 0.0 && i < to {
-                    (a, b) = (c.s[i], c.s[i + 1]);
-                } else if self.g(a) <= 0.0 && i >= 2 && i - 2 >= from {
-                    (a, b) = (c.s[i - 2], c.s[i - 1]);
-                }
-                for _ in 0..40 {
-                    let m = 0.5 * (a + b);
-                    if self.g(m) > 0.0 {
-                        a = m;
-                    } else {
-                        b = m;
+                let key = (i, i < to, i >= 2 && i - 2 >= from);
+                let found = match self.sign_changes.get(&key) {
+                    Some(&found) => found,
+                    None => {
+                        let found = self.sign_change(key);
+                        self.sign_changes.insert(key, found);
+                        found
                     }
-                }
-                // Classified on the interval that holds it (the bracket may have moved).
-                let sigma = 0.5 * (a + b);
-                let at = c.interval(sigma);
-                out.push((sigma, self.classify(at, at + 1)));
+                };
+                out.push(found);
             }
             prev = gi;
         }
@@ -84,6 +74,33 @@ impl Solver<'_> {
             out.push((c.s[i], SwitchKind::Tangent));
         }
         out
+    }
+
+    /// The sign change of g between nodes i − 1 and i, located and classified: the
+    /// node values of g see the MVC's slope over half an interval each side, so a kink
+    /// of the MVC just past node i (where the active pair of constraints changes) shows
+    /// between i − 1 and i. The bracket of g itself is found one interval either way,
+    /// as far as `right` and `left` allow.
+    fn sign_change(&mut self, (i, right, left): (usize, bool, bool)) -> (f64, SwitchKind) {
+        let c = self.c;
+        let (mut a, mut b) = (c.s[i - 1], c.s[i]);
+        if self.g(b) > 0.0 && right {
+            (a, b) = (c.s[i], c.s[i + 1]);
+        } else if self.g(a) <= 0.0 && left {
+            (a, b) = (c.s[i - 2], c.s[i - 1]);
+        }
+        for _ in 0..40 {
+            let m = 0.5 * (a + b);
+            if self.g(m) > 0.0 {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        // Classified on the interval that holds it (the bracket may have moved).
+        let sigma = 0.5 * (a + b);
+        let at = c.interval(sigma);
+        (sigma, self.classify(at, at + 1))
     }
 
     /// A zero-inertia point first (the MVC kinks there, which on a coarse grid can
