@@ -43,6 +43,9 @@ t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(34.21
 const FIVE_WAYPOINTS_FIVE_KEYS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2234, 0.2276, 0.2125], [0.2609, 0.2867, 0.2205], [0.3080, 0.2732, 0.2327], [0.3410, 0.2445, 0.2773]]);
 t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-25.15)) * rot_x(deg(5.88)), rot_z(deg(-13.74)) * rot_x(deg(-5.35)), rot_z(deg(-27.04)) * rot_x(deg(9.95)), rot_z(deg(21.71)) * rot_x(deg(7.50))]));"#;
 
+const SIX_WAYPOINTS_FOUR_KEYS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2044, 0.2606, 0.2331], [0.2526, 0.2804, 0.2377], [0.2290, 0.2889, 0.2848], [0.2782, 0.2817, 0.3197], [0.2651, 0.3041, 0.3221]]);
+t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(31.46)) * rot_x(deg(5.00)), rot_z(deg(-25.72)) * rot_x(deg(3.17)), rot_z(deg(-15.40)) * rot_x(deg(-0.77))]));"#;
+
 fn converges(path: &str, grid: usize, finer: usize, load_sharing: LoadSharing, friction: bool, tol: f64) {
     let mut t = task(path);
     t.friction = friction;
@@ -110,6 +113,15 @@ fn a_backward_curve_meets_the_profile_inside_a_stiff_step() {
 #[test]
 fn a_backward_curve_meets_the_profile_inside_a_stiff_step_with_friction() {
     converges(FIVE_WAYPOINTS_FIVE_KEYS, 1000, 4000, LoadSharing::MinNorm, true, 1e-6);
+}
+
+/// At N = 50 the audit's first-principles torque of arm 1 joint 1 at s = 0.1968 was
+/// 97.643 N m, over its 97.6 N m limit, where the plan's interpolated one kept it, and
+/// the plan was refused ("no switching point" before the stiff-step crossing). The
+/// grid is now halved around where the audit fails, and the plan made again.
+#[test]
+fn a_plan_the_audit_refuses_on_a_coarse_grid_is_planned_again_finer_there() {
+    converges(SIX_WAYPOINTS_FOUR_KEYS, 50, 1000, LoadSharing::Optimal, true, 1e-4);
 }
 
 /// A random wiggly task: five to eight waypoints, each a random step from the last

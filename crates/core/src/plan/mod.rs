@@ -387,6 +387,27 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                 let verdict = match p.checked() {
                     None => match p.audited() {
                         Ok(()) => return Ok(p),
+                        // The first-principles values part from the plan's interpolated
+                        // ones at s (a grid too coarse there): halve the grid around s
+                        // and plan again.
+                        Err(PlanError::Audit { s, .. })
+                            if round < CHECK_ROUNDS
+                                && s.is_finite()
+                                && p.dynamics.s.len()
+                                    < check_cap(cap, first_nodes.get_or_insert(p.dynamics.s.len()), task) =>
+                        {
+                            let c = &p.dynamics.constraints;
+                            let i = c.interval(s);
+                            let around: Vec<usize> = (i.saturating_sub(1)..=(i + 1).min(c.nodes() - 2))
+                                .filter(|&j| !c.is_break(j))
+                                .collect();
+                            timing = p.timing;
+                            let clock = std::time::Instant::now();
+                            dynamics = refine::halved(task, &p.dynamics, &around, opt.torque_scale)?;
+                            timing.coefficients += clock.elapsed().as_secs_f64();
+                            round += 1;
+                            continue;
+                        }
                         Err(e) => (format!("the phase-plane plan failed its audit: {e}"), e),
                     },
                     // The timing law missed the field between knots (it changes fast
