@@ -46,6 +46,9 @@ t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-25.1
 const SIX_WAYPOINTS_FOUR_KEYS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2044, 0.2606, 0.2331], [0.2526, 0.2804, 0.2377], [0.2290, 0.2889, 0.2848], [0.2782, 0.2817, 0.3197], [0.2651, 0.3041, 0.3221]]);
 t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(31.46)) * rot_x(deg(5.00)), rot_z(deg(-25.72)) * rot_x(deg(3.17)), rot_z(deg(-15.40)) * rot_x(deg(-0.77))]));"#;
 
+const EIGHT_WAYPOINTS_SEVEN_KEYS: &str = r#"let p = spline([[0.2200, 0.2200, 0.2200], [0.2034, 0.2110, 0.2573], [0.2117, 0.2602, 0.2699], [0.2239, 0.3183, 0.3123], [0.2694, 0.3172, 0.3373], [0.2778, 0.3126, 0.3611], [0.2535, 0.3199, 0.3725], [0.2954, 0.3567, 0.4113]]);
+t.path = compose([p]).with_rotation(rotation_spline([identity(), rot_z(deg(-0.17)) * rot_x(deg(6.93)), rot_z(deg(34.96)) * rot_x(deg(1.11)), rot_z(deg(17.69)) * rot_x(deg(-7.65)), rot_z(deg(-26.08)) * rot_x(deg(9.60)), rot_z(deg(-10.09)) * rot_x(deg(-5.73)), rot_z(deg(32.77)) * rot_x(deg(5.00))]));"#;
+
 fn converges(path: &str, grid: usize, finer: usize, load_sharing: LoadSharing, friction: bool, tol: f64) {
     let mut t = task(path);
     t.friction = friction;
@@ -122,6 +125,15 @@ fn a_backward_curve_meets_the_profile_inside_a_stiff_step_with_friction() {
 #[test]
 fn a_plan_the_audit_refuses_on_a_coarse_grid_is_planned_again_finer_there() {
     converges(SIX_WAYPOINTS_FOUR_KEYS, 50, 1000, LoadSharing::Optimal, true, 1e-4);
+}
+
+/// At N = 50 three rounds of halving where no switching point was found took the grid
+/// from 305 to 844 nodes, past the check's room (twice the first plan's), so its first
+/// excess between knots (1.0068 of arm 2 joint 1's limit) refused the plan; the check
+/// now has its own rounds and room, counted from the first plan it sees.
+#[test]
+fn the_searchs_rounds_leave_the_check_its_own() {
+    converges(EIGHT_WAYPOINTS_SEVEN_KEYS, 50, 1000, LoadSharing::MinNorm, true, 1e-4);
 }
 
 /// A random wiggly task: five to eight waypoints, each a random step from the last

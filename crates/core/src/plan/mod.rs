@@ -206,8 +206,9 @@ pub const MAX_SAMPLES: usize = 1_000_000;
 /// ([`audit::TOLERANCE`]), so that a plan the check passes is not one the audit fails.
 pub const VERIFY_TOLERANCE: f64 = 1e-4;
 
-/// Rounds in which a phase-plane plan that breaks a limit between its knots has the
-/// grid halved there and is planned again, before the stand-in (or an error).
+/// Rounds in which a phase-plane plan that breaks a limit between its knots (or fails
+/// the audit at some s) has the grid halved there and is planned again, before the
+/// stand-in (or an error); as many again for a search that finds no switching point.
 const CHECK_ROUNDS: usize = 8;
 
 /// Where a phase-plane plan's own torques break a limit between its knots.
@@ -377,8 +378,11 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let viscous = dynamics.constraints.d.iter().any(|&d| d != 0.0);
     let can_stand_in = opt.algorithm == Solver::PhasePlane && !viscous;
     let cap = refinement_cap(task, opt);
-    let mut first_nodes = None;
-    let mut round = 0;
+    // The check's rounds (a limit broken between knots, the audit) and the search's
+    // (no switching point), each with room from the nodes it first saw: a search's
+    // halvings must not leave the check no room.
+    let (mut first_checked, mut first_searched) = (None, None);
+    let (mut round, mut search_round) = (0, 0);
     let mut projected = None;
     let (why, refused) = loop {
         match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing, &mut projected) {
@@ -394,7 +398,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                             if round < CHECK_ROUNDS
                                 && s.is_finite()
                                 && p.dynamics.s.len()
-                                    < check_cap(cap, first_nodes.get_or_insert(p.dynamics.s.len()), task) =>
+                                    < check_cap(cap, first_checked.get_or_insert(p.dynamics.s.len()), task) =>
                         {
                             let c = &p.dynamics.constraints;
                             let i = c.interval(s);
@@ -416,7 +420,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                     Some(v)
                         if round < CHECK_ROUNDS
                             && p.dynamics.s.len()
-                                < check_cap(cap, first_nodes.get_or_insert(p.dynamics.s.len()), task) =>
+                                < check_cap(cap, first_checked.get_or_insert(p.dynamics.s.len()), task) =>
                     {
                         timing = p.timing;
                         let clock = std::time::Instant::now();
@@ -439,8 +443,8 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             // A coarse grid can hide the switching point between its nodes (the MVC's
             // dip between them): halve the stretch searched and plan again.
             Err(PlanError::Topp(_, ToppError::NoSwitchPoint { from, to }))
-                if round < CHECK_ROUNDS
-                    && dynamics.s.len() < check_cap(cap, first_nodes.get_or_insert(dynamics.s.len()), task) =>
+                if search_round < CHECK_ROUNDS
+                    && dynamics.s.len() < check_cap(cap, first_searched.get_or_insert(dynamics.s.len()), task) =>
             {
                 let c = &dynamics.constraints;
                 let stretch: Vec<usize> =
@@ -448,7 +452,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                 let clock = std::time::Instant::now();
                 dynamics = refine::halved(task, &dynamics, &stretch, opt.torque_scale)?;
                 timing.coefficients += clock.elapsed().as_secs_f64();
-                round += 1;
+                search_round += 1;
             }
             Err(PlanError::Topp(
                 msg,
@@ -469,9 +473,10 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     Ok(p)
 }
 
-/// The most nodes the check's rounds may reach: the refinement cap, or twice the
-/// nodes of the first plan where refining the coefficients already went past it (a
-/// round adds nodes only in the intervals it flags), within the memory budget.
+/// The most nodes the check's (or the search's) rounds may reach: the refinement cap,
+/// or twice the nodes of the first plan they saw where refining the coefficients (or
+/// the search's rounds) already went past it (a round adds nodes only in the
+/// intervals it flags), within the memory budget.
 fn check_cap(cap: usize, first_nodes: &usize, task: &Task) -> usize {
     cap.max(2 * first_nodes).min(MEMORY_BUDGET / task.bytes_per_node())
 }

@@ -224,7 +224,10 @@ impl Solver<'_> {
         s1: f64,
         env: &impl Fn(f64) -> f64,
     ) -> Option<(f64, f64)> {
-        if !(x0 < env(s0)) {
+        // Nothing to meet (no curve covers the step: a forward curve's first look, or
+        // past the profile's ends), or met already.
+        let (e0, e1) = (env(s0), env(s1));
+        if !(e0.is_finite() || e1.is_finite()) || !(x0 < e0) {
             return None;
         }
         let (mut good, mut bad) = (s0, s1);
