@@ -406,9 +406,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                                 .filter(|&j| !c.is_break(j))
                                 .collect();
                             timing = p.timing;
-                            let clock = std::time::Instant::now();
-                            dynamics = refine::halved(task, &p.dynamics, &around, opt.torque_scale)?;
-                            timing.coefficients += clock.elapsed().as_secs_f64();
+                            dynamics = halved_timed(task, &p.dynamics, &around, opt, &mut timing)?;
                             round += 1;
                             continue;
                         }
@@ -423,9 +421,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                                 < check_cap(cap, first_checked.get_or_insert(p.dynamics.s.len()), task) =>
                     {
                         timing = p.timing;
-                        let clock = std::time::Instant::now();
-                        dynamics = refine::halved(task, &p.dynamics, &v.intervals, opt.torque_scale)?;
-                        timing.coefficients += clock.elapsed().as_secs_f64();
+                        dynamics = halved_timed(task, &p.dynamics, &v.intervals, opt, &mut timing)?;
                         round += 1;
                         continue;
                     }
@@ -449,9 +445,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                 let c = &dynamics.constraints;
                 let stretch: Vec<usize> =
                     (0..c.s.len() - 1).filter(|&i| c.s[i + 1] > from && c.s[i] < to && !c.is_break(i)).collect();
-                let clock = std::time::Instant::now();
-                dynamics = refine::halved(task, &dynamics, &stretch, opt.torque_scale)?;
-                timing.coefficients += clock.elapsed().as_secs_f64();
+                dynamics = halved_timed(task, &dynamics, &stretch, opt, &mut timing)?;
                 search_round += 1;
             }
             Err(PlanError::Topp(
@@ -471,6 +465,20 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     let mut p = Plan::new(task, dynamics, profile, trajectory, timing, fallback);
     p.audited()?;
     Ok(p)
+}
+
+/// [`refine::halved`], its time added to the coefficients'.
+fn halved_timed(
+    task: &Task,
+    d: &PathDynamics,
+    intervals: &[usize],
+    opt: &PlanOptions,
+    timing: &mut Timing,
+) -> Result<PathDynamics, TaskError> {
+    let clock = std::time::Instant::now();
+    let out = refine::halved(task, d, intervals, opt.torque_scale);
+    timing.coefficients += clock.elapsed().as_secs_f64();
+    out
 }
 
 /// The most nodes the check's (or the search's) rounds may reach: the refinement cap,
