@@ -92,6 +92,15 @@ fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_at_n_1000() {
     converges(SEVEN_WAYPOINTS, 1000, 4000, LoadSharing::Optimal, true, 1e-6);
 }
 
+/// At N = 2000 the check's halvings piled nodes 10⁻¹⁰ apart at s = 0.053352 where
+/// the timing law's quintic over a 1.6 ns segment rounded s̈ 0.2–0.4 % above the
+/// profile's (an excess of 1.0003–1.0007 at the node through all eight rounds); such
+/// a segment's s̈ is now linear in t (topp/trajectory.rs).
+#[test]
+fn a_wiggly_spline_with_friction_and_optimal_sharing_plans_at_n_2000() {
+    converges(SEVEN_WAYPOINTS, 2000, 4000, LoadSharing::Optimal, true, 1e-6);
+}
+
 /// Seven rotation keys: just before a joint reversal the plan brakes hard for 0.3 ms
 /// (s̈ ≈ −26 against −0.6 around), between two of the audit's 1024 samples, which
 /// took q̇'s fall for a jump and refused the plan; the audit now looks between them.

@@ -175,6 +175,10 @@ pub fn eval_quintic(c: &[f64; 6], tau: f64) -> (f64, f64, f64) {
     (y, d, dd)
 }
 
+/// Rounding of a segment's quintic s̈, relative to its end values, above which the
+/// segment is too short for a quintic ([`Trajectory::from_profile`]): about dt < 1 µs.
+const SDD_NOISE: f64 = 1e-3;
+
 impl Trajectory {
     /// s(t) along `p`: ṡ² integrated in time between the knots.
     pub fn from_profile(p: &Profile) -> Result<Self, ToppError> {
@@ -205,7 +209,16 @@ impl Trajectory {
             if !(dt.is_finite() && dt > 0.0) {
                 return Err(ToppError::Stalled { s: a.s });
             }
-            let c = quintic(dt, a.s, a.x.sqrt(), a.u_right, b.s, b.x.sqrt(), b.u_left);
+            // Over a segment this short the quintic's upper coefficients are rounding
+            // (Δs, good to ε·|s|, over dt³ … dt⁵: s̈ off by about 360·ε·|s|/dt², 0.4 %
+            // over the 1.6 ns segments that the check's halvings pile up at one node):
+            // s̈ linear in t instead, exact at both ends, s and ṡ off by O(dt³) there.
+            let noise = 360.0 * f64::EPSILON * a.s.abs().max(b.s.abs()) / (dt * dt);
+            let c = if noise > SDD_NOISE * (1.0 + a.u_right.abs() + b.u_left.abs()) {
+                [a.s, a.x.sqrt(), 0.5 * a.u_right, (b.u_left - a.u_right) / (6.0 * dt), 0.0, 0.0]
+            } else {
+                quintic(dt, a.s, a.x.sqrt(), a.u_right, b.s, b.x.sqrt(), b.u_left)
+            };
             if !c.iter().all(|v| v.is_finite()) {
                 // Only absurd coefficients get here (ṡ beyond 1e90 and the like).
                 return Err(ToppError::BadInput(format!(
@@ -275,4 +288,44 @@ fn eval(seg: &Segment, tau: f64) -> Sample {
 #[allow(clippy::too_many_arguments, reason = "the six end conditions of a quintic, named as in its formula")]
 pub fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau: f64) -> (f64, f64, f64) {
     eval_quintic(&quintic(h, y0, d0, dd0, y1, d1, dd1), tau)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::topp::profile::{Knot, Method, Profile};
+
+    /// Knots where s̈ is smooth (s̈ = 3.26 + 2·s): between two knots 10⁻⁹ apart in s
+    /// (1.6 ns) the quintic's s̈ was rounding, 0.2–0.4 % off; it must stay between
+    /// the ends' values, as on a segment of ordinary length.
+    #[test]
+    fn a_segment_of_nanoseconds_keeps_its_acceleration_between_its_ends() {
+        for gap in [1e-9, 1e-7, 1e-4] {
+            let (s0, x0) = (0.053352287595, 0.351967803);
+            let u = |s: f64| 3.26 + 2.0 * s;
+            let knot = |s: f64| {
+                let x = x0 + 2.0 * (3.26 * (s - s0) + (s * s - s0 * s0));
+                Knot { s, x, u_left: u(s), u_right: u(s) }
+            };
+            let knots = vec![knot(s0 - 1e-3), knot(s0), knot(s0 + gap), knot(s0 + 1e-3)];
+            let p = Profile {
+                knots,
+                switches: vec![],
+                mvc: vec![],
+                method: Method::PhasePlane { curves: vec![], viscous: false },
+            };
+            let tr = Trajectory::from_profile(&p).unwrap();
+            let (lo, hi) = (u(s0), u(s0 + gap));
+            for f in [0.25, 0.5, 0.75] {
+                let smp = tr.sample_in(1, f);
+                let slack = 1e-9 * hi;
+                assert!(
+                    smp.sdd >= lo - slack && smp.sdd <= hi + slack,
+                    "gap {gap}, f {f}: s̈ = {} outside [{lo}, {hi}]",
+                    smp.sdd
+                );
+                assert!(smp.s >= s0 && smp.s <= s0 + gap, "gap {gap}: s = {}", smp.s);
+            }
+        }
+    }
 }
