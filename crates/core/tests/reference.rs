@@ -127,6 +127,13 @@ fn gravity_beyond_the_torque_limits_is_infeasible_at_rest() {
     let e =
         plan(&task, &PlanOptions { grid: 200, torque_scale: 0.05, ..Default::default() }).err().unwrap().to_string();
     assert!(e.contains("even at rest") && e.contains("arm") && e.contains("joint") && e.contains("s = "), "{e}");
+    // A limit scaled to almost nothing is written as a person writes it, not as 300
+    // decimals: joint 1's limit times 1e-300.
+    let tiny = plan(&task, &PlanOptions { grid: 200, torque_scale: 1e-300, ..Default::default() }).err().unwrap();
+    let e = tiny.to_string();
+    let limit = task.arms[0].robot.links[0].torque_limit * 1e-300;
+    assert!(e.contains("arm 1 joint 1") && e.contains(&format!("limit of {} N m", cotopp::math::human(limit))), "{e}");
+    assert!(e.len() < 200 && e.contains("e-299"), "{e}");
 }
 
 #[test]

@@ -575,10 +575,15 @@ fn solve_on(
 /// A solver error in the task's own words (arm and joint instead of row numbers).
 fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
     match e {
-        ToppError::InfeasibleAtRest { s, constraint } => format!(
-            "{} cannot hold the motion even at rest at s = {s:.6}: the static torque (gravity) exceeds its limit of {} N m",
-            labels[*constraint], labels[*constraint].limit
-        ),
+        ToppError::InfeasibleAtRest { s, constraint } => {
+            let label = &labels[*constraint];
+            let load = if label.kind == RowKind::GraspForce { "force" } else { "torque" };
+            format!(
+                "{label} cannot hold the motion even at rest at s = {s:.6}: the static {load} (gravity) exceeds its limit of {} {}",
+                crate::math::human(label.physical_limit()),
+                label.unit()
+            )
+        }
         ToppError::InfeasibleTogether { s, constraints } => format!(
             "{} cannot hold the object at rest at s = {s:.6}, however the arms share its load: together their static loads (gravity) exceed some of their limits",
             constraints.iter().map(|&j| labels[j].to_string()).collect::<Vec<_>>().join(", ")
