@@ -329,6 +329,10 @@ pub struct JointPath {
     /// 10⁻¹⁰ of the arm's fastest, as the base joint on a vertical path): q′ is zero
     /// at every node, and they have no kinetic friction and no reversals.
     pub still: Vec<bool>,
+    /// Per interval and joint, the sign q′ keeps across it, or 0 where it may change
+    /// ([`crate::topp::hermite5_slope_sign`]): Coulomb friction's sign between the
+    /// nodes without evaluating the joint path (empty without friction).
+    pub slope_sign: Vec<[i8; crate::math::MAX_JOINTS]>,
 }
 
 /// A joint's |q′| over the arm's fastest up to which it does not move: far above the
@@ -533,6 +537,8 @@ impl PathDynamics {
         } else if s == c.s[i] || s == c.s[i + 1] {
             let n = if s == c.s[i] { i } else { i + 1 };
             (node(n), dq(n) == 0.0)
+        } else if let sign @ (1 | -1) = self.joints[arm].slope_sign[i][j] {
+            (of(sign), false)
         } else {
             let v = self.joint_at(arm, i, s, &[j]).1[j];
             (of(FrictionRows::sign(v)), v == 0.0)
@@ -916,6 +922,7 @@ impl Task {
         let mut joints: Vec<JointPath> = (0..na)
             .map(|_| JointPath {
                 still: Vec::new(),
+                slope_sign: Vec::new(),
                 q: Vec::with_capacity(nodes),
                 dq: Vec::with_capacity(nodes),
                 ddq: Vec::with_capacity(nodes),
@@ -1035,6 +1042,29 @@ impl Task {
                     }
                 }
             }
+            // Only Coulomb friction asks for the sign between nodes.
+            if !self.friction {
+                continue;
+            }
+            jp.slope_sign = s
+                .windows(2)
+                .enumerate()
+                .map(|(i, w)| {
+                    let (q, dq, ddq) = (&jp.q, &jp.dq, &jp.ddq);
+                    std::array::from_fn(|j| {
+                        let h = w[1] - w[0];
+                        crate::topp::hermite5_slope_sign(
+                            h,
+                            q[i][j],
+                            dq[i][j],
+                            ddq[i][j],
+                            q[i + 1][j],
+                            dq[i + 1][j],
+                            ddq[i + 1][j],
+                        )
+                    })
+                })
+                .collect();
         }
         let c_rigid = cons.c.clone();
         let mut coulomb = vec![(0.0, 0.0); k];

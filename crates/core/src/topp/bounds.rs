@@ -62,7 +62,7 @@ pub fn max_velocity(v: &View) -> Result<f64, usize> {
         return max_velocity_linear(v);
     }
     let k = v.a.len();
-    if k > PAIRWISE_UP_TO
+    if k > VISCOUS_PAIRWISE_UP_TO
         && let Some(x) = screened_crossing(v)
     {
         return Ok(x);
@@ -156,6 +156,11 @@ fn pair(v: &View, p: usize, q: usize) -> (f64, f64, f64, f64) {
 /// Rows up to which [`max_velocity_linear`] compares every pair of sides (K² work); beyond,
 /// [`first_crossing`] walks the envelopes (K work per step, a few steps).
 const PAIRWISE_UP_TO: usize = 32;
+
+/// Rows up to which [`max_velocity`] with viscous terms compares every pair of sides
+/// (K² quadratics, each with a square root); beyond, [`screened_crossing`] solves only
+/// the pairs that can fail first.
+const VISCOUS_PAIRWISE_UP_TO: usize = 8;
 
 /// Each row's sides divided by |a|: (B, C) of the upper side with A > 0, then of the
 /// lower with A < 0.

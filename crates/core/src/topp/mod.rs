@@ -15,7 +15,7 @@ pub use bounds::{accel_bounds, max_velocity};
 pub use constraints::{Constraints, Point, View, lagrange_weights};
 pub use phase_plane::{Curve, CurveKind, Options, solve};
 pub use profile::{Knot, Method, Profile, SwitchKind, SwitchPoint};
-pub use trajectory::{Sample, Trajectory, eval_quintic, hermite5, quintic};
+pub use trajectory::{Sample, Trajectory, eval_quintic, hermite5, hermite5_slope_sign, quintic};
 
 /// Which algorithm finds the time-optimal profile.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]

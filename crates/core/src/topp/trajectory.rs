@@ -290,10 +290,63 @@ pub fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, 
     eval_quintic(&quintic(h, y0, d0, dd0, y1, d1, dd1), tau)
 }
 
+/// The sign (±1) the slope of [`hermite5`]'s quintic keeps on the whole of [0, h], or
+/// 0 where it may change or come near zero (then evaluate it). The slope is a quartic
+/// whose Bernstein coefficients are the differences of the quintic's control points,
+/// and it is a weighted mean of them: where they all share a sign, clear of their
+/// rounding, so does the slope everywhere, and so does its value as evaluated.
+#[inline]
+#[allow(clippy::too_many_arguments, reason = "the six end conditions of a quintic, named as in its formula")]
+pub fn hermite5_slope_sign(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64) -> i8 {
+    let (t0, t1) = (h * d0 / 5.0, h * d1 / 5.0);
+    let (c0, c1) = (h * h * dd0 / 20.0, h * h * dd1 / 20.0);
+    // Control points y0, y0 + t0, y0 + 2t0 + c0, y1 − 2t1 + c1, y1 − t1, y1: their
+    // differences, the slope's Bernstein coefficients (times h/5).
+    let diffs = [t0, t0 + c0, (y1 - y0) - 2.0 * (t0 + t1) + (c1 - c0), t1 - c1, t1];
+    let scale = y0.abs() + y1.abs() + diffs.iter().map(|v| v.abs()).sum::<f64>();
+    let clear = 1e-9 * scale;
+    if diffs.iter().all(|&v| v > clear) {
+        1
+    } else if diffs.iter().all(|&v| v < -clear) {
+        -1
+    } else {
+        0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::topp::profile::{Knot, Method, Profile};
+
+    #[test]
+    fn a_slope_sign_is_given_only_where_the_slope_keeps_it() {
+        // Random end conditions, some with reversals inside: where a sign is given,
+        // the slope evaluated densely has it everywhere; and monotone quintics (ends
+        // with the same slope sign and small curvature) mostly get one.
+        let mut rnd = crate::testing::uniform(0x6a09e667f3bcc908u64);
+        let (mut given, mut monotone) = (0, 0);
+        for case in 0..4000 {
+            let h = 10f64.powf(-3.0 * rnd().abs());
+            let (y0, d0, d1) = (rnd(), rnd(), if case % 2 == 0 { rnd() } else { 0.0 });
+            let d1 = if case % 2 == 0 { d1 } else { d0 * (0.5 + rnd().abs()) };
+            let (dd0, dd1) = (rnd() * 4.0, rnd() * 4.0);
+            let y1 = y0 + h * 0.5 * (d0 + d1) + h * h * (dd0 - dd1) / 12.0;
+            let sign = hermite5_slope_sign(h, y0, d0, dd0, y1, d1, dd1);
+            if sign != 0 {
+                given += 1;
+                for t in 0..=200 {
+                    let slope = hermite5(h, y0, d0, dd0, y1, d1, dd1, h * t as f64 / 200.0).1;
+                    assert!(slope * f64::from(sign) > 0.0, "case {case}: slope {slope} at {t}/200, sign {sign}");
+                }
+            }
+            if case % 2 == 1 && d0.abs() > 0.1 && h < 0.01 {
+                monotone += 1;
+                assert!(sign != 0, "case {case}: a monotone quintic (h = {h}) got no sign");
+            }
+        }
+        assert!(given > 1000 && monotone > 300, "{given} given, {monotone} monotone");
+    }
 
     /// Knots where s̈ is smooth (s̈ = 3.26 + 2·s): between two knots 10⁻⁹ apart in s
     /// (1.6 ns) the quintic's s̈ was rounding, 0.2–0.4 % off; it must stay between
