@@ -59,9 +59,13 @@ pub fn project_many(c: &Constraints) -> Result<Projected, ToppError> {
 pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<Projected, ToppError> {
     let (k, m, n) = (c.k, c.m, c.nodes());
     let moving: Vec<usize> = (0..k).filter(|&j| (0..n).any(|i| c.free(i, j).iter().any(|&e| e != 0.0))).collect();
+    // Nodes `known` was projected on keep their rank (and their rows, below): only the
+    // new ones are checked and searched.
+    let known_s: &[f64] = known.map_or(&[], |p| &p.constraints.s);
+    let fresh: Vec<usize> = (0..n).filter(|&i| known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_err()).collect();
     let rank_at = |i: usize| rank(c, i, &moving);
     let rho = if moving.is_empty() { 0 } else { rank_at(0) };
-    if let Some(i) = (1..n).find(|&i| rank_at(i) != rho) {
+    if let Some(&i) = fresh.iter().find(|&&i| i > 0 && rank_at(i) != rho) {
         return Err(ToppError::CannotProject(format!(
             "the {m} of them reach the constraints with rank {rho} at s = {:.6} but {} at s = {:.6}",
             c.s[0],
@@ -84,8 +88,6 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     // matter to which rows bound (its bounds are ±1), so nodes may be searched in any
     // order, in parts, each on its own thread (crate::par). Nodes `known` searched are
     // skipped (their rows are kept below).
-    let known_s: &[f64] = known.map_or(&[], |p| &p.constraints.s);
-    let fresh: Vec<usize> = (0..n).filter(|&i| known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_err()).collect();
     let search = |nodes: &[usize]| search_nodes(c, nodes, &fixed, &moving, &subsets, rho + 1);
     let mut keep = vec![false; subsets.len()];
     for i in sparse_search(c, &fresh, &search, SEARCH_GRID) {

@@ -24,7 +24,7 @@ pub fn least_norm(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64
 
 /// [`least_norm`] started from the sides `warm` holds where they still make a start
 /// of the dual method (independent normals, multipliers ≥ 0), else from λ = 0; `warm`
-/// is left holding this solution's sides.
+/// is left holding this solution's sides (as it was where there is none).
 pub fn least_norm_from(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64], warm: &mut WarmStart) -> bool {
     let (k, m) = (tau.len(), out.len());
     // Sides nᵀλ ≥ b with unit n: the lower side of row j is (e_j, lo_j − τ_j), the
@@ -62,7 +62,8 @@ pub fn least_norm_from(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut
     let mut np = vec![0.0; m];
     let mut z = vec![0.0; m];
     let mut basis = Basis::new(m);
-    let sides = std::mem::take(&mut warm.0);
+    // Kept where this solve fails: the widened problems that follow start from it.
+    let sides = warm.0.clone();
     if !sides.is_empty() && sides.len() <= m && sides.iter().all(|&p| p < 2 * k && norm[p / 2] > 0.0) {
         basis.build(&sides, &normal);
         let b: smallvec::SmallVec<[f64; 16]> = sides.iter().map(|&p| bound(p)).collect();
@@ -339,9 +340,10 @@ mod tests {
     fn a_warm_start_gives_the_cold_solution_along_a_drifting_problem() {
         // τ drifting in small steps, as along a motion, and now and then jumping (a
         // start whose multipliers turn negative, or sides no longer feasible): from
-        // the last sides the solve finds what it finds from λ = 0.
+        // the last sides the solve finds what it finds from λ = 0. Where there is no λ,
+        // the sides stay for the next (the widened retries start from them).
         let mut rnd = rng(0x94d049bb133111eb);
-        let (mut warm_used, mut compared) = (0, 0);
+        let (mut warm_used, mut compared, mut kept) = (0, 0, 0);
         for case in 0..40 {
             let m = 2 + case % 5;
             let k = m + 3 + case % 4;
@@ -356,7 +358,12 @@ mod tests {
                 let (mut cold, mut hot) = (vec![0.0; m], vec![0.0; m]);
                 warm_used += usize::from(!warm.0.is_empty());
                 let ok = least_norm(&tau, &e, &lo, &hi, &mut cold);
+                let before = warm.0.clone();
                 assert_eq!(least_norm_from(&tau, &e, &lo, &hi, &mut hot, &mut warm), ok, "case {case} step {step}");
+                if !ok && !before.is_empty() {
+                    assert_eq!(warm.0, before, "case {case} step {step}: the sides of a failed solve");
+                    kept += 1;
+                }
                 if ok {
                     let d = cold.iter().zip(&hot).fold(0.0f64, |s, (a, b)| s.max((a - b).abs()));
                     assert!(d < 1e-10, "case {case} step {step}: {cold:?} vs {hot:?}");
@@ -364,7 +371,7 @@ mod tests {
                 }
             }
         }
-        assert!(compared > 500 && warm_used > 500, "{compared} compared, {warm_used} warm");
+        assert!(compared > 500 && warm_used > 500 && kept > 20, "{compared} compared, {warm_used} warm, {kept} kept");
     }
 
     #[test]

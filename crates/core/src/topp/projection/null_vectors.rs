@@ -153,13 +153,13 @@ impl<'a> NullVectors<'a> {
         {
             // The row's bound Σ|y_j|·rad_j has a kink between the nodes that
             // interpolation rounds off, by up to 2|y_i||y_{i+1}|/(|y_i| + |y_{i+1}|)·rad_j.
-            let v = c.node(i);
             for t in 0..size {
                 let (now, then) = (yhat[t], last[t]);
                 if now * then < 0.0 {
                     let j = self.moving[self.subsets[q][t]];
                     let (a, b) = (then.abs(), now.abs());
-                    if 2.0 * a * b / (a + b) * 0.5 * (v.hi[j] - v.lo[j]) > KINK_TOL {
+                    let at = c.index(i, j);
+                    if 2.0 * a * b / (a + b) * 0.5 * (c.hi[at] - c.lo[at]) > KINK_TOL {
                         kinks.push((prev, c.s[prev] + (c.s[i] - c.s[prev]) * a / (a + b)));
                     }
                 }
