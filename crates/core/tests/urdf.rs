@@ -195,6 +195,35 @@ fn bad_descriptions_are_refused_naming_the_file_link_or_joint() {
             chain("base", "flange"),
             "joint 'j2' connects a link that does not exist",
         ),
+        // Each <inertial> on its own: a negative mass riding on a link (here the
+        // flange, on l6) must not hide in the link's sum.
+        (
+            good.replace(
+                "<link name=\"flange\"/>",
+                &format!("<link name=\"flange\">{}</link>", inertial(-0.05, &Vec3::zeros(), &Mat3::zeros())),
+            ),
+            chain("base", "flange"),
+            "link 'flange': its <inertial> mass is -0.05; it must be finite and ≥ 0",
+        ),
+        (
+            good.replace(
+                "<link name=\"flange\"/>",
+                &format!(
+                    "<link name=\"flange\">{}</link>",
+                    inertial(0.1, &Vec3::zeros(), &Mat3::from_diagonal(&Vec3::new(1e-3, 1e-3, -1e-3)))
+                ),
+            ),
+            chain("base", "flange"),
+            "link 'flange': its <inertial> inertia is not positive semi-definite",
+        ),
+        (
+            good.replace(
+                "<link name=\"flange\"/>",
+                &format!("<link name=\"flange\">{}</link>", inertial(f64::NAN, &Vec3::zeros(), &Mat3::zeros())),
+            ),
+            chain("base", "flange"),
+            "link 'flange': its <inertial> mass is NaN",
+        ),
     ];
     for (xml, ch, needle) in cases {
         let e = from_str(&xml, "bad.urdf", &ch).err().unwrap_or_else(|| panic!("accepted: {needle}")).to_string();

@@ -189,6 +189,18 @@ fn cases() -> BTreeMap<&'static str, String> {
             &[("robots/fast.urdf", &puma_urdf.replacen("velocity=\"0\"", "velocity=\"-2\"", 1))],
         ),
     );
+    // A negative mass riding on link 6 (the flange, by a fixed joint) that the link's
+    // sum (0.09 − 0.05 kg) would hide.
+    let negative = "<link name=\"flange\"><inertial><mass value=\"-0.05\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial></link>";
+    add(
+        "urdf-negative-mass",
+        run(
+            "urdf-negative-mass",
+            &urdf_arm("robots/light.urdf"),
+            d(),
+            &[("robots/light.urdf", &puma_urdf.replace("<link name=\"flange\"/>", negative))],
+        ),
+    );
     let deep = format!(
         "<robot name=\"x\"><link name=\"a\">{}{}</link></robot>",
         "<g>\n".repeat(100_000),

@@ -116,7 +116,8 @@ pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfE
         if !out.is_empty() {
             let mut stack = vec![(j.child.link.as_str(), t)];
             while let Some((name, frame)) = stack.pop() {
-                add_inertial(&mut body, &links[name].inertial, &frame);
+                add_inertial(&mut body, &links[name].inertial, &frame)
+                    .map_err(|what| bad(format!("link '{name}': its <inertial> {what}")))?;
                 // An off-chain joint at zero: its child's frame is the joint's frame.
                 for c in children.get(name).into_iter().flatten() {
                     stack.push((c.child.link.as_str(), frame.then(&pose(&c.origin))));
@@ -290,10 +291,25 @@ fn pose(p: &urdf_rs::Pose) -> Transform {
 }
 
 /// Adds a link's `<inertial>` (mass, centre and inertia in its own inertial frame),
-/// its link frame at `frame` in the body's frame, to `body`.
-fn add_inertial(body: &mut MassSum, inertial: &urdf_rs::Inertial, frame: &Transform) {
-    let i = &inertial.inertia;
+/// its link frame at `frame` in the body's frame, to `body`; what is unphysical about
+/// it where it is (checked link by link: in a sum one link's negative mass or
+/// inertia can hide behind another's).
+fn add_inertial(body: &mut MassSum, inertial: &urdf_rs::Inertial, frame: &Transform) -> Result<(), String> {
+    let (i, m) = (&inertial.inertia, inertial.mass.value);
+    if !(m >= 0.0 && m.is_finite()) {
+        return Err(format!("mass is {m}; it must be finite and ≥ 0"));
+    }
     let local = Mat3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    if !local.iter().all(|v| v.is_finite())
+        || !inertial.origin.xyz.iter().chain(inertial.origin.rpy.iter()).all(|v| v.is_finite())
+    {
+        return Err("has a NaN or infinite number".into());
+    }
+    let least = local.symmetric_eigenvalues().min();
+    if least < -1e-12 * local.abs().max() {
+        return Err(format!("inertia is not positive semi-definite (a principal moment is {least:e})"));
+    }
     let Transform { rot, pos } = frame.then(&pose(&inertial.origin));
-    body.add(inertial.mass.value, pos, rot * local * rot.transpose());
+    body.add(m, pos, rot * local * rot.transpose());
+    Ok(())
 }
