@@ -150,6 +150,12 @@ fn links_hanging_off_the_chain_and_past_the_tip_ride_on_their_link() {
 #[test]
 fn bad_descriptions_are_refused_naming_the_file_link_or_joint() {
     let good = to_urdf(&puma560(), "");
+    // `good` with the flange's fixed joint at `origin`.
+    let flange_origin = |origin: &str| {
+        let (head, tail) = good.split_once("<child link=\"flange\"/>").unwrap();
+        let rest = tail.split_once("</joint>").unwrap().1;
+        format!("{head}<child link=\"flange\"/>{origin}</joint>{rest}")
+    };
     let cases: Vec<(String, UrdfChain, &str)> = vec![
         ("<robot name=\"x\"><link name=\"a\"/>".into(), chain("a", "a"), "bad.urdf: not a URDF robot description"),
         (good.clone(), chain("base", "hand"), "bad.urdf: there is no link 'hand' (links: base, flange, l1,"),
@@ -194,6 +200,17 @@ fn bad_descriptions_are_refused_naming_the_file_link_or_joint() {
             good.replace("parent link=\"l1\"", "parent link=\"nowhere\""),
             chain("base", "flange"),
             "joint 'j2' connects a link that does not exist",
+        ),
+        // A NaN in a fixed joint's origin is that joint's, not the next moving one's.
+        (
+            flange_origin("<origin xyz=\"0 NaN 0\"/>"),
+            chain("base", "flange"),
+            "joint 'to-flange': its <origin> has a NaN",
+        ),
+        (
+            flange_origin("<origin xyz=\"0 0 0\" rpy=\"0 inf 0\"/>"),
+            chain("base", "flange"),
+            "joint 'to-flange': its <origin>",
         ),
         // Each <inertial> on its own: a negative mass riding on a link (here the
         // flange, on l6) must not hide in the link's sum.

@@ -88,6 +88,7 @@ pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfE
     // Mass of the current moving link, in its frame.
     let mut body = MassSum::default();
     for j in &path {
+        finite_origin(j).map_err(&bad)?;
         let joint = t.then(&pose(&j.origin));
         let kind = match j.joint_type {
             urdf_rs::JointType::Fixed => None,
@@ -120,6 +121,7 @@ pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfE
                     .map_err(|what| bad(format!("link '{name}': its <inertial> {what}")))?;
                 // An off-chain joint at zero: its child's frame is the joint's frame.
                 for c in children.get(name).into_iter().flatten() {
+                    finite_origin(c).map_err(&bad)?;
                     stack.push((c.child.link.as_str(), frame.then(&pose(&c.origin))));
                 }
             }
@@ -288,6 +290,16 @@ fn pose(p: &urdf_rs::Pose) -> Transform {
         * crate::math::axis_rotation(&Vec3::y(), pi)
         * crate::math::axis_rotation(&Vec3::x(), r);
     Transform { rot, pos: Vec3::from(p.xyz.0) }
+}
+
+/// A joint's `<origin>` as numbers (a NaN or infinite one, folded into the frames
+/// around it, would be blamed on a moving joint further down).
+fn finite_origin(j: &urdf_rs::Joint) -> Result<(), String> {
+    if j.origin.xyz.iter().chain(j.origin.rpy.iter()).all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(format!("joint '{}': its <origin> has a NaN or infinite number", j.name))
+    }
 }
 
 /// Adds a link's `<inertial>` (mass, centre and inertia in its own inertial frame),
