@@ -283,7 +283,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let p = cotopp_fmi::package::package(task.as_deref(), &lib, &out)?;
             println!("wrote {} ({}, GUID {})", p.path.display(), p.layout.model_name, p.layout.guid);
             if let Some(t) = p.duration {
-                println!("default task: T = {t:.9} s");
+                println!("default task: T = {} s", seconds(t));
             }
             Ok(())
         }
@@ -375,6 +375,12 @@ fn default_fmu_path(exe_dir: &std::path::Path) -> PathBuf {
     }
 }
 
+/// A duration as the summary prints it: nine decimals, in scientific notation from
+/// 10⁷ s on (a plan of limits scaled far down lasts 1e99 s: not 100 digits).
+fn seconds(t: f64) -> String {
+    if t.abs() < 1e7 { format!("{t:.9}") } else { format!("{t:.9e}") }
+}
+
 /// Prints the summary; a closed pipe (`cotopp plan | head`) is not an error.
 fn report(p: &Plan, opt: &PlanOptions) {
     use std::fmt::Write as _;
@@ -391,7 +397,7 @@ fn report(p: &Plan, opt: &PlanOptions) {
     if let Some(why) = &p.fallback {
         let _ = writeln!(out, "note: {why}");
     }
-    let _ = writeln!(out, "T = {:.9} s", p.duration());
+    let _ = writeln!(out, "T = {} s", seconds(p.duration()));
     let t = &p.timing;
     let _ = writeln!(
         out,

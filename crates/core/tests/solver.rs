@@ -238,3 +238,32 @@ fn viscous_friction_from_rest_converges_fast() {
     assert!(e.windows(2).all(|w| w[1].abs() < w[0].abs()), "errors {e:?} (T = {exact})");
     assert!(e[2].abs() < 2e-11, "errors {e:?} (T = {exact})");
 }
+
+#[test]
+fn limits_at_the_end_of_double_precision_are_refused_by_both_solvers() {
+    // |m·s̈| ≤ F with F so small that ṡ² ≤ 2(F/m)L stays near 1e-301 (a force limit of
+    // 1e-300 N, as a scale of 1e-300 would give): both solvers refuse it, naming the
+    // speed; at 1e-180 N (ṡ² about 1e-180) both still plan, and agree with 2√(L/a).
+    let (l, m) = (2.5, 3.0);
+    let co = move |_s: f64| vec![[m, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]];
+    for (f, x_max, plans) in [(1e-300, 1e-301, false), (1e-180, 1e-180, true)] {
+        let c = constraints(&co, &[-f, -x_max], &[f, x_max], 0.0, l, 50);
+        let pp = topp::solve(&c, 0.0, 0.0, &Default::default());
+        let ra = topp::reachability::solve(&c, 0.0, 0.0);
+        if plans {
+            let t = Trajectory::from_profile(&pp.unwrap()).unwrap().duration;
+            let exact = 2.0 * (l / (f / m)).sqrt();
+            assert!(rel(t, exact) < 1e-9, "{t} vs {exact}");
+            assert!(ra.is_ok(), "{ra:?}");
+            continue;
+        }
+        for r in [pp.map(|_| ()), ra.map(|_| ())] {
+            match r {
+                Err(ToppError::BadInput(msg)) => {
+                    assert!(msg.contains("at most ṡ = ") && msg.contains("double precision"), "{msg}")
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+}

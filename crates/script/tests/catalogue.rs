@@ -238,6 +238,15 @@ fn cases() -> BTreeMap<&'static str, String> {
     );
     add("too-weak", run("too-weak", &task_with(PAPER_PATH), PlanOptions { torque_scale: 0.05, ..d() }, &[]));
     add(
+        "crawling-limits",
+        run(
+            "crawling-limits",
+            &task_with(PAPER_PATH).replace("robot: puma560_3dof(),", "robot: puma560_3dof().velocity_limit(3.0),"),
+            PlanOptions { velocity_scale: 1e-150, ..d() },
+            &[],
+        ),
+    );
+    add(
         "nan-path",
         run("nan-path", &task_with("t.path = |s| #{ position: [0.3, 0.3 + sqrt(s - 0.5), 0.22] };\n"), d(), &[]),
     );

@@ -32,6 +32,26 @@ pub enum Solver {
 
 option_names!(Solver, "solver", { PhasePlane => "phase-plane", Reachability => "reachability" });
 
+/// The ṡ² below which the maximum velocity curve is no motion that double precision
+/// can time: where it stays below on the whole path (ṡ < 1e-100 1/s, T beyond 1e100 s),
+/// ṡ² and its products reach the end of the floating-point range (1e-308) and the
+/// numbers are rounding (as with limits scaled by 1e-150).
+pub const X_CRAWL: f64 = 1e-200;
+
+/// An error where the maximum velocity curve `mvc` (ṡ² at the nodes of `c`; NaN
+/// counts as 0) stays below [`X_CRAWL`] on the whole path.
+fn crawls(c: &Constraints, mvc: &[f64]) -> Result<(), ToppError> {
+    let (at, top) = mvc.iter().enumerate().fold((0, 0.0f64), |b, (i, &x)| if x > b.1 { (i, x) } else { b });
+    if top >= X_CRAWL {
+        return Ok(());
+    }
+    Err(ToppError::BadInput(format!(
+        "the limits allow at most ṡ = {} 1/s anywhere on the path (at s = {:.6}): the motion would last beyond 1e100 s, and ṡ² is at the end of double precision's range (are limits or their scales out of any physical scale?)",
+        crate::math::human(top.sqrt()),
+        c.s[at]
+    )))
+}
+
 /// What every time-optimal solver does: the fastest profile within `c` from
 /// ṡ(s₀)² = `x_start` to ṡ(s_N)² = `x_end`.
 pub trait TimeOptimal {

@@ -60,6 +60,7 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
             None => return Err(infeasible_at(c, i)),
         }
     }
+    super::crawls(c, &mvc)?;
     for (i, x) in [(0, x_start), (n, x_end)] {
         if x > mvc[i] * (1.0 + 1e-7) {
             return Err(ToppError::BoundaryVelocity { s: c.s[i], sd: x.sqrt(), sd_max: mvc[i].sqrt() });

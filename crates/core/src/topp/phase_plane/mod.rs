@@ -155,6 +155,7 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
         return Err(ToppError::BadInput(format!("boundary velocities must be finite (x = {x_start}, {x_end})")));
     }
     let mut sv = Solver::new(c, opt)?;
+    super::crawls(c, &sv.mvc)?;
     let n = c.nodes() - 1;
     for (i, x) in [(0, x_start), (n, x_end)] {
         if x > sv.mvc[i] * (1.0 + opt.mvc_tolerance) {
