@@ -788,12 +788,12 @@ impl Plan {
         let mut tau = Rows::from_elem(0.0, k);
         d.rows_without_coulomb(g, sd, sdd, 0..k, &[], &mut tau);
         let (i0, nw, wt) = g.w;
+        // Each node's k × m block of E is contiguous (node-major): one axpy per node.
         let mut e = smallvec::SmallVec::<[f64; 96]>::from_elem(0.0, k * m);
-        for row in 0..k {
-            for p in 0..nw {
-                for (l, v) in c.free(i0 + p, row).iter().enumerate() {
-                    e[row * m + l] += wt[p] * v;
-                }
+        for (p, w) in wt.iter().enumerate().take(nw) {
+            let block = &c.e[(i0 + p) * k * m..(i0 + p + 1) * k * m];
+            for (o, v) in e.iter_mut().zip(block) {
+                *o += w * v;
             }
         }
         let (mut lo, mut hi): (Rows, Rows) = d.labels.iter().map(|l| (-l.limit, l.limit)).unzip();

@@ -38,8 +38,10 @@ use crate::topp::constraints::{Constraints, View};
 /// (the rounding it leaves is about that fraction of the one it had).
 pub const KINK_GAP: f64 = 1e-3;
 
-/// Fewest nodes the first pass searches on a thread of its own.
-const SEARCH_PART: usize = 256;
+/// Fewest nodes the first pass searches on a thread of its own: a node's search (its
+/// 792 rows for two six-joint arms and their envelope) takes about 100 µs, a thread
+/// tens of µs; the first look's 250 nodes thus split over the cores.
+const SEARCH_PART: usize = 16;
 
 /// Intervals the first pass's first look spans ([`sparse_search`]): on every script,
 /// with and without friction, at N = 500 to 12 000, it finds the rows every node does.
