@@ -599,6 +599,41 @@ fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
     }
 }
 
+/// Rows at one instant, on the stack for up to 64 constraints (two seven-joint arms with
+/// speed, acceleration and grasp-force rows): the FMU's step allocates nothing.
+type Rows = smallvec::SmallVec<[f64; 64]>;
+
+/// The internal forces' coefficients at one instant, row-major (k × m).
+type FreeRows = smallvec::SmallVec<[f64; 384]>;
+
+/// The internal forces λ at one instant.
+type Lambda = smallvec::SmallVec<[f64; 6]>;
+
+/// The rows the internal forces λ were chosen for at one instant: without λ (Coulomb
+/// friction of moving joints included), their coefficients E, and λ.
+struct InternalParts {
+    tau: Rows,
+    e: FreeRows,
+    lambda: Lambda,
+    m: usize,
+}
+
+impl InternalParts {
+    /// Rows `rows` with λ, as [`PathDynamics::rows_at`] gives them: the rows λ was
+    /// chosen for, so they are the ones its QP kept within the limits; static friction
+    /// at rest as there ([`PathDynamics::add_coulomb`] with `moving` = false).
+    fn rows_into(&self, d: &PathDynamics, g: &GridPoint, sd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
+        let m = self.m;
+        for (o, row) in out.iter_mut().zip(rows.clone()) {
+            let e = &self.e[row * m..(row + 1) * m];
+            *o = self.tau[row] + e.iter().zip(&self.lambda).map(|(e, l)| e * l).sum::<f64>();
+        }
+        if d.friction {
+            d.add_static_friction(g, sd, rows, out);
+        }
+    }
+}
+
 impl Plan {
     fn new(
         task: &Task,
@@ -762,7 +797,10 @@ impl Plan {
         out: &mut [f64],
         warm: &mut topp::projection::WarmStart,
     ) {
-        self.dynamics.rows_at(g, sd, sdd, rows, &self.internal_in(g, sd, sdd, warm), out);
+        match self.internal_parts(g, sd, sdd, warm) {
+            Some(parts) => parts.rows_into(&self.dynamics, g, sd, rows, out),
+            None => self.dynamics.rows_at(g, sd, sdd, rows, &[], out),
+        }
     }
 
     /// The internal forces λ at (s, ṡ, s̈), s at grid point `g` (none for min-norm
@@ -771,32 +809,37 @@ impl Plan {
     /// several, rigid grasps: [`topp::projection::least_norm`]), so the limits hold
     /// wherever the solver's profile allows some λ, between knots too. At rest each
     /// row's static friction may take up its share (see [`PathDynamics::rows_at`]).
-    fn internal_in(
+    fn internal_in(&self, g: &GridPoint, sd: f64, sdd: f64, warm: &mut topp::projection::WarmStart) -> Lambda {
+        self.internal_parts(g, sd, sdd, warm).map(|p| p.lambda).unwrap_or_default()
+    }
+
+    /// [`Plan::internal_in`] with the rows it was chosen for (None for min-norm sharing).
+    fn internal_parts(
         &self,
         g: &GridPoint,
         sd: f64,
         sdd: f64,
         warm: &mut topp::projection::WarmStart,
-    ) -> smallvec::SmallVec<[f64; 6]> {
-        type Rows = smallvec::SmallVec<[f64; 32]>;
+    ) -> Option<InternalParts> {
         let d = &self.dynamics;
         let c = &d.constraints;
         let (k, m) = (c.k, c.m);
         if m == 0 {
-            return smallvec::SmallVec::new();
+            return None;
         }
         let mut tau = Rows::from_elem(0.0, k);
         d.rows_without_coulomb(g, sd, sdd, 0..k, &[], &mut tau);
         let (i0, nw, wt) = g.w;
         // Each node's k × m block of E is contiguous (node-major): one axpy per node.
-        let mut e = smallvec::SmallVec::<[f64; 96]>::from_elem(0.0, k * m);
+        let mut e = FreeRows::from_elem(0.0, k * m);
         for (p, w) in wt.iter().enumerate().take(nw) {
             let block = &c.e[(i0 + p) * k * m..(i0 + p + 1) * k * m];
             for (o, v) in e.iter_mut().zip(block) {
                 *o += w * v;
             }
         }
-        let (mut lo, mut hi): (Rows, Rows) = d.labels.iter().map(|l| (-l.limit, l.limit)).unzip();
+        let mut lo: Rows = d.labels.iter().map(|l| -l.limit).collect();
+        let mut hi: Rows = d.labels.iter().map(|l| l.limit).collect();
         if d.friction {
             for row in 0..k {
                 let (moving, at_rest) = d.coulomb_at(g, row, sd);
@@ -809,12 +852,14 @@ impl Plan {
                 }
             }
         }
-        if m == 1 {
-            return smallvec::smallvec![topp::projection::least_free(&tau, &e, &lo, &hi)];
-        }
-        let mut lambda = smallvec::SmallVec::from_elem(0.0, m);
-        topp::projection::least_norm_widened(&tau, &e, &lo, &hi, &mut lambda, warm);
-        lambda
+        let lambda = if m == 1 {
+            smallvec::smallvec![topp::projection::least_free(&tau, &e, &lo, &hi)]
+        } else {
+            let mut lambda = Lambda::from_elem(0.0, m);
+            topp::projection::least_norm_widened(&tau, &e, &lo, &hi, &mut lambda, warm);
+            lambda
+        };
+        Some(InternalParts { tau, e, lambda, m })
     }
 
     /// The internal forces λ at (s, ṡ, s̈) (empty for min-norm sharing).
@@ -906,7 +951,8 @@ impl Plan {
         out[0] = smp.s.clamp(self.task.s_start, self.task.s_end);
         out[1] = sd;
         out[2] = sdd;
-        let lambda = self.internal_in(&g, sd, sdd, &mut Default::default());
+        let parts = self.internal_parts(&g, sd, sdd, &mut Default::default());
+        let lambda: &[f64] = parts.as_ref().map_or(&[], |p| &p.lambda);
         let mut row = 0;
         for a in 0..self.task.arms.len() {
             let cols = self.layout.arm(a);
@@ -919,13 +965,17 @@ impl Plan {
                 out[cols.qd() + jj] = dq[j] * sd;
                 out[cols.qdd() + jj] = dq[j] * sdd + ddq[j] * sd * sd;
             }
-            d.rows_at(&g, sd, sdd, row..row + n, &lambda, &mut out[cols.tau()..cols.tau() + n]);
+            let tau = &mut out[cols.tau()..cols.tau() + n];
+            match &parts {
+                Some(p) => p.rows_into(d, &g, sd, row..row + n, tau),
+                None => d.rows_at(&g, sd, sdd, row..row + n, &[], tau),
+            }
             row += n;
         }
         let o = self.layout.object();
         out[o..o + 3].copy_from_slice(d.object_at(i, s).as_slice());
         for a in 0..self.task.arms.len() {
-            let f = self.grasp_wrench_in(&g, a, sd, sdd, &lambda);
+            let f = self.grasp_wrench_in(&g, a, sd, sdd, lambda);
             let o = self.layout.force(a);
             out[o..o + 3].copy_from_slice(&[f[0], f[1], f[2]]);
         }

@@ -446,9 +446,20 @@ impl PathDynamics {
         out: &mut [f64],
     ) {
         self.rows_without_coulomb(g, sd, sdd, rows.clone(), lambda, out);
-        if !self.friction {
-            return;
+        if self.friction {
+            self.coulomb_into(g, sd, rows, out, true);
         }
+    }
+
+    /// The static friction of rows `rows` at rest added to `out` (rows without Coulomb
+    /// friction where their joints are at rest, as [`PathDynamics::rows_at`] adds it).
+    pub fn add_static_friction(&self, g: &GridPoint, sd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
+        self.coulomb_into(g, sd, rows, out, false);
+    }
+
+    /// Coulomb friction added to `out`: static at rest, and that of moving joints when
+    /// `moving` is set.
+    fn coulomb_into(&self, g: &GridPoint, sd: f64, rows: std::ops::Range<usize>, out: &mut [f64], moving_too: bool) {
         let c = &self.constraints;
         let &GridPoint { i, s, .. } = g;
         for (o, row) in out.iter_mut().zip(rows) {
@@ -456,15 +467,17 @@ impl PathDynamics {
             if moving == 0.0 {
                 continue;
             }
-            *o += if !at_rest {
-                moving
-            } else {
-                // At rest: static friction, at the node nearest s (a rest end and a
-                // fold are nodes).
-                let node = if s - c.s[i] <= c.s[i + 1] - s { i } else { i + 1 };
-                let idx = c.index(node, row);
-                FrictionRows::at_rest(*o, moving, c.lo[idx], c.hi[idx])
-            };
+            if !at_rest {
+                if moving_too {
+                    *o += moving;
+                }
+                continue;
+            }
+            // At rest: static friction, at the node nearest s (a rest end and a fold
+            // are nodes).
+            let node = if s - c.s[i] <= c.s[i + 1] - s { i } else { i + 1 };
+            let idx = c.index(node, row);
+            *o += FrictionRows::at_rest(*o, moving, c.lo[idx], c.hi[idx]);
         }
     }
 

@@ -7,6 +7,13 @@
 //! because it runs at every output sample and check point (thousands per plan), where a
 //! general QP or LP crate's set-up alone costs more than the solve.
 
+/// A vector of the m internal forces, on the stack up to 12 (three arms, rigid grasps):
+/// the solve runs at every check point and allocates nothing.
+type Small = smallvec::SmallVec<[f64; 12]>;
+
+/// One value per row, on the stack up to 64 rows.
+type Rows = smallvec::SmallVec<[f64; 64]>;
+
 /// The most active-set changes before giving up (each adds or drops one side).
 const MAX_STEPS: usize = 200;
 
@@ -29,13 +36,14 @@ pub fn least_norm_from(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut
     let (k, m) = (tau.len(), out.len());
     // Sides nᵀλ ≥ b with unit n: the lower side of row j is (e_j, lo_j − τ_j), the
     // upper (−e_j, τ_j − hi_j), both divided by |e_j|. Rows λ does not enter are skipped.
-    let mut norm = smallvec::SmallVec::<[f64; 32]>::new();
+    let mut norm = Rows::new();
     let mut scale = 0.0f64;
     for j in 0..k {
         let ej = &e[j * m..(j + 1) * m];
         norm.push(ej.iter().map(|v| v * v).sum::<f64>().sqrt());
         scale = scale.max((hi[j] - tau[j]).abs()).max((lo[j] - tau[j]).abs());
     }
+    let norm = &norm[..];
     let tol = 1e-13 * scale.max(f64::MIN_POSITIVE);
     // Side p is row p / 2's lower side when p is even, its upper side when odd.
     let lower = |p: usize| p.is_multiple_of(2);
@@ -59,8 +67,8 @@ pub fn least_norm_from(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut
     x.iter_mut().for_each(|v| *v = 0.0);
     let mut active: smallvec::SmallVec<[usize; 16]> = smallvec::SmallVec::new();
     let mut mult: smallvec::SmallVec<[f64; 16]> = smallvec::SmallVec::new();
-    let mut np = vec![0.0; m];
-    let mut z = vec![0.0; m];
+    let mut np = Small::from_elem(0.0, m);
+    let mut z = Small::from_elem(0.0, m);
     let mut basis = Basis::new(m);
     // Kept where this solve fails: the widened problems that follow start from it.
     let sides = warm.0.clone();
@@ -134,37 +142,40 @@ pub fn least_norm_from(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut
 /// twice for accuracy), rebuilt at each change: m ≤ 12, so cheaper than updating it.
 struct Basis {
     m: usize,
-    q: Vec<f64>,
-    r: Vec<f64>,
+    q: smallvec::SmallVec<[f64; 144]>,
+    r: smallvec::SmallVec<[f64; 144]>,
     cols: usize,
 }
 
 impl Basis {
     fn new(m: usize) -> Self {
-        Self { m, q: vec![0.0; m * m], r: vec![0.0; m * m], cols: 0 }
+        Self { m, q: smallvec::SmallVec::from_elem(0.0, m * m), r: smallvec::SmallVec::from_elem(0.0, m * m), cols: 0 }
     }
 
     fn build(&mut self, active: &[usize], normal: &impl Fn(usize, &mut [f64])) {
         let m = self.m;
         self.cols = active.len();
-        self.r.iter_mut().for_each(|v| *v = 0.0);
-        let mut v = vec![0.0; m];
+        // Plain slices in the loops (a SmallVec checks where its data is at every index).
+        let (q, r) = (&mut self.q[..], &mut self.r[..]);
+        r.iter_mut().for_each(|v| *v = 0.0);
+        let mut v = Small::from_elem(0.0, m);
+        let v = &mut v[..];
         for (c, &p) in active.iter().enumerate() {
-            normal(p, &mut v);
+            normal(p, v);
             for _ in 0..2 {
                 for prev in 0..c {
-                    let qp = &self.q[prev * m..(prev + 1) * m];
-                    let h: f64 = qp.iter().zip(&v).map(|(a, b)| a * b).sum();
-                    self.r[prev * m + c] += h;
+                    let qp = &q[prev * m..(prev + 1) * m];
+                    let h: f64 = qp.iter().zip(v.iter()).map(|(a, b)| a * b).sum();
+                    r[prev * m + c] += h;
                     for t in 0..m {
                         v[t] -= h * qp[t];
                     }
                 }
             }
             let len = v.iter().map(|a| a * a).sum::<f64>().sqrt();
-            self.r[c * m + c] = len;
+            r[c * m + c] = len;
             for t in 0..m {
-                self.q[c * m + t] = if len > 0.0 { v[t] / len } else { 0.0 };
+                q[c * m + t] = if len > 0.0 { v[t] / len } else { 0.0 };
             }
         }
     }
@@ -173,21 +184,22 @@ impl Basis {
     /// multipliers u (x = N·u, R·u = w); `None` (x untouched) if N is rank-deficient.
     fn least_norm_on(&self, b: &[f64], x: &mut [f64]) -> Option<smallvec::SmallVec<[f64; 16]>> {
         let (m, n) = (self.m, self.cols);
-        let diag = |c: usize| self.r[c * m + c];
+        let (q, r) = (&self.q[..], &self.r[..]);
+        let diag = |c: usize| r[c * m + c];
         let big = (0..n).map(diag).fold(0.0f64, f64::max);
         if (0..n).any(|c| !(diag(c) > 1e-9 * big)) {
             return None;
         }
         let mut w = smallvec::SmallVec::<[f64; 16]>::from_elem(0.0, n);
         for c in 0..n {
-            let acc: f64 = b[c] - (0..c).map(|c2| self.r[c2 * m + c] * w[c2]).sum::<f64>();
+            let acc: f64 = b[c] - (0..c).map(|c2| r[c2 * m + c] * w[c2]).sum::<f64>();
             w[c] = acc / diag(c);
         }
         let u = self.back_substitute(&w);
         x.iter_mut().for_each(|v| *v = 0.0);
         for (c, wc) in w.iter().enumerate() {
             for t in 0..m {
-                x[t] += wc * self.q[c * m + t];
+                x[t] += wc * q[c * m + t];
             }
         }
         Some(u)
@@ -195,12 +207,12 @@ impl Basis {
 
     /// z = n − Q·Qᵀn (the part of n no active normal holds) and r with N·r = Q·Qᵀn.
     fn split(&self, n: &[f64], z: &mut [f64]) -> smallvec::SmallVec<[f64; 16]> {
-        let m = self.m;
+        let (m, q) = (self.m, &self.q[..]);
         z.copy_from_slice(n);
         let mut d = smallvec::SmallVec::<[f64; 16]>::from_elem(0.0, self.cols);
         for _ in 0..2 {
             for c in 0..self.cols {
-                let qc = &self.q[c * m..(c + 1) * m];
+                let qc = &q[c * m..(c + 1) * m];
                 let h: f64 = qc.iter().zip(z.iter()).map(|(a, b)| a * b).sum();
                 d[c] += h;
                 for t in 0..m {
@@ -214,14 +226,14 @@ impl Basis {
     /// r with R·r = d (R upper triangular), by back-substitution; 0 where R's diagonal
     /// is (a dependent normal).
     fn back_substitute(&self, d: &[f64]) -> smallvec::SmallVec<[f64; 16]> {
-        let m = self.m;
+        let (m, rr) = (self.m, &self.r[..]);
         let mut r = smallvec::SmallVec::<[f64; 16]>::from_slice(d);
         for c in (0..self.cols).rev() {
             let mut acc = d[c];
             for c2 in c + 1..self.cols {
-                acc -= self.r[c * m + c2] * r[c2];
+                acc -= rr[c * m + c2] * r[c2];
             }
-            let diag = self.r[c * m + c];
+            let diag = rr[c * m + c];
             r[c] = if diag > 0.0 { acc / diag } else { 0.0 };
         }
         r
@@ -238,7 +250,7 @@ pub fn least_norm_widened(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &
     if least_norm_from(tau, e, lo, hi, out, warm) {
         return;
     }
-    let (mut l2, mut h2) = (lo.to_vec(), hi.to_vec());
+    let (mut l2, mut h2): (Rows, Rows) = (lo.into(), hi.into());
     let mut fits = |grow: f64, out: &mut [f64]| {
         for j in 0..tau.len() {
             let w = (hi[j] - lo[j]).max(f64::MIN_POSITIVE);
