@@ -31,8 +31,9 @@
 
 use super::envelope::bounding;
 use super::null_vectors::{MAX_MOVING, NullVectors, rank};
+use super::second_pass::{NodeRows, Rows, fill_all};
 use super::{Projected, ToppError};
-use crate::topp::constraints::{Constraints, View};
+use crate::topp::constraints::Constraints;
 
 /// Nearest a kink comes to a node, in mean grid steps, before that node stands for it
 /// (the rounding it leaves is about that fraction of the one it had).
@@ -101,44 +102,23 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
             keep[q] |= p.rows.contains(&orig);
         }
     }
-    // Second pass: the kept rows, recomputed in the same order (so with the same signs);
-    // at the nodes of `known`, when it kept the same rows, copied from it.
-    let kept: Vec<usize> = (0..keep.len()).filter(|&q| keep[q]).collect();
-    let mut rows = NullVectors::new(&moving, kept.iter().map(|&q| subsets[q].clone()).collect(), rho + 1);
+    // Second pass: the kept rows at every node, in parts on threads (`second_pass`);
+    // at the nodes of `known`, when it kept the same rows, copied from it, and the new
+    // nodes between them filled in one pass.
+    let kept: Vec<Vec<usize>> = (0..keep.len()).filter(|&q| keep[q]).map(|q| subsets[q].clone()).collect();
     let mut behind: Vec<Vec<usize>> = fixed.iter().map(|&j| vec![j]).collect();
-    behind.extend(rows.subsets.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
+    behind.extend(kept.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
     let reuse = known.filter(|p| p.rows == behind && !p.normals.is_empty());
     let kp = kf + kept.len();
-    let per_node = kept.len() * (rho + 1);
     let mut out = Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
     (out.breaks, out.kinks) = (c.breaks.clone(), c.kinks.clone());
-    let mut normals = Vec::with_capacity(n * per_node);
-    let mut node = NodeRows::new(kp);
-    rows.kinks = Some(Vec::new());
-    for i in 0..n {
-        match reuse.and_then(|p| p.constraints.s.binary_search_by(|v| v.total_cmp(&c.s[i])).ok().map(|i2| (p, i2))) {
-            Some((p, i2)) => {
-                let (src, dst) = (p.constraints.range(i2, 0..kp), out.range(i, 0..kp));
-                out.a[dst.clone()].copy_from_slice(&p.constraints.a[src.clone()]);
-                out.b[dst.clone()].copy_from_slice(&p.constraints.b[src.clone()]);
-                out.c[dst.clone()].copy_from_slice(&p.constraints.c[src.clone()]);
-                out.d[dst.clone()].copy_from_slice(&p.constraints.d[src.clone()]);
-                out.lo[dst.clone()].copy_from_slice(&p.constraints.lo[src.clone()]);
-                out.hi[dst].copy_from_slice(&p.constraints.hi[src]);
-                let known_y = &p.normals[i2 * per_node..(i2 + 1) * per_node];
-                for q in 0..kept.len() {
-                    rows.accept(c, i, q, &known_y[q * (rho + 1)..(q + 1) * (rho + 1)]);
-                }
-            }
-            None => node.fill(c, i, &fixed, &mut rows, Some(&mut out)),
-        }
-        normals.extend_from_slice(rows.normals());
-    }
+    let spec = Rows { fixed: &fixed, moving: &moving, subsets: &kept, size: rho + 1 };
+    let (normals, found) = fill_all(c, &spec, reuse, &mut out);
     // A kink next to a node (within KINK_GAP of the mean step) makes that node a
     // stencil boundary; one farther inside an interval wants a node of its own.
     let gap = KINK_GAP * (c.s[n - 1] - c.s[0]) / (n - 1) as f64;
     let mut kinks = Vec::new();
-    for (prev, x) in rows.kinks.take().unwrap_or_default() {
+    for (prev, x) in found {
         if x - c.s[prev] < gap {
             out.kinks.push(prev);
         } else if c.s[prev + 1] - x < gap {
@@ -238,58 +218,6 @@ fn search_nodes(
         sets
     };
     crate::par::map_ranges(nodes.len(), SEARCH_PART, part).into_iter().flatten().collect()
-}
-
-/// One node's rows: the constraints λ never enters, then one per subset.
-struct NodeRows {
-    a: Vec<f64>,
-    b: Vec<f64>,
-    c: Vec<f64>,
-    d: Vec<f64>,
-    lo: Vec<f64>,
-    hi: Vec<f64>,
-}
-
-impl NodeRows {
-    fn new(k: usize) -> Self {
-        let z = vec![0.0; k];
-        Self { a: z.clone(), b: z.clone(), c: z.clone(), d: z, lo: vec![-1.0; k], hi: vec![1.0; k] }
-    }
-
-    fn view(&self) -> View<'_> {
-        View { a: &self.a, b: &self.b, c: &self.c, d: &self.d, lo: &self.lo, hi: &self.hi }
-    }
-
-    /// Node i's rows, also written into `out` when given.
-    fn fill(
-        &mut self,
-        c: &Constraints,
-        i: usize,
-        fixed: &[usize],
-        rows: &mut NullVectors,
-        out: Option<&mut Constraints>,
-    ) {
-        let v = c.node(i);
-        for (p, &j) in fixed.iter().enumerate() {
-            (self.a[p], self.b[p], self.c[p], self.d[p]) = (v.a[j], v.b[j], v.c[j], v.d[j]);
-            (self.lo[p], self.hi[p]) = (v.lo[j], v.hi[j]);
-        }
-        let kf = fixed.len();
-        for q in 0..rows.subsets.len() {
-            let [a, b, cc, d] = rows.row(c, i, q);
-            let p = kf + q;
-            (self.a[p], self.b[p], self.c[p], self.d[p]) = (a, b, cc, d);
-        }
-        if let Some(out) = out {
-            let r = out.range(i, 0..out.k);
-            out.a[r.clone()].copy_from_slice(&self.a);
-            out.b[r.clone()].copy_from_slice(&self.b);
-            out.c[r.clone()].copy_from_slice(&self.c);
-            out.d[r.clone()].copy_from_slice(&self.d);
-            out.lo[r.clone()].copy_from_slice(&self.lo);
-            out.hi[r].copy_from_slice(&self.hi);
-        }
-    }
 }
 
 /// [`subsets_of`] for the null vectors' tests.

@@ -147,31 +147,24 @@ impl<'a> NullVectors<'a> {
     /// the last node is a kink (see [`NullVectors::kinks`]).
     pub fn accept(&mut self, c: &Constraints, i: usize, q: usize, yhat: &[f64]) {
         let size = self.size;
-        let last = &mut self.last[q * size..(q + 1) * size];
         if let Some(kinks) = self.kinks.as_mut()
             && let Some(prev) = self.last_node[q]
         {
-            // The row's bound Σ|y_j|·rad_j has a kink between the nodes that
-            // interpolation rounds off, by up to 2|y_i||y_{i+1}|/(|y_i| + |y_{i+1}|)·rad_j.
-            for t in 0..size {
-                let (now, then) = (yhat[t], last[t]);
-                if now * then < 0.0 {
-                    let j = self.moving[self.subsets[q][t]];
-                    let (a, b) = (then.abs(), now.abs());
-                    let at = c.index(i, j);
-                    if 2.0 * a * b / (a + b) * 0.5 * (c.hi[at] - c.lo[at]) > KINK_TOL {
-                        kinks.push((prev, c.s[prev] + (c.s[i] - c.s[prev]) * a / (a + b)));
-                    }
-                }
-            }
+            let then = &self.last[q * size..(q + 1) * size];
+            kinks_between(c, self.moving, &self.subsets[q], (prev, then), (i, yhat), kinks);
         }
-        last.copy_from_slice(yhat);
+        self.last[q * size..(q + 1) * size].copy_from_slice(yhat);
         self.last_node[q] = Some(i);
     }
 
     /// Every subset's last null vector, as [`NullVectors::accept`] keeps them.
     pub fn normals(&self) -> &[f64] {
         &self.last
+    }
+
+    /// The node of each subset's last null vector (None before the first).
+    pub fn last_nodes(&self) -> &[Option<usize>] {
+        &self.last_node
     }
 
     /// G and its minors at node i; the basis chosen afresh (by pivoting, and the
@@ -287,6 +280,29 @@ impl<'a> NullVectors<'a> {
                     }
                     self.minors[(r << rho | q) as usize] = det;
                 }
+            }
+        }
+    }
+}
+
+/// The kinks of a subset's row (its members `sub`, positions in `moving`) between
+/// node `prev`, null vector `then`, and node i, `now` (signed alike), into `out`: the
+/// row's bound Σ|y_j|·rad_j has one where some y_j changes sign, which interpolation
+/// rounds off by up to 2|y_i||y_{i+1}|/(|y_i| + |y_{i+1}|)·rad_j; s estimated linearly.
+pub fn kinks_between(
+    c: &Constraints,
+    moving: &[usize],
+    sub: &[usize],
+    (prev, then): (usize, &[f64]),
+    (i, now): (usize, &[f64]),
+    out: &mut Vec<(usize, f64)>,
+) {
+    for (t, (&now, &then)) in now.iter().zip(then).enumerate() {
+        if now * then < 0.0 {
+            let (a, b) = (then.abs(), now.abs());
+            let at = c.index(i, moving[sub[t]]);
+            if 2.0 * a * b / (a + b) * 0.5 * (c.hi[at] - c.lo[at]) > KINK_TOL {
+                out.push((prev, c.s[prev] + (c.s[i] - c.s[prev]) * a / (a + b)));
             }
         }
     }
