@@ -44,6 +44,10 @@ pub const KINK_GAP: f64 = 1e-3;
 /// tens of µs; the first look's 250 nodes thus split over the cores.
 const SEARCH_PART: usize = 16;
 
+/// Fewest nodes whose rank a thread checks (a node takes about 9 000 instructions for two
+/// seven-joint arms, a thread tens of µs).
+const RANK_PART: usize = 2048;
+
 /// Intervals the first pass's first look spans ([`sparse_search`]): on every script,
 /// with and without friction, at N = 500 to 12 000, it finds the rows every node does.
 const SEARCH_GRID: usize = 250;
@@ -68,7 +72,11 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     let fresh: Vec<usize> = (0..n).filter(|&i| known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_err()).collect();
     let rank_at = |i: usize| rank(c, i, &moving);
     let rho = if moving.is_empty() { 0 } else { rank_at(0) };
-    if let Some(&i) = fresh.iter().find(|&&i| i > 0 && rank_at(i) != rho) {
+    // The first fresh node of another rank, its parts checked on threads of their own.
+    let other_rank = crate::par::map_ranges(fresh.len(), RANK_PART, |r| {
+        fresh[r].iter().copied().find(|&i| i > 0 && rank_at(i) != rho)
+    });
+    if let Some(i) = other_rank.into_iter().flatten().next() {
         return Err(ToppError::CannotProject(format!(
             "the {m} of them reach the constraints with rank {rho} at s = {:.6} but {} at s = {:.6}",
             c.s[0],
@@ -299,6 +307,29 @@ mod tests {
             }
         }
         c
+    }
+
+    #[test]
+    fn a_change_of_rank_is_refused_at_the_first_node_it_happens() {
+        // Two forces in four rows, of rank 2 but at nodes 1000..1010 and 4500.. of
+        // 5001, where every row's coefficients are parallel: the error names the
+        // first of them, wherever the nodes are checked.
+        let (k, m, n) = (4, 2, 5001);
+        let mut c = Constraints::new((0..n).map(|i| i as f64 / (n - 1) as f64).collect(), vec![-1.0; k], vec![1.0; k]);
+        c.m = m;
+        c.e = vec![0.0; n * k * m];
+        for i in 0..n {
+            let parallel = (1000..1010).contains(&i) || i >= 4500;
+            for j in 0..k {
+                let at = c.index(i, j);
+                c.a[at] = 1.0 + j as f64;
+                c.b[at] = 0.5;
+                let e = if parallel { [1.0 + j as f64, 2.0 + 2.0 * j as f64] } else { [1.0, j as f64 - 1.5] };
+                c.e[at * m..(at + 1) * m].copy_from_slice(&e);
+            }
+        }
+        let Err(ToppError::CannotProject(msg)) = project_many(&c) else { panic!("a change of rank is refused") };
+        assert!(msg.contains("rank 2") && msg.contains(&format!("but 1 at s = {:.6}", c.s[1000])), "{msg}");
     }
 
     #[test]
