@@ -217,7 +217,7 @@ fn search_nodes(
         let mut node = NodeRows::new(kf + subsets.len());
         let mut sets = Vec::with_capacity(range.len());
         for &i in &nodes[range] {
-            node.fill(c, i, fixed, &mut rows, None);
+            node.fill(c, i, fixed, &mut rows);
             let mut set: Vec<u32> =
                 bounding(&node.view()).into_iter().filter(|&q| q >= kf).map(|q| (q - kf) as u32).collect();
             set.sort_unstable();

@@ -7,60 +7,37 @@
 
 use super::Projected;
 use super::null_vectors::{NullVectors, kinks_between};
-use crate::topp::constraints::{Constraints, View};
+use crate::topp::constraints::{Constraints, Point, View};
 
 /// Fewest nodes a thread fills: a node's rows take tens of µs (about 110 rows for two
 /// six-joint arms), a thread about as much as a node.
 const FILL_PART: usize = 256;
 
 /// One node's rows: the constraints λ never enters, then one per subset.
-pub(super) struct NodeRows {
-    pub a: Vec<f64>,
-    pub b: Vec<f64>,
-    pub c: Vec<f64>,
-    pub d: Vec<f64>,
-    pub lo: Vec<f64>,
-    pub hi: Vec<f64>,
-}
+pub(super) struct NodeRows(pub Point);
 
 impl NodeRows {
     pub fn new(k: usize) -> Self {
         let z = vec![0.0; k];
-        Self { a: z.clone(), b: z.clone(), c: z.clone(), d: z, lo: vec![-1.0; k], hi: vec![1.0; k] }
+        Self(Point { a: z.clone(), b: z.clone(), c: z.clone(), d: z, lo: vec![-1.0; k], hi: vec![1.0; k] })
     }
 
     pub fn view(&self) -> View<'_> {
-        View { a: &self.a, b: &self.b, c: &self.c, d: &self.d, lo: &self.lo, hi: &self.hi }
+        self.0.view()
     }
 
-    /// Node i's rows, also written into `out` when given.
-    pub fn fill(
-        &mut self,
-        c: &Constraints,
-        i: usize,
-        fixed: &[usize],
-        rows: &mut NullVectors,
-        out: Option<&mut Constraints>,
-    ) {
-        let v = c.node(i);
+    /// Node i's rows.
+    pub fn fill(&mut self, c: &Constraints, i: usize, fixed: &[usize], rows: &mut NullVectors) {
+        let (v, r) = (c.node(i), &mut self.0);
         for (p, &j) in fixed.iter().enumerate() {
-            (self.a[p], self.b[p], self.c[p], self.d[p]) = (v.a[j], v.b[j], v.c[j], v.d[j]);
-            (self.lo[p], self.hi[p]) = (v.lo[j], v.hi[j]);
+            (r.a[p], r.b[p], r.c[p], r.d[p]) = (v.a[j], v.b[j], v.c[j], v.d[j]);
+            (r.lo[p], r.hi[p]) = (v.lo[j], v.hi[j]);
         }
         let kf = fixed.len();
         for q in 0..rows.subsets.len() {
             let [a, b, cc, d] = rows.row(c, i, q);
             let p = kf + q;
-            (self.a[p], self.b[p], self.c[p], self.d[p]) = (a, b, cc, d);
-        }
-        if let Some(out) = out {
-            let r = out.range(i, 0..out.k);
-            out.a[r.clone()].copy_from_slice(&self.a);
-            out.b[r.clone()].copy_from_slice(&self.b);
-            out.c[r.clone()].copy_from_slice(&self.c);
-            out.d[r.clone()].copy_from_slice(&self.d);
-            out.lo[r.clone()].copy_from_slice(&self.lo);
-            out.hi[r].copy_from_slice(&self.hi);
+            (r.a[p], r.b[p], r.c[p], r.d[p]) = (a, b, cc, d);
         }
     }
 }
@@ -70,12 +47,7 @@ impl NodeRows {
 #[derive(Clone)]
 struct Part {
     nodes: std::ops::Range<usize>,
-    a: Vec<f64>,
-    b: Vec<f64>,
-    c: Vec<f64>,
-    d: Vec<f64>,
-    lo: Vec<f64>,
-    hi: Vec<f64>,
+    rows: Point,
     normals: Vec<f64>,
     last_nodes: Vec<Option<usize>>,
     kinks: Vec<(usize, f64)>,
@@ -144,14 +116,10 @@ fn fill_part(
     let mut node = NodeRows::new(kp);
     let cap = nodes.len() * kp;
     let (nq, size) = (rows.subsets.len(), rows.size);
+    let buf = || Vec::with_capacity(cap);
     let mut p = Part {
         nodes: nodes.clone(),
-        a: Vec::with_capacity(cap),
-        b: Vec::with_capacity(cap),
-        c: Vec::with_capacity(cap),
-        d: Vec::with_capacity(cap),
-        lo: Vec::with_capacity(cap),
-        hi: Vec::with_capacity(cap),
+        rows: Point { a: buf(), b: buf(), c: buf(), d: buf(), lo: buf(), hi: buf() },
         normals: Vec::with_capacity(nodes.len() * nq * size),
         last_nodes: Vec::new(),
         kinks: Vec::new(),
@@ -159,26 +127,15 @@ fn fill_part(
     for i in nodes {
         match known.and_then(|(k, copied)| Some((k, copied[i]?))) {
             Some((k, i2)) => {
-                let (kc, src) = (&k.constraints, k.constraints.range(i2, 0..kp));
-                p.a.extend_from_slice(&kc.a[src.clone()]);
-                p.b.extend_from_slice(&kc.b[src.clone()]);
-                p.c.extend_from_slice(&kc.c[src.clone()]);
-                p.d.extend_from_slice(&kc.d[src.clone()]);
-                p.lo.extend_from_slice(&kc.lo[src.clone()]);
-                p.hi.extend_from_slice(&kc.hi[src]);
+                p.rows.extend_from(&k.constraints.node(i2));
                 let y = &k.normals[i2 * nq * size..(i2 + 1) * nq * size];
                 for q in 0..nq {
                     nv.accept(c, i, q, &y[q * size..(q + 1) * size]);
                 }
             }
             None => {
-                node.fill(c, i, rows.fixed, &mut nv, None);
-                p.a.extend_from_slice(&node.a);
-                p.b.extend_from_slice(&node.b);
-                p.c.extend_from_slice(&node.c);
-                p.d.extend_from_slice(&node.d);
-                p.lo.extend_from_slice(&node.lo);
-                p.hi.extend_from_slice(&node.hi);
+                node.fill(c, i, rows.fixed, &mut nv);
+                p.rows.extend_from(&node.view());
             }
         }
         p.normals.extend_from_slice(nv.normals());
@@ -209,8 +166,8 @@ fn join(c: &Constraints, rows: &Rows, parts: Vec<Part>, out: &mut Constraints) -
                 if dot < 0.0 {
                     for l in 0..len {
                         p.normals[y(l)].iter_mut().for_each(|v| *v = -*v);
-                        let r = l * kp + kf + q;
-                        (p.a[r], p.b[r], p.c[r], p.d[r]) = (-p.a[r], -p.b[r], -p.c[r], -p.d[r]);
+                        let (r, at) = (&mut p.rows, l * kp + kf + q);
+                        (r.a[at], r.b[at], r.c[at], r.d[at]) = (-r.a[at], -r.b[at], -r.c[at], -r.d[at]);
                     }
                 }
                 let now = (p.nodes.start + f, &p.normals[y(f)]);
@@ -225,13 +182,7 @@ fn join(c: &Constraints, rows: &Rows, parts: Vec<Part>, out: &mut Constraints) -
                 last[q * size..(q + 1) * size].copy_from_slice(&p.normals[y(len - 1)]);
             }
         }
-        let r = p.nodes.start * kp..p.nodes.end * kp;
-        out.a[r.clone()].copy_from_slice(&p.a);
-        out.b[r.clone()].copy_from_slice(&p.b);
-        out.c[r.clone()].copy_from_slice(&p.c);
-        out.d[r.clone()].copy_from_slice(&p.d);
-        out.lo[r.clone()].copy_from_slice(&p.lo);
-        out.hi[r].copy_from_slice(&p.hi);
+        out.set_rows(p.nodes.start * kp..p.nodes.end * kp, &p.rows.view());
         normals.extend_from_slice(&p.normals);
         kinks.append(&mut p.kinks);
     }
