@@ -496,16 +496,19 @@ impl PathDynamics {
         let x = sd * sd;
         let out = &mut out[..rows.len()];
         out.fill(0.0);
-        for (p, w) in wt.iter().enumerate().take(nw) {
+        let n = out.len();
+        for (p, &w) in wt.iter().enumerate().take(nw) {
             let r = c.range(i0 + p, rows.clone());
-            let coefs = c.a[r.clone()].iter().zip(&c.b[r.clone()]).zip(&self.c_rigid[r.clone()]);
-            for (o, ((a, b), cr)) in out.iter_mut().zip(coefs) {
-                *o += w * (a * sdd + b * x + cr);
+            // Slices of the output's length, indexed alike: the loops vectorise.
+            let (a, b, cr) = (&c.a[r.clone()][..n], &c.b[r.clone()][..n], &self.c_rigid[r.clone()][..n]);
+            for j in 0..n {
+                out[j] += w * (a[j] * sdd + b[j] * x + cr[j]);
             }
             // The viscous terms exist only with friction.
             if self.friction {
-                for (o, dd) in out.iter_mut().zip(&c.d[r]) {
-                    *o += w * dd * sd;
+                let dd = &c.d[r][..n];
+                for j in 0..n {
+                    out[j] += w * dd[j] * sd;
                 }
             }
             if !lambda.is_empty() {
