@@ -189,6 +189,19 @@ fn infeasible_at_rest_names_s() {
 }
 
 #[test]
+fn infeasible_at_rest_names_the_first_such_s_on_a_fine_grid() {
+    // Empty at rest on 0.2 < s < 0.21 and beyond s = 0.8; on 6 000 intervals the nodes'
+    // maximum velocities are found in parts, and the error still names the first.
+    let f = |s: f64| if (0.2..0.21).contains(&s) || s > 0.8 { 1.5 } else { 0.0 };
+    let co = move |s: f64| vec![[1.0, 0.0, f(s), 0.0], [1.0, 0.0, -f(s), 0.0]];
+    let c = constraints(&co, &[-1.0, -1.0], &[1.0, 1.0], 0.0, 1.0, 6000);
+    match topp::solve(&c, 0.0, 0.0, &Default::default()) {
+        Err(ToppError::InfeasibleAtRest { s, .. }) => assert!((0.2..0.21).contains(&s), "{s}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
 fn bad_coefficients_are_rejected_not_propagated() {
     let co = |s: f64| vec![[1.0, 0.0, if s > 0.5 { f64::NAN } else { 0.0 }, 0.0]];
     let c = constraints(&co, &[-1.0], &[1.0], 0.0, 1.0, 10);

@@ -137,6 +137,10 @@ struct Solver<'a> {
 /// stretches need more per node: [`EVALS_FLOOR`] in all at least.
 const EVALS_PER_NODE: usize = 512;
 
+/// Fewest nodes whose maximum velocity a thread finds (a node's takes thousands of
+/// instructions on tens of rows, a thread tens of µs).
+const MVC_PART: usize = 2048;
+
 /// The least budget of field evaluations: wiggly paths with friction at N = 50 took
 /// up to 300 000 (2 400 per node on 99 nodes).
 const EVALS_FLOOR: usize = 1_000_000;
@@ -334,9 +338,14 @@ impl<'a> Solver<'a> {
     fn new(c: &'a Constraints, opt: &'a Options) -> Result<Self, ToppError> {
         let n = c.nodes();
         let mid = c.midpoints();
+        // Each node's on its own: in parts on threads; the error names the first node.
+        let parts = crate::par::map_ranges(n, MVC_PART, |r| {
+            r.map(|i| max_velocity(&c.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j }))
+                .collect::<Result<Vec<f64>, _>>()
+        });
         let mut mvc = Vec::with_capacity(n);
-        for i in 0..n {
-            mvc.push(max_velocity(&c.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j })?);
+        for part in parts {
+            mvc.extend(part?);
         }
         Ok(Self {
             c,
