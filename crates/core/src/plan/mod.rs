@@ -224,8 +224,11 @@ struct Violation {
 }
 
 /// Fewest timing-law segments the check between knots samples on a thread of its own
-/// (with several internal forces).
+/// with several internal forces (each sample solves their QP)...
 const CHECK_PART: usize = 512;
+
+/// ...and without (a segment's three samples take about 1 µs, a thread tens of µs).
+const CHECK_PART_NO_QP: usize = 4096;
 
 /// Relative closeness to a torque limit that counts as "at the limit".
 pub const ACTIVE_TOLERANCE: f64 = 1e-6;
@@ -674,9 +677,7 @@ impl Plan {
     /// [`Plan::violation`]'s search, the segments in parts on threads of their own
     /// ([`crate::par`]), merged as one pass in order would find it.
     fn worst_between_knots(&self) -> Option<Violation> {
-        // Worth a thread where every sample solves the least-norm QP for its internal
-        // forces; without, a sample is cheaper than its share of a thread's start.
-        let part = if self.dynamics.constraints.m >= 2 { CHECK_PART } else { usize::MAX };
+        let part = if self.dynamics.constraints.m >= 2 { CHECK_PART } else { CHECK_PART_NO_QP };
         let parts = crate::par::map_ranges(self.trajectory.segment_count(), part, |r| self.worst_in(r));
         let mut worst: Option<Violation> = None;
         for v in parts.into_iter().flatten() {
