@@ -1006,17 +1006,31 @@ impl Plan {
         let mut open: Vec<Option<f64>> = vec![None; c.k];
         let mut out = Vec::new();
         let knots = &self.profile.knots;
-        let (mut left, mut right) = (vec![0.0; c.k], vec![0.0; c.k]);
-        let (mut warm_left, mut warm_right) = Default::default();
+        // A knot is saturated for row k if either side's value is at the limit: each
+        // knot's rows on their own, in parts on threads where each solves the internal
+        // forces' QP (their solution is unique: a part's own warm starts change it by
+        // rounding only, which may move a limit's end by a knot where it is within
+        // rounding of ACTIVE_TOLERANCE).
+        let part = if c.m >= 2 { CHECK_PART } else { CHECK_PART_NO_QP };
+        let at_limit: Vec<bool> = crate::par::map_ranges(knots.len(), part, |r| {
+            let (mut left, mut right) = (vec![0.0; c.k], vec![0.0; c.k]);
+            let (mut warm_left, mut warm_right) = Default::default();
+            let mut on = Vec::with_capacity(r.len() * c.k);
+            for kn in &knots[r] {
+                let sd = kn.x.sqrt();
+                self.torques_warm(kn.s, sd, kn.u_left, &mut left, &mut warm_left);
+                self.torques_warm(kn.s, sd, kn.u_right, &mut right, &mut warm_right);
+                on.extend(self.dynamics.labels.iter().zip(left.iter().zip(&right)).map(|(l, (&a, &b))| {
+                    let at = |t: f64| t.abs() >= l.limit * (1.0 - ACTIVE_TOLERANCE);
+                    at(a) || at(b)
+                }));
+            }
+            on
+        })
+        .concat();
         for (n, kn) in knots.iter().enumerate() {
-            // A knot is saturated for row k if either side's torque is at the limit.
-            let sd = kn.x.sqrt();
-            self.torques_warm(kn.s, sd, kn.u_left, &mut left, &mut warm_left);
-            self.torques_warm(kn.s, sd, kn.u_right, &mut right, &mut warm_right);
             for k in 0..c.k {
-                let lim = self.dynamics.labels[k].limit;
-                let at = |t: f64| t.abs() >= lim * (1.0 - ACTIVE_TOLERANCE);
-                let on = at(left[k]) || at(right[k]);
+                let on = at_limit[n * c.k + k];
                 match (open[k], on) {
                     (None, true) => open[k] = Some(kn.s),
                     (Some(s0), false) => {
