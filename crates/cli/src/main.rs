@@ -249,7 +249,9 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             } else {
                 Default::default()
             };
-            report(&p, &opt);
+            // Found once for the summary and the JSON (a QP per knot with internal forces).
+            let saturations = p.saturations();
+            report(&p, &opt, &saturations);
             if let Some(path) = &args.export_constraints {
                 cotopp::output::write_atomic(path, |w| {
                     serde_json::to_writer(w, &exported(&p)).map_err(std::io::Error::other)
@@ -261,7 +263,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 eprintln!("wrote {}", path.display());
             }
             if let Some(path) = &args.json {
-                write_json(&p, path, &times)?;
+                write_json(&p, path, &times, saturations)?;
                 eprintln!("wrote {}", path.display());
             }
             if let Some(dir) = &args.plot {
@@ -382,7 +384,7 @@ fn seconds(t: f64) -> String {
 }
 
 /// Prints the summary; a closed pipe (`cotopp plan | head`) is not an error.
-fn report(p: &Plan, opt: &PlanOptions) {
+fn report(p: &Plan, opt: &PlanOptions, saturations: &[cotopp::plan::Saturation]) {
     use std::fmt::Write as _;
     let mut out = String::new();
     let _ = writeln!(
@@ -411,7 +413,7 @@ fn report(p: &Plan, opt: &PlanOptions) {
         let _ = writeln!(out, "  s = {:.6}  ṡ = {:.6} 1/s  ({})", sw.s, sw.sd, sw.kind);
     }
     let _ = writeln!(out, "saturated joints:");
-    for sat in p.saturations() {
+    for sat in saturations {
         let _ = writeln!(out, "  {sat}: s ∈ [{:.6}, {:.6}]", sat.s_from, sat.s_to);
     }
     use std::io::Write as _;
@@ -459,13 +461,18 @@ struct JsonPlan<'a> {
     samples: Vec<cotopp::plan::PlanSample>,
 }
 
-fn write_json(p: &Plan, path: &std::path::Path, times: &[f64]) -> Result<(), Box<dyn std::error::Error>> {
+fn write_json(
+    p: &Plan,
+    path: &std::path::Path,
+    times: &[f64],
+    saturations: Vec<cotopp::plan::Saturation>,
+) -> Result<(), Box<dyn std::error::Error>> {
     let doc = JsonPlan {
         task: &p.task.name,
         duration: p.duration(),
         grid: p.dynamics.s.len() - 1,
         switches: p.switches(),
-        saturations: p.saturations(),
+        saturations,
         columns: p.layout().columns(),
         samples: times.iter().map(|&t| p.sample(t)).collect(),
     };
