@@ -47,20 +47,50 @@ pub fn serial<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
 
-/// `f` on consecutive ranges that cover `0..len`, one per thread but with `min`
-/// items each at least (a thread costs tens of µs); the results in order.
-pub fn map_ranges<T: Send>(len: usize, min: usize, f: impl Fn(Range<usize>) -> T + Sync) -> Vec<T> {
+/// Consecutive ranges that cover `0..len`, one per thread but with `min` items each
+/// at least (a thread costs tens of µs): how [`map_ranges`] cuts.
+pub fn split(len: usize, min: usize) -> Vec<Range<usize>> {
     let parts = threads().min(len / min.max(1)).max(1);
-    if parts == 1 {
-        return vec![f(0..len)];
+    (0..parts).map(|p| p * len / parts..(p + 1) * len / parts).collect()
+}
+
+/// `f` on consecutive ranges that cover `0..len` ([`split`]); the results in order.
+pub fn map_ranges<T: Send>(len: usize, min: usize, f: impl Fn(Range<usize>) -> T + Sync) -> Vec<T> {
+    map_parts(split(len, min), f)
+}
+
+/// `f` on the consecutive ranges of `chunk` items (the last may be shorter) that
+/// cover `0..len`, spread over threads ([`map_ranges`] over the chunks); the results
+/// in order. What each call sees does not depend on the number of threads: for work
+/// whose results depend, by rounding, on where its warm starts begin.
+pub fn map_chunks<T: Send>(len: usize, chunk: usize, f: impl Fn(Range<usize>) -> T + Sync) -> Vec<T> {
+    let chunk = chunk.max(1);
+    let parts =
+        map_ranges(len.div_ceil(chunk), 1, |r| r.map(|k| f(k * chunk..((k + 1) * chunk).min(len))).collect::<Vec<T>>());
+    parts.into_iter().flatten().collect()
+}
+
+/// `f` on each of `parts`, each on a thread of its own but the only one (on the
+/// caller's); the results in order. For parts the caller cut, e.g. with the pieces
+/// of an output each part writes ([`split`] says how many threads are worth it).
+pub fn map_parts<P: Send, T: Send>(parts: Vec<P>, f: impl Fn(P) -> T + Sync) -> Vec<T> {
+    if parts.len() <= 1 {
+        return parts.into_iter().map(f).collect();
     }
-    let bounds: Vec<usize> = (0..=parts).map(|p| p * len / parts).collect();
     std::thread::scope(|scope| {
         let f = &f;
-        // A part whose thread cannot be had (a host that limits them) runs here.
-        let handles: Vec<_> = bounds
-            .windows(2)
-            .map(|w| std::thread::Builder::new().spawn_scoped(scope, move || f(w[0]..w[1])).map_err(|_| w[0]..w[1]))
+        // A part whose thread cannot be had (a host that limits them) runs here: it
+        // waits in a slot its thread empties, and is taken back if there is none.
+        let handles: Vec<_> = parts
+            .into_iter()
+            .map(|p| {
+                let slot = std::sync::Arc::new(std::sync::Mutex::new(Some(p)));
+                let mine = std::sync::Arc::clone(&slot);
+                let take = |s: &std::sync::Mutex<Option<P>>| s.lock().unwrap_or_else(|e| e.into_inner()).take();
+                std::thread::Builder::new()
+                    .spawn_scoped(scope, move || f(take(&mine).expect("a part runs once")))
+                    .map_err(|_| take(&slot).expect("a part that did not start is still in its slot"))
+            })
             .collect();
         // A panic in a part is the plan's own (its catch_unwind boundary is the caller's).
         handles
@@ -94,6 +124,31 @@ mod tests {
             let flat: Vec<usize> = parts.iter().flat_map(|r| r.clone()).collect();
             assert_eq!(flat, (0..len).collect::<Vec<_>>(), "len {len}, min {min}");
             assert!(parts.len() == 1 || parts.iter().all(|r| r.len() >= min), "{parts:?}");
+        }
+    }
+
+    #[test]
+    fn parts_the_caller_cut_run_once_each_and_come_back_in_order() {
+        // More parts than cores, each owning a piece of one output it writes.
+        let mut out = vec![0usize; 10];
+        let pieces: Vec<(usize, &mut [usize])> = out.chunks_mut(2).enumerate().collect();
+        let sums = map_parts(pieces, |(p, piece)| {
+            piece.iter_mut().for_each(|v| *v = p + 1);
+            p * 10
+        });
+        assert_eq!(sums, [0, 10, 20, 30, 40]);
+        assert_eq!(out, [1, 1, 2, 2, 3, 3, 4, 4, 5, 5]);
+        assert_eq!(map_parts(vec![7], |x| x + 1), [8]);
+        assert!(map_parts(Vec::<usize>::new(), |x| x).is_empty());
+    }
+
+    #[test]
+    fn chunks_are_the_same_whatever_the_threads() {
+        for threads in [1, 2, 5] {
+            set_threads(threads);
+            assert_eq!(map_chunks(10, 4, |r| r), [0..4, 4..8, 8..10], "{threads} threads");
+            assert_eq!(map_chunks(8, 4, |r| r), [0..4, 4..8]);
+            assert!(map_chunks(0, 4, |r| r).is_empty());
         }
     }
 }

@@ -202,3 +202,26 @@ fn outputs_by_name_are_the_sample_and_done_flips_at_t() {
         }
     }
 }
+
+/// The same task gives the same plan on any number of cores: the work split over
+/// threads (the projection's passes, the check between knots, the saturations) is
+/// cut where it does not change a result, even by rounding.
+#[test]
+fn a_plan_is_the_same_on_any_number_of_cores() {
+    let mut task = paper1989_6dof();
+    task.friction = true;
+    let opt = PlanOptions { grid: 3000, load_sharing: cotopp::plan::LoadSharing::Optimal, ..Default::default() };
+    let run = |threads| {
+        cotopp::par::set_threads(threads);
+        let p = plan(&task, &opt).unwrap();
+        let times: Vec<f64> = (0..=200).map(|k| p.duration() * k as f64 / 200.0).collect();
+        (p.duration(), p.dynamics.s.clone(), format!("{:?}", p.saturations()), p.outputs_at(&times))
+    };
+    let one = run(1);
+    for threads in [2, 3, 7] {
+        let other = run(threads);
+        assert!(one.0 == other.0 && one.1 == other.1, "{threads} threads: T or the grid differ");
+        assert_eq!(one.2, other.2, "{threads} threads: the saturations differ");
+        assert!(one.3 == other.3, "{threads} threads: the outputs differ");
+    }
+}

@@ -223,8 +223,9 @@ struct Violation {
     intervals: Vec<usize>,
 }
 
-/// Fewest timing-law segments the check between knots samples on a thread of its own
-/// with several internal forces (each sample solves their QP)...
+/// Timing-law segments (knots, for the saturations) in a chunk of the check between
+/// knots, spread over threads, each chunk with its own warm starts: with several
+/// internal forces (each sample solves their QP)...
 const CHECK_PART: usize = 512;
 
 /// ...and without (a segment's three samples take about 1 µs, a thread tens of µs).
@@ -678,7 +679,9 @@ impl Plan {
     /// ([`crate::par`]), merged as one pass in order would find it.
     fn worst_between_knots(&self) -> Option<Violation> {
         let part = if self.dynamics.constraints.m >= 2 { CHECK_PART } else { CHECK_PART_NO_QP };
-        let parts = crate::par::map_ranges(self.trajectory.segment_count(), part, |r| self.worst_in(r));
+        // In fixed chunks, each with its own warm starts: the same verdict on any number
+        // of cores (see Plan::saturations).
+        let parts = crate::par::map_chunks(self.trajectory.segment_count(), part, |r| self.worst_in(r));
         let mut worst: Option<Violation> = None;
         for v in parts.into_iter().flatten() {
             match &mut worst {
@@ -1007,12 +1010,12 @@ impl Plan {
         let mut out = Vec::new();
         let knots = &self.profile.knots;
         // A knot is saturated for row k if either side's value is at the limit: each
-        // knot's rows on their own, in parts on threads where each solves the internal
-        // forces' QP (their solution is unique: a part's own warm starts change it by
-        // rounding only, which may move a limit's end by a knot where it is within
-        // rounding of ACTIVE_TOLERANCE).
+        // knot's rows on their own, in chunks on threads where each solves the internal
+        // forces' QP, its warm starts from the chunk's start (their solution is unique,
+        // but where a warm start begins moves its rounding: fixed chunks keep the
+        // result the same on any number of cores).
         let part = if c.m >= 2 { CHECK_PART } else { CHECK_PART_NO_QP };
-        let at_limit: Vec<bool> = crate::par::map_ranges(knots.len(), part, |r| {
+        let at_limit: Vec<bool> = crate::par::map_chunks(knots.len(), part, |r| {
             let (mut left, mut right) = (vec![0.0; c.k], vec![0.0; c.k]);
             let (mut warm_left, mut warm_right) = Default::default();
             let mut on = Vec::with_capacity(r.len() * c.k);

@@ -7,6 +7,8 @@
 
 use super::Projected;
 use super::null_vectors::{NullVectors, kinks_between};
+use std::ops::Range;
+
 use crate::topp::constraints::{Constraints, Point, View};
 
 /// Fewest nodes a thread fills: a node's rows take tens of µs (about 110 rows for two
@@ -42,15 +44,37 @@ impl NodeRows {
     }
 }
 
-/// One part's rows (node-major, as [`Constraints`] holds them), null vectors (as
-/// [`super::Projected::normals`]) and kinks, filled as one pass fills them.
-#[derive(Clone)]
+/// What a part found besides its rows: the node of each subset's last null vector in
+/// it, and the kinks between its nodes.
 struct Part {
-    nodes: std::ops::Range<usize>,
-    rows: Point,
-    normals: Vec<f64>,
+    nodes: Range<usize>,
     last_nodes: Vec<Option<usize>>,
     kinks: Vec<(usize, f64)>,
+}
+
+/// A part's share of the output, written in place: its nodes' rows (node-major, as
+/// [`Constraints`] holds them) and null vectors (as [`Projected::normals`]).
+struct Piece<'a> {
+    a: &'a mut [f64],
+    b: &'a mut [f64],
+    c: &'a mut [f64],
+    d: &'a mut [f64],
+    lo: &'a mut [f64],
+    hi: &'a mut [f64],
+    normals: &'a mut [f64],
+}
+
+impl Piece<'_> {
+    /// Its `l`-th node's rows (`v`, `kp` of them).
+    fn set(&mut self, l: usize, kp: usize, v: &View) {
+        let r = l * kp..(l + 1) * kp;
+        self.a[r.clone()].copy_from_slice(v.a);
+        self.b[r.clone()].copy_from_slice(v.b);
+        self.c[r.clone()].copy_from_slice(v.c);
+        self.d[r.clone()].copy_from_slice(v.d);
+        self.lo[r.clone()].copy_from_slice(v.lo);
+        self.hi[r].copy_from_slice(v.hi);
+    }
 }
 
 /// The subsets' rows: the rows `fixed`, then one per subset of `subsets` (`size`
@@ -75,11 +99,48 @@ pub(super) fn fill_all(
 ) -> (Vec<f64>, Vec<(usize, f64)>) {
     let n = c.nodes();
     let (copied, anchors) = anchors(c, known);
-    let parts = crate::par::map_ranges(anchors.len(), FILL_PART, |r| {
-        let end = anchors.get(r.end).copied().unwrap_or(n);
-        fill_part(c, rows, known.map(|k| (k, &copied[..])), out.k, anchors[r.start]..end)
-    });
-    join(c, rows, parts, out)
+    let parts = crate::par::split(anchors.len(), FILL_PART)
+        .into_iter()
+        .map(|r| anchors[r.start]..anchors.get(r.end).copied().unwrap_or(n))
+        .collect();
+    let (normals, kinks, _) = fill_parts(c, rows, known.map(|k| (k, &copied[..])), out, parts);
+    (normals, kinks)
+}
+
+/// [`fill_all`] in the parts `parts` (consecutive, covering every node), each on a
+/// thread of its own: also how many (part, subset) pairs were negated to join.
+fn fill_parts(
+    c: &Constraints,
+    rows: &Rows,
+    known: Option<(&Projected, &[Option<usize>])>,
+    out: &mut Constraints,
+    parts: Vec<Range<usize>>,
+) -> (Vec<f64>, Vec<(usize, f64)>, usize) {
+    let (kp, per_node) = (out.k, rows.subsets.len() * rows.size);
+    let mut normals = vec![0.0; c.nodes() * per_node];
+    let found = {
+        // Each array cut where the parts meet.
+        let (mut a, mut b, mut cc, mut d) = (&mut out.a[..], &mut out.b[..], &mut out.c[..], &mut out.d[..]);
+        let (mut lo, mut hi, mut y) = (&mut out.lo[..], &mut out.hi[..], &mut normals[..]);
+        let mut jobs = Vec::with_capacity(parts.len());
+        for nodes in &parts {
+            let (m, w) = (nodes.len() * kp, nodes.len() * per_node);
+            let (pa, pb, pc, pd) = (front(&mut a, m), front(&mut b, m), front(&mut cc, m), front(&mut d, m));
+            let (plo, phi, py) = (front(&mut lo, m), front(&mut hi, m), front(&mut y, w));
+            let piece = Piece { a: pa, b: pb, c: pc, d: pd, lo: plo, hi: phi, normals: py };
+            jobs.push((nodes.clone(), piece));
+        }
+        crate::par::map_parts(jobs, |(nodes, mut piece)| fill_part(c, rows, known, kp, nodes, &mut piece))
+    };
+    let (kinks, negated) = join(c, rows, found, out, &mut normals);
+    (normals, kinks, negated)
+}
+
+/// The first `len` entries of `v`, cut off it.
+fn front<'a>(v: &mut &'a mut [f64], len: usize) -> &'a mut [f64] {
+    let (head, tail) = std::mem::take(v).split_at_mut(len);
+    *v = tail;
+    head
 }
 
 /// Each node's node in `known` (None where it is new), and the nodes a part may start
@@ -102,91 +163,86 @@ fn anchors(c: &Constraints, known: Option<&Projected>) -> (Vec<Option<usize>>, V
     (copied, anchors)
 }
 
-/// Nodes `nodes`' rows (`kp` of them), as one pass from the first of them fills them;
-/// a node of `known` (`copied[i]`) copied from it.
+/// Nodes `nodes`' rows (`kp` of them) into `piece`, as one pass from the first of them
+/// fills them; a node of `known` (`copied[i]`) copied from it.
 fn fill_part(
     c: &Constraints,
     rows: &Rows,
     known: Option<(&Projected, &[Option<usize>])>,
     kp: usize,
-    nodes: std::ops::Range<usize>,
+    nodes: Range<usize>,
+    piece: &mut Piece,
 ) -> Part {
     let mut nv = NullVectors::new(rows.moving, rows.subsets.to_vec(), rows.size);
     nv.kinks = Some(Vec::new());
     let mut node = NodeRows::new(kp);
-    let cap = nodes.len() * kp;
-    let (nq, size) = (rows.subsets.len(), rows.size);
-    let buf = || Vec::with_capacity(cap);
-    let mut p = Part {
-        nodes: nodes.clone(),
-        rows: Point { a: buf(), b: buf(), c: buf(), d: buf(), lo: buf(), hi: buf() },
-        normals: Vec::with_capacity(nodes.len() * nq * size),
-        last_nodes: Vec::new(),
-        kinks: Vec::new(),
-    };
-    for i in nodes {
+    let per_node = rows.subsets.len() * rows.size;
+    for (l, i) in nodes.clone().enumerate() {
         match known.and_then(|(k, copied)| Some((k, copied[i]?))) {
             Some((k, i2)) => {
-                p.rows.extend_from(&k.constraints.node(i2));
-                let y = &k.normals[i2 * nq * size..(i2 + 1) * nq * size];
-                for q in 0..nq {
-                    nv.accept(c, i, q, &y[q * size..(q + 1) * size]);
+                piece.set(l, kp, &k.constraints.node(i2));
+                let y = &k.normals[i2 * per_node..(i2 + 1) * per_node];
+                for q in 0..rows.subsets.len() {
+                    nv.accept(c, i, q, &y[q * rows.size..(q + 1) * rows.size]);
                 }
             }
             None => {
                 node.fill(c, i, rows.fixed, &mut nv);
-                p.rows.extend_from(&node.view());
+                piece.set(l, kp, &node.view());
             }
         }
-        p.normals.extend_from_slice(nv.normals());
+        piece.normals[l * per_node..(l + 1) * per_node].copy_from_slice(nv.normals());
     }
-    p.last_nodes = nv.last_nodes().to_vec();
-    p.kinks = nv.kinks.take().unwrap_or_default();
-    p
+    Part { nodes, last_nodes: nv.last_nodes().to_vec(), kinks: nv.kinks.take().unwrap_or_default() }
 }
 
-/// The parts (in order, covering every node) joined into `out`, each subset's sign
-/// kept across the seams; their null vectors and kinks, as [`fill_all`] returns them.
-fn join(c: &Constraints, rows: &Rows, parts: Vec<Part>, out: &mut Constraints) -> (Vec<f64>, Vec<(usize, f64)>) {
+/// The parts (in order, covering every node), written into `out` and `normals`,
+/// joined there: each subset's sign kept across the seams. Returns the kinks (the
+/// parts' and the seams') and how many (part, subset) pairs were negated.
+fn join(
+    c: &Constraints,
+    rows: &Rows,
+    parts: Vec<Part>,
+    out: &mut Constraints,
+    normals: &mut [f64],
+) -> (Vec<(usize, f64)>, usize) {
     let (kp, kf, nq, size) = (out.k, rows.fixed.len(), rows.subsets.len(), rows.size);
     let per_node = nq * size;
-    let mut normals = Vec::with_capacity(c.nodes() * per_node);
-    let mut kinks = Vec::new();
+    let (mut kinks, mut negated) = (Vec::new(), 0);
     // Each subset's last null vector before the part being joined, and its node.
     let (mut last, mut last_node) = (vec![0.0; per_node], vec![None; nq]);
     for mut p in parts {
-        let len = p.nodes.len();
         for q in 0..nq {
-            let y = |l: usize| l * per_node + q * size..l * per_node + (q + 1) * size;
+            let y = |i: usize| i * per_node + q * size..i * per_node + (q + 1) * size;
             // Where the part first took one (a null vector taken is never zero).
-            let first = (0..len).find(|&l| p.normals[y(l)].iter().any(|&v| v != 0.0));
+            let first = p.nodes.clone().find(|&i| normals[y(i)].iter().any(|&v| v != 0.0));
             let then = &last[q * size..(q + 1) * size];
             if let (Some(f), Some(prev)) = (first, last_node[q]) {
-                let dot: f64 = p.normals[y(f)].iter().zip(then).map(|(a, b)| a * b).sum();
+                let dot: f64 = normals[y(f)].iter().zip(then).map(|(a, b)| a * b).sum();
                 if dot < 0.0 {
-                    for l in 0..len {
-                        p.normals[y(l)].iter_mut().for_each(|v| *v = -*v);
-                        let (r, at) = (&mut p.rows, l * kp + kf + q);
-                        (r.a[at], r.b[at], r.c[at], r.d[at]) = (-r.a[at], -r.b[at], -r.c[at], -r.d[at]);
+                    negated += 1;
+                    for i in p.nodes.clone() {
+                        normals[y(i)].iter_mut().for_each(|v| *v = -*v);
+                        let at = i * kp + kf + q;
+                        for v in [&mut out.a, &mut out.b, &mut out.c, &mut out.d] {
+                            v[at] = -v[at];
+                        }
                     }
                 }
-                let now = (p.nodes.start + f, &p.normals[y(f)]);
-                kinks_between(c, rows.moving, &rows.subsets[q], (prev, then), now, &mut kinks);
+                kinks_between(c, rows.moving, &rows.subsets[q], (prev, then), (f, &normals[y(f)]), &mut kinks);
             }
             // Before its first here a subset's last null vector is the one before.
-            for l in 0..first.unwrap_or(len) {
-                p.normals[y(l)].copy_from_slice(&last[q * size..(q + 1) * size]);
+            for i in p.nodes.start..first.unwrap_or(p.nodes.end) {
+                normals[y(i)].copy_from_slice(&last[q * size..(q + 1) * size]);
             }
             if let Some(node) = p.last_nodes[q] {
                 last_node[q] = Some(node);
-                last[q * size..(q + 1) * size].copy_from_slice(&p.normals[y(len - 1)]);
+                last[q * size..(q + 1) * size].copy_from_slice(&normals[y(p.nodes.end - 1)]);
             }
         }
-        out.set_rows(p.nodes.start * kp..p.nodes.end * kp, &p.rows.view());
-        normals.extend_from_slice(&p.normals);
         kinks.append(&mut p.kinks);
     }
-    (normals, kinks)
+    (kinks, negated)
 }
 
 #[cfg(test)]
@@ -208,11 +264,10 @@ mod tests {
         let kp = fixed.len() + subsets.len();
         let blank = || Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
         let (mut one, mut many) = (blank(), blank());
-        let (normals_one, kinks_one) = join(&c, &spec, vec![fill_part(&c, &spec, None, kp, 0..n)], &mut one);
+        let (normals_one, kinks_one, _) = fill_parts(&c, &spec, None, &mut one, std::iter::once(0..n).collect());
         let bounds = [0, 1, 3, n / 5, n / 3, n / 2, 2 * n / 3, n - 2, n];
-        let parts: Vec<Part> = bounds.windows(2).map(|w| fill_part(&c, &spec, None, kp, w[0]..w[1])).collect();
-        let local = parts.clone();
-        let (normals_many, kinks_many) = join(&c, &spec, parts, &mut many);
+        let parts = bounds.windows(2).map(|w| w[0]..w[1]).collect();
+        let (normals_many, kinks_many, negated) = fill_parts(&c, &spec, None, &mut many, parts);
         let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-12 * (1.0 + x.abs()));
         for (what, x, y) in
             [("a", &one.a, &many.a), ("b", &one.b, &many.b), ("c", &one.c, &many.c), ("d", &one.d, &many.d)]
@@ -232,17 +287,6 @@ mod tests {
         assert_eq!(k1.len(), k2.len(), "kinks {k1:?} vs {k2:?}");
         assert!(k1.iter().zip(&k2).all(|(a, b)| a.0 == b.0 && (a.1 - b.1).abs() < 1e-12), "kinks");
         // Some part started against the one pass's sign and was negated to join.
-        let per_node = subsets.len() * (m + 1);
-        let negated = local[1..]
-            .iter()
-            .flat_map(|p| (0..subsets.len()).map(move |q| (p, q)))
-            .filter(|&(p, q)| {
-                let r = q * (m + 1)..(q + 1) * (m + 1);
-                let own = &p.normals[r.clone()];
-                let joined = &normals_one[p.nodes.start * per_node..][r];
-                own.iter().zip(joined).map(|(a, b)| a * b).sum::<f64>() < 0.0
-            })
-            .count();
         assert!(negated > 0, "no part was negated: the seams are not tested");
     }
 
@@ -287,13 +331,13 @@ mod tests {
         let (normals, _) = fill_all(&coarse, &spec, None, &mut known);
         let known = Projected { constraints: known, rows: Vec::new(), kinks: Vec::new(), normals };
         let (mut fresh, mut copied) = (blank(&fine), blank(&fine));
-        let one = join(&fine, &spec, vec![fill_part(&fine, &spec, None, kp, 0..fine.nodes())], &mut fresh);
+        let one = fill_parts(&fine, &spec, None, &mut fresh, std::iter::once(0..fine.nodes()).collect());
         // In parts from five of the copied nodes (the first the path's start).
         let (at, starts) = anchors(&fine, Some(&known));
         assert_eq!((starts[0], starts.len()), (0, 201));
         let cuts: Vec<usize> = [0, 1, 40, 41, 150].iter().map(|&p| starts[p]).chain([fine.nodes()]).collect();
-        let parts = cuts.windows(2).map(|w| fill_part(&fine, &spec, Some((&known, &at[..])), kp, w[0]..w[1])).collect();
-        let via = join(&fine, &spec, parts, &mut copied);
+        let parts = cuts.windows(2).map(|w| w[0]..w[1]).collect();
+        let via = fill_parts(&fine, &spec, Some((&known, &at[..])), &mut copied, parts);
         let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-12 * (1.0 + x.abs()));
         for (x, y) in [(&fresh.a, &copied.a), (&fresh.b, &copied.b), (&fresh.c, &copied.c), (&fresh.d, &copied.d)] {
             assert!(x.len() == y.len() && close(x, y), "the rows differ");
