@@ -399,11 +399,20 @@ impl Constraints {
         let (i0, m, w) = w;
         let k = self.k;
         let dst = &mut dst[..k];
-        dst.fill(0.0);
         for (p, row) in src[i0 * k..(i0 + m) * k].chunks_exact(k).enumerate() {
-            for (d, v) in dst.iter_mut().zip(row) {
-                *d += w[p] * v;
+            if p == 0 {
+                // 0 + w·v, as the sum from zero (the sign of a zero kept): no fill first.
+                for (d, v) in dst.iter_mut().zip(row) {
+                    *d = 0.0 + w[0] * v;
+                }
+            } else {
+                for (d, v) in dst.iter_mut().zip(row) {
+                    *d += w[p] * v;
+                }
             }
+        }
+        if *m == 0 {
+            dst.fill(0.0);
         }
     }
 }

@@ -46,13 +46,15 @@ impl Solver<'_> {
         if x0 == 0.0 {
             return self.rest_step(kind, s0, s1);
         }
-        let (mut p0, mut pm, mut p1) = (Point::default(), Point::default(), Point::default());
+        let [mut p0, mut pm, mut p1] = std::mem::take(&mut self.step);
         // The start's coefficients a hair inside the step: a curve that starts on a kink
         // of the MVC (a switching point) follows the field of the side it moves into.
         self.c.interpolate(s0 + NUDGE * (s1 - s0), &mut p0);
         self.c.interpolate(0.5 * (s0 + s1), &mut pm);
         self.c.interpolate(s1, &mut p1);
-        self.rk4(kind, &p0.view(), &pm.view(), &p1.view(), s1 - s0, x0, None).0
+        let x = self.rk4(kind, &p0.view(), &pm.view(), &p1.view(), s1 - s0, x0, None).0;
+        self.step = [p0, pm, p1];
+        x
     }
 
     /// If the active constraint differs at the two ends of the step (s0, x0) → s1

@@ -121,6 +121,9 @@ struct Solver<'a> {
     sign_changes: std::collections::HashMap<(usize, bool, bool), (f64, SwitchKind)>,
     opt: &'a Options,
     scratch: Point,
+    /// The coefficients at a step's start, middle and end ([`Solver::rk4_between`]),
+    /// kept so that a bisection's many steps allocate nothing.
+    step: [Point; 3],
     /// Some constraint has a ṡ-linear (viscous) term.
     viscous: bool,
     /// Evaluations of the field so far (the search's budget, [`EVALS_PER_NODE`]).
@@ -356,6 +359,7 @@ impl<'a> Solver<'a> {
             sign_changes: std::collections::HashMap::new(),
             opt,
             scratch: Point::default(),
+            step: Default::default(),
             viscous: c.d.iter().any(|&d| d != 0.0),
             evals: std::cell::Cell::new(0),
         })
