@@ -117,17 +117,6 @@ impl Point {
     pub fn view(&self) -> View<'_> {
         View { a: &self.a, b: &self.b, c: &self.c, d: &self.d, lo: &self.lo, hi: &self.hi }
     }
-
-    /// Appends the constraints of `v` (a node's after another's: node-major, as
-    /// [`Constraints`] holds them).
-    pub fn extend_from(&mut self, v: &View) {
-        self.a.extend_from_slice(v.a);
-        self.b.extend_from_slice(v.b);
-        self.c.extend_from_slice(v.c);
-        self.d.extend_from_slice(v.d);
-        self.lo.extend_from_slice(v.lo);
-        self.hi.extend_from_slice(v.hi);
-    }
 }
 
 impl Constraints {
@@ -170,16 +159,6 @@ impl Constraints {
     pub fn free(&self, i: usize, j: usize) -> &[f64] {
         let at = self.index(i, j) * self.m;
         &self.e[at..at + self.m]
-    }
-
-    /// Overwrites the node-major entries `at` (see [`Constraints::range`]) with `v`.
-    pub fn set_rows(&mut self, at: std::ops::Range<usize>, v: &View) {
-        self.a[at.clone()].copy_from_slice(v.a);
-        self.b[at.clone()].copy_from_slice(v.b);
-        self.c[at.clone()].copy_from_slice(v.c);
-        self.d[at.clone()].copy_from_slice(v.d);
-        self.lo[at.clone()].copy_from_slice(v.lo);
-        self.hi[at].copy_from_slice(v.hi);
     }
 
     /// Coefficients and bounds of every constraint at node i.
