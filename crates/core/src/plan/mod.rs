@@ -234,6 +234,11 @@ const CHECK_PART_NO_QP: usize = 4096;
 /// Relative closeness to a torque limit that counts as "at the limit".
 pub const ACTIVE_TOLERANCE: f64 = 1e-6;
 
+/// Whether `value` is at row `label`'s limit (within [`ACTIVE_TOLERANCE`]).
+fn at_limit(label: &ConstraintLabel, value: f64) -> bool {
+    value.abs() >= label.limit * (1.0 - ACTIVE_TOLERANCE)
+}
+
 /// One arm at one instant; vectors over the arm's moving joints.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ArmSample {
@@ -625,7 +630,7 @@ struct InternalParts {
 impl InternalParts {
     /// Rows `rows` with λ, as [`PathDynamics::rows_at`] gives them: the rows λ was
     /// chosen for, so they are the ones its QP kept within the limits; static friction
-    /// at rest as there ([`PathDynamics::add_coulomb`] with `moving` = false).
+    /// at rest as there ([`PathDynamics::add_static_friction`]).
     fn rows_into(&self, d: &PathDynamics, g: &GridPoint, sd: f64, rows: std::ops::Range<usize>, out: &mut [f64]) {
         let m = self.m;
         for (o, row) in out.iter_mut().zip(rows.clone()) {
@@ -926,7 +931,7 @@ impl Plan {
             let part = |first: usize| out[first..first + n].to_vec();
             let tau = part(cols.tau());
             for (jj, t) in tau.iter().enumerate() {
-                if t.abs() >= self.dynamics.labels[row + jj].limit * (1.0 - ACTIVE_TOLERANCE) {
+                if at_limit(&self.dynamics.labels[row + jj], *t) {
                     active.push(row + jj);
                 }
             }
@@ -1023,10 +1028,8 @@ impl Plan {
                 let sd = kn.x.sqrt();
                 self.torques_warm(kn.s, sd, kn.u_left, &mut left, &mut warm_left);
                 self.torques_warm(kn.s, sd, kn.u_right, &mut right, &mut warm_right);
-                on.extend(self.dynamics.labels.iter().zip(left.iter().zip(&right)).map(|(l, (&a, &b))| {
-                    let at = |t: f64| t.abs() >= l.limit * (1.0 - ACTIVE_TOLERANCE);
-                    at(a) || at(b)
-                }));
+                let labels = self.dynamics.labels.iter();
+                on.extend(labels.zip(left.iter().zip(&right)).map(|(l, (&a, &b))| at_limit(l, a) || at_limit(l, b)));
             }
             on
         })

@@ -458,7 +458,7 @@ impl PathDynamics {
     }
 
     /// Coulomb friction added to `out`: static at rest, and that of moving joints when
-    /// `moving` is set.
+    /// `moving_too` is set.
     fn coulomb_into(&self, g: &GridPoint, sd: f64, rows: std::ops::Range<usize>, out: &mut [f64], moving_too: bool) {
         let c = &self.constraints;
         let &GridPoint { i, s, .. } = g;

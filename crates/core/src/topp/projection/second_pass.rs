@@ -5,10 +5,10 @@
 //! a part whose first one points against the last before it is negated whole, rows
 //! and null vectors; the seam is then tested for kinks like any pair of nodes.
 
-use super::Projected;
-use super::null_vectors::{NullVectors, kinks_between};
 use std::ops::Range;
 
+use super::Projected;
+use super::null_vectors::{NullVectors, kinks_between};
 use crate::topp::constraints::{Constraints, Point, View};
 
 /// Fewest nodes a thread fills: a node's rows take tens of µs (about 110 rows for two
