@@ -3,8 +3,9 @@
 //! moving-joint form of the arm ([`Chain`]).
 
 use super::chain::{Chain, ChainFrames};
+use super::lu::SmallLu;
 use super::model::Robot;
-use crate::math::{JVec, Jacobian, MAX_JOINTS, Mat3, Mat6, Vec3, Vec6, rotation_vector};
+use crate::math::{JVec, Jacobian, MAX_JOINTS, Mat3, Vec3, Vec6, rotation_vector};
 
 /// What the tool must reach: a point (3 task coordinates) or a full pose (6).
 #[derive(Clone, Copy, Debug)]
@@ -113,16 +114,12 @@ impl Extra {
 }
 
 /// The square task Jacobian (task rows, then the redundancy rule's rows, × moving
-/// joints), factored once. The factor buffers live side by side so refactoring writes
-/// only the one in use.
+/// joints), factored once.
 pub struct TaskSolve {
-    /// Point grasps (m = 3): the 3×3 inverse.
+    /// Point grasps without rule rows (m = 3): the 3×3 inverse.
     three: nalgebra::Matrix3<f64>,
-    /// Rigid grasps (m = 6): LU of the 6×6.
-    six: nalgebra::LU<f64, nalgebra::Const<6>, nalgebra::Const<6>>,
-    /// Redundant arms: LU of the m + r rows, padded with the identity to 7×7 (made
-    /// when first needed).
-    seven: Option<nalgebra::LU<f64, nalgebra::Const<MAX_JOINTS>, nalgebra::Const<MAX_JOINTS>>>,
+    /// Every other square system (rigid grasps, redundant arms): its LU factors.
+    lu: SmallLu,
     active: [usize; MAX_JOINTS],
     m: usize,
     /// Rows of the redundancy rule (0: square without).
@@ -140,8 +137,7 @@ impl Default for TaskSolve {
     fn default() -> Self {
         Self {
             three: nalgebra::Matrix3::identity(),
-            six: Mat6::identity().lu(),
-            seven: None,
+            lu: SmallLu::identity(3),
             active: std::array::from_fn(|j| j),
             m: 3,
             r: 0,
@@ -178,24 +174,8 @@ impl TaskSolve {
         }
         self.active[..n].copy_from_slice(act);
         (self.m, self.r) = (m, extra.n);
-        // Entry (row, column c) of the square system.
-        let entry = |row: usize, j: usize| if row < m { jac[(row, j)] } else { extra.rows[row - m][j] };
-        let colnorm2: f64 = if extra.n == 0 {
-            act.iter().map(|&j| jac.fixed_view::<6, 1>(0, j).rows(0, m).norm_squared()).product()
-        } else {
-            act.iter().map(|&j| (0..n).map(|row| entry(row, j).powi(2)).sum::<f64>()).product()
-        };
         let active = &self.active;
-        let det = if extra.n > 0 {
-            let lu = nalgebra::SMatrix::<f64, MAX_JOINTS, MAX_JOINTS>::from_fn(|r, c| match (r < n, c < n) {
-                (true, true) => entry(r, active[c]),
-                _ => f64::from(u8::from(r == c)),
-            })
-            .lu();
-            let det = lu.determinant();
-            self.seven = Some(lu);
-            det
-        } else if m == 3 {
+        let (det, colnorm2) = if m == 3 && extra.n == 0 {
             // The inverse from the cofactors, which give the determinant too.
             let (c0, c1, c2) = (
                 jac.fixed_view::<3, 1>(0, active[0]),
@@ -207,10 +187,22 @@ impl TaskSolve {
             if det != 0.0 {
                 self.three = nalgebra::Matrix3::from_rows(&[r0.transpose(), r1.transpose(), r2.transpose()]) / det;
             }
-            det
+            (det, c0.norm_squared() * c1.norm_squared() * c2.norm_squared())
         } else {
-            self.six = Mat6::from_fn(|r, c| jac[(r, active[c])]).lu();
-            self.six.determinant()
+            // The square system: the task rows of the moving joints' columns, then the rule's.
+            let mut a = [[0.0; MAX_JOINTS]; MAX_JOINTS];
+            for (c, &j) in act.iter().enumerate() {
+                let col = jac.column(j);
+                for r in 0..m {
+                    a[r][c] = col[r];
+                }
+                for t in 0..extra.n {
+                    a[m + t][c] = extra.rows[t][j];
+                }
+            }
+            let colnorm2: f64 = (0..n).map(|c| a[..n].iter().map(|row| row[c] * row[c]).sum::<f64>()).product();
+            self.lu.factor(n, &a);
+            (self.lu.determinant(), colnorm2)
         };
         let ratio = if colnorm2 > 0.0 { det.abs() / colnorm2.sqrt() } else { 0.0 };
         self.ratio = ratio;
@@ -226,26 +218,22 @@ impl TaskSolve {
     /// [`TaskSolve::solve`] with A·x = `extra` for a redundant arm's rule rows.
     pub fn solve_with(&self, rhs: &Vec6, extra: &[f64; 4]) -> JVec {
         let mut q = JVec::zeros();
-        if self.r > 0 {
-            let n = self.m + self.r;
-            let b = JVec::from_fn(|row, _| match row {
-                r if r < self.m => rhs[r],
-                r if r < n => extra[r - self.m],
-                _ => 0.0,
-            });
-            if let Some(x) = self.seven.as_ref().and_then(|lu| lu.solve(&b)) {
-                for c in 0..n {
-                    q[self.active[c]] = x[c];
-                }
-            }
-        } else if self.m == 3 {
+        if self.m == 3 && self.r == 0 {
             let x = self.three * rhs.fixed_rows::<3>(0);
             for c in 0..3 {
                 q[self.active[c]] = x[c];
             }
-        } else if let Some(x) = self.six.solve(rhs) {
-            // (A factor that passed the conditioning check has no zero pivot.)
-            for c in 0..6 {
+            return q;
+        }
+        let n = self.m + self.r;
+        let b = std::array::from_fn(|row| match row {
+            r if r < self.m => rhs[r],
+            r if r < n => extra[r - self.m],
+            _ => 0.0,
+        });
+        // (A factor that passed the conditioning check has no zero pivot.)
+        if let Some(x) = self.lu.solve(&b) {
+            for c in 0..n {
                 q[self.active[c]] = x[c];
             }
         }

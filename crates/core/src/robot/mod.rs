@@ -6,6 +6,7 @@ pub mod dh;
 pub mod dynamics;
 pub mod ik;
 pub mod kinematics;
+mod lu;
 mod model;
 mod panda;
 mod puma560;
