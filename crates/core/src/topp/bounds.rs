@@ -58,8 +58,16 @@ pub fn single_bound(v: &View, x: f64, j: usize, upper: bool) -> f64 {
 /// zero-inertia points are exact), `A_p·R_q − A_q·R_p ≤ 0` with R = B x + D y + C:
 /// a quadratic in y = ṡ, or linear in x when neither has a viscous term.
 pub fn max_velocity(v: &View) -> Result<f64, usize> {
+    max_velocity_near(v, &mut None)
+}
+
+/// [`max_velocity`] where the pair of sides that crosses first at a nearby s is
+/// known: `hint` (updated to this s's pair where the walk of [`first_crossing`] ran)
+/// is where that walk starts, most often its answer at once. The answer is the one
+/// [`max_velocity`] gives.
+pub fn max_velocity_near(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize> {
     if v.d.iter().all(|&d| d == 0.0) {
-        return max_velocity_linear(v);
+        return max_velocity_linear(v, hint);
     }
     let k = v.a.len();
     if k > VISCOUS_PAIRWISE_UP_TO
@@ -103,7 +111,7 @@ pub fn max_velocity(v: &View) -> Result<f64, usize> {
 /// [`max_velocity`] without viscous terms: each pair condition is linear in x. With
 /// every side divided by |a| (exact at a = 0 in the limit; a = 0 itself is handled
 /// apart), pair (p up, q down) reads (B⁺_p + B⁻_q)·x + (C⁺_p + C⁻_q) ≤ 0.
-fn max_velocity_linear(v: &View) -> Result<f64, usize> {
+fn max_velocity_linear(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize> {
     let k = v.a.len();
     // Sides divided by |a|: (B, C) of the upper side with A > 0 and of the lower with A < 0.
     let mut sides: smallvec::SmallVec<[(f64, f64, f64, f64); 16]> = smallvec::smallvec![(0.0, 0.0, 0.0, 0.0); k];
@@ -129,8 +137,11 @@ fn max_velocity_linear(v: &View) -> Result<f64, usize> {
         sides[p] = (up.0 * inv, up.1 * inv, dn.0 * inv, dn.1 * inv);
     }
     let (num, den) = if k > PAIRWISE_UP_TO {
-        match first_crossing(v, &sides) {
-            Some(f) => f,
+        match first_crossing(v, &sides, *hint) {
+            Some((f, pair)) => {
+                *hint = pair;
+                f
+            }
             None => pairwise_crossing(v, &sides)?,
         }
     } else {
@@ -312,22 +323,34 @@ fn largest_root_below(f: [f64; 3], below: f64) -> Option<f64> {
     roots.into_iter().filter(|&r| r > 0.0 && r < below).reduce(f64::max)
 }
 
+/// An upper side p and a lower side q (row indices), as [`first_crossing`] pairs them.
+pub type Pair = (usize, usize);
+
 /// [`pairwise_crossing`] by Newton's method on F(x) = max_p (B⁺_p x + C⁺_p) +
 /// max_q (B⁻_q x + C⁻_q), the worst pair at x (convex, so the pairs are feasible on
-/// [0, x̄] and nowhere beyond). From the pair that is worst as x → ∞ (its crossing
-/// is beyond x̄), each step goes to the crossing of the pair worst at the current x:
-/// never below x̄ (every pair's crossing is at least x̄), falling, and exact once the
-/// pair repeats. `None` where rest is infeasible (the pairwise pass names the side)
-/// or the walk does not settle.
-fn first_crossing(v: &View, sides: &Sides) -> Option<(f64, f64)> {
+/// [0, x̄] and nowhere beyond). From a pair's crossing, which is never below x̄ (every
+/// pair's is at least x̄), each step goes to the crossing of the pair worst at the
+/// current x: falling, and exact once the pair repeats. The walk starts from `hint`
+/// where that pair crosses at all, else from the pair worst as x → ∞. Also returns
+/// the pair it ended on (None if no pair crosses). `None` where rest is infeasible
+/// (the pairwise pass names the side) or the walk does not settle.
+fn first_crossing(v: &View, sides: &Sides, hint: Option<Pair>) -> Option<((f64, f64), Option<Pair>)> {
     // The rows with inertia (the others bound x alone: max_velocity_linear's).
     let rows: smallvec::SmallVec<[usize; 64]> = (0..v.a.len()).filter(|&p| v.a[p] != 0.0).collect();
-    // The worst upper and lower side at x, in one pass (ties at x = ∞ to the larger C).
+    // The worst upper and lower sides at rest and at x, in one pass (ties at x = ∞ to
+    // the larger C).
     let worst_both = |x: f64| {
-        let (mut up, mut dn) = ((f64::NEG_INFINITY, usize::MAX), (f64::NEG_INFINITY, usize::MAX));
+        let none = (f64::NEG_INFINITY, usize::MAX);
+        let (mut up0, mut dn0, mut up, mut dn) = (none, none, none, none);
         let infinite = x.is_infinite();
         for &p in &rows {
             let (bu, cu, bd, cd) = sides[p];
+            if cu > up0.0 {
+                up0 = (cu, p);
+            }
+            if cd > dn0.0 {
+                dn0 = (cd, p);
+            }
             let (vu, vd) = if infinite { (bu, bd) } else { (bu * x + cu, bd * x + cd) };
             if vu > up.0 || (infinite && vu == up.0 && up.1 != usize::MAX && cu > sides[up.1].1) {
                 up = (vu, p);
@@ -336,37 +359,48 @@ fn first_crossing(v: &View, sides: &Sides) -> Option<(f64, f64)> {
                 dn = (vd, p);
             }
         }
-        (up.1, dn.1)
+        ((up0.1, dn0.1), (up.1, dn.1))
     };
-    let (p0, q0) = worst_both(0.0);
+    let crossing = |(p, q): Pair| {
+        let (q2, q0) = (sides[p].0 + sides[q].2, sides[p].1 + sides[q].3);
+        (-q0.min(0.0), q2)
+    };
+    let hint = hint.filter(|&(p, q)| p < v.a.len() && q < v.a.len() && v.a[p] != 0.0 && v.a[q] != 0.0);
+    let start = hint.map(crossing).filter(|&(_, den)| den > 0.0);
+    let ((p0, q0), worst) = worst_both(match start {
+        Some((num, den)) => num / den,
+        None => f64::INFINITY,
+    });
     if p0 == usize::MAX {
-        return Some((1.0, 0.0));
+        return Some(((1.0, 0.0), None));
     }
     let (cp, cq) = (sides[p0].1, sides[q0].3);
     if cp + cq > 1e-12 * (cp.abs() + cq.abs()) {
         return None;
     }
-    let crossing = |p: usize, q: usize| {
-        let (q2, q0) = (sides[p].0 + sides[q].2, sides[p].1 + sides[q].3);
-        (-q0.min(0.0), q2)
-    };
-    let (mut p, mut q) = worst_both(f64::INFINITY);
-    let (mut num, mut den) = crossing(p, q);
-    if den <= 0.0 {
-        return Some((1.0, 0.0));
-    }
-    for _ in 0..64 {
-        let x = num / den;
-        let (np, nq) = worst_both(x);
-        if (np, nq) == (p, q) {
-            return Some((num, den));
+    let (mut pair, (mut num, mut den)) = match (hint, start) {
+        (Some(h), Some(f)) => (h, f),
+        _ => {
+            let f = crossing(worst);
+            if f.1 <= 0.0 {
+                return Some(((1.0, 0.0), None));
+            }
+            (worst, f)
         }
-        let (n2, d2) = crossing(np, nq);
+    };
+    // From a hint the pass above has the worst pair at its crossing already.
+    let mut next = start.map(|_| worst);
+    for _ in 0..64 {
+        let at = next.take().unwrap_or_else(|| worst_both(num / den).1);
+        if at == pair {
+            return Some(((num, den), Some(pair)));
+        }
+        let (n2, d2) = crossing(at);
         // Not lower (rounding at a tie): x is the crossing.
         if d2 <= 0.0 || n2 * den >= num * d2 {
-            return Some((num, den));
+            return Some(((num, den), Some(pair)));
         }
-        (p, q, num, den) = (np, nq, n2, d2);
+        (pair, num, den) = (at, n2, d2);
     }
     None
 }
@@ -442,7 +476,7 @@ mod tests {
     #[test]
     fn the_envelope_walk_finds_the_pairwise_crossing() {
         let mut rnd = crate::testing::uniform(0x853c49e6748fea9bu64);
-        let (mut finite, mut walked) = (0, 0);
+        let (mut finite, mut walked, mut hinted, mut last_pair) = (0, 0, 0, None);
         for case in 0..500 {
             let k = 33 + (rnd().abs() * 90.0) as usize;
             let mut rows = vec![vec![0.0; k]; 6];
@@ -468,13 +502,22 @@ mod tests {
                 }
             }
             let (n1, d1) = pairwise_crossing(&v, &sides).unwrap();
-            let Some((n2, d2)) = first_crossing(&v, &sides) else { continue };
+            let Some(((n2, d2), pair)) = first_crossing(&v, &sides, None) else { continue };
             walked += 1;
             let (x1, x2) = (n1 / d1, n2 / d2);
             assert!(x1 == x2 || (x1 - x2).abs() <= 1e-12 * x1.abs(), "case {case}: {x1} vs {x2}");
             finite += x1.is_finite() as usize;
+            // Started from the answer's own pair, from any pair, from another case's
+            // (whose rows may not exist here): the same crossing.
+            let any = |r: f64| (r.abs() * k as f64) as usize % k;
+            for hint in [pair, Some((any(rnd()), any(rnd()))), last_pair] {
+                let ((n3, d3), _) = first_crossing(&v, &sides, hint).expect("the walk settles from any start");
+                assert_eq!(n3 / d3, x2, "case {case}: from {hint:?}");
+            }
+            hinted += usize::from(pair.is_some());
+            last_pair = pair;
         }
-        assert!(walked == 500 && finite > 300, "{walked} walked, {finite} finite");
+        assert!(walked == 500 && finite > 300 && hinted > 300, "{walked} walked, {finite} finite, {hinted} hinted");
     }
 
     #[test]

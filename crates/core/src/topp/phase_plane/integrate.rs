@@ -524,7 +524,10 @@ impl Solver<'_> {
         let c = self.c;
         let last = c.nodes() - 1;
         // Each midpoint's MVC when first asked for (sliding visits only some nodes).
-        let mid = |m: usize| *self.mvc_mid[m].get_or_init(|| max_velocity(&self.mid.node(m)).unwrap_or(0.0));
+        let mid = |m: usize| {
+            *self.mvc_mid[m]
+                .get_or_init(|| max_velocity_near(&self.mid.node(m), &mut self.mvc_pair[m].clone()).unwrap_or(0.0))
+        };
         let (xl, sl) = if i > 0 { (mid(i - 1), self.mid.s[i - 1]) } else { (self.mvc[0], c.s[0]) };
         let (xr, sr) = if i < last { (mid(i), self.mid.s[i]) } else { (self.mvc[last], c.s[last]) };
         (xr - xl) / (sr - sl)

@@ -17,7 +17,7 @@ mod integrate;
 mod switching;
 
 use super::ToppError;
-use super::bounds::{accel_bounds, accel_bounds_active, max_velocity, single_bound};
+use super::bounds::{accel_bounds, accel_bounds_active, max_velocity, max_velocity_near, single_bound};
 use super::constraints::{Constraints, Point, View};
 use super::profile::{Knot, Method, Profile, SwitchKind, SwitchPoint, hermite};
 use serde::Serialize;
@@ -111,6 +111,9 @@ struct Solver<'a> {
     /// Coefficients at interval midpoints (index i: middle of [s_i, s_{i+1}]).
     mid: Constraints,
     mvc: Vec<f64>,
+    /// The pair of sides that bound the MVC at each node (where the linear walk ran),
+    /// where the walk at the midpoint after it starts.
+    mvc_pair: Vec<Option<super::bounds::Pair>>,
     /// MVC at the interval midpoints, computed when first needed (slopes of the MVC).
     mvc_mid: Vec<std::cell::OnceCell<f64>>,
     /// g at each node ([`Solver::candidates`]), when first needed.
@@ -342,18 +345,27 @@ impl<'a> Solver<'a> {
         let n = c.nodes();
         let mid = c.midpoints();
         // Each node's on its own: in parts on threads; the error names the first node.
+        // Along a part, each node's walk starts from the pair that bound the one before.
         let parts = crate::par::map_ranges(n, MVC_PART, |r| {
-            r.map(|i| max_velocity(&c.node(i)).map_err(|j| ToppError::InfeasibleAtRest { s: c.s[i], constraint: j }))
-                .collect::<Result<Vec<f64>, _>>()
+            let mut hint = None;
+            r.map(|i| match max_velocity_near(&c.node(i), &mut hint) {
+                Ok(x) => Ok((x, hint)),
+                Err(j) => Err(ToppError::InfeasibleAtRest { s: c.s[i], constraint: j }),
+            })
+            .collect::<Result<Vec<_>, _>>()
         });
-        let mut mvc = Vec::with_capacity(n);
+        let (mut mvc, mut mvc_pair) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for part in parts {
-            mvc.extend(part?);
+            for (x, pair) in part? {
+                mvc.push(x);
+                mvc_pair.push(pair);
+            }
         }
         Ok(Self {
             c,
             mid,
             mvc,
+            mvc_pair,
             mvc_mid: vec![std::cell::OnceCell::new(); c.nodes() - 1],
             g_node: vec![std::cell::OnceCell::new(); c.nodes()],
             sign_changes: std::collections::HashMap::new(),
