@@ -223,9 +223,8 @@ impl Constraints {
             }
         }
         // One pass over the arrays; the node-by-node search only to name a bad entry.
-        let finite = |a: &[f64]| a.iter().all(|x| x.is_finite());
-        let ordered = self.lo.iter().zip(&self.hi).all(|(lo, hi)| lo <= hi);
-        if ordered && finite(&self.a) && finite(&self.b) && finite(&self.c) && finite(&self.d) {
+        let ordered = self.lo.iter().zip(&self.hi).fold(true, |ok, (lo, hi)| ok & (lo <= hi));
+        if ordered && all_finite(&self.a) && all_finite(&self.b) && all_finite(&self.c) && all_finite(&self.d) {
             return Ok(());
         }
         for i in 0..n {
@@ -396,6 +395,19 @@ impl Constraints {
     }
 }
 
+/// Whether every entry is finite, without a branch per entry (so it vectorises, as
+/// `all(is_finite)` does not): x − x is 0 for a finite x and NaN for any other.
+fn all_finite(a: &[f64]) -> bool {
+    let mut lanes = [0.0f64; 8];
+    let mut chunks = a.chunks_exact(8);
+    for chunk in &mut chunks {
+        for (lane, x) in lanes.iter_mut().zip(chunk) {
+            *lane += x - x;
+        }
+    }
+    chunks.remainder().iter().all(|x| x.is_finite()) && lanes.iter().all(|&lane| lane == 0.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -419,5 +431,28 @@ mod tests {
         // kinks 2 and 5 are nodes of the slice.
         assert_eq!((&p.breaks, &p.kinks), (&vec![2], &vec![0, 3]));
         assert!(p.validate().is_ok());
+    }
+
+    #[test]
+    fn a_non_finite_coefficient_or_empty_bounds_anywhere_is_named() {
+        // 13 nodes × 3 rows: entries in the vectorised chunks and in the remainder.
+        let s: Vec<f64> = (0..13).map(|i| i as f64).collect();
+        let base = Constraints::new(s, vec![-1.0; 3], vec![1.0; 3]);
+        assert!(base.validate().is_ok());
+        for at in 0..base.a.len() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for which in 0..4 {
+                    let mut c = base.clone();
+                    [&mut c.a, &mut c.b, &mut c.c, &mut c.d][which][at] = bad;
+                    let e = c.validate().expect_err("refused").to_string();
+                    let want = format!("constraint {} has a non-finite coefficient at s = {}", at % 3, at / 3);
+                    assert!(e.contains(&want), "{e}");
+                }
+            }
+            let mut c = base.clone();
+            c.lo[at] = 2.0;
+            let e = c.validate().expect_err("refused").to_string();
+            assert!(e.contains(&format!("constraint {}: bounds [2, 1] are empty at s = {}", at % 3, at / 3)), "{e}");
+        }
     }
 }
