@@ -12,19 +12,37 @@ pub fn accel_bounds(v: &View, x: f64) -> (f64, f64) {
     (beta, alpha)
 }
 
-/// (β, index of the constraint giving β, α, index giving α) at x = ṡ².
+/// (β, index of the constraint giving β, α, index giving α) at x = ṡ² (the first
+/// index of an equal bound).
 pub fn accel_bounds_active(v: &View, x: f64) -> (f64, usize, f64, usize) {
-    let (lo, hi) = (v.lo, v.hi);
-    let y = if v.d.iter().any(|&d| d != 0.0) { x.max(0.0).sqrt() } else { 0.0 };
+    // √x whether or not a row is viscous: d·√x is then ±0, as d·0 would be.
+    let y = x.max(0.0).sqrt();
     let (mut alpha, mut ka, mut beta, mut kb) = (f64::INFINITY, usize::MAX, f64::NEG_INFINITY, usize::MAX);
-    for j in 0..v.a.len() {
+    // In lanes of LANES rows without a branch (they vectorise); a lane's best is
+    // compared with the best so far, and only a better one looks up its row.
+    let k = v.a.len();
+    let whole = k - k % LANES;
+    for start in (0..whole).step_by(LANES) {
+        let (up, low) = lane_bounds(v, start, x, y);
+        let u = up.iter().fold(f64::INFINITY, |m, &u| if u < m { u } else { m });
+        let l = low.iter().fold(f64::NEG_INFINITY, |m, &l| if l > m { l } else { m });
+        if u < alpha {
+            let t = up.iter().position(|&w| w == u).unwrap_or(0);
+            (alpha, ka) = (up[t], start + t);
+        }
+        if l > beta {
+            let t = low.iter().position(|&w| w == l).unwrap_or(0);
+            (beta, kb) = (low[t], start + t);
+        }
+    }
+    for j in whole..k {
         let a = v.a[j];
         if a == 0.0 {
             continue;
         }
         let rest = v.b[j] * x + v.d[j] * y + v.c[j];
         let inv = 1.0 / a;
-        let (p, q) = ((hi[j] - rest) * inv, (lo[j] - rest) * inv);
+        let (p, q) = ((v.hi[j] - rest) * inv, (v.lo[j] - rest) * inv);
         let (up, low) = if a > 0.0 { (p, q) } else { (q, p) };
         if up < alpha {
             alpha = up;
@@ -36,6 +54,31 @@ pub fn accel_bounds_active(v: &View, x: f64) -> (f64, usize, f64, usize) {
         }
     }
     (beta, kb, alpha, ka)
+}
+
+/// Rows per lane of [`accel_bounds_active`].
+const LANES: usize = 8;
+
+/// The upper and lower s̈ bounds of rows start.. start + LANES at x (y = √x); ±∞ for
+/// a row without inertia (it bounds x only: the MVC's).
+#[inline]
+fn lane_bounds(v: &View, start: usize, x: f64, y: f64) -> ([f64; LANES], [f64; LANES]) {
+    let r = start..start + LANES;
+    let (a, b, c, d, lo, hi) =
+        (&v.a[r.clone()], &v.b[r.clone()], &v.c[r.clone()], &v.d[r.clone()], &v.lo[r.clone()], &v.hi[r]);
+    let (mut up, mut low) = ([0.0; LANES], [0.0; LANES]);
+    for t in 0..LANES {
+        let rest = b[t] * x + d[t] * y + c[t];
+        let inv = 1.0 / a[t];
+        // Which bound gives the upper side (a > 0: hi), as selects, not branches.
+        let positive = a[t] > 0.0;
+        let (top, bottom) = (if positive { hi[t] } else { lo[t] }, if positive { lo[t] } else { hi[t] });
+        let (u, l) = ((top - rest) * inv, (bottom - rest) * inv);
+        let zero = a[t] == 0.0;
+        up[t] = if zero { f64::INFINITY } else { u };
+        low[t] = if zero { f64::NEG_INFINITY } else { l };
+    }
+    (up, low)
 }
 
 /// The bound on s̈ that constraint j alone gives at x: its upper bound when
@@ -518,6 +561,56 @@ mod tests {
             last_pair = pair;
         }
         assert!(walked == 500 && finite > 300 && hinted > 300, "{walked} walked, {finite} finite, {hinted} hinted");
+    }
+
+    #[test]
+    fn lanes_give_the_bounds_and_rows_of_one_row_at_a_time() {
+        // The plain loop: the first row of the least upper / greatest lower bound.
+        let plain = |v: &View, x: f64| {
+            let y = x.max(0.0).sqrt();
+            let (mut alpha, mut ka, mut beta, mut kb) = (f64::INFINITY, usize::MAX, f64::NEG_INFINITY, usize::MAX);
+            for j in 0..v.a.len() {
+                if v.a[j] == 0.0 {
+                    continue;
+                }
+                let rest = v.b[j] * x + v.d[j] * y + v.c[j];
+                let (p, q) = ((v.hi[j] - rest) / v.a[j], (v.lo[j] - rest) / v.a[j]);
+                let (up, low) = if v.a[j] > 0.0 { (p, q) } else { (q, p) };
+                if up < alpha {
+                    (alpha, ka) = (up, j);
+                }
+                if low > beta {
+                    (beta, kb) = (low, j);
+                }
+            }
+            (beta, kb, alpha, ka)
+        };
+        let mut rnd = crate::testing::uniform(0x2545f4914f6cdd1du64);
+        for case in 0..2000 {
+            let k = 1 + case % 41;
+            let mut rows = vec![vec![0.0; k]; 6];
+            for j in 0..k {
+                // Powers of two make a/inverse exact, as the plain loop's division is.
+                rows[0][j] = if rnd() > 0.8 { 0.0 } else { [0.5, -0.5, 1.0, -2.0, 4.0][(j + case) % 5] };
+                rows[1][j] = rnd();
+                rows[2][j] = 0.3 * rnd();
+                rows[3][j] = if case % 2 == 0 { 0.0 } else { 0.1 * rnd() };
+                rows[4][j] = -1.0 - rnd().abs();
+                rows[5][j] = 1.0 + rnd().abs();
+            }
+            // Equal rows: ties go to the first.
+            if k > 10 && case % 3 == 0 {
+                for r in rows.iter_mut() {
+                    r[k - 1] = r[2];
+                    r[9] = r[2];
+                }
+            }
+            let v = View { a: &rows[0], b: &rows[1], c: &rows[2], d: &rows[3], lo: &rows[4], hi: &rows[5] };
+            for x in [0.0, 0.3, 2.0] {
+                let (got, want) = (accel_bounds_active(&v, x), plain(&v, x));
+                assert_eq!(format!("{got:?}"), format!("{want:?}"), "case {case} (k = {k}), x = {x}");
+            }
+        }
     }
 
     #[test]
