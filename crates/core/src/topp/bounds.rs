@@ -157,7 +157,7 @@ pub fn max_velocity_near(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize
 fn max_velocity_linear(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize> {
     let k = v.a.len();
     // Sides divided by |a|: (B, C) of the upper side with A > 0 and of the lower with A < 0.
-    let mut sides: smallvec::SmallVec<[(f64, f64, f64, f64); 16]> = smallvec::smallvec![(0.0, 0.0, 0.0, 0.0); k];
+    let mut sides: smallvec::SmallVec<[(f64, f64, f64, f64); 64]> = smallvec::smallvec![(0.0, 0.0, 0.0, 0.0); k];
     let mut x_max = f64::INFINITY;
     for p in 0..k {
         let (a, b, c) = (v.a[p], v.b[p], v.c[p]);
