@@ -91,7 +91,7 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<(us
     let knots = &profile.knots;
     let mut out = Vec::new();
     let (mut lo, mut hi) = (0, 0);
-    let (mut err, mut gap) = (vec![0.0; c.k], vec![0.0; c.k]);
+    let mut err = vec![0.0; c.k];
     // Without viscous terms d is zero and needs no estimate.
     let viscous = c.d.iter().any(|&v| v != 0.0);
     for i in 0..n - 1 {
@@ -143,14 +143,11 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<(us
         err.fill(0.0);
         for (arr, scale) in [(&c.a, u), (&c.b, x), (&c.c, 1.0), (&c.d, y)].into_iter().take(if viscous { 4 } else { 3 })
         {
-            gap.fill(0.0);
-            for (q, dq) in delta.iter().enumerate() {
-                for (g, v) in gap.iter_mut().zip(&arr[c.range(j0 + q, 0..c.k)]) {
-                    *g += dq * v;
-                }
-            }
-            for (e, g) in err.iter_mut().zip(&gap) {
-                *e += g.abs() * scale;
+            // The five nodes' rows side by side: one pass over the rows, which vectorises.
+            let [r0, r1, r2, r3, r4]: [&[f64]; 5] = std::array::from_fn(|q| &arr[c.range(j0 + q, 0..c.k)]);
+            for (j, e) in err.iter_mut().enumerate() {
+                let gap = delta[0] * r0[j] + delta[1] * r1[j] + delta[2] * r2[j] + delta[3] * r3[j] + delta[4] * r4[j];
+                *e += gap.abs() * scale;
             }
         }
         let (his, los) = (&c.hi[c.range(i, 0..c.k)], &c.lo[c.range(i, 0..c.k)]);
