@@ -495,8 +495,39 @@ impl PathDynamics {
         let (i0, nw, wt) = g.w;
         let x = sd * sd;
         let out = &mut out[..rows.len()];
-        out.fill(0.0);
         let n = out.len();
+        if nw == 4 && lambda.is_empty() {
+            // The four nodes side by side, one pass (the same sums in the same order as
+            // the loop below).
+            let at = |p: usize| {
+                let r = c.range(i0 + p, rows.clone());
+                (&c.a[r.clone()][..n], &c.b[r.clone()][..n], &self.c_rigid[r.clone()][..n], &c.d[r][..n])
+            };
+            let [(a0, b0, c0, d0), (a1, b1, c1, d1), (a2, b2, c2, d2), (a3, b3, c3, d3)] = std::array::from_fn(at);
+            if self.friction {
+                for j in 0..n {
+                    out[j] = 0.0
+                        + wt[0] * (a0[j] * sdd + b0[j] * x + c0[j])
+                        + wt[0] * d0[j] * sd
+                        + wt[1] * (a1[j] * sdd + b1[j] * x + c1[j])
+                        + wt[1] * d1[j] * sd
+                        + wt[2] * (a2[j] * sdd + b2[j] * x + c2[j])
+                        + wt[2] * d2[j] * sd
+                        + wt[3] * (a3[j] * sdd + b3[j] * x + c3[j])
+                        + wt[3] * d3[j] * sd;
+                }
+            } else {
+                for j in 0..n {
+                    out[j] = 0.0
+                        + wt[0] * (a0[j] * sdd + b0[j] * x + c0[j])
+                        + wt[1] * (a1[j] * sdd + b1[j] * x + c1[j])
+                        + wt[2] * (a2[j] * sdd + b2[j] * x + c2[j])
+                        + wt[3] * (a3[j] * sdd + b3[j] * x + c3[j]);
+                }
+            }
+            return;
+        }
+        out.fill(0.0);
         for (p, &w) in wt.iter().enumerate().take(nw) {
             let r = c.range(i0 + p, rows.clone());
             // Slices of the output's length, indexed alike: the loops vectorise.

@@ -377,6 +377,14 @@ impl Constraints {
         let (i0, m, w) = w;
         let k = self.k;
         let dst = &mut dst[..k];
+        if *m == 4 {
+            // The four nodes' rows side by side, one pass (the same sums in the same order).
+            let [r0, r1, r2, r3]: [&[f64]; 4] = std::array::from_fn(|p| &src[(i0 + p) * k..(i0 + p + 1) * k]);
+            for (j, d) in dst.iter_mut().enumerate() {
+                *d = 0.0 + w[0] * r0[j] + w[1] * r1[j] + w[2] * r2[j] + w[3] * r3[j];
+            }
+            return;
+        }
         for (p, row) in src[i0 * k..(i0 + m) * k].chunks_exact(k).enumerate() {
             if p == 0 {
                 // 0 + w·v, as the sum from zero (the sign of a zero kept): no fill first.
