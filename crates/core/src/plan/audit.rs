@@ -25,6 +25,11 @@ pub const REEVALUATED_INSTANTS: usize = 48;
 /// Written q against the re-evaluated (IK) one [rad].
 const Q_TOLERANCE: f64 = 1e-5;
 
+/// The hint of an audit failure that a finer grid there can mend (the values part
+/// from first principles, or do not integrate): the planner halves the grid and
+/// plans again on it; any other failure is final.
+pub(super) const GRID_HINT: &str = "the grid may not resolve the task there";
+
 impl Plan {
     /// The audit at `REEVALUATED_INSTANTS` and `CONSISTENCY_INSTANTS` equally spaced
     /// instants from 0 to T (see the module doc).
@@ -65,7 +70,7 @@ impl Plan {
     }
 
     fn fail(&self, t: f64, s: f64, what: String) -> PlanError {
-        PlanError::Audit { t, s, what, hint: "the grid may not resolve the task there" }
+        PlanError::Audit { t, s, what, hint: GRID_HINT }
     }
 
     /// Outputs `values` (row-major, [`Plan::outputs_at`] of `times`) finite, and each

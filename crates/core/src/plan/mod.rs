@@ -403,8 +403,9 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                         // The first-principles values part from the plan's interpolated
                         // ones at s (a grid too coarse there): halve the grid around s
                         // and plan again.
-                        Err(PlanError::Audit { s, .. })
+                        Err(PlanError::Audit { s, hint, .. })
                             if round < CHECK_ROUNDS
+                                && hint == audit::GRID_HINT
                                 && s.is_finite()
                                 && p.dynamics.s.len()
                                     < check_cap(cap, first_checked.get_or_insert(p.dynamics.s.len()), task) =>
