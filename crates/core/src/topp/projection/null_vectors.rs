@@ -110,16 +110,18 @@ impl<'a> NullVectors<'a> {
     pub fn row(&mut self, c: &Constraints, i: usize, q: usize) -> [f64; 4] {
         self.at_node(c, i);
         let size = self.size;
-        let (entries, sub) = (&self.entries[q * size..(q + 1) * size], &self.subsets[q]);
-        let mut y = [0.0f64; 32];
+        let (entries, sub) = (&self.entries[q * size..(q + 1) * size], &self.subsets[q][..size]);
+        let mut y_all = [0.0f64; 32];
+        let y = &mut y_all[..size];
         let (mut w, mut centre, mut out, mut dot) = (0.0, 0.0, [0.0; 4], 0.0);
-        let last = &mut self.last[q * size..(q + 1) * size];
-        for t in 0..size {
-            let m = self.minors[entries[t].minor as usize];
-            let yt = if entries[t].negative { -m } else { m };
-            let [a, b, cc, d, mid, rad] = self.vals[sub[t]];
-            y[t] = yt;
-            dot += yt * last[t];
+        let last = &self.last[q * size..(q + 1) * size];
+        // Zipped, so that only the look-ups into the minors and the rows are checked.
+        for (((entry, &member), &then), yt_out) in entries.iter().zip(sub).zip(last).zip(y.iter_mut()) {
+            let m = self.minors[entry.minor as usize];
+            let yt = if entry.negative { -m } else { m };
+            let [a, b, cc, d, mid, rad] = self.vals[member];
+            *yt_out = yt;
+            dot += yt * then;
             w += yt.abs() * rad;
             centre += yt * mid;
             out[0] += yt * a;
@@ -134,10 +136,10 @@ impl<'a> NullVectors<'a> {
         }
         // The sign that keeps the row the same from node to node, and its scale.
         let f = if dot < 0.0 { -1.0 / w } else { 1.0 / w };
-        for v in y.iter_mut().take(size) {
+        for v in y.iter_mut() {
             *v *= f;
         }
-        self.accept(c, i, q, &y[..size]);
+        self.accept(c, i, q, y);
         out[2] -= centre;
         out.map(|x| x * f)
     }
@@ -297,6 +299,10 @@ pub fn kinks_between(
     (i, now): (usize, &[f64]),
     out: &mut Vec<(usize, f64)>,
 ) {
+    // Most rows have no sign change: one branch-free pass to say so first.
+    if !now.iter().zip(then).fold(false, |any, (&a, &b)| any | (a * b < 0.0)) {
+        return;
+    }
     for (t, (&now, &then)) in now.iter().zip(then).enumerate() {
         if now * then < 0.0 {
             let (a, b) = (then.abs(), now.abs());
