@@ -159,7 +159,7 @@ mod tests {
 
     #[test]
     fn solves_and_determines_as_nalgebra_does() {
-        let mut rnd = crate::testing::uniform(0x5eed_1u64);
+        let mut rnd = crate::testing::uniform(0x5eed1u64);
         for case in 0..300 {
             let n = 1 + case % MAX_JOINTS;
             let a = random(n, &mut rnd);

@@ -404,13 +404,13 @@ impl Constraints {
 }
 
 /// Whether every entry is finite, without a branch per entry (so it vectorises, as
-/// `all(is_finite)` does not): x − x is 0 for a finite x and NaN for any other.
+/// `all(is_finite)` does not): x·0 is ±0 for a finite x and NaN for any other.
 fn all_finite(a: &[f64]) -> bool {
     let mut lanes = [0.0f64; 8];
     let mut chunks = a.chunks_exact(8);
     for chunk in &mut chunks {
         for (lane, x) in lanes.iter_mut().zip(chunk) {
-            *lane += x - x;
+            *lane += x * 0.0;
         }
     }
     chunks.remainder().iter().all(|x| x.is_finite()) && lanes.iter().all(|&lane| lane == 0.0)
