@@ -289,3 +289,22 @@ fn a_splines_knots_are_nodes_that_bound_the_interpolation() {
         assert!(((t[0] - t[2]) / t[2]).abs() < 1e-7, "friction {friction}: T {t:?}");
     }
 }
+
+#[test]
+fn a_sampling_without_internal_forces_has_the_same_rows_and_none_of_them() {
+    for task in tasks() {
+        let m = task.internal_dim();
+        assert!(m > 0);
+        let (with, without) = (task.sample(40, 1.0).unwrap(), task.sample_with(40, 1.0, false).unwrap());
+        assert_eq!((with.internal_dim(), without.internal_dim()), (m, 0));
+        let (a, b) = (&with.constraints, &without.constraints);
+        assert_eq!((&a.a, &a.b, &a.c, &a.d, &a.lo, &a.hi), (&b.a, &b.b, &b.c, &b.d, &b.lo, &b.hi));
+        assert_eq!(without.with_free_internal_forces().m, 0);
+        assert_eq!(with.with_free_internal_forces().m, m);
+        // A refinement keeps what it refines: with its internal forces or without.
+        let finer: Vec<f64> = (0..=80).map(|i| i as f64 / 80.0).collect();
+        let (rw, rn) = (task.refine(&with, finer.clone(), 1.0).unwrap(), task.refine(&without, finer, 1.0).unwrap());
+        assert_eq!((rw.internal_dim(), rn.internal_dim()), (m, 0));
+        assert_eq!(rw.constraints.c, rn.constraints.c);
+    }
+}

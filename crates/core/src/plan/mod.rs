@@ -381,7 +381,10 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
         return Err(OptionError::Grid { grid: opt.grid, most, bytes_per_node: per_node }.into());
     }
     let clock = std::time::Instant::now();
-    let mut dynamics = refine::resolve_joint_paths(task, task.sample(opt.grid, opt.torque_scale)?, opt.torque_scale)?;
+    // Min-norm sharing never asks for the internal forces' rows: not sampled.
+    let internal = opt.load_sharing == LoadSharing::Optimal;
+    let first = task.sample_with(opt.grid, opt.torque_scale, internal)?;
+    let mut dynamics = refine::resolve_joint_paths(task, first, opt.torque_scale)?;
     let mut timing = Timing { coefficients: clock.elapsed().as_secs_f64(), ..Timing::default() };
     // The reachability solver takes Coulomb friction (a term of c), not viscous (of ṡ).
     let viscous = dynamics.constraints.d.iter().any(|&d| d != 0.0);

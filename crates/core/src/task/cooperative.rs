@@ -869,13 +869,25 @@ impl Task {
     /// Samples the path dynamics at `intervals + 1` equally spaced s, with every
     /// torque limit multiplied by `torque_scale`.
     pub fn sample(&self, intervals: usize, torque_scale: f64) -> Result<PathDynamics, TaskError> {
+        self.sample_with(intervals, torque_scale, true)
+    }
+
+    /// [`Task::sample`], with the internal forces' rows only if `internal_forces`
+    /// (without them, as a plan with min-norm sharing needs, the sampling has none:
+    /// `internal_dim` 0, and so have its refinements).
+    pub fn sample_with(
+        &self,
+        intervals: usize,
+        torque_scale: f64,
+        internal_forces: bool,
+    ) -> Result<PathDynamics, TaskError> {
         if intervals < 2 {
             return Err(TaskError::Invalid(format!("the grid needs at least 2 intervals, got {intervals}")));
         }
         let h = (self.s_end - self.s_start) / intervals as f64;
         let s: Vec<f64> =
             (0..=intervals).map(|i| if i == intervals { self.s_end } else { self.s_start + h * i as f64 }).collect();
-        self.sample_at(s, torque_scale)
+        self.resample_from(s, &[], torque_scale, None, internal_forces)
     }
 
     /// [`Task::sample`] on any grid from s_start to s_end, strictly increasing.
@@ -888,7 +900,7 @@ impl Task {
     /// (their IK, Newton–Euler and load split depend on s alone), so a refinement
     /// costs what its new nodes do.
     pub fn refine(&self, d: &PathDynamics, s: Vec<f64>, torque_scale: f64) -> Result<PathDynamics, TaskError> {
-        self.resample_from(s, &d.break_brackets(), torque_scale, Some(d))
+        self.resample_from(s, &d.break_brackets(), torque_scale, Some(d), d.internal_dim > 0)
     }
 
     /// [`Task::sample_at`] on a grid refined from an earlier sampling, whose curvature
@@ -896,18 +908,20 @@ impl Task {
     /// nodes of `s`. With friction, joint reversals not bracketed yet are located and
     /// bracketed (two nodes a millionth of a step apart), and the grid sampled again.
     pub fn resample(&self, s: Vec<f64>, known: &[(f64, f64)], torque_scale: f64) -> Result<PathDynamics, TaskError> {
-        self.resample_from(s, known, torque_scale, None)
+        self.resample_from(s, known, torque_scale, None, true)
     }
 
-    /// [`Task::resample`], the nodes that `reuse` has copied from it.
+    /// [`Task::resample`], the nodes that `reuse` has copied from it; the internal
+    /// forces' rows only if `internal` (`reuse` must agree).
     fn resample_from(
         &self,
         s: Vec<f64>,
         known: &[(f64, f64)],
         torque_scale: f64,
         reuse: Option<&PathDynamics>,
+        internal: bool,
     ) -> Result<PathDynamics, TaskError> {
-        let d = self.resample_once(s, known, torque_scale, reuse)?;
+        let d = self.resample_once(s, known, torque_scale, reuse, internal)?;
         if !self.friction {
             return Ok(d);
         }
@@ -917,7 +931,7 @@ impl Task {
         }
         let mut brackets = d.break_brackets();
         brackets.extend_from_slice(&found);
-        self.resample_once(super::reversal::with_brackets(&d.s, &found), &brackets, torque_scale, Some(&d))
+        self.resample_once(super::reversal::with_brackets(&d.s, &found), &brackets, torque_scale, Some(&d), internal)
     }
 
     fn resample_once(
@@ -926,6 +940,7 @@ impl Task {
         known: &[(f64, f64)],
         torque_scale: f64,
         reuse: Option<&PathDynamics>,
+        internal: bool,
     ) -> Result<PathDynamics, TaskError> {
         self.validate()?;
         let ok = s.len() >= 3
@@ -978,7 +993,8 @@ impl Task {
             .collect();
         let mut grasp_wrench: Vec<Vec<[Vec6; 3]>> = (0..na).map(|_| Vec::with_capacity(nodes)).collect();
         let gmap = GraspMap::new(&self.arms.iter().map(|a| a.grasp).collect::<Vec<_>>());
-        let m_int = gmap.internal_dim();
+        let m_int = if internal { gmap.internal_dim() } else { 0 };
+        debug_assert!(reuse.is_none_or(|d| d.internal_dim == m_int), "a reused sampling with other internal forces");
         let mut internal_rows = vec![0.0; s.len() * k * m_int];
         let mut internal_wrench = Vec::with_capacity(s.len() * na * m_int);
         let mut iw = vec![vec![Vec6::zeros(); na]; m_int];
