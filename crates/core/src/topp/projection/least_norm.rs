@@ -33,7 +33,23 @@ pub fn least_norm(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64
 /// of the dual method (independent normals, multipliers ≥ 0), else from λ = 0; `warm`
 /// is left holding this solution's sides (as it was where there is none).
 pub fn least_norm_from(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64], warm: &mut WarmStart) -> bool {
-    let (k, m) = (tau.len(), out.len());
+    match out.len() {
+        3 => solve::<3>(tau, e, lo, hi, out, warm),
+        6 => solve::<6>(tau, e, lo, hi, out, warm),
+        _ => solve::<0>(tau, e, lo, hi, out, warm),
+    }
+}
+
+/// [`least_norm_from`] for m = M forces, or any m with M = 0 (as [`Basis::build_n`]).
+fn solve<const M: usize>(
+    tau: &[f64],
+    e: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    out: &mut [f64],
+    warm: &mut WarmStart,
+) -> bool {
+    let (k, m) = (tau.len(), if M == 0 { out.len() } else { M });
     // Sides nᵀλ ≥ b with unit n: the lower side of row j is (e_j, lo_j − τ_j), the
     // upper (−e_j, τ_j − hi_j), both divided by |e_j|. Rows λ does not enter are skipped.
     let mut norm = Rows::new();
@@ -153,13 +169,29 @@ impl Basis {
     }
 
     fn build(&mut self, active: &[usize], normal: &impl Fn(usize, &mut [f64])) {
-        let m = self.m;
+        match self.m {
+            3 => self.build_n::<3>(active, normal),
+            6 => self.build_n::<6>(active, normal),
+            _ => self.build_n::<0>(active, normal),
+        }
+    }
+
+    /// [`Basis::build`] for m = M, or for any m with M = 0: a constant M makes every
+    /// loop's length one (the compiler unrolls them), the same sums in the same order.
+    fn build_n<const M: usize>(&mut self, active: &[usize], normal: &impl Fn(usize, &mut [f64])) {
+        let m = if M == 0 { self.m } else { M };
         self.cols = active.len();
         // Plain slices in the loops (a SmallVec checks where its data is at every index).
         let (q, r) = (&mut self.q[..], &mut self.r[..]);
         r.iter_mut().for_each(|v| *v = 0.0);
-        let mut v = Small::from_elem(0.0, m);
-        let v = &mut v[..];
+        // On the stack up to 12 forces (three arms, rigid grasps).
+        let (mut buf, mut heap) = ([0.0; 12], Vec::new());
+        let v: &mut [f64] = if m <= buf.len() {
+            &mut buf[..m]
+        } else {
+            heap.resize(m, 0.0);
+            &mut heap
+        };
         for (c, &p) in active.iter().enumerate() {
             normal(p, v);
             for _ in 0..2 {
@@ -321,8 +353,10 @@ mod tests {
     fn least_norm_meets_the_optimality_conditions_on_random_rows() {
         let mut rnd = rng(0x2545f4914f6cdd1d);
         let (mut solved, mut none) = (0, 0);
-        for case in 0..400 {
-            let m = 1 + case % 6;
+        for case in 0..450 {
+            // The sizes with their own loops (3, 6), the general ones, and beyond the
+            // stack buffers (13).
+            let m = [1, 2, 3, 4, 5, 6, 7, 12, 13][case % 9];
             let k = m + 1 + (rnd().abs() * 8.0) as usize;
             let e: Vec<f64> = (0..k * m).map(|_| rnd()).collect();
             let tau: Vec<f64> = (0..k).map(|_| 2.0 * rnd()).collect();
