@@ -109,7 +109,17 @@ impl<'a> NullVectors<'a> {
     /// its null vector vanishes (the subset holds a smaller circuit, which others hold).
     pub fn row(&mut self, c: &Constraints, i: usize, q: usize) -> [f64; 4] {
         self.at_node(c, i);
-        let size = self.size;
+        // Two arms' rigid grasps (six forces: subsets of seven) with their loops'
+        // length a constant; any other size as it comes (the same sums either way).
+        match self.size {
+            7 => self.row_n::<7>(c, i, q),
+            _ => self.row_n::<0>(c, i, q),
+        }
+    }
+
+    /// [`NullVectors::row`] at this node for subsets of SIZE rows, or any with SIZE = 0.
+    fn row_n<const SIZE: usize>(&mut self, c: &Constraints, i: usize, q: usize) -> [f64; 4] {
+        let size = if SIZE == 0 { self.size } else { SIZE };
         let (entries, sub) = (&self.entries[q * size..(q + 1) * size], &self.subsets[q][..size]);
         let mut y_all = [0.0f64; 32];
         let y = &mut y_all[..size];
