@@ -18,7 +18,8 @@ pub fn accel_bounds_active(v: &View, x: f64) -> (f64, usize, f64, usize) {
     // √x whether or not a row is viscous: d·√x is then ±0, as d·0 would be.
     let y = x.max(0.0).sqrt();
     let (mut alpha, mut ka, mut beta, mut kb) = (f64::INFINITY, usize::MAX, f64::NEG_INFINITY, usize::MAX);
-    // In lanes of LANES rows without a branch (they vectorise); a lane's best is
+    // In lanes of LANES rows with selects, not a branch per row (scalar code on
+    // baseline x86-64 still, but fewer instructions); a lane's best is
     // compared with the best so far, and only a better one looks up its row.
     let k = v.a.len();
     let whole = k - k % LANES;
