@@ -37,14 +37,10 @@ pub fn accel_bounds_active(v: &View, x: f64) -> (f64, usize, f64, usize) {
         }
     }
     for j in whole..k {
-        let a = v.a[j];
-        if a == 0.0 {
+        if v.a[j] == 0.0 {
             continue;
         }
-        let rest = v.b[j] * x + v.d[j] * y + v.c[j];
-        let inv = 1.0 / a;
-        let (p, q) = ((v.hi[j] - rest) * inv, (v.lo[j] - rest) * inv);
-        let (up, low) = if a > 0.0 { (p, q) } else { (q, p) };
+        let (up, low) = row_bounds(v.a[j], v.b[j], v.c[j], v.d[j], v.lo[j], v.hi[j], x, y);
         if up < alpha {
             alpha = up;
             ka = j;
@@ -69,17 +65,24 @@ fn lane_bounds(v: &View, start: usize, x: f64, y: f64) -> ([f64; LANES], [f64; L
         (&v.a[r.clone()], &v.b[r.clone()], &v.c[r.clone()], &v.d[r.clone()], &v.lo[r.clone()], &v.hi[r]);
     let (mut up, mut low) = ([0.0; LANES], [0.0; LANES]);
     for t in 0..LANES {
-        let rest = b[t] * x + d[t] * y + c[t];
-        let inv = 1.0 / a[t];
-        // Which bound gives the upper side (a > 0: hi), as selects, not branches.
-        let positive = a[t] > 0.0;
-        let (top, bottom) = (if positive { hi[t] } else { lo[t] }, if positive { lo[t] } else { hi[t] });
-        let (u, l) = ((top - rest) * inv, (bottom - rest) * inv);
+        let (u, l) = row_bounds(a[t], b[t], c[t], d[t], lo[t], hi[t], x, y);
         let zero = a[t] == 0.0;
         up[t] = if zero { f64::INFINITY } else { u };
         low[t] = if zero { f64::NEG_INFINITY } else { l };
     }
     (up, low)
+}
+
+/// One row's upper and lower s̈ bound at x (y = √x), a ≠ 0; which of lo, hi gives the
+/// upper one (a > 0: hi) as selects, not branches.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn row_bounds(a: f64, b: f64, c: f64, d: f64, lo: f64, hi: f64, x: f64, y: f64) -> (f64, f64) {
+    let rest = b * x + d * y + c;
+    let inv = 1.0 / a;
+    let positive = a > 0.0;
+    let (top, bottom) = (if positive { hi } else { lo }, if positive { lo } else { hi });
+    ((top - rest) * inv, (bottom - rest) * inv)
 }
 
 /// The bound on s̈ that constraint j alone gives at x: its upper bound when
