@@ -169,9 +169,37 @@ pub fn rotation_vector(r: &Mat3) -> Vec3 {
     axis * angle
 }
 
+/// Whether every entry is finite, without a branch per entry (so it vectorises, as
+/// `all(is_finite)` does not): x·0 is ±0 for a finite x and NaN for any other.
+pub fn all_finite(a: &[f64]) -> bool {
+    let mut lanes = [0.0f64; 8];
+    let mut chunks = a.chunks_exact(8);
+    for chunk in &mut chunks {
+        for (lane, x) in lanes.iter_mut().zip(chunk) {
+            *lane += x * 0.0;
+        }
+    }
+    chunks.remainder().iter().all(|x| x.is_finite()) && lanes.iter().all(|&lane| lane == 0.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_finite_finds_any_non_finite_entry_at_any_place() {
+        for len in [0, 1, 7, 8, 9, 16, 23] {
+            let ok: Vec<f64> = (0..len).map(|k| k as f64 * -1.5e300).collect();
+            assert!(all_finite(&ok), "len {len}");
+            for k in 0..len {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut v = ok.clone();
+                    v[k] = bad;
+                    assert!(!all_finite(&v), "len {len}, {bad} at {k}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn bracketed_root_of_a_cubic_either_way_round() {

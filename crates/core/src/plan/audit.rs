@@ -10,7 +10,7 @@
 //! that fails is an error ([`PlanError::Audit`]), never a success with a note.
 
 use super::{Plan, PlanError};
-use crate::math::{Vec3, human};
+use crate::math::{Vec3, all_finite, human};
 use crate::task::{ArmState, Evaluator, PathPoint, RowKind, Task};
 
 /// Excess over a limit, and gap between written and re-evaluated torque, allowed
@@ -80,32 +80,41 @@ impl Plan {
         let layout = self.layout();
         let n = layout.len();
         let rows: Vec<&[f64]> = values.chunks_exact(n.max(1)).collect();
-        for (row, &t) in rows.iter().zip(times) {
-            if let Some(k) = row.iter().position(|v| !v.is_finite()) {
-                let what = format!("{} is {}", layout.columns()[k].name, human(row[k]));
-                return Err(PlanError::Audit {
-                    t,
-                    s: row[0],
-                    what,
-                    hint: "numbers beyond floating-point range: is a mass, inertia or limit far out of any physical scale?",
-                });
+        // Which entry is not finite is looked for only when one is not.
+        if !all_finite(values) {
+            for (row, &t) in rows.iter().zip(times) {
+                if let Some(k) = row.iter().position(|v| !v.is_finite()) {
+                    let what = format!("{} is {}", layout.columns()[k].name, human(row[k]));
+                    return Err(PlanError::Audit {
+                        t,
+                        s: row[0],
+                        what,
+                        hint: "numbers beyond floating-point range: is a mass, inertia or limit far out of any physical scale?",
+                    });
+                }
             }
         }
+        // Each joint's columns gathered once: the steps below read them in order.
+        let column = |c: usize| -> Vec<f64> { rows.iter().map(|r| r[c]).collect() };
         for (a, arm) in self.task.arms.iter().enumerate() {
             let cols = layout.arm(a);
             for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
                 let (q, qd, qdd) = (cols.q + jj, cols.qd() + jj, cols.qdd() + jj);
+                let (pos, vel) = (column(q), column(qd));
+                let acc_abs: Vec<f64> = rows.iter().map(|r| r[qdd].abs()).collect();
                 for k in 0..times.len().saturating_sub(1) {
-                    let (ra, rb, tau) = (rows[k], rows[k + 1], times[k + 1] - times[k]);
-                    // The largest |q̈| around the step (a switch makes q̈ jump).
-                    let window = &rows[k.saturating_sub(1)..(k + 3).min(rows.len())];
-                    let acc = window.iter().map(|r| r[qdd].abs()).fold(0.0, f64::max);
-                    let dq = rb[q] - ra[q];
-                    if !integrate(ra, rb, tau, acc, (q, qd))
+                    let ((ta, tb), (ra, rb)) = ((times[k], times[k + 1]), ((pos[k], vel[k]), (pos[k + 1], vel[k + 1])));
+                    // The largest |q̈| around the step, k − 1 to k + 2 (a switch makes q̈ jump).
+                    let last = acc_abs.len() - 1;
+                    let acc = acc_abs[k.saturating_sub(1)]
+                        .max(acc_abs[k])
+                        .max(acc_abs[k + 1])
+                        .max(acc_abs[(k + 2).min(last)]);
+                    if !integrate(ra, rb, tb - ta, acc)
                         && !integrate_finer(
                             &|t| self.outputs_at(&[t]),
-                            (times[k], ra),
-                            (times[k + 1], rb),
+                            (ta, rows[k]),
+                            (tb, rows[k + 1]),
                             (q, qd, qdd),
                             FINER_DEPTH,
                         )
@@ -114,14 +123,14 @@ impl Plan {
                             "arm {} joint {}: q, q̇ and q̈ do not integrate into each other between t = {} s and {} s (q changes by {} rad, q̇ from {} to {} rad/s, |q̈| ≤ {} rad/s²)",
                             a + 1,
                             j + 1,
-                            human(times[k]),
-                            human(times[k + 1]),
-                            human(dq),
-                            human(ra[qd]),
-                            human(rb[qd]),
+                            human(ta),
+                            human(tb),
+                            human(rb.0 - ra.0),
+                            human(ra.1),
+                            human(rb.1),
                             human(acc)
                         );
-                        return Err(self.fail(times[k], ra[0], what));
+                        return Err(self.fail(ta, rows[k][0], what));
                     }
                 }
             }
@@ -330,17 +339,19 @@ fn integrate_finer(
     let (q, qd, qdd) = cols;
     [((ta, ra), (tm, &rm[..])), ((tm, &rm[..]), (tb, rb))].into_iter().all(|((t0, r0), (t1, r1))| {
         let acc = r0[qdd].abs().max(r1[qdd].abs());
-        integrate(r0, r1, t1 - t0, acc, (q, qd)) || integrate_finer(rows_at, (t0, r0), (t1, r1), cols, depth - 1)
+        integrate((r0[q], r0[qd]), (r1[q], r1[qd]), t1 - t0, acc)
+            || integrate_finer(rows_at, (t0, r0), (t1, r1), cols, depth - 1)
     })
 }
 
-/// Δq = ∫q̇ (trapezoid) and |Δq̇| = |∫q̈| between rows `ra` and `rb`, `tau` apart, for
-/// the joint in columns (q, qd), within what `acc` (the largest |q̈| around) allows.
-fn integrate(ra: &[f64], rb: &[f64], tau: f64, acc: f64, (q, qd): (usize, usize)) -> bool {
-    let speed = ra[qd].abs().max(rb[qd].abs());
-    let pos_err = (rb[q] - ra[q] - 0.5 * tau * (ra[qd] + rb[qd])).abs();
+/// Δq = ∫q̇ (trapezoid) and |Δq̇| = |∫q̈| for one joint from (q, q̇) `a` to `b`, `tau`
+/// apart, within what `acc` (the largest |q̈| around) allows.
+#[inline]
+fn integrate(a: (f64, f64), b: (f64, f64), tau: f64, acc: f64) -> bool {
+    let speed = a.1.abs().max(b.1.abs());
+    let pos_err = (b.0 - a.0 - 0.5 * tau * (a.1 + b.1)).abs();
     let pos_ok = pos_err <= 1e-9 + 1e-3 * tau * speed + tau * tau * acc;
-    let vel_ok = (rb[qd] - ra[qd]).abs() <= 1e-9 + 1e-3 * speed + 4.0 * tau * acc;
+    let vel_ok = (b.1 - a.1).abs() <= 1e-9 + 1e-3 * speed + 4.0 * tau * acc;
     pos_ok && vel_ok
 }
 
@@ -376,9 +387,60 @@ mod consistency {
         for (jump, ok) in [(false, true), (true, false)] {
             let f = motion(jump);
             let (a, b) = (f(0.0), f(0.8e-3));
-            assert!(!integrate(&a, &b, 0.8e-3, 0.0, (0, 1)), "the samples alone must not tell (jump {jump})");
+            assert!(
+                !integrate((a[0], a[1]), (b[0], b[1]), 0.8e-3, 0.0),
+                "the samples alone must not tell (jump {jump})"
+            );
             let finer = integrate_finer(&f, (0.0, &a), (0.8e-3, &b), (0, 1, 2), FINER_DEPTH);
             assert_eq!(finer, ok, "jump {jump}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod outputs {
+    use crate::plan::{PlanError, PlanOptions, plan};
+
+    /// The reference plan's own outputs at `n + 1` instants, and the instants.
+    fn reference(n: usize) -> (crate::Plan, Vec<f64>, Vec<f64>) {
+        let p = plan(&crate::task::reference::paper1989(), &PlanOptions::default()).unwrap();
+        let times: Vec<f64> = (0..=n).map(|k| p.duration() * k as f64 / n as f64).collect();
+        let values = p.outputs_at(&times);
+        (p, times, values)
+    }
+
+    fn what(e: PlanError) -> (f64, String) {
+        match e {
+            PlanError::Audit { t, what, .. } => (t, what),
+            e => panic!("not an audit error: {e}"),
+        }
+    }
+
+    #[test]
+    fn a_written_position_off_its_motion_is_named_by_arm_joint_and_time() {
+        let (p, times, mut values) = reference(256);
+        p.audit_consistency(&times, &values).unwrap();
+        let (n, cols) = (p.layout().len(), p.layout().arm(1));
+        // Arm 2's third moving joint 1 mrad off at instant 100: both steps at it fail.
+        let joint = p.task.arms[1].robot.active_joints()[2];
+        values[100 * n + cols.q + 2] += 1e-3;
+        let (t, what) = what(p.audit_consistency(&times, &values).unwrap_err());
+        assert_eq!(t, times[99], "the first step that does not integrate");
+        assert!(what.starts_with(&format!("arm 2 joint {}: q, q̇ and q̈ do not integrate", joint + 1)), "{what}");
+    }
+
+    #[test]
+    fn a_non_finite_output_is_named_by_its_column_wherever_it_is() {
+        let (p, times, values) = reference(64);
+        let n = p.layout().len();
+        for (row, col) in [(0, 0), (17, n - 1), (64, 5), (30, n / 2)] {
+            for bad in [f64::NAN, f64::INFINITY] {
+                let mut v = values.clone();
+                v[row * n + col] = bad;
+                let (t, what) = what(p.audit_consistency(&times, &v).unwrap_err());
+                assert_eq!(t, times[row]);
+                assert_eq!(what, format!("{} is {}", p.layout().columns()[col].name, crate::math::human(bad)));
+            }
         }
     }
 }

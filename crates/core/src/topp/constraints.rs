@@ -13,6 +13,7 @@
 //! nodes the tighter of the two neighbours' bounds applies.
 
 use super::ToppError;
+use crate::math::all_finite;
 
 /// Lagrange weights at `at` over the nodes `xs` (up to 4; exact 1 and 0 at a node).
 pub fn lagrange_weights(xs: &[f64], at: f64) -> [f64; 4] {
@@ -401,19 +402,6 @@ impl Constraints {
             dst.fill(0.0);
         }
     }
-}
-
-/// Whether every entry is finite, without a branch per entry (so it vectorises, as
-/// `all(is_finite)` does not): x·0 is ±0 for a finite x and NaN for any other.
-fn all_finite(a: &[f64]) -> bool {
-    let mut lanes = [0.0f64; 8];
-    let mut chunks = a.chunks_exact(8);
-    for chunk in &mut chunks {
-        for (lane, x) in lanes.iter_mut().zip(chunk) {
-            *lane += x * 0.0;
-        }
-    }
-    chunks.remainder().iter().all(|x| x.is_finite()) && lanes.iter().all(|&lane| lane == 0.0)
 }
 
 #[cfg(test)]
