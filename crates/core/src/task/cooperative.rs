@@ -394,6 +394,25 @@ pub struct GridPoint {
     pub w: (usize, usize, [f64; 4]),
 }
 
+/// One node's a, b, c (rigid part) and d of a range of rows.
+type StencilNode<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a [f64]);
+
+/// [`PathDynamics::rows_without_coulomb`] on a four-node stencil without internal
+/// forces, the four nodes side by side: per node w·(a·s̈ + b·ṡ² + c), then with
+/// `VISCOUS` w·d·ṡ.
+#[inline(always)]
+fn four_nodes<const VISCOUS: bool>(nodes: &[StencilNode; 4], wt: &[f64; 4], sd: f64, sdd: f64, out: &mut [f64]) {
+    let x = sd * sd;
+    let [n0, n1, n2, n3] = *nodes;
+    for j in 0..out.len() {
+        let add = |v: f64, w: f64, (a, b, c, d): StencilNode| {
+            let v = v + w * (a[j] * sdd + b[j] * x + c[j]);
+            if VISCOUS { v + w * d[j] * sd } else { v }
+        };
+        out[j] = add(add(add(add(0.0, wt[0], n0), wt[1], n1), wt[2], n2), wt[3], n3);
+    }
+}
+
 impl PathDynamics {
     /// The grid point of s in interval i.
     pub fn at(&self, i: usize, s: f64) -> GridPoint {
@@ -503,27 +522,11 @@ impl PathDynamics {
                 let r = c.range(i0 + p, rows.clone());
                 (&c.a[r.clone()][..n], &c.b[r.clone()][..n], &self.c_rigid[r.clone()][..n], &c.d[r][..n])
             };
-            let [(a0, b0, c0, d0), (a1, b1, c1, d1), (a2, b2, c2, d2), (a3, b3, c3, d3)] = std::array::from_fn(at);
+            let nodes = std::array::from_fn(at);
             if self.friction {
-                for j in 0..n {
-                    out[j] = 0.0
-                        + wt[0] * (a0[j] * sdd + b0[j] * x + c0[j])
-                        + wt[0] * d0[j] * sd
-                        + wt[1] * (a1[j] * sdd + b1[j] * x + c1[j])
-                        + wt[1] * d1[j] * sd
-                        + wt[2] * (a2[j] * sdd + b2[j] * x + c2[j])
-                        + wt[2] * d2[j] * sd
-                        + wt[3] * (a3[j] * sdd + b3[j] * x + c3[j])
-                        + wt[3] * d3[j] * sd;
-                }
+                four_nodes::<true>(&nodes, &wt, sd, sdd, out);
             } else {
-                for j in 0..n {
-                    out[j] = 0.0
-                        + wt[0] * (a0[j] * sdd + b0[j] * x + c0[j])
-                        + wt[1] * (a1[j] * sdd + b1[j] * x + c1[j])
-                        + wt[2] * (a2[j] * sdd + b2[j] * x + c2[j])
-                        + wt[3] * (a3[j] * sdd + b3[j] * x + c3[j]);
-                }
+                four_nodes::<false>(&nodes, &wt, sd, sdd, out);
             }
             return;
         }
