@@ -201,6 +201,17 @@ fn bad_descriptions_are_refused_naming_the_file_link_or_joint() {
             chain("base", "flange"),
             "joint 'j2' connects a link that does not exist",
         ),
+        // A name twice: the second would stand for the first (its mass, its frames).
+        (
+            good.replace("</robot>", "<link name=\"l2\"/></robot>"),
+            chain("base", "flange"),
+            "bad.urdf: link 'l2' is defined twice: link names must be unique",
+        ),
+        (
+            good.replace("</robot>", "<link name=\"x\"/><joint name=\"j4\" type=\"fixed\"><parent link=\"flange\"/><child link=\"x\"/></joint></robot>"),
+            chain("base", "flange"),
+            "bad.urdf: joint 'j4' is defined twice: joint names must be unique",
+        ),
         // A NaN in a fixed joint's origin is that joint's, not the next moving one's.
         (
             flange_origin("<origin xyz=\"0 NaN 0\"/>"),

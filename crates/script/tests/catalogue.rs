@@ -201,6 +201,16 @@ fn cases() -> BTreeMap<&'static str, String> {
             &[("robots/light.urdf", &puma_urdf.replace("<link name=\"flange\"/>", negative))],
         ),
     );
+    // A second link1 (no inertial) after the first: it would stand for it.
+    add(
+        "urdf-duplicate-link",
+        run(
+            "urdf-duplicate-link",
+            &urdf_arm("robots/twice.urdf"),
+            d(),
+            &[("robots/twice.urdf", &puma_urdf.replace("</robot>", "<link name=\"link1\"/></robot>"))],
+        ),
+    );
     let deep = format!(
         "<robot name=\"x\"><link name=\"a\">{}{}</link></robot>",
         "<g>\n".repeat(100_000),

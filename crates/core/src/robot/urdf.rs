@@ -41,7 +41,20 @@ pub fn from_str(xml: &str, file: &str, chain: &UrdfChain) -> Result<Robot, UrdfE
     let bad = |what: String| UrdfError { file: file.into(), what };
     check_shape(xml).map_err(&bad)?;
     let doc = urdf_rs::read_from_string(xml).map_err(|e| bad(format!("not a URDF robot description: {e}")))?;
-    let links: HashMap<&str, &urdf_rs::Link> = doc.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    // Names are how joints find their links: one defined twice would silently stand
+    // for the other (its mass, its frames).
+    let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
+    for l in &doc.links {
+        if links.insert(l.name.as_str(), l).is_some() {
+            return Err(bad(format!("link '{}' is defined twice: link names must be unique", l.name)));
+        }
+    }
+    let mut joint_names = std::collections::HashSet::new();
+    for j in &doc.joints {
+        if !joint_names.insert(j.name.as_str()) {
+            return Err(bad(format!("joint '{}' is defined twice: joint names must be unique", j.name)));
+        }
+    }
     for name in [&chain.base, &chain.tip] {
         if !links.contains_key(name.as_str()) {
             let mut known: Vec<&str> = links.keys().copied().collect();
