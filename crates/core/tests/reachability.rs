@@ -190,3 +190,25 @@ fn bad_input_is_an_error() {
     nan.b[7] = f64::NAN;
     assert!(matches!(reachability::solve(&nan, 0.0, 0.0), Err(ToppError::BadInput(_))));
 }
+
+#[test]
+fn nothing_bounding_the_speed_is_an_error_not_the_solvers_box() {
+    // No finite bound anywhere (a robot without any limit): both solvers refuse.
+    let inf = f64::INFINITY;
+    let c = constraints(&|_| vec![[1.0, 0.2, 0.5, 0.0]], &[-inf], &[inf], 0.0, 1.0, 50);
+    assert!(matches!(reachability::solve(&c, 0.0, 0.0), Err(ToppError::Unbounded { s: 0.0 })));
+    assert!(matches!(topp::solve(&c, 0.0, 0.0, &Default::default()), Err(ToppError::Unbounded { s: 0.0 })));
+    // A speed limit that stops acting at s = 0.5 (the joint stops moving there) and
+    // nothing bounding s̈: past 0.5 only the box would bound ṡ.
+    let c =
+        constraints(&|s: f64| vec![[0.0, if s < 0.5 { 1.0 } else { 0.0 }, 0.0, 0.0]], &[-1.0], &[1.0], 0.0, 1.0, 50);
+    match reachability::solve(&c, 0.0, 0.0) {
+        // From the interval into the unbounded stretch on (grid step 0.02).
+        Err(ToppError::Unbounded { s }) => assert!((0.48 - 1e-12..1.0).contains(&s), "{s}"),
+        other => panic!("{other:?}"),
+    }
+    // Acting all along, the same limit plans: ṡ = 1 from the first node on.
+    let c = constraints(&|_| vec![[0.0, 1.0, 0.0, 0.0]], &[-1.0], &[1.0], 0.0, 1.0, 50);
+    let p = reachability::solve(&c, 0.0, 0.0).unwrap();
+    assert!(p.knots[1..50].iter().all(|k| (k.x - 1.0).abs() < 1e-9), "{:?}", &p.knots[..3]);
+}

@@ -248,6 +248,15 @@ fn cases() -> BTreeMap<&'static str, String> {
     );
     add("too-weak", run("too-weak", &task_with(PAPER_PATH), PlanOptions { torque_scale: 0.05, ..d() }, &[]));
     add(
+        "no-limits",
+        run(
+            "no-limits",
+            &task_with(PAPER_PATH).replace("puma560_3dof()", "puma560_3dof().no_torque_limit()"),
+            d(),
+            &[],
+        ),
+    );
+    add(
         "crawling-limits",
         run(
             "crawling-limits",

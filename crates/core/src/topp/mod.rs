@@ -52,6 +52,15 @@ fn crawls(c: &Constraints, mvc: &[f64]) -> Result<(), ToppError> {
     )))
 }
 
+/// [`ToppError::Unbounded`] where no row of `c` has a finite bound at any node: the
+/// solvers would answer with their own boxes, not with any limit of the task.
+fn limited(c: &Constraints) -> Result<(), ToppError> {
+    if c.lo.iter().chain(&c.hi).any(|v| v.is_finite()) {
+        return Ok(());
+    }
+    Err(ToppError::Unbounded { s: c.s[0] })
+}
+
 /// What every time-optimal solver does: the fastest profile within `c` from
 /// ṡ(s₀)² = `x_start` to ṡ(s_N)² = `x_end`.
 pub trait TimeOptimal {
@@ -142,6 +151,15 @@ pub enum ToppError {
         sd: f64,
         /// The most the constraints allow there.
         sd_max: f64,
+    },
+    /// Nothing bounds ṡ at s: no constraint there has a limit that acts, so the
+    /// fastest motion would pass it in no time (a solver's box would be the answer).
+    #[error(
+        "nothing limits the motion at s = {s:.6}: no torque, speed, acceleration or force limit bounds ṡ there, so the time-optimal motion would pass it in no time; give the robots limits that act along the path"
+    )]
+    Unbounded {
+        /// Where first.
+        s: f64,
     },
     /// No profile gets past s: ṡ would have to fall to zero.
     #[error("the path cannot be traversed: ṡ falls to zero at s = {s:.6}")]

@@ -60,6 +60,7 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
             None => return Err(infeasible_at(c, i)),
         }
     }
+    super::limited(c)?;
     super::crawls(c, &mvc)?;
     for (i, x) in [(0, x_start), (n, x_end)] {
         if x > mvc[i] * (1.0 + 1e-7) {
@@ -113,6 +114,19 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
         bang[i] = u_best >= u_free - 1e-7 * (1.0 + u_free.abs());
     }
 
+    // A speed the box set, not a limit (or an acceleration where no row bounds the
+    // speed it builds): nothing bounds ṡ there. Only where no row with a limit
+    // depends on s̈ or ṡ at all: elsewhere a box is the LPs' rounding, not the task's.
+    let acts = |i: usize| {
+        let v = c.node(i);
+        (0..c.k).any(|j| (v.lo[j].is_finite() || v.hi[j].is_finite()) && (v.a[j] != 0.0 || v.b[j] != 0.0))
+    };
+    let boxed = |i: usize| {
+        (x[i] >= BOX[1] * 0.999 && !acts(i)) || (i < n && u[i].abs() >= BOX[0] * 0.999 && !(acts(i) && acts(i + 1)))
+    };
+    if let Some(i) = (0..=n).find(|&i| boxed(i)) {
+        return Err(ToppError::Unbounded { s: c.s[i] });
+    }
     let internal = if c.m > 0 { stage.internal_forces(&x, &u)? } else { Vec::new() };
     let knots: Vec<Knot> = (0..=n)
         .map(|i| Knot { s: c.s[i], x: x[i], u_left: u[i.saturating_sub(1).min(n - 1)], u_right: u[i.min(n - 1)] })

@@ -164,7 +164,9 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
     if !(x_start >= 0.0 && x_end >= 0.0 && x_start.is_finite() && x_end.is_finite()) {
         return Err(ToppError::BadInput(format!("boundary velocities must be finite (x = {x_start}, {x_end})")));
     }
+    // Solver::new validates c first.
     let mut sv = Solver::new(c, opt)?;
+    super::limited(c)?;
     super::crawls(c, &sv.mvc)?;
     let n = c.nodes() - 1;
     for (i, x) in [(0, x_start), (n, x_end)] {
