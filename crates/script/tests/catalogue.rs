@@ -248,6 +248,15 @@ fn cases() -> BTreeMap<&'static str, String> {
     );
     add("too-weak", run("too-weak", &task_with(PAPER_PATH), PlanOptions { torque_scale: 0.05, ..d() }, &[]));
     add(
+        "locked-outside",
+        run(
+            "locked-outside",
+            &task_with(PAPER_PATH).replacen("puma560_3dof()", "puma560().lock(4, 100.0).lock(5, 0.0).lock(6, 0.0)", 1),
+            d(),
+            &[],
+        ),
+    );
+    add(
         "no-limits",
         run(
             "no-limits",

@@ -309,10 +309,24 @@ impl Robot {
             {
                 return Err(bad("inertia must be symmetric positive semi-definite"));
             }
-            if let Some(q) = l.locked
-                && !q.is_finite()
-            {
-                return Err(bad("locked position is not finite"));
+            if let Some(q) = l.locked {
+                if !q.is_finite() {
+                    return Err(bad("locked position is not finite"));
+                }
+                // Locked is held there: the joint must be able to be there.
+                if q < l.q_min || q > l.q_max {
+                    return Err(bad(&format!(
+                        "locked at {} rad, outside its range [{}, {}] rad",
+                        crate::math::human(q),
+                        crate::math::human(l.q_min),
+                        crate::math::human(l.q_max)
+                    )));
+                }
+            }
+            if l.gear == 0.0 {
+                return Err(bad(
+                    "gear ratio must not be 0 (the motor's inertia and friction reach the joint times it)",
+                ));
             }
         }
         if self.active_joints().is_empty() {
@@ -374,4 +388,43 @@ impl Robot {
 
 fn bad_all(name: &str) -> ModelError {
     ModelError::BadJoint { name: name.into(), joint: 0, what: "every joint is locked".into() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each unusable joint value of a preset named by its joint, the rest accepted.
+    #[test]
+    fn every_unusable_joint_value_is_named_by_its_joint() {
+        let good = crate::robot::puma560::puma560();
+        good.validate().unwrap();
+        let with = |j: usize, f: &dyn Fn(&mut Link)| {
+            let mut r = good.clone();
+            f(&mut r.links[j]);
+            r.validate().err().map(|e| e.to_string())
+        };
+        let (lo, hi) = (good.links[3].q_min, good.links[3].q_max);
+        type Edit<'a> = &'a dyn Fn(&mut Link);
+        let cases: [(usize, Edit, &str); 8] = [
+            (3, &|l| l.locked = Some(hi + 1e-9), "joint 4: locked at"),
+            (3, &|l| l.locked = Some(lo - 1.0), "outside its range"),
+            (3, &|l| l.locked = Some(f64::NAN), "joint 4: locked position is not finite"),
+            (1, &|l| l.gear = 0.0, "joint 2: gear ratio must not be 0"),
+            (2, &|l| l.mass = -1.0, "joint 3: mass, rotor inertia and viscous friction must be ≥ 0"),
+            (0, &|l| (l.q_min, l.q_max) = (1.0, -1.0), "joint 1: q_min must not exceed q_max"),
+            (5, &|l| l.velocity_limit = 0.0, "joint 6: velocity limit must be > 0"),
+            (4, &|l| l.coulomb_neg = 1.0, "joint 5: Coulomb friction needs"),
+        ];
+        for (j, f, what) in cases {
+            let e = with(j, f).unwrap_or_else(|| panic!("accepted: {what}"));
+            assert!(e.contains(what), "{e}");
+        }
+        // Locked at either end of its range, or a negative gear (the motor turning the
+        // other way): usable.
+        let oks: [Edit; 3] = [&|l| l.locked = Some(l.q_min), &|l| l.locked = Some(l.q_max), &|l| l.gear = -62.6];
+        for ok in oks {
+            assert_eq!(with(3, ok), None);
+        }
+    }
 }

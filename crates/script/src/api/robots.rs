@@ -105,6 +105,7 @@ pub(super) fn register(e: &mut Engine) {
             return err(format!("joint {joint} does not exist: '{}' has joints 1..{n}", r.name));
         }
         r.links[(joint - 1) as usize].locked = Some(value);
+        r.validate().map_err(|e| e.to_string())?;
         Ok(r)
     });
     e.register_fn("tool", |r: Robot, p: Array| -> Res<Robot> {
