@@ -151,10 +151,14 @@ pub fn rough_intervals(d: &PathDynamics, profile: &Profile, tol: f64) -> Vec<(us
             }
         }
         let (his, los) = (&c.hi[c.range(i, 0..c.k)], &c.lo[c.range(i, 0..c.k)]);
-        let ratio = err.iter().zip(his.iter().zip(los)).fold(0.0f64, |r, (e, (hi, lo))| {
-            let limit = hi.abs().max(lo.abs());
-            if limit.is_finite() && limit > 0.0 { r.max(e / (tol * limit)) } else { r }
-        });
+        let rows = || err.iter().zip(his.iter().zip(los)).map(|(&e, (hi, lo))| (e, hi.abs().max(lo.abs())));
+        let bounded = |limit: f64| limit.is_finite() && limit > 0.0;
+        // e ≤ tol·limit on every row gives every ratio ≤ 1: the divisions only where
+        // some row is over (most intervals are not).
+        if !rows().any(|(e, limit)| bounded(limit) && e > tol * limit) {
+            continue;
+        }
+        let ratio = rows().fold(0.0f64, |r, (e, limit)| if bounded(limit) { r.max(e / (tol * limit)) } else { r });
         if ratio > 1.0 {
             out.push((i, (ratio.ceil() as usize).next_power_of_two().clamp(2, MOST_PARTS)));
         }
