@@ -230,6 +230,7 @@ impl Chain {
     ///   a = rnea(q, 0, q', 0),   b = rnea(q, q', q'', 0),   c = rnea(q, 0, 0, g)
     /// (armature included; `dq`, `ddq` full chain vectors, results at chain indices).
     pub fn rnea_path(&self, f: &ChainFrames, geo: &BodyGeometry, dq: &JVec, ddq: &JVec, gravity: &Vec3) -> [JVec; 3] {
+        #[derive(Clone, Copy, Default)]
         struct Kin {
             w_b: Vec3,
             wd_a: Vec3,
@@ -239,7 +240,7 @@ impl Chain {
         }
         let n = self.len();
         let next = |k: usize| if k + 1 < n { f.org[k + 1] - f.org[k] } else { Vec3::zeros() };
-        let mut kin: smallvec::SmallVec<[Kin; MAX_JOINTS]> = smallvec::SmallVec::new();
+        let mut kin = [Kin::default(); MAX_JOINTS];
         // Forward: the a and c passes have ω = 0; c's only acceleration is −g at the base.
         let (mut w_b, mut wd_a, mut wd_b) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
         let (mut o_a, mut o_b) = (Vec3::zeros(), Vec3::zeros());
@@ -255,13 +256,13 @@ impl Chain {
                 w_b += z * dq[j];
             }
             let rc = geo.com[k] - f.org[k];
-            kin.push(Kin {
+            kin[k] = Kin {
                 w_b,
                 wd_a,
                 wd_b,
                 ac_a: o_a + wd_a.cross(&rc),
                 ac_b: o_b + wd_b.cross(&rc) + w_b.cross(&w_b.cross(&rc)),
-            });
+            };
             let r_next = next(k);
             o_a += wd_a.cross(&r_next);
             o_b += wd_b.cross(&r_next) + w_b.cross(&w_b.cross(&r_next));
