@@ -25,10 +25,28 @@ pub const REEVALUATED_INSTANTS: usize = 48;
 /// Written q against the re-evaluated (IK) one [rad].
 const Q_TOLERANCE: f64 = 1e-5;
 
-/// The hint of an audit failure that a finer grid there can mend (the values part
-/// from first principles, or do not integrate): the planner halves the grid and
-/// plans again on it; any other failure is final.
-pub(super) const GRID_HINT: &str = "the grid may not resolve the task there";
+/// The likely cause of an audit failure, which also says whether a finer grid can
+/// mend it: the planner then halves the grid there and plans again; any other
+/// failure is final.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AuditHint {
+    /// The values part from first principles, or do not integrate: a grid too coarse
+    /// there (a finer one can mend it).
+    Grid,
+    /// An output beyond floating-point range (no grid mends it).
+    OutOfRange,
+}
+
+impl std::fmt::Display for AuditHint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            AuditHint::Grid => "the grid may not resolve the task there",
+            AuditHint::OutOfRange => {
+                "numbers beyond floating-point range: is a mass, inertia or limit far out of any physical scale?"
+            }
+        })
+    }
+}
 
 impl Plan {
     /// The audit at `REEVALUATED_INSTANTS` and `CONSISTENCY_INSTANTS` equally spaced
@@ -70,7 +88,7 @@ impl Plan {
     }
 
     fn fail(&self, t: f64, s: f64, what: String) -> PlanError {
-        PlanError::Audit { t, s, what, hint: GRID_HINT }
+        PlanError::Audit { t, s, what, hint: AuditHint::Grid }
     }
 
     /// Outputs `values` (row-major, [`Plan::outputs_at`] of `times`) finite, and each
@@ -89,7 +107,7 @@ impl Plan {
                         t,
                         s: row[0],
                         what,
-                        hint: "numbers beyond floating-point range: is a mass, inertia or limit far out of any physical scale?",
+                        hint: AuditHint::OutOfRange,
                     });
                 }
             }

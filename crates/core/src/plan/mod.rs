@@ -6,7 +6,7 @@ mod export;
 pub mod layout;
 mod refine;
 
-pub use audit::TOLERANCE as AUDIT_TOLERANCE;
+pub use audit::{AuditHint, TOLERANCE as AUDIT_TOLERANCE};
 pub use export::AUDITED_ROWS;
 pub use layout::{Column, Layout};
 
@@ -94,8 +94,8 @@ pub enum PlanError {
         s: f64,
         /// What fails.
         what: String,
-        /// The likely cause.
-        hint: &'static str,
+        /// The likely cause (and whether a finer grid can mend it).
+        hint: AuditHint,
     },
     /// The plan breaks a limit between grid points and no solver can stand in.
     #[error(
@@ -408,7 +408,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                         // and plan again.
                         Err(PlanError::Audit { s, hint, .. })
                             if round < CHECK_ROUNDS
-                                && hint == audit::GRID_HINT
+                                && hint == AuditHint::Grid
                                 && s.is_finite()
                                 && p.dynamics.s.len()
                                     < check_cap(cap, first_checked.get_or_insert(p.dynamics.s.len()), task) =>
