@@ -308,3 +308,39 @@ fn a_sampling_without_internal_forces_has_the_same_rows_and_none_of_them() {
         assert_eq!(rw.constraints.c, rn.constraints.c);
     }
 }
+
+/// The reference path over s in [s0, s0 + len] (P(s) = paper path at (s − s0)/len).
+fn rescaled(s0: f64, len: f64) -> Task {
+    use cotopp::task::path::{FnPath, PaperPath};
+    let mut t = paper1989();
+    t.path = std::sync::Arc::new(FnPath(move |s: f64| {
+        let p = PaperPath.point((s - s0) / len);
+        cotopp::task::PathPoint {
+            dpos: p.dpos / len,
+            ddpos: p.ddpos / (len * len),
+            omega: p.omega / len,
+            domega: p.domega / (len * len),
+            ..p
+        }
+    }));
+    (t.s_start, t.s_end) = (s0, s0 + len);
+    t
+}
+
+#[test]
+fn any_s_range_the_solvers_resolve_plans_alike_and_a_shorter_one_is_refused() {
+    use cotopp::{PlanError, PlanOptions, plan};
+    let opt = PlanOptions { grid: 4000, ..Default::default() };
+    let reference = plan(&paper1989(), &opt).unwrap().duration();
+    for (s0, len) in [(0.0, 1e-5), (0.0, 1e-3), (0.0, 1e3), (0.0, 1e9), (-2.0, 0.5), (1e3, 1.0)] {
+        let t = plan(&rescaled(s0, len), &opt).unwrap().duration();
+        assert!((t - reference).abs() < 1e-9 * reference, "[{s0}, {s0} + {len}]: T = {t} against {reference}");
+    }
+    // Below 1e-6 of 1 + |s|: plans there come out wrong (an empty profile at 1e-14).
+    for (s0, len) in [(0.0, 1e-7), (0.0, 1e-14), (1e4, 1e-3)] {
+        match plan(&rescaled(s0, len), &opt) {
+            Err(PlanError::Task(e)) => assert!(e.to_string().contains("is shorter than 1e-6 of its scale"), "{e}"),
+            other => panic!("[{s0}, {s0} + {len}]: {:?}", other.map(|p| p.duration())),
+        }
+    }
+}

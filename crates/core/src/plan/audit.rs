@@ -103,12 +103,7 @@ impl Plan {
             for (row, &t) in rows.iter().zip(times) {
                 if let Some(k) = row.iter().position(|v| !v.is_finite()) {
                     let what = format!("{} is {}", layout.columns()[k].name, human(row[k]));
-                    return Err(PlanError::Audit {
-                        t,
-                        s: row[0],
-                        what,
-                        hint: AuditHint::OutOfRange,
-                    });
+                    return Err(PlanError::Audit { t, s: row[0], what, hint: AuditHint::OutOfRange });
                 }
             }
         }

@@ -73,6 +73,13 @@ pub struct Task {
     pub object_limits: ObjectLimits,
 }
 
+/// The shortest s range a task may have, relative to 1 + |s| at its ends. The
+/// solvers' tolerances in s are about 1e-12 absolute (tuned on s in [0, 1] and on
+/// arc lengths in metres): over ranges below 1e-6 plans come out wrong — faster
+/// than the optimum by 0.05 % at 1e-7 on a fine grid, or an empty profile (T = 0)
+/// at 1e-14 — while ranges up to 1e9 plan as at 1 (`tests/task.rs`).
+pub const MIN_RANGE: f64 = 1e-6;
+
 #[derive(Debug, thiserror::Error, PartialEq)]
 /// Why a task cannot be sampled.
 pub enum TaskError {
@@ -204,6 +211,19 @@ pub enum TaskError {
     #[error("the s range [{start}, {end}] is empty")]
     /// s_end is not after s_start.
     EmptyRange {
+        /// s_start.
+        start: f64,
+        /// s_end.
+        end: f64,
+    },
+    #[error(
+        "the s range [{}, {}] is shorter than {} of its scale: the solvers resolve s to about 1e-12, so a plan on it would not be exact; parametrise the path over a longer range of s (a native path: the object moves less than a micrometre)",
+        crate::math::human(*start),
+        crate::math::human(*end),
+        crate::math::human(MIN_RANGE)
+    )]
+    /// s_end − s_start below [`MIN_RANGE`]·(1 + |s|).
+    ShortRange {
         /// s_start.
         start: f64,
         /// s_end.
@@ -732,6 +752,9 @@ impl Task {
         }
         if !(self.s_end > self.s_start) {
             return Err(TaskError::EmptyRange { start: self.s_start, end: self.s_end });
+        }
+        if self.s_end - self.s_start < MIN_RANGE * (1.0 + self.s_start.abs().max(self.s_end.abs())) {
+            return Err(TaskError::ShortRange { start: self.s_start, end: self.s_end });
         }
         if let Some((lo, hi)) = self.path.domain() {
             // Past its ends a native path would be extrapolated (the position held, a

@@ -183,6 +183,11 @@ impl Trajectory {
     /// s(t) along `p`: ṡ² integrated in time between the knots.
     pub fn from_profile(p: &Profile) -> Result<Self, ToppError> {
         let k = &p.knots;
+        // A profile is a curve from the path's start to its end: no timing law (T = 0)
+        // comes from fewer than two knots.
+        if k.len() < 2 {
+            return Err(ToppError::BadInput(format!("the profile has {} knots: it does not span the path", k.len())));
+        }
         let mut segments = Vec::with_capacity(k.len());
         let mut t = 0.0;
         // Knots at rest, for the intervals next to them (`near_rest`), where x has a
@@ -317,6 +322,20 @@ pub fn hermite5_slope_sign(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_profile_of_fewer_than_two_knots_is_refused() {
+        let knot = super::super::Knot { s: 0.0, x: 0.0, u_left: 0.0, u_right: 0.0 };
+        for knots in [vec![], vec![knot]] {
+            let p = Profile {
+                knots,
+                switches: vec![],
+                mvc: vec![],
+                method: super::super::profile::Method::Reachability { controllable: vec![], internal: vec![] },
+            };
+            assert!(matches!(Trajectory::from_profile(&p), Err(ToppError::BadInput(_))));
+        }
+    }
     use crate::topp::profile::{Knot, Method, Profile};
 
     #[test]
