@@ -55,7 +55,22 @@ impl Plan {
         let t_end = self.duration();
         let at = |n: usize| (0..=n).map(move |k| t_end * k as f64 / n as f64);
         let times: Vec<f64> = at(CONSISTENCY_INSTANTS).collect();
-        self.audit_consistency(&times, &self.outputs_at(&times))?;
+        let values = self.outputs_at(&times);
+        // The motion runs the whole path: s_start at t = 0, s_end at t = T.
+        let task = &self.task;
+        let tol = 1e-9 * (1.0 + task.s_start.abs().max(task.s_end.abs()));
+        let last = values.len() - self.layout().len();
+        for (t, s, want, which) in [(0.0, values[0], task.s_start, "start"), (t_end, values[last], task.s_end, "end")] {
+            if !((s - want).abs() <= tol) {
+                let what = format!(
+                    "its motion is at s = {} at its {which}, not at the path's {which} s = {}",
+                    human(s),
+                    human(want)
+                );
+                return Err(self.fail(t, s, what));
+            }
+        }
+        self.audit_consistency(&times, &values)?;
         let ev = self.evaluator()?;
         for t in at(REEVALUATED_INSTANTS) {
             self.audit_instant(&ev, t)?;
@@ -107,44 +122,76 @@ impl Plan {
                 }
             }
         }
-        // Each joint's columns gathered once: the steps below read them in order.
+        // The first step where columns (q, qd, qdd) do not integrate, and the largest
+        // |q̈| around it; each column gathered once, the steps read them in order.
         let column = |c: usize| -> Vec<f64> { rows.iter().map(|r| r[c]).collect() };
+        let first_gap = |(q, qd, qdd): (usize, usize, usize)| {
+            let (pos, vel) = (column(q), column(qd));
+            let acc_abs: Vec<f64> = rows.iter().map(|r| r[qdd].abs()).collect();
+            let last = acc_abs.len().saturating_sub(1);
+            (0..times.len().saturating_sub(1)).find_map(|k| {
+                let (ra, rb) = ((pos[k], vel[k]), (pos[k + 1], vel[k + 1]));
+                // The largest |q̈| around the step, k − 1 to k + 2 (a switch makes q̈ jump).
+                let acc =
+                    acc_abs[k.saturating_sub(1)].max(acc_abs[k]).max(acc_abs[k + 1]).max(acc_abs[(k + 2).min(last)]);
+                let fits = integrate(ra, rb, times[k + 1] - times[k], acc)
+                    || integrate_finer(
+                        &|t| self.outputs_at(&[t]),
+                        (times[k], rows[k]),
+                        (times[k + 1], rows[k + 1]),
+                        (q, qd, qdd),
+                        FINER_DEPTH,
+                    );
+                (!fits).then_some((k, ra, rb, acc))
+            })
+        };
+        // Names and units of the three columns: ([q, q̇, q̈], [rad, rad/s, rad/s²]).
+        let gap = |k: usize,
+                   who: &str,
+                   (ra, rb): ((f64, f64), (f64, f64)),
+                   acc: f64,
+                   [x, xd, xdd]: [&str; 3],
+                   [u, ud, udd]: [&str; 3]| {
+            let what = format!(
+                "{who}{x}, {xd} and {xdd} do not integrate into each other between t = {} s and {} s ({x} changes by {}{u}, {xd} from {} to {} {ud}, |{xdd}| ≤ {} {udd})",
+                human(times[k]),
+                human(times[k + 1]),
+                human(rb.0 - ra.0),
+                human(ra.1),
+                human(rb.1),
+                human(acc)
+            );
+            self.fail(times[k], rows[k][0], what)
+        };
+        // The path parameter first: s moves on as ṡ integrates (trapezoid), or the
+        // motion skips part of the path. ṡ itself may jump (at a fold, at rest whatever
+        // ṡ is), which moves the trapezoid by up to τ·|Δṡ|/2.
+        let slack = 1e-9 * (1.0 + self.task.s_start.abs().max(self.task.s_end.abs()));
+        for k in 0..times.len().saturating_sub(1) {
+            let (ra, rb, tau) = (rows[k], rows[k + 1], times[k + 1] - times[k]);
+            let window = &rows[k.saturating_sub(1)..(k + 3).min(rows.len())];
+            let acc = window.iter().fold(0.0f64, |a, r| a.max(r[2].abs()));
+            let (ds, trapezoid) = (rb[0] - ra[0], 0.5 * tau * (ra[1] + rb[1]));
+            let allowed = slack + 1e-3 * tau * ra[1].max(rb[1]) + tau * tau * acc + 0.5 * tau * (rb[1] - ra[1]).abs();
+            if !(ds >= -slack && (ds - trapezoid).abs() <= allowed) {
+                let what = format!(
+                    "s moves by {} between t = {} s and {} s, where ṡ from {} to {} 1/s moves it by {}: the motion skips part of the path",
+                    human(ds),
+                    human(times[k]),
+                    human(times[k + 1]),
+                    human(ra[1]),
+                    human(rb[1]),
+                    human(trapezoid)
+                );
+                return Err(self.fail(times[k], ra[0], what));
+            }
+        }
         for (a, arm) in self.task.arms.iter().enumerate() {
             let cols = layout.arm(a);
             for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
-                let (q, qd, qdd) = (cols.q + jj, cols.qd() + jj, cols.qdd() + jj);
-                let (pos, vel) = (column(q), column(qd));
-                let acc_abs: Vec<f64> = rows.iter().map(|r| r[qdd].abs()).collect();
-                for k in 0..times.len().saturating_sub(1) {
-                    let ((ta, tb), (ra, rb)) = ((times[k], times[k + 1]), ((pos[k], vel[k]), (pos[k + 1], vel[k + 1])));
-                    // The largest |q̈| around the step, k − 1 to k + 2 (a switch makes q̈ jump).
-                    let last = acc_abs.len() - 1;
-                    let acc = acc_abs[k.saturating_sub(1)]
-                        .max(acc_abs[k])
-                        .max(acc_abs[k + 1])
-                        .max(acc_abs[(k + 2).min(last)]);
-                    if !integrate(ra, rb, tb - ta, acc)
-                        && !integrate_finer(
-                            &|t| self.outputs_at(&[t]),
-                            (ta, rows[k]),
-                            (tb, rows[k + 1]),
-                            (q, qd, qdd),
-                            FINER_DEPTH,
-                        )
-                    {
-                        let what = format!(
-                            "arm {} joint {}: q, q̇ and q̈ do not integrate into each other between t = {} s and {} s (q changes by {} rad, q̇ from {} to {} rad/s, |q̈| ≤ {} rad/s²)",
-                            a + 1,
-                            j + 1,
-                            human(ta),
-                            human(tb),
-                            human(rb.0 - ra.0),
-                            human(ra.1),
-                            human(rb.1),
-                            human(acc)
-                        );
-                        return Err(self.fail(ta, rows[k][0], what));
-                    }
+                if let Some((k, ra, rb, acc)) = first_gap((cols.q + jj, cols.qd() + jj, cols.qdd() + jj)) {
+                    let who = format!("arm {} joint {}: ", a + 1, j + 1);
+                    return Err(gap(k, &who, (ra, rb), acc, ["q", "q̇", "q̈"], [" rad", "rad/s", "rad/s²"]));
                 }
             }
         }
@@ -440,6 +487,25 @@ mod outputs {
         let (t, what) = what(p.audit_consistency(&times, &values).unwrap_err());
         assert_eq!(t, times[99], "the first step that does not integrate");
         assert!(what.starts_with(&format!("arm 2 joint {}: q, q̇ and q̈ do not integrate", joint + 1)), "{what}");
+    }
+
+    #[test]
+    fn a_jump_of_s_is_named_and_a_motion_short_of_the_path_end_refused() {
+        let (p, times, mut values) = reference(256);
+        let n = p.layout().len();
+        // s 1e-3 ahead at instant 40: the motion would skip a thousandth of the path.
+        values[40 * n] += 1e-3;
+        let (t, msg) = what(p.audit_consistency(&times, &values).unwrap_err());
+        assert_eq!(t, times[39]);
+        assert!(msg.starts_with("s moves by "), "{msg}");
+        assert!(msg.ends_with("the motion skips part of the path"), "{msg}");
+        // The plan itself, against a task that runs on past where its motion ends.
+        let mut p = p;
+        p.audit().unwrap();
+        p.task.s_end = 1.001;
+        let (t, msg) = what(p.audit().unwrap_err());
+        assert_eq!(t, p.duration());
+        assert_eq!(msg, "its motion is at s = 1 at its end, not at the path's end s = 1.001");
     }
 
     #[test]
