@@ -122,8 +122,8 @@ impl Plan {
                 }
             }
         }
-        // The first step where columns (q, qd, qdd) do not integrate, and the largest
-        // |q̈| around it; each column gathered once, the steps read them in order.
+        // A joint's first step where columns (q, qd, qdd) do not integrate, and the
+        // largest |q̈| around it; each column gathered once, the steps read them in order.
         let column = |c: usize| -> Vec<f64> { rows.iter().map(|r| r[c]).collect() };
         let first_gap = |(q, qd, qdd): (usize, usize, usize)| {
             let (pos, vel) = (column(q), column(qd));
@@ -144,24 +144,6 @@ impl Plan {
                     );
                 (!fits).then_some((k, ra, rb, acc))
             })
-        };
-        // Names and units of the three columns: ([q, q̇, q̈], [rad, rad/s, rad/s²]).
-        let gap = |k: usize,
-                   who: &str,
-                   (ra, rb): ((f64, f64), (f64, f64)),
-                   acc: f64,
-                   [x, xd, xdd]: [&str; 3],
-                   [u, ud, udd]: [&str; 3]| {
-            let what = format!(
-                "{who}{x}, {xd} and {xdd} do not integrate into each other between t = {} s and {} s ({x} changes by {}{u}, {xd} from {} to {} {ud}, |{xdd}| ≤ {} {udd})",
-                human(times[k]),
-                human(times[k + 1]),
-                human(rb.0 - ra.0),
-                human(ra.1),
-                human(rb.1),
-                human(acc)
-            );
-            self.fail(times[k], rows[k][0], what)
         };
         // The path parameter first: s moves on as ṡ integrates (trapezoid), or the
         // motion skips part of the path. ṡ itself may jump (at a fold, at rest whatever
@@ -190,8 +172,18 @@ impl Plan {
             let cols = layout.arm(a);
             for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
                 if let Some((k, ra, rb, acc)) = first_gap((cols.q + jj, cols.qd() + jj, cols.qdd() + jj)) {
-                    let who = format!("arm {} joint {}: ", a + 1, j + 1);
-                    return Err(gap(k, &who, (ra, rb), acc, ["q", "q̇", "q̈"], [" rad", "rad/s", "rad/s²"]));
+                    let what = format!(
+                        "arm {} joint {}: q, q̇ and q̈ do not integrate into each other between t = {} s and {} s (q changes by {} rad, q̇ from {} to {} rad/s, |q̈| ≤ {} rad/s²)",
+                        a + 1,
+                        j + 1,
+                        human(times[k]),
+                        human(times[k + 1]),
+                        human(rb.0 - ra.0),
+                        human(ra.1),
+                        human(rb.1),
+                        human(acc)
+                    );
+                    return Err(self.fail(times[k], rows[k][0], what));
                 }
             }
         }
