@@ -188,7 +188,10 @@ fn bad_input_is_an_error() {
     assert!(matches!(reachability::solve(&c, 0.0, 4.0), Err(ToppError::BoundaryVelocity { .. })));
     let mut nan = constraints(&|_| vec![[1.0, 0.0, 0.0, 0.0]], &[-1.0], &[1.0], 0.0, 1.0, 50);
     nan.b[7] = f64::NAN;
-    assert!(matches!(reachability::solve(&nan, 0.0, 0.0), Err(ToppError::BadInput(_))));
+    // Node 7 of a one-row problem: s = 7/50.
+    assert!(
+        matches!(reachability::solve(&nan, 0.0, 0.0), Err(ToppError::NonFinite { s, constraint: 0 }) if s == 7.0 / 50.0)
+    );
 }
 
 #[test]

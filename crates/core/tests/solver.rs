@@ -206,7 +206,7 @@ fn bad_coefficients_are_rejected_not_propagated() {
     let co = |s: f64| vec![[1.0, 0.0, if s > 0.5 { f64::NAN } else { 0.0 }, 0.0]];
     let c = constraints(&co, &[-1.0], &[1.0], 0.0, 1.0, 10);
     assert!(
-        matches!(topp::solve(&c, 0.0, 0.0, &Default::default()), Err(ToppError::BadInput(m)) if m.contains("s = 0.6"))
+        matches!(topp::solve(&c, 0.0, 0.0, &Default::default()), Err(ToppError::NonFinite { s, constraint: 0 }) if s == 0.6)
     );
     let co = |_s: f64| vec![[1.0, 0.0, 0.0, 0.0]];
     let c = constraints(&co, &[1.0], &[-1.0], 0.0, 1.0, 10);

@@ -252,6 +252,10 @@ fn cases() -> BTreeMap<&'static str, String> {
         run("short-range", &task_with("t.path = line([0.3, 0.3, 0.22], [0.3, 0.3, 0.22000000001]);\n"), d(), &[]),
     );
     add(
+        "huge-gear",
+        run("huge-gear", &task_with(PAPER_PATH).replacen("puma560_3dof()", "puma560_3dof().gear(1e200)", 1), d(), &[]),
+    );
+    add(
         "locked-outside",
         run(
             "locked-outside",

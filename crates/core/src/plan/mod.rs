@@ -608,6 +608,10 @@ fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
                 topp::REACHABILITY_FORM
             )
         }
+        ToppError::NonFinite { s, constraint } => format!(
+            "{}: its constraint at s = {s:.6} has a NaN or infinite coefficient (numbers beyond floating-point range: is a mass, inertia, gear or limit far out of any physical scale?)",
+            labels[*constraint]
+        ),
         other => other.to_string(),
     }
 }

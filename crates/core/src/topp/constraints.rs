@@ -238,10 +238,7 @@ impl Constraints {
                     )));
                 }
                 if ![v.a[j], v.b[j], v.c[j], v.d[j]].iter().all(|x| x.is_finite()) {
-                    return Err(ToppError::BadInput(format!(
-                        "constraint {j} has a non-finite coefficient at s = {}",
-                        self.s[i]
-                    )));
+                    return Err(ToppError::NonFinite { s: self.s[i], constraint: j });
                 }
             }
         }

@@ -123,6 +123,15 @@ pub enum ToppError {
     /// The constraint arrays are inconsistent (sizes, order, NaN).
     #[error("invalid constraint data: {0}")]
     BadInput(String),
+    /// A constraint's coefficient is NaN or infinite (numbers beyond floating-point
+    /// range: a mass, inertia or gear far out of any physical scale).
+    #[error("constraint {constraint} has a non-finite coefficient at s = {s}")]
+    NonFinite {
+        /// Where first.
+        s: f64,
+        /// Which constraint.
+        constraint: usize,
+    },
     /// Some constraint cannot be met even at rest.
     #[error("infeasible even at rest at s = {s}: constraint {constraint} cannot be met with ṡ = 0")]
     InfeasibleAtRest {

@@ -322,21 +322,21 @@ pub fn hermite5_slope_sign(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64,
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::topp::profile::{Knot, Method, Profile};
 
     #[test]
     fn a_profile_of_fewer_than_two_knots_is_refused() {
-        let knot = super::super::Knot { s: 0.0, x: 0.0, u_left: 0.0, u_right: 0.0 };
+        let knot = Knot { s: 0.0, x: 0.0, u_left: 0.0, u_right: 0.0 };
         for knots in [vec![], vec![knot]] {
             let p = Profile {
                 knots,
                 switches: vec![],
                 mvc: vec![],
-                method: super::super::profile::Method::Reachability { controllable: vec![], internal: vec![] },
+                method: Method::Reachability { controllable: vec![], internal: vec![] },
             };
             assert!(matches!(Trajectory::from_profile(&p), Err(ToppError::BadInput(_))));
         }
     }
-    use crate::topp::profile::{Knot, Method, Profile};
 
     #[test]
     fn a_slope_sign_is_given_only_where_the_slope_keeps_it() {

@@ -59,6 +59,7 @@ impl Projected {
             ToppError::LinearInSpeed { s, constraint } => {
                 ToppError::LinearInSpeed { s, constraint: self.rows[constraint][0] }
             }
+            ToppError::NonFinite { s, constraint } => ToppError::NonFinite { s, constraint: self.rows[constraint][0] },
             other => other,
         }
     }
