@@ -212,11 +212,7 @@ impl Constraints {
             return Err(ToppError::BadInput("free-variable coefficient array has the wrong length".into()));
         }
         if let Some(p) = self.e.iter().position(|v| !v.is_finite()) {
-            return Err(ToppError::BadInput(format!(
-                "constraint {} has a non-finite free-variable coefficient at s = {}",
-                (p / self.m) % self.k,
-                self.s[p / (self.m * self.k)]
-            )));
+            return Err(ToppError::NonFinite { s: self.s[p / (self.m * self.k)], constraint: (p / self.m) % self.k });
         }
         for w in self.s.windows(2) {
             if !(w[1] > w[0]) {
@@ -446,6 +442,13 @@ mod tests {
             c.lo[at] = 2.0;
             let e = c.validate().expect_err("refused").to_string();
             assert!(e.contains(&format!("constraint {}: bounds [2, 1] are empty at s = {}", at % 3, at / 3)), "{e}");
+            // A free variable's coefficient (two free variables: the second's).
+            let mut c = base.clone();
+            (c.m, c.e) = (2, vec![0.5; 2 * base.a.len()]);
+            c.validate().unwrap();
+            c.e[2 * at + 1] = f64::NAN;
+            let e = c.validate().expect_err("refused");
+            assert_eq!(e, ToppError::NonFinite { s: (at / 3) as f64, constraint: at % 3 });
         }
     }
 }

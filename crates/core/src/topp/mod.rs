@@ -123,8 +123,9 @@ pub enum ToppError {
     /// The constraint arrays are inconsistent (sizes, order, NaN).
     #[error("invalid constraint data: {0}")]
     BadInput(String),
-    /// A constraint's coefficient is NaN or infinite (numbers beyond floating-point
-    /// range: a mass, inertia or gear far out of any physical scale).
+    /// A constraint's coefficient (of s̈, ṡ², ṡ, the constant or a free variable) is NaN
+    /// or infinite (numbers beyond floating-point range: a mass, inertia or gear far out
+    /// of any physical scale).
     #[error("constraint {constraint} has a non-finite coefficient at s = {s}")]
     NonFinite {
         /// Where first.
