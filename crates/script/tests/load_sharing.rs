@@ -288,3 +288,24 @@ fn every_script_converges_at_n_1000_with_either_sharing() {
     }
     eprintln!("every script, N = 1000 vs 4000: worst gap {worst:.1e}");
 }
+
+/// Two UR5e holding rigid grasps with grasp-force limits, optimal sharing: six free
+/// forces in 18 rows, beyond the projection, so each stage is one LP of microlp's.
+/// Rows whose coefficients are rounding of zero (1e-17 N m per unit s̈ on a joint the
+/// motion does not load, a speed row's 1e-36) made its simplex call the feasible LPs
+/// infeasible ("cannot hold the object at rest, however the arms share its load"),
+/// while min-norm sharing, one of the sharings it chooses from, planned.
+#[test]
+fn six_free_forces_in_general_lps_plan_where_min_norm_sharing_does() {
+    let mut task = script("two-ur5e.rhai");
+    for arm in &mut task.arms {
+        arm.grasp_force_limit = Some(60.0);
+    }
+    let min_norm = make(&task, 1000, Solver::PhasePlane, LoadSharing::MinNorm);
+    let optimal = make(&task, 1000, Solver::Reachability, LoadSharing::Optimal);
+    check(&optimal, "two UR5e, grasp-force limits, optimal sharing (reachability)");
+    // The speed limits bind, not the loads: optimal sharing gains nothing, and the
+    // first-order solver is within its discretisation (≈ 5e-4 here) of the phase plane.
+    let gap = (optimal.duration() - min_norm.duration()) / min_norm.duration();
+    assert!((-1e-6..1e-3).contains(&gap), "optimal {} vs min-norm {}", optimal.duration(), min_norm.duration());
+}

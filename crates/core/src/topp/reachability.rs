@@ -376,13 +376,37 @@ mod general {
         U,
     }
 
+    /// Row j of node i as microlp takes it: its terms over (u, x, λ), each with a
+    /// coefficient that can move the row by more than 1e-9 of its limit within the
+    /// box. The others are rounding of zero (a torque of 1e-17 N m per unit s̈ on a
+    /// joint the motion does not load, a speed row's 1e-36), and microlp's simplex
+    /// pivoting on them called a feasible LP infeasible (two UR5e with grasp-force
+    /// limits and optimal sharing: "cannot hold the object at rest"). None for a row
+    /// with no finite bound: it never binds.
+    fn row_terms(
+        c: &Constraints,
+        i: usize,
+        j: usize,
+        (u, x, two_h): (Variable, Variable, f64),
+        lam: &[Variable],
+    ) -> Option<Vec<(Variable, f64)>> {
+        let v = c.node(i);
+        let limit = [v.lo[j], v.hi[j]].into_iter().filter(|b| b.is_finite()).fold(f64::NAN, |m, b| b.abs().max(m));
+        if limit.is_nan() {
+            return None;
+        }
+        let keep = |w: f64| if w.abs() * BOX[0] > 1e-9 * limit { w } else { 0.0 };
+        let mut expr = vec![(u, keep(v.a[j] + two_h * v.b[j])), (x, keep(v.b[j]))];
+        for (l, var) in lam.iter().enumerate() {
+            expr.push((*var, keep(c.e[(i * c.k + j) * c.m + l])));
+        }
+        Some(expr)
+    }
+
     fn add_rows(p: &mut Problem, c: &Constraints, i: usize, u: Variable, x: Variable, two_h: f64, lam: &[Variable]) {
         let v = c.node(i);
         for j in 0..c.k {
-            let mut expr = vec![(u, v.a[j] + two_h * v.b[j]), (x, v.b[j])];
-            for (l, var) in lam.iter().enumerate() {
-                expr.push((*var, c.e[(i * c.k + j) * c.m + l]));
-            }
+            let Some(expr) = row_terms(c, i, j, (u, x, two_h), lam) else { continue };
             p.add_constraint(&expr[..], ComparisonOp::Le, v.hi[j] - v.c[j]);
             p.add_constraint(&expr[..], ComparisonOp::Ge, v.lo[j] - v.c[j]);
         }
@@ -445,10 +469,7 @@ mod general {
         // tolerances, and pinned exactly they may miss by rounding.
         let v = c.node(i);
         for j in 0..c.k {
-            let mut expr = vec![(u, v.a[j]), (x, v.b[j])];
-            for (l, var) in lam.iter().enumerate() {
-                expr.push((*var, c.e[(i * c.k + j) * c.m + l]));
-            }
+            let Some(expr) = row_terms(c, i, j, (u, x, 0.0), &lam) else { continue };
             let tol = 1e-7 * (1.0 + v.hi[j].abs());
             p.add_constraint(&expr[..], ComparisonOp::Le, v.hi[j] - v.c[j] + tol);
             p.add_constraint(&expr[..], ComparisonOp::Ge, v.lo[j] - v.c[j] - tol);
