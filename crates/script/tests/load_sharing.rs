@@ -309,3 +309,25 @@ fn six_free_forces_in_general_lps_plan_where_min_norm_sharing_does() {
     let gap = (optimal.duration() - min_norm.duration()) / min_norm.duration();
     assert!((-1e-6..1e-3).contains(&gap), "optimal {} vs min-norm {}", optimal.duration(), min_norm.duration());
 }
+
+/// Three point grasps with grasp-force limits, optimal sharing, the reachability solver
+/// on the projected rows (3 free forces, 18 rows → 75): near-duplicate rows (1e-13
+/// apart in angle, 1e-11 in bound) that cross within the LP box were judged parallel,
+/// and the planar LP called feasible stages infeasible ("ṡ falls to zero at s = 0").
+/// Optimal sharing may choose min-norm's forces, so it plans, no slower than that.
+#[test]
+fn near_duplicate_projected_rows_keep_a_feasible_stage_feasible() {
+    let mut task = script("three-arms.rhai");
+    for arm in &mut task.arms {
+        arm.grasp_force_limit = Some(60.0);
+    }
+    let min_norm = make(&task, 1000, Solver::Reachability, LoadSharing::MinNorm);
+    let optimal = make(&task, 1000, Solver::Reachability, LoadSharing::Optimal);
+    check(&optimal, "three arms, grasp-force limits, optimal sharing (reachability)");
+    assert!(
+        optimal.duration() < min_norm.duration(),
+        "optimal {} vs min-norm {}",
+        optimal.duration(),
+        min_norm.duration()
+    );
+}

@@ -129,8 +129,23 @@ fn on_line<'a>(
     let mut clip = |g: [f64; 2], h: f64, by: Option<usize>| -> bool {
         let gd = g[0] * d[0] + g[1] * d[1];
         let r = h - g[0] * p0[0] - g[1] * p0[1];
+        // Slack r − gd·t along the line. Nearly parallel to it, a constraint is judged
+        // at the ends of the segment kept so far (finite once the box is clipped): met
+        // at both, it clips nothing; missed at both, nothing is left; else it crosses
+        // the segment. (Judged at the origin's foot alone, two near-duplicates of a
+        // projected row 1e-13 apart in angle and 1e-11 in h, crossing within the box,
+        // made a feasible stage infeasible: three arms, grasp-force limits, optimal
+        // sharing.)
         if gd.abs() < 1e-13 {
-            return r >= -tol(h, p0);
+            let ends = [lo, hi];
+            if ends.iter().all(|t| t.is_finite()) {
+                let met = ends.map(|t| r - gd * t >= -tol(h, p0));
+                if met[0] == met[1] {
+                    return met[0];
+                }
+            } else {
+                return r >= -tol(h, p0);
+            }
         }
         let t = r / gd;
         if gd > 0.0 {
