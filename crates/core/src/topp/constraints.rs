@@ -211,7 +211,9 @@ impl Constraints {
         if self.e.len() != n * self.k * self.m {
             return Err(ToppError::BadInput("free-variable coefficient array has the wrong length".into()));
         }
-        if let Some(p) = self.e.iter().position(|v| !v.is_finite()) {
+        if !all_finite(&self.e)
+            && let Some(p) = self.e.iter().position(|v| !v.is_finite())
+        {
             return Err(ToppError::NonFinite { s: self.s[p / (self.m * self.k)], constraint: (p / self.m) % self.k });
         }
         for w in self.s.windows(2) {

@@ -48,6 +48,8 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
     if let Some(p) = c.d.iter().position(|&d| d != 0.0) {
         return Err(ToppError::LinearInSpeed { s: c.s[p / c.k], constraint: p % c.k });
     }
+    // Before any LP: without a finite bound every answer would be the box's.
+    super::limited(c)?;
     let sets = NodeSets::new(c, !general_lp);
     let n = c.nodes() - 1;
     let mut stage = Stage::new(c, &sets);
@@ -60,7 +62,6 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
             None => return Err(infeasible_at(c, i)),
         }
     }
-    super::limited(c)?;
     super::crawls(c, &mvc)?;
     for (i, x) in [(0, x_start), (n, x_end)] {
         if x > mvc[i] * (1.0 + 1e-7) {
