@@ -57,8 +57,7 @@ impl Plan {
         let times: Vec<f64> = at(CONSISTENCY_INSTANTS).collect();
         let values = self.outputs_at(&times);
         // The motion runs the whole path: s_start at t = 0, s_end at t = T.
-        let task = &self.task;
-        let tol = 1e-9 * (1.0 + task.s_start.abs().max(task.s_end.abs()));
+        let (task, tol) = (&self.task, self.s_slack());
         let last = values.len() - self.layout().len();
         for (t, s, want, which) in [(0.0, values[0], task.s_start, "start"), (t_end, values[last], task.s_end, "end")] {
             if !((s - want).abs() <= tol) {
@@ -102,6 +101,11 @@ impl Plan {
             .map_err(|e| self.fail(t, self.task.s_start, format!("its motion cannot be re-evaluated: {e}")))
     }
 
+    /// How far the written s may miss where it should be: rounding at the path's scale.
+    fn s_slack(&self) -> f64 {
+        1e-9 * (1.0 + self.task.s_start.abs().max(self.task.s_end.abs()))
+    }
+
     fn fail(&self, t: f64, s: f64, what: String) -> PlanError {
         PlanError::Audit { t, s, what, hint: AuditHint::Grid }
     }
@@ -125,15 +129,19 @@ impl Plan {
         // A joint's first step where columns (q, qd, qdd) do not integrate, and the
         // largest |q̈| around it; each column gathered once, the steps read them in order.
         let column = |c: usize| -> Vec<f64> { rows.iter().map(|r| r[c]).collect() };
+        // The largest |value| of column c around each step k, rows k − 1 to k + 2 (a
+        // switch makes q̈ and s̈ jump).
+        let around = |c: usize| -> Vec<f64> {
+            let abs: Vec<f64> = rows.iter().map(|r| r[c].abs()).collect();
+            let last = abs.len().saturating_sub(1);
+            (0..times.len().saturating_sub(1))
+                .map(|k| abs[k.saturating_sub(1)].max(abs[k]).max(abs[k + 1]).max(abs[(k + 2).min(last)]))
+                .collect()
+        };
         let first_gap = |(q, qd, qdd): (usize, usize, usize)| {
-            let (pos, vel) = (column(q), column(qd));
-            let acc_abs: Vec<f64> = rows.iter().map(|r| r[qdd].abs()).collect();
-            let last = acc_abs.len().saturating_sub(1);
+            let (pos, vel, acc_around) = (column(q), column(qd), around(qdd));
             (0..times.len().saturating_sub(1)).find_map(|k| {
-                let (ra, rb) = ((pos[k], vel[k]), (pos[k + 1], vel[k + 1]));
-                // The largest |q̈| around the step, k − 1 to k + 2 (a switch makes q̈ jump).
-                let acc =
-                    acc_abs[k.saturating_sub(1)].max(acc_abs[k]).max(acc_abs[k + 1]).max(acc_abs[(k + 2).min(last)]);
+                let ((ra, rb), acc) = (((pos[k], vel[k]), (pos[k + 1], vel[k + 1])), acc_around[k]);
                 let fits = integrate(ra, rb, times[k + 1] - times[k], acc)
                     || integrate_finer(
                         &|t| self.outputs_at(&[t]),
@@ -148,11 +156,9 @@ impl Plan {
         // The path parameter first: s moves on as ṡ integrates (trapezoid), or the
         // motion skips part of the path. ṡ itself may jump (at a fold, at rest whatever
         // ṡ is), which moves the trapezoid by up to τ·|Δṡ|/2.
-        let slack = 1e-9 * (1.0 + self.task.s_start.abs().max(self.task.s_end.abs()));
-        for k in 0..times.len().saturating_sub(1) {
+        let slack = self.s_slack();
+        for (k, acc) in around(2).into_iter().enumerate() {
             let (ra, rb, tau) = (rows[k], rows[k + 1], times[k + 1] - times[k]);
-            let window = &rows[k.saturating_sub(1)..(k + 3).min(rows.len())];
-            let acc = window.iter().fold(0.0f64, |a, r| a.max(r[2].abs()));
             let (ds, trapezoid) = (rb[0] - ra[0], 0.5 * tau * (ra[1] + rb[1]));
             let allowed = slack + 1e-3 * tau * ra[1].max(rb[1]) + tau * tau * acc + 0.5 * tau * (rb[1] - ra[1]).abs();
             if !(ds >= -slack && (ds - trapezoid).abs() <= allowed) {
