@@ -289,6 +289,15 @@ fn every_script_converges_at_n_1000_with_either_sharing() {
     eprintln!("every script, N = 1000 vs 4000: worst gap {worst:.1e}");
 }
 
+/// Script `name` with every arm's grasp force limited to `limit` N.
+fn with_grasp_limits(name: &str, limit: f64) -> Task {
+    let mut task = script(name);
+    for arm in &mut task.arms {
+        arm.grasp_force_limit = Some(limit);
+    }
+    task
+}
+
 /// Two UR5e holding rigid grasps with grasp-force limits, optimal sharing: six free
 /// forces in 18 rows, beyond the projection, so each stage is one LP of microlp's.
 /// Rows whose coefficients are rounding of zero (1e-17 N m per unit s̈ on a joint the
@@ -297,10 +306,7 @@ fn every_script_converges_at_n_1000_with_either_sharing() {
 /// while min-norm sharing, one of the sharings it chooses from, planned.
 #[test]
 fn six_free_forces_in_general_lps_plan_where_min_norm_sharing_does() {
-    let mut task = script("two-ur5e.rhai");
-    for arm in &mut task.arms {
-        arm.grasp_force_limit = Some(60.0);
-    }
+    let task = with_grasp_limits("two-ur5e.rhai", 60.0);
     let min_norm = make(&task, 1000, Solver::PhasePlane, LoadSharing::MinNorm);
     let optimal = make(&task, 1000, Solver::Reachability, LoadSharing::Optimal);
     check(&optimal, "two UR5e, grasp-force limits, optimal sharing (reachability)");
@@ -317,10 +323,7 @@ fn six_free_forces_in_general_lps_plan_where_min_norm_sharing_does() {
 /// Optimal sharing may choose min-norm's forces, so it plans, no slower than that.
 #[test]
 fn near_duplicate_projected_rows_keep_a_feasible_stage_feasible() {
-    let mut task = script("three-arms.rhai");
-    for arm in &mut task.arms {
-        arm.grasp_force_limit = Some(60.0);
-    }
+    let task = with_grasp_limits("three-arms.rhai", 60.0);
     let min_norm = make(&task, 1000, Solver::Reachability, LoadSharing::MinNorm);
     let optimal = make(&task, 1000, Solver::Reachability, LoadSharing::Optimal);
     check(&optimal, "three arms, grasp-force limits, optimal sharing (reachability)");
