@@ -334,3 +334,25 @@ fn near_duplicate_projected_rows_keep_a_feasible_stage_feasible() {
         min_norm.duration()
     );
 }
+
+/// The same task in the phase plane: the nodes put at the projected rows' kinks come
+/// in clusters (1e-6 apart beside steps of 5e-4), and the cubic stencils through them
+/// amplified a projected row's roughness between its nodes a hundredfold, until
+/// interpolated rows no node has bound s̈ from both sides at a thirtieth of the
+/// maximum velocity curve: "ṡ falls to zero", an error at N = 100 and 250, the
+/// stand-in at N = 1000. Projected rows' stencils are now chosen not to amplify
+/// (`Constraints::rough`). T is checked against the reachability solver's Richardson
+/// extrapolation (first order: 2·T(2N) − T(N)).
+#[test]
+fn clusters_of_kink_nodes_do_not_stall_the_phase_plane() {
+    let task = with_grasp_limits("three-arms.rhai", 60.0);
+    let t = |n| make(&task, n, Solver::Reachability, LoadSharing::Optimal).duration();
+    let richardson = 2.0 * t(2000) - t(1000);
+    for n in [100, 250] {
+        let p = make(&task, n, Solver::PhasePlane, LoadSharing::Optimal);
+        assert_eq!(p.fallback, None, "N = {n}");
+        check(&p, &format!("three arms, grasp-force limits, optimal sharing (phase plane, N = {n})"));
+        let gap = (p.duration() - richardson) / richardson;
+        assert!(gap.abs() < 3e-4, "N = {n}: phase plane {} vs Richardson {richardson}", p.duration());
+    }
+}

@@ -15,6 +15,13 @@
 use super::ToppError;
 use crate::math::all_finite;
 
+/// Most a stencil may amplify its nodes' values: Σ|w| at the middle of its interval,
+/// 1.25 on an even grid and 1.6 at the end of a segment, is 100 and more where an
+/// interval lies next to a cluster of nodes (the nodes of kinks, beside a coarse
+/// step). A projected row is only piecewise smooth between its nodes: amplified, its
+/// bounds between nodes leave those at the nodes far behind (the phase plane stalled).
+const MOST_AMPLIFICATION: f64 = 4.0;
+
 /// Lagrange weights at `at` over the nodes `xs` (up to 4; exact 1 and 0 at a node).
 pub fn lagrange_weights(xs: &[f64], at: f64) -> [f64; 4] {
     let mut w = [0.0; 4];
@@ -63,6 +70,11 @@ pub struct Constraints {
     /// projected row whose combination changes sign there): interpolation never
     /// reaches across one.
     pub kinks: Vec<usize>,
+    /// Rows only piecewise smooth between their nodes, as projected rows are (their
+    /// combinations change with s): their stencils are chosen not to amplify the
+    /// nodes' values ([`Constraints::stencil`]). Rows of the dynamics are smooth, and
+    /// the usual stencil is accurate for them however uneven the nodes.
+    pub rough: bool,
 }
 
 /// Coefficients of all K constraints at one value of s.
@@ -138,6 +150,7 @@ impl Constraints {
             e: Vec::new(),
             breaks: Vec::new(),
             kinks: Vec::new(),
+            rough: false,
         }
     }
 
@@ -194,6 +207,7 @@ impl Constraints {
             e: self.e[nodes.start * m..nodes.end * m].to_vec(),
             breaks: inside(&self.breaks, last.saturating_sub(1)),
             kinks: inside(&self.kinks, last),
+            rough: self.rough,
         }
     }
 
@@ -296,6 +310,7 @@ impl Constraints {
         let k = self.k;
         let smid: Vec<f64> = self.s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
         let mut mid = Constraints::new(smid, vec![0.0; k], vec![0.0; k]);
+        mid.rough = self.rough;
         // Without viscous terms d stays zero.
         let viscous = self.d.iter().any(|&v| v != 0.0);
         for i in 0..self.s.len() - 1 {
@@ -322,11 +337,42 @@ impl Constraints {
     /// [`Constraints::weights`] with the interval i of s known: the stencil of up to
     /// four nodes around interval i, within its smooth segment.
     pub fn weights_in(&self, i: usize, s: f64) -> (usize, usize, [f64; 4]) {
-        let (lo, hi) = self.segment(i);
-        let n = hi - lo + 1;
-        let i0 = if n < 4 { lo } else { i.saturating_sub(1).clamp(lo, hi - 3) };
-        let m = n.min(4);
+        let (i0, m) = self.stencil(i);
         (i0, m, lagrange_weights(&self.s[i0..i0 + m], s))
+    }
+
+    /// The stencil of interval i, as (first node, nodes): the four nodes around it
+    /// within its smooth segment (fewer in a shorter one); for rough rows
+    /// ([`Constraints::rough`]) shifted or cut down where the nodes are so uneven
+    /// that it would amplify their values (by more than `MOST_AMPLIFICATION`). Node
+    /// positions alone decide it: one stencil over the whole interval, so the
+    /// interpolant stays smooth inside it.
+    pub fn stencil(&self, i: usize) -> (usize, usize) {
+        let (lo, hi) = self.segment(i);
+        let m = (hi - lo + 1).min(4);
+        let first = i.saturating_sub(1).clamp(lo, hi + 1 - m);
+        if !self.rough {
+            return (first, m);
+        }
+        // Steps within a factor 2 of each other amplify by 3 at most: most grids.
+        let steps = self.s[first..first + m].windows(2).map(|w| w[1] - w[0]);
+        let (short, long) = steps.fold((f64::INFINITY, 0.0f64), |(a, b), h| (a.min(h), b.max(h)));
+        if long <= 2.0 * short {
+            return (first, m);
+        }
+        // The first of the stencils around interval i (the usual one, then shifted
+        // right and left, then of three nodes) that does not amplify, else linear.
+        let mid = 0.5 * (self.s[i] + self.s[i + 1]);
+        let amplification = |(i0, n): (usize, usize)| -> f64 {
+            lagrange_weights(&self.s[i0..i0 + n], mid).iter().map(|w| w.abs()).sum()
+        };
+        let candidates = [(Some(first), m), (Some(i), 4), (i.checked_sub(2), 4), (i.checked_sub(1), 3), (Some(i), 3)];
+        candidates
+            .into_iter()
+            .filter_map(|(i0, n)| Some((i0?, n)))
+            .filter(|&(i0, n)| n <= m && i0 >= lo && i0 + n - 1 <= hi)
+            .find(|&st| amplification(st) <= MOST_AMPLIFICATION)
+            .unwrap_or((i, 2))
     }
 
     /// Whether interval i is a break's bracket.
@@ -422,6 +468,55 @@ mod tests {
         // kinks 2 and 5 are nodes of the slice.
         assert_eq!((&p.breaks, &p.kinks), (&vec![2], &vec![0, 3]));
         assert!(p.validate().is_ok());
+    }
+
+    /// Rows on the grid `s`, [`Constraints::rough`] or not.
+    fn rows_on(s: &[f64], rough: bool) -> Constraints {
+        Constraints { rough, ..Constraints::new(s.to_vec(), vec![-1.0], vec![1.0]) }
+    }
+
+    /// A rough row on `s`, 1 at every node but `at`, 1 + `bump` there: interpolated
+    /// over every interval, how far it strays from 1 at most.
+    fn largest_stray(s: &[f64], at: usize, bump: f64) -> f64 {
+        let mut c = rows_on(s, true);
+        c.a.fill(1.0);
+        c.a[at] += bump;
+        let mut p = Point::default();
+        let mut worst = 0.0f64;
+        for i in 0..s.len() - 1 {
+            for f in 1..16 {
+                c.interpolate_in(i, s[i] + (s[i + 1] - s[i]) * f as f64 / 16.0, &mut p);
+                worst = worst.max((p.a[0] - 1.0).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn interpolating_rough_rows_next_to_a_cluster_of_nodes_does_not_amplify_them() {
+        let bump = 1e-3;
+        // Even steps: the usual four-node stencils.
+        let even: Vec<f64> = (0..8).map(f64::from).collect();
+        let usual = [0, 0, 1, 2, 3, 4, 4].map(|i0| (i0, 4));
+        for rough in [false, true] {
+            assert_eq!((0..7).map(|i| rows_on(&even, rough).stencil(i)).collect::<Vec<_>>(), usual);
+        }
+        assert!(largest_stray(&even, 3, bump) <= 1.25 * bump);
+        // Two nodes 1e-3 apart beside steps of 1 (kinks' nodes in a coarse stretch): the
+        // stencil over [1.001, 2] through 1 and 1.001 has weights near 190. Smooth rows
+        // keep it (accurate for them), rough ones shift it.
+        let cluster = [0.0, 1.0, 1.001, 2.0, 3.0, 4.0, 5.0];
+        assert_eq!((rows_on(&cluster, false).stencil(2), rows_on(&cluster, true).stencil(2)), ((1, 4), (2, 4)));
+        for at in 0..cluster.len() {
+            let stray = largest_stray(&cluster, at, bump);
+            assert!(stray <= MOST_AMPLIFICATION * bump, "bump at node {at}: strays by {stray}");
+        }
+        // A long step between two clusters: no stencil but the linear one is tame.
+        let between = [0.0, 0.001, 1.0, 1.001];
+        assert_eq!(rows_on(&between, true).stencil(1), (1, 2));
+        for at in 0..between.len() {
+            assert!(largest_stray(&between, at, bump) <= MOST_AMPLIFICATION * bump);
+        }
     }
 
     #[test]

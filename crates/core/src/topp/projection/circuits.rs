@@ -119,7 +119,7 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     let reuse = known.filter(|p| p.rows == behind && !p.normals.is_empty());
     let kp = kf + kept.len();
     let mut out = Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
-    (out.breaks, out.kinks) = (c.breaks.clone(), c.kinks.clone());
+    (out.breaks, out.kinks, out.rough) = (c.breaks.clone(), c.kinks.clone(), true);
     let spec = Rows { fixed: &fixed, moving: &moving, subsets: &kept, size: rho + 1 };
     let (normals, found) = fill_all(c, &spec, reuse, &mut out);
     // A kink next to a node (within KINK_GAP of the mean step) makes that node a

@@ -107,7 +107,7 @@ pub fn project_one(c: &Constraints) -> Option<Projected> {
     let kp = rows.len();
     let behind = rows.iter().map(|&(j, l)| std::iter::once(j).chain(l).collect()).collect();
     let mut out = Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
-    (out.breaks, out.kinks) = (c.breaks.clone(), c.kinks.clone());
+    (out.breaks, out.kinks, out.rough) = (c.breaks.clone(), c.kinks.clone(), true);
     for i in 0..n {
         let v = c.node(i);
         let mid = |j: usize| 0.5 * (v.hi[j] + v.lo[j]);
