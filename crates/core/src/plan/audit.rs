@@ -69,6 +69,7 @@ impl Plan {
                 return Err(self.fail(t, s, what));
             }
         }
+        self.audit_ends(&values[..self.layout().len()], &values[last..])?;
         self.audit_consistency(&times, &values)?;
         let ev = self.evaluator()?;
         for t in at(REEVALUATED_INSTANTS) {
@@ -108,6 +109,38 @@ impl Plan {
 
     fn fail(&self, t: f64, s: f64, what: String) -> PlanError {
         PlanError::Audit { t, s, what, hint: AuditHint::Grid }
+    }
+
+    /// The motion leaves and reaches the path's ends as the task says: at t = 0 and T
+    /// (outputs `first` and `last`) each joint moves at q′·ṡ with the task's ṡ there
+    /// (at a rest end every joint is still; at a fold, where q′ = 0, whatever ṡ the
+    /// profile has).
+    fn audit_ends(&self, first: &[f64], last: &[f64]) -> Result<(), PlanError> {
+        let (task, layout) = (&self.task, self.layout());
+        let ends = [
+            (0.0, first, task.s_start, task.sd_start, "start"),
+            (self.duration(), last, task.s_end, task.sd_end, "end"),
+        ];
+        for (t, row, s, sd, which) in ends {
+            let paths = self.joint_path(s);
+            for (a, arm) in task.arms.iter().enumerate() {
+                for (jj, &j) in arm.robot.active_joints().iter().enumerate() {
+                    let (want, got) = (paths[a].1[j] * sd, row[layout.arm(a).qd() + jj]);
+                    if !((got - want).abs() <= TOLERANCE * (1e-3 + want.abs())) {
+                        let what = format!(
+                            "arm {} joint {}: moves at {} rad/s at the motion's {which}, where the task's ṡ = {} 1/s has it at {} rad/s",
+                            a + 1,
+                            j + 1,
+                            human(got),
+                            human(sd),
+                            human(want)
+                        );
+                        return Err(self.fail(t, row[0], what));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Outputs `values` (row-major, [`Plan::outputs_at`] of `times`) finite, and each
@@ -504,6 +537,28 @@ mod outputs {
         let (t, msg) = what(p.audit().unwrap_err());
         assert_eq!(t, p.duration());
         assert_eq!(msg, "its motion is at s = 1 at its end, not at the path's end s = 1.001");
+    }
+
+    #[test]
+    fn a_motion_that_does_not_leave_or_reach_rest_is_named_by_arm_joint_and_end() {
+        let (mut p, times, values) = reference(64);
+        let n = p.layout().len();
+        let (first, last) = (&values[..n], &values[64 * n..]);
+        p.audit_ends(first, last).unwrap();
+        // Arm 1's first joint already moving at t = 0 (a ṡ that jumped from rest).
+        let mut moving = first.to_vec();
+        moving[p.layout().arm(0).qd()] = 0.5;
+        let (t, msg) = what(p.audit_ends(&moving, last).unwrap_err());
+        assert_eq!(t, 0.0);
+        assert_eq!(
+            msg,
+            "arm 1 joint 1: moves at 0.5 rad/s at the motion's start, where the task's ṡ = 0 1/s has it at 0 rad/s"
+        );
+        // The plan against a task that asks for ṡ = 1 at the end: its arms come to rest.
+        p.task.sd_end = 1.0;
+        let (t, msg) = what(p.audit_ends(first, last).unwrap_err());
+        assert_eq!(t, times[64]);
+        assert!(msg.contains("rad/s at the motion's end, where the task's ṡ = 1 1/s has it at"), "{msg}");
     }
 
     #[test]
