@@ -137,3 +137,32 @@ fn limits_that_are_not_positive_numbers_are_refused_naming_the_joint() {
         );
     }
 }
+
+/// Speed limits alone (no torque or acceleration limit acts on the moving joint): the
+/// motion would leave rest, and come to it, with ṡ jumping, at infinite joint
+/// accelerations. Here the phase plane planned T = 0.5 s, ṡ = 2 from t = 0 (a still
+/// joint's acceleration row, a = q′ = 6e-17, let s̈ reach 2e16), and the audit passed
+/// it; on the reference task the phase plane stalled and the stand-in planned
+/// accelerations of 1/h, the grid's. Both solvers now refuse, and the audit checks
+/// that the joints leave and reach the ends at the task's ṡ; at the speed limit from
+/// end to end no acceleration is needed, and it plans exactly.
+#[test]
+fn speed_limits_alone_refuse_to_leave_rest_and_plan_at_the_limit_throughout() {
+    let mut task = base_turn(1.0, 2.0, f64::INFINITY);
+    for algorithm in [Solver::PhasePlane, Solver::Reachability] {
+        let Err(e) = plan(&task, &PlanOptions { grid: 200, algorithm, ..Default::default() }) else {
+            panic!("{algorithm}: planned");
+        };
+        let msg = e.to_string();
+        assert!(msg.contains("nothing bounds the acceleration at s = 0.000000"), "{algorithm}: {msg}");
+    }
+    // ṡ = 2 at both ends: the speed limit (q′ = 1, 2 rad/s) from end to end, T = 1/2.
+    (task.sd_start, task.sd_end) = (2.0, 2.0);
+    for algorithm in [Solver::PhasePlane, Solver::Reachability] {
+        let p = plan(&task, &PlanOptions { grid: 200, algorithm, ..Default::default() }).unwrap();
+        assert!(p.fallback.is_none(), "{:?}", p.fallback);
+        assert!((p.duration() - 0.5).abs() < 1e-9, "{algorithm}: T = {}", p.duration());
+        let audit = common::audit::audit(&p, 400);
+        assert!((audit.rates - 1.0).abs() < 1e-9, "{algorithm}: re-evaluated speed / limit = {}", audit.rates);
+    }
+}

@@ -274,6 +274,15 @@ fn cases() -> BTreeMap<&'static str, String> {
         ),
     );
     add(
+        "speed-only",
+        run(
+            "speed-only",
+            &task_with(PAPER_PATH).replace("puma560_3dof()", "puma560_3dof().no_torque_limit().velocity_limit(2.0)"),
+            d(),
+            &[],
+        ),
+    );
+    add(
         "crawling-limits",
         run(
             "crawling-limits",

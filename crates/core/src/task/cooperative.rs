@@ -1155,6 +1155,16 @@ impl Task {
                 })
                 .collect();
         }
+        // A still joint's speed and acceleration rows are rounding too (an acceleration
+        // row's a = q′ of 1e-17 bounded s̈ by 1e17): they bound nothing.
+        for (row, l) in labels.iter().enumerate() {
+            if matches!(l.kind, RowKind::Velocity | RowKind::Acceleration) && joints[l.arm - 1].still[l.joint - 1] {
+                for i in 0..s.len() {
+                    let at = cons.index(i, row);
+                    (cons.a[at], cons.b[at]) = (0.0, 0.0);
+                }
+            }
+        }
         let c_rigid = cons.c.clone();
         let mut coulomb = vec![(0.0, 0.0); k];
         if self.friction {

@@ -52,6 +52,23 @@ fn crawls(c: &Constraints, mvc: &[f64]) -> Result<(), ToppError> {
     )))
 }
 
+/// [`ToppError::InfiniteAcceleration`] at an end of `c` below the maximum velocity
+/// curve `mvc` (at rest, say) where no row with a finite bound depends on s̈: the
+/// motion would leave it (or arrive) with ṡ jumping, at infinite acceleration (the
+/// reachability solver's first stage would make it 1/h, the grid's). Not at a fold,
+/// where every inertia is zero and no joint moves whatever ṡ is.
+fn accelerates(c: &Constraints, mvc: &[f64], x_start: f64, x_end: f64) -> Result<(), ToppError> {
+    let n = c.nodes() - 1;
+    for (i, x) in [(0, x_start), (n, x_end)] {
+        let v = c.node(i);
+        let bounds_sdd = (0..c.k).any(|j| (v.lo[j].is_finite() || v.hi[j].is_finite()) && v.a[j] != 0.0);
+        if !bounds_sdd && !c.is_fold(i) && x < mvc[i] * (1.0 - 1e-9) {
+            return Err(ToppError::InfiniteAcceleration { s: c.s[i] });
+        }
+    }
+    Ok(())
+}
+
 /// [`ToppError::Unbounded`] where no row of `c` has a finite bound at any node: the
 /// solvers would answer with their own boxes, not with any limit of the task.
 fn limited(c: &Constraints) -> Result<(), ToppError> {
@@ -169,6 +186,15 @@ pub enum ToppError {
     )]
     Unbounded {
         /// Where first.
+        s: f64,
+    },
+    /// Nothing bounds s̈ at an end of the path that the motion must leave or reach
+    /// below the maximum velocity curve (at rest): ṡ would jump there.
+    #[error(
+        "nothing bounds the acceleration at s = {s:.6}: no torque, acceleration or force limit there depends on s̈, so the motion would leave (or come to) rest in no time, with infinite joint accelerations; give the robots torque or acceleration limits"
+    )]
+    InfiniteAcceleration {
+        /// The end.
         s: f64,
     },
     /// No profile gets past s: ṡ would have to fall to zero.

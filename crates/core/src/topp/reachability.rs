@@ -68,6 +68,7 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
             return Err(ToppError::BoundaryVelocity { s: c.s[i], sd: x.sqrt(), sd_max: mvc[i].sqrt() });
         }
     }
+    super::accelerates(c, &mvc, x_start, x_end)?;
 
     // 1. Backward pass.
     let mut k_set = vec![[0.0; 2]; n + 1];

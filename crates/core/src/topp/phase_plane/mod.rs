@@ -174,6 +174,7 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
             return Err(ToppError::BoundaryVelocity { s: c.s[i], sd: x.sqrt(), sd_max: sv.mvc[i].sqrt() });
         }
     }
+    super::accelerates(c, &sv.mvc, x_start, x_end)?;
     // A rest end at a fold (every inertia zero there, so every velocity q′·ṡ is zero
     // whatever ṡ is) is reached at no cost from any ṡ up to the MVC there: s̈ is
     // unbounded next to it, so ṡ can fall to zero in no time at all. The profile
