@@ -191,7 +191,7 @@ pub enum ToppError {
     /// Nothing bounds s̈ at an end of the path that the motion must leave or reach
     /// below the maximum velocity curve (at rest): ṡ would jump there.
     #[error(
-        "nothing bounds the acceleration at s = {s:.6}: no torque, acceleration or force limit there depends on s̈, so the motion would leave (or come to) rest in no time, with infinite joint accelerations; give the robots torque or acceleration limits"
+        "nothing bounds the acceleration at s = {s:.6}: no torque, acceleration or force limit there depends on s̈, so ṡ would jump there, from the task's ṡ at that end (rest) to what the speed limits allow, at infinite joint accelerations; give the robots torque or acceleration limits"
     )]
     InfiniteAcceleration {
         /// The end.
