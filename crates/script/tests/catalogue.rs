@@ -274,6 +274,10 @@ fn cases() -> BTreeMap<&'static str, String> {
         ),
     );
     add(
+        "huge-boundary-speed",
+        run("huge-boundary-speed", &task_with(&format!("{PAPER_PATH}t.sd_start = 1e300;\n")), d(), &[]),
+    );
+    add(
         "speed-only",
         run(
             "speed-only",

@@ -782,6 +782,13 @@ impl Task {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(TaskError::Invalid(format!("boundary speed ṡ = {v} must be finite and ≥ 0")));
             }
+            // The solvers work in ṡ²: beyond 1e154 it is not a number.
+            if !(v * v).is_finite() {
+                return Err(TaskError::Invalid(format!(
+                    "boundary speed ṡ = {} 1/s is beyond floating-point range squared (the solvers work in ṡ²)",
+                    crate::math::human(v)
+                )));
+            }
         }
         if !self.gravity.iter().all(|v| v.is_finite()) {
             return Err(TaskError::Invalid("gravity must be finite".into()));
