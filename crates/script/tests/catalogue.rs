@@ -274,6 +274,10 @@ fn cases() -> BTreeMap<&'static str, String> {
         ),
     );
     add(
+        "unreachable-end-speed",
+        run("unreachable-end-speed", &task_with(&format!("{PAPER_PATH}t.s_end = 0.05;\nt.sd_end = 4.0;\n")), d(), &[]),
+    );
+    add(
         "huge-boundary-speed",
         run("huge-boundary-speed", &task_with(&format!("{PAPER_PATH}t.sd_start = 1e300;\n")), d(), &[]),
     );

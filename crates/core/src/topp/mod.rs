@@ -170,7 +170,11 @@ pub enum ToppError {
         constraints: Vec<usize>,
     },
     /// A boundary speed above the maximum velocity curve.
-    #[error("the boundary velocity ṡ = {sd} at s = {s} exceeds the maximum velocity curve ({sd_max})")]
+    #[error(
+        "the boundary velocity ṡ = {} 1/s at s = {s:.6} exceeds the maximum velocity curve: the limits allow at most ṡ = {} 1/s there",
+        crate::math::human(*sd),
+        crate::math::human(*sd_max)
+    )]
     BoundaryVelocity {
         /// Where.
         s: f64,
@@ -204,7 +208,10 @@ pub enum ToppError {
         s: f64,
     },
     /// The end speed cannot be reached.
-    #[error("cannot reach the final velocity ṡ = {sd} at s = {s}")]
+    #[error(
+        "cannot reach the final velocity ṡ = {} 1/s at s = {s:.6}: from the start, the limits do not let the motion reach that speed by the end",
+        crate::math::human(*sd)
+    )]
     FinalVelocity {
         /// The end of the path.
         s: f64,
