@@ -79,6 +79,24 @@ fn jet_paths_have_exact_derivatives() {
     }
 }
 
+/// The reference path eased in and out by smootherstep (σ = s³(10 − 15s + 6s²)): P′ and
+/// P″ vanish at both ends, and there the orientation's jets, rounding of zero, were
+/// once judged against their own size: "the path jumps at s = 0.999992: its
+/// orientation changes by 7.21645e-16 rad at once". A smooth path samples.
+#[test]
+fn a_path_eased_to_rest_at_its_ends_is_no_jump() {
+    let src = r#"let t = task("eased"); t.object = sphere(1.0, 0.15);
+         t.add_arm(#{ robot: puma560_3dof(), seed: deg([69, -9, -196]), grasp: point_grasp([0.0, -0.06, 0.0]) });
+         t.add_arm(#{ robot: puma560_3dof(), base: [0.0, 1.0, 0.0], seed: deg([-60, -19, -114]), grasp: point_grasp([0.0, 0.09, 0.0]) });
+         t.path = |s| { let e = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+             #{ position: [0.11 * e + 0.22, 0.33 * sin(PI() * e / 3.0) + 0.22, 0.22], rotation: rot_z(PI() * e / 6.0) } };
+         t"#;
+    let task = load_str(src, "eased.rhai", None).unwrap();
+    for n in [100, 1000, 4000] {
+        task.sample(n, 1.0).unwrap_or_else(|e| panic!("N = {n}: {e}"));
+    }
+}
+
 #[test]
 fn every_example_script_checks_and_plans() {
     let mut n = 0;

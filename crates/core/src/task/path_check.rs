@@ -76,8 +76,20 @@ struct Residual {
     bad: f64,
 }
 
+/// The path's largest first and second derivatives on the grid, per part (|P′|, |P″|)
+/// and (|Ω|, |Ω′|): the scale of the rounding its jets carry anywhere. Where the path
+/// comes to rest (an eased start or end, P′ = P″ = 0) its jets are rounding of zero
+/// at that scale, not at their own.
+type Scales = [(f64, f64); 2];
+
+fn scales(pts: &[PathPoint]) -> Scales {
+    let most = |f: fn(&PathPoint) -> f64| pts.iter().map(f).fold(0.0, f64::max);
+    [(most(|p| p.dpos.norm()), most(|p| p.ddpos.norm())), (most(|p| p.omega.norm()), most(|p| p.domega.norm()))]
+}
+
 /// Value, first and second derivative of one part at a node, and its value change
-/// to the other end (for the orientation: the rotation vector of R_b·R_aᵀ).
+/// to the other end (for the orientation: the rotation vector of R_b·R_aᵀ); `scale`:
+/// the part's derivatives at their largest ([`Scales`]).
 fn residual<const N: usize>(
     h: f64,
     delta: SVector<f64, N>,
@@ -85,31 +97,33 @@ fn residual<const N: usize>(
     dd: (SVector<f64, N>, SVector<f64, N>),
     extra: SVector<f64, N>,
     size: f64,
+    scale: (f64, f64),
 ) -> Residual {
     let d0 = delta - (d.0 + d.1) * (h / 2.0) - (dd.0 - dd.1) * (h * h / 12.0) - extra;
     let d1 = d.1 - d.0 - (dd.0 + dd.1) * (h / 2.0);
     let (vn, an) = (d.0.norm().max(d.1.norm()), dd.0.norm().max(dd.1.norm()));
     // What rounding alone can leave (values, then derivatives).
-    let floor0 = 1e-12 * (1.0 + size) + 1e-13 * (h * vn + h * h * an);
-    let floor1 = 1e-12 * (vn + h * an) + f64::MIN_POSITIVE;
+    let (vs, as_) = (vn.max(scale.0), an.max(scale.1));
+    let floor0 = 1e-12 * (1.0 + size) + 1e-13 * (h * vs + h * h * as_);
+    let floor1 = 1e-12 * (vs + h * as_) + f64::MIN_POSITIVE;
     let (e0, e1) = (d0.norm(), d1.norm());
     let bad = (e0 / (TOLERANCE * (h * vn + h * h * an) + floor0)).max(e1 / (TOLERANCE * (vn + h * an) + floor1));
     Residual { e0, e1, bad }
 }
 
-fn residuals(a: &PathPoint, b: &PathPoint, h: f64) -> [Residual; 2] {
-    let pos =
-        residual(h, b.pos - a.pos, (a.dpos, b.dpos), (a.ddpos, b.ddpos), Vec3::zeros(), a.pos.norm().max(b.pos.norm()));
+fn residuals(a: &PathPoint, b: &PathPoint, h: f64, scales: &Scales) -> [Residual; 2] {
+    let size = a.pos.norm().max(b.pos.norm());
+    let pos = residual(h, b.pos - a.pos, (a.dpos, b.dpos), (a.ddpos, b.ddpos), Vec3::zeros(), size, scales[0]);
     let turn = rotation_vector(&(b.rot * a.rot.transpose()));
     let magnus = -a.omega.cross(&b.omega) * (h * h / 12.0);
-    let rot = residual(h, turn, (a.omega, b.omega), (a.domega, b.domega), magnus, 1.0);
+    let rot = residual(h, turn, (a.omega, b.omega), (a.domega, b.domega), magnus, 1.0, scales[1]);
     [pos, rot]
 }
 
 /// A joint path's badness over one interval of width `h` by the same Taylor
 /// relations, from (q, q', q'') at its two ends: ≤ 1 where the grid resolves it.
 pub fn joint_badness(h: f64, a: (&JVec, &JVec, &JVec), b: (&JVec, &JVec, &JVec)) -> f64 {
-    residual(h, b.0 - a.0, (*a.1, *b.1), (*a.2, *b.2), JVec::zeros(), a.0.amax().max(b.0.amax())).bad
+    residual(h, b.0 - a.0, (*a.1, *b.1), (*a.2, *b.2), JVec::zeros(), a.0.amax().max(b.0.amax()), (0.0, 0.0)).bad
 }
 
 fn worst(r: &[Residual; 2]) -> (Part, Residual) {
@@ -144,10 +158,11 @@ pub fn check(
 ) -> Result<Vec<(f64, f64)>, TaskError> {
     let mut budget = BUDGET;
     let mut breaks = Vec::new();
+    let scales = scales(pts);
     for i in (0..s.len().saturating_sub(1)).filter(|&i| !checked(i)) {
-        let r = residuals(&pts[i], &pts[i + 1], s[i + 1] - s[i]);
+        let r = residuals(&pts[i], &pts[i + 1], s[i + 1] - s[i], &scales);
         if worst(&r).1.bad > 1.0 {
-            follow(path, (s[i], pts[i]), (s[i + 1], pts[i + 1]), &mut budget, &mut breaks)?;
+            follow(path, (s[i], pts[i]), (s[i + 1], pts[i + 1]), &mut budget, &mut breaks, &scales)?;
         }
     }
     Ok(breaks)
@@ -176,6 +191,7 @@ fn follow(
     b: (f64, PathPoint),
     budget: &mut usize,
     breaks: &mut Vec<(f64, f64)>,
+    scales: &Scales,
 ) -> Result<(), TaskError> {
     // Brackets are as wide as BRACKET of the grid interval, and a few ulps at least.
     let width = ((b.0 - a.0) * BRACKET).max(8.0 * f64::EPSILON * a.0.abs().max(b.0.abs()));
@@ -183,14 +199,14 @@ fn follow(
     let mut stack = vec![Probe { a, b, depth: 0, parent: None, first_order: 0, curvature: 0, looked: false }];
     while let Some(Probe { a, b, depth, parent, first_order: fo, curvature: cv, mut looked }) = stack.pop() {
         let h = b.0 - a.0;
-        let r = residuals(&a.1, &b.1, h);
+        let r = residuals(&a.1, &b.1, h, scales);
         let fails = worst(&r).1.bad > 1.0;
         let dd = curvature_jump(&a.1, &b.1);
         // A jump in P'' stays whole in the half that holds it; smooth P'' halves.
         let cv = if parent.is_some_and(|(_, pd)| dd > 0.75 * pd) { cv + 1 } else { 0 };
         if cv >= 2 && !looked {
             looked = true;
-            if let Some(bracket) = locate_curvature_break(path, a, b, width, budget)? {
+            if let Some(bracket) = locate_curvature_break(path, a, b, width, budget, scales)? {
                 breaks.push(bracket);
                 continue;
             }
@@ -249,6 +265,7 @@ fn locate_curvature_break(
     mut b: (f64, PathPoint),
     width: f64,
     budget: &mut usize,
+    scales: &Scales,
 ) -> Result<Option<(f64, f64)>, TaskError> {
     let jump = curvature_jump(&a.1, &b.1);
     while b.0 - a.0 > width {
@@ -264,7 +281,7 @@ fn locate_curvature_break(
         }
     }
     // Smooth P'' shrinks to nothing over the bracket; a break keeps its jump.
-    let r = residuals(&a.1, &b.1, b.0 - a.0);
+    let r = residuals(&a.1, &b.1, b.0 - a.0, scales);
     Ok((worst(&r).1.bad <= 1.0 && curvature_jump(&a.1, &b.1) > 0.5 * jump).then_some((a.0, b.0)))
 }
 
