@@ -343,6 +343,23 @@ fn cases() -> BTreeMap<&'static str, String> {
     );
     add("fast-end", run("fast-end", &task_with(&format!("{PAPER_PATH}t.sd_end = 100.0;\n")), d(), &[]));
     add(
+        "eased-path",
+        run(
+            "eased-path",
+            &task_with(&format!(
+                "{}t.friction = true;\n",
+                PAPER_PATH
+                    .replace(
+                        "t.path = |s| #{",
+                        "t.path = |u| { let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u); #{"
+                    )
+                    .replace("};\n", "} };\n")
+            )),
+            d(),
+            &[],
+        ),
+    );
+    add(
         "friction-reachability",
         run(
             "friction-reachability",

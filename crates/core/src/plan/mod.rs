@@ -463,7 +463,10 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             }
             Err(PlanError::Topp(
                 msg,
-                e @ (ToppError::NoSwitchPoint { .. } | ToppError::Stalled { .. } | ToppError::CannotProject(_)),
+                e @ (ToppError::NoSwitchPoint { .. }
+                | ToppError::Stalled { .. }
+                | ToppError::ParameterAtRest { .. }
+                | ToppError::CannotProject(_)),
             )) if can_stand_in => {
                 break (format!("the phase-plane solver failed: {msg}"), PlanError::Topp(msg, e));
             }

@@ -201,6 +201,16 @@ pub enum ToppError {
         /// The end.
         s: f64,
     },
+    /// The path's parameter comes to rest at s, an end of the phase plane's stretch:
+    /// the path's velocity and acceleration per unit s vanish there (an eased s), so
+    /// no constraint bounds ṡ next to it and no curve of the phase plane starts there.
+    #[error(
+        "the path's parameter comes to rest at s = {s:.6}: the path's velocity and acceleration per unit s vanish there (as where s is eased, smootherstep say), so no limit bounds ṡ next to it and the phase plane cannot start its profile there; parameterise the path by s itself, not an easing of it: the timing is what the planner computes"
+    )]
+    ParameterAtRest {
+        /// Where.
+        s: f64,
+    },
     /// No profile gets past s: ṡ would have to fall to zero.
     #[error("the path cannot be traversed: ṡ falls to zero at s = {s:.6}")]
     Stalled {

@@ -175,6 +175,13 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
         }
     }
     super::accelerates(c, &sv.mvc, x_start, x_end)?;
+    // A rest end where every row's a and b vanish (the path's P′ and P″ per unit s do:
+    // an eased s) bounds no ṡ there: ṡ is unbounded next to it, and no curve starts.
+    for (i, x) in [(0, x_start), (n, x_end)] {
+        if x == 0.0 && sv.is_fold(i) && !sv.mvc[i].is_finite() {
+            return Err(ToppError::ParameterAtRest { s: c.s[i] });
+        }
+    }
     // A rest end at a fold (every inertia zero there, so every velocity q′·ṡ is zero
     // whatever ṡ is) is reached at no cost from any ṡ up to the MVC there: s̈ is
     // unbounded next to it, so ṡ can fall to zero in no time at all. The profile
