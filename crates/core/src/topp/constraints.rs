@@ -95,6 +95,11 @@ pub struct View<'a> {
 }
 
 impl<'a> View<'a> {
+    /// Whether constraint j has a finite bound on either side (else it limits nothing).
+    pub fn bounded(&self, j: usize) -> bool {
+        self.lo[j].is_finite() || self.hi[j].is_finite()
+    }
+
     /// The constraints `r` alone.
     pub fn rows(&self, r: std::ops::Range<usize>) -> View<'a> {
         View {

@@ -61,7 +61,7 @@ fn accelerates(c: &Constraints, mvc: &[f64], x_start: f64, x_end: f64) -> Result
     let n = c.nodes() - 1;
     for (i, x) in [(0, x_start), (n, x_end)] {
         let v = c.node(i);
-        let bounds_sdd = (0..c.k).any(|j| (v.lo[j].is_finite() || v.hi[j].is_finite()) && v.a[j] != 0.0);
+        let bounds_sdd = (0..c.k).any(|j| v.bounded(j) && v.a[j] != 0.0);
         if !bounds_sdd && !c.is_fold(i) && x < mvc[i] * (1.0 - 1e-9) {
             return Err(ToppError::InfiniteAcceleration { s: c.s[i] });
         }

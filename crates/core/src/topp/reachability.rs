@@ -121,7 +121,7 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
     // depends on s̈ or ṡ at all: elsewhere a box is the LPs' rounding, not the task's.
     let acts = |i: usize| {
         let v = c.node(i);
-        (0..c.k).any(|j| (v.lo[j].is_finite() || v.hi[j].is_finite()) && (v.a[j] != 0.0 || v.b[j] != 0.0))
+        (0..c.k).any(|j| v.bounded(j) && (v.a[j] != 0.0 || v.b[j] != 0.0))
     };
     let boxed = |i: usize| {
         (x[i] >= BOX[1] * 0.999 && !acts(i)) || (i < n && u[i].abs() >= BOX[0] * 0.999 && !(acts(i) && acts(i + 1)))
