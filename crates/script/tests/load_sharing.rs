@@ -339,8 +339,9 @@ fn near_duplicate_projected_rows_keep_a_feasible_stage_feasible() {
 /// in clusters (1e-6 apart beside steps of 5e-4), and the cubic stencils through them
 /// amplified a projected row's roughness between its nodes a hundredfold, until
 /// interpolated rows no node has bound s̈ from both sides at a thirtieth of the
-/// maximum velocity curve: "ṡ falls to zero", an error at N = 100 and 250, the
-/// stand-in at N = 1000. Projected rows' stencils are now chosen not to amplify
+/// maximum velocity curve: "ṡ falls to zero", and the stand-in planned (T 0.75 %,
+/// 0.41 % and 0.12 % above the optimum at N = 100, 250 and 1000; before the planar
+/// LP's fix above, an error). Projected rows' stencils are now chosen not to amplify
 /// (`Constraints::rough`). T is checked against the reachability solver's Richardson
 /// extrapolation (first order: 2·T(2N) − T(N)).
 #[test]
