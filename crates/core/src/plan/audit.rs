@@ -56,20 +56,8 @@ impl Plan {
         let at = |n: usize| (0..=n).map(move |k| t_end * k as f64 / n as f64);
         let times: Vec<f64> = at(CONSISTENCY_INSTANTS).collect();
         let values = self.outputs_at(&times);
-        // The motion runs the whole path: s_start at t = 0, s_end at t = T.
-        let (task, tol) = (&self.task, self.s_slack());
-        let last = values.len() - self.layout().len();
-        for (t, s, want, which) in [(0.0, values[0], task.s_start, "start"), (t_end, values[last], task.s_end, "end")] {
-            if !((s - want).abs() <= tol) {
-                let what = format!(
-                    "its motion is at s = {} at its {which}, not at the path's {which} s = {}",
-                    human(s),
-                    human(want)
-                );
-                return Err(self.fail(t, s, what));
-            }
-        }
-        self.audit_ends(&values[..self.layout().len()], &values[last..])?;
+        let n = self.layout().len();
+        self.audit_ends(&values[..n], &values[values.len() - n..])?;
         self.audit_consistency(&times, &values)?;
         let ev = self.evaluator()?;
         for t in at(REEVALUATED_INSTANTS) {
@@ -111,16 +99,26 @@ impl Plan {
         PlanError::Audit { t, s, what, hint: AuditHint::Grid }
     }
 
-    /// The motion leaves and reaches the path's ends as the task says: at t = 0 and T
-    /// (outputs `first` and `last`) each joint moves at q′·ṡ with the task's ṡ there
-    /// (at a rest end every joint is still; at a fold, where q′ = 0, whatever ṡ the
-    /// profile has).
+    /// The motion runs the whole path and leaves and reaches its ends as the task says:
+    /// at t = 0 and T (outputs `first` and `last`) it is at s_start and s_end, and each
+    /// joint moves at q′·ṡ with the task's ṡ there (at a rest end every joint is still;
+    /// at a fold, where q′ = 0, whatever ṡ the profile has).
     fn audit_ends(&self, first: &[f64], last: &[f64]) -> Result<(), PlanError> {
         let (task, layout) = (&self.task, self.layout());
         let ends = [
             (0.0, first, task.s_start, task.sd_start, "start"),
             (self.duration(), last, task.s_end, task.sd_end, "end"),
         ];
+        for &(t, row, want, _, which) in &ends {
+            if !((row[0] - want).abs() <= self.s_slack()) {
+                let what = format!(
+                    "its motion is at s = {} at its {which}, not at the path's {which} s = {}",
+                    human(row[0]),
+                    human(want)
+                );
+                return Err(self.fail(t, row[0], what));
+            }
+        }
         for (t, row, s, sd, which) in ends {
             let paths = self.joint_path(s);
             for (a, arm) in task.arms.iter().enumerate() {
