@@ -469,3 +469,52 @@ fn folds_are_passed_exactly() {
     let (t, fine) = (duration(&turning, 999, Solver::PhasePlane), duration(&turning, 16_000, Solver::PhasePlane));
     assert!(((t - fine) / fine).abs() < 1e-7 && t > halves, "turning: {t} vs {fine} (N = 16000)");
 }
+
+/// The reference object turned on the spot, about z by π/6 at the path's midpoint,
+/// shared optimally (one internal force). The internal force's coefficient in arm 2's
+/// base torque changes sign at s ≈ 0.803; between nodes there rounding left no λ at
+/// all, and the plan took the midpoint of the rows' intervals of λ, one of them
+/// huge and far off (e → 0): the check found 56× a limit and the stand-in planned
+/// (N = 1000), or the phase plane stalled, an error (N = 250, 4000). Now the λ of the
+/// least excess: by the phase plane at every N, T(1000) within 1e-7 of T(4000) and of
+/// the turn eased by smoothstep (rest to rest, T does not depend on how s runs), and
+/// within 1e-6 of the reachability solver's Richardson extrapolation (0.1101899 s).
+#[test]
+fn turning_on_the_spot_with_optimal_sharing_plans_by_the_phase_plane() {
+    use cotopp::plan::LoadSharing;
+    let turn = |eased: bool| {
+        let mut task = paper1989();
+        task.path = Arc::new(FnPath(move |s: f64| {
+            let (w, dw, ddw) =
+                if eased { (s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s), 6.0 - 12.0 * s) } else { (s, 1.0, 0.0) };
+            let k = PI / 6.0;
+            PathPoint {
+                pos: Vec3::new(0.275, 0.385, 0.22),
+                dpos: Vec3::zeros(),
+                ddpos: Vec3::zeros(),
+                rot: rot_z(k * w),
+                omega: Vec3::new(0.0, 0.0, k * dw),
+                domega: Vec3::new(0.0, 0.0, k * ddw),
+            }
+        }));
+        task
+    };
+    let opt =
+        |grid, algorithm| PlanOptions { grid, algorithm, load_sharing: LoadSharing::Optimal, ..Default::default() };
+    let t_at = |task: &Task, grid, algorithm| {
+        let p = plan(task, &opt(grid, algorithm)).unwrap();
+        assert!(p.fallback.is_none(), "N = {grid}: {:?}", p.fallback);
+        p.duration()
+    };
+    let (linear, eased) = (turn(false), turn(true));
+    let t = t_at(&linear, 1000, Solver::PhasePlane);
+    for (task, grid) in [(&linear, 250), (&linear, 4000), (&eased, 1000)] {
+        let other = t_at(task, grid, Solver::PhasePlane);
+        assert!(((t - other) / t).abs() < 1e-7, "T = {t} at N = 1000, {other} (N = {grid}, {})", task.name);
+    }
+    let (r1, r2) = (t_at(&linear, 4000, Solver::Reachability), t_at(&linear, 8000, Solver::Reachability));
+    assert!(((t - (2.0 * r2 - r1)) / t).abs() < 1e-6, "T = {t}, reachability {r1}, {r2}");
+    let p = plan(&linear, &opt(1000, Solver::PhasePlane)).unwrap();
+    let a = audit(&p, 2000);
+    assert!(a.worst < 1.0 + 1e-4 && a.newton < 1e-8, "re-evaluated {a:?}");
+}

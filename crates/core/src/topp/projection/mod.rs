@@ -160,11 +160,39 @@ pub fn free_interval(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64]) -> (f64, f6
 }
 
 /// The λ a plan writes: the least |λ| within [`free_interval`] (least squeezing of the
-/// object); where the interval is empty (rounding between nodes), its midpoint,
-/// which spreads the excess over the rows that bound it.
+/// object); where the interval is empty (rounding between nodes), the λ whose worst
+/// excess of any row, relative to the row's half-range, is least
+/// ([`least_excess`]): the midpoint of the interval's ends would be a wild λ
+/// next to where a row's e changes sign (its end there is (hi − τ)/e, e → 0).
 pub fn least_free(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
     let (bot, top) = free_interval(tau, e, lo, hi);
-    if bot <= top { 0.0f64.clamp(bot, top) } else { 0.5 * (bot + top) }
+    if bot <= top { 0.0f64.clamp(bot, top) } else { least_excess(tau, e, lo, hi).unwrap_or(0.5 * (bot + top)) }
+}
+
+/// The λ minimising max_j |e_j|·dist(λ, I_j)/rad_j, I_j row j's interval of λ, where
+/// they have no common point. The excess of the rows a λ is above rises with λ and
+/// that of the rows it is below falls: the minimum is where the two meet, at the
+/// crossing of the pair (j above, l below) whose crossing is highest.
+fn least_excess(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64]) -> Option<f64> {
+    // Each row with λ: its interval's ends and its excess per unit λ (computed in
+    // place: the plan's outputs are written without allocating).
+    let row = |j: usize| {
+        let (p, q) = ((hi[j] - tau[j]) / e[j], (lo[j] - tau[j]) / e[j]);
+        (p.min(q), p.max(q), 2.0 * e[j].abs() / (hi[j] - lo[j]))
+    };
+    let with_lambda = || (0..tau.len()).filter(|&j| e[j] != 0.0 && hi[j] > lo[j]).map(row);
+    let mut best: Option<(f64, f64)> = None;
+    for (_, up, wu) in with_lambda() {
+        for (down, _, wd) in with_lambda() {
+            if down > up {
+                let excess = wu * wd * (down - up) / (wu + wd);
+                if best.is_none_or(|(v, _)| excess > v) {
+                    best = Some((excess, (wu * up + wd * down) / (wu + wd)));
+                }
+            }
+        }
+    }
+    best.map(|(_, lambda)| lambda).filter(|l| l.is_finite())
 }
 
 #[cfg(test)]
@@ -228,6 +256,25 @@ mod tests {
         assert_eq!(least_free(&[0.5, 0.0], &e, &lo, &hi), 0.0);
         // u = 1.2 needs λ ≤ −0.2 for row 0, and row 1 (1.2 + 1 − λ ≤ 3) λ ≥ −0.8.
         assert!((least_free(&[1.2, 2.2], &e, &lo, &hi) + 0.2).abs() < 1e-12);
+    }
+
+    /// Where rounding leaves no λ at all and a row's e is almost zero (its sign changes
+    /// nearby), that row's interval of λ is huge and far off: the midpoint of the
+    /// intervals' ends was λ = −5.25, five times row 0's limit. The least worst excess
+    /// keeps every row within its limit but the one no λ can help.
+    #[test]
+    fn no_lambda_left_by_rounding_is_settled_by_the_least_excess_not_a_wild_midpoint() {
+        // λ ∈ [−1, 1] (row 0), [−0.5, 1.5] (row 1), and row 2 over its limit by 10⁻⁸
+        // whatever λ is (e = 10⁻⁹): its interval is [−2·10⁹, −10].
+        let (tau, e, lo, hi) = ([0.0, 0.5, 1.0 + 1e-8], [1.0, -1.0, 1e-9], [-1.0; 3], [1.0; 3]);
+        let (bot, top) = free_interval(&tau, &e, &lo, &hi);
+        assert!(bot > top, "[{bot}, {top}]");
+        let lambda = least_free(&tau, &e, &lo, &hi);
+        for j in 0..2 {
+            let v = tau[j] + e[j] * lambda;
+            assert!(v >= lo[j] - 1e-7 && v <= hi[j] + 1e-7, "λ = {lambda}: row {j} at {v}");
+        }
+        assert!((tau[2] + e[2] * lambda - 1.0).abs() < 1e-7, "λ = {lambda}");
     }
 
     /// s̈'s bounds over (u, λ) by brute force, independent of the projection (each
