@@ -360,6 +360,22 @@ fn cases() -> BTreeMap<&'static str, String> {
         ),
     );
     add(
+        "eased-inside",
+        run(
+            "eased-inside",
+            &task_with(
+                &PAPER_PATH
+                    .replace(
+                        "t.path = |s| #{",
+                        "t.path = |u| { let s = 0.5 + 4.0 * (u - 0.5) * (u - 0.5) * (u - 0.5); #{",
+                    )
+                    .replace("};\n", "} };\n"),
+            ),
+            d(),
+            &[],
+        ),
+    );
+    add(
         "friction-reachability",
         run(
             "friction-reachability",

@@ -241,6 +241,14 @@ pub enum TaskError {
         /// s_end.
         end: f64,
     },
+    #[error(
+        "the path's parameter comes to rest at s = {s:.6} inside the path, which goes on in its own direction there: its velocity per unit s vanishes (as where s is eased, s³ say), so the object need not stop there but ṡ would have to be unbounded; parameterise the path by s itself, not an easing of it: the timing is what the planner computes"
+    )]
+    /// The path's velocity vanishes at an inner s without the path turning there.
+    ParameterAtRest {
+        /// Where.
+        s: f64,
+    },
     #[error("invalid task: {0}")]
     /// Anything else wrong with the task.
     Invalid(String),
@@ -1319,22 +1327,37 @@ impl Task {
             if let Some(i) = points.iter().position(|p| !super::path_check::finite(p)) {
                 return Err(TaskError::BadPath { s: s[i] });
             }
-            // An interval `reuse` has whole was checked there.
+            // An interval `reuse` has whole was checked there, and a bracket when it was
+            // made (it holds a break: its residuals are the break's).
             let checked = |i: usize| {
-                reuse.is_some_and(|d| {
-                    let j = d.s.partition_point(|&x| x < s[i]);
-                    d.s.get(j) == Some(&s[i]) && d.s.get(j + 1) == Some(&s[i + 1])
-                })
+                brackets.contains(&(s[i], s[i + 1]))
+                    || reuse.is_some_and(|d| {
+                        let j = d.s.partition_point(|&x| x < s[i]);
+                        d.s.get(j) == Some(&s[i]) && d.s.get(j + 1) == Some(&s[i + 1])
+                    })
             };
             let found = super::path_check::check(&*self.path, &s, &points, checked)?;
             if found.is_empty() {
+                // A parameter at rest where the path goes straight on, before the folds
+                // (a node at rest would be taken for one); on the task's first grid
+                // only: a refinement's adds no such point.
+                if !folds_found
+                    && reuse.is_none()
+                    && let Some(s) = super::fold::at_rest(&*self.path, &s, &points)
+                {
+                    return Err(TaskError::ParameterAtRest { s });
+                }
                 // Folds become brackets (once: then they are), each side at rest with
                 // its own friction, where the path is split (super::fold).
                 let mut folds =
                     if folds_found { Vec::new() } else { super::fold::locate(&*self.path, &s, &points, &brackets) };
                 if !folds_found {
-                    // A fold on a node is bracketed too: the node goes.
-                    let on_nodes = super::fold::inner_nodes(&points);
+                    // A fold on a node is bracketed too: the node goes. Not a bracket's
+                    // end (a break on a node, two legs eased to rest meeting there): its
+                    // bracket is at rest already, the fold's (super::fold::snap).
+                    let bracket_end = |x: f64| brackets.iter().any(|&(l, r)| x == l || x == r);
+                    let mut on_nodes = super::fold::inner_nodes(&points);
+                    on_nodes.retain(|&i| !bracket_end(s[i]));
                     folds.extend(on_nodes.iter().map(|&i| s[i]));
                     s = s.iter().enumerate().filter(|(i, _)| !on_nodes.contains(i)).map(|(_, &x)| x).collect();
                 }

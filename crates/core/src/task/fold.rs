@@ -74,6 +74,72 @@ pub(crate) fn locate(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint], bra
     out
 }
 
+/// Largest angle \[rad] between the path's velocity just before and just after a point
+/// where it vanishes for the path to go on through it (no corner there).
+const STRAIGHT_ON: f64 = 1e-3;
+
+/// Where the path's velocity vanishes inside it but goes on in its own direction: the
+/// parameter comes to rest without the path turning (an easing of s in the middle,
+/// σ′ = σ″ = 0 at s*). The object need not stop there, yet in s the optimal ṡ is
+/// unbounded there; a fold's split would stop it (a valid plan 40 % slower than the
+/// optimum on the reference path), the phase plane finds no profile. None if there is
+/// no such point. Candidates are the nodes where the speed dips to a fraction of a
+/// neighbour's; their least speed (golden section between the neighbours) must vanish
+/// as a located fold's does, and the velocity on either side must point the same way.
+pub(crate) fn at_rest(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint]) -> Option<f64> {
+    let n = points.len();
+    for i in 1..n.saturating_sub(1) {
+        let (l, v, r) = (speed(&points[i - 1]), speed(&points[i]), speed(&points[i + 1]));
+        if !(v <= l && v <= r && v <= 0.5 * l.max(r)) {
+            continue;
+        }
+        let speed_at = |x: f64| path.eval(x).map_or(f64::NAN, |p| speed(&p));
+        let (least, at) = golden_min(speed_at, s[i - 1], s[i + 1]);
+        if !(least <= 1e-6 * l.max(r)) {
+            continue;
+        }
+        let d = 1e-3 * (s[i + 1] - s[i - 1]);
+        let (Ok(before), Ok(after)) = (path.eval((at - d).max(s[i - 1])), path.eval((at + d).min(s[i + 1]))) else {
+            continue;
+        };
+        let cos = along(&after, &before) / (speed_norm(&after) * speed_norm(&before));
+        if cos >= STRAIGHT_ON.cos() {
+            return Some(at);
+        }
+    }
+    None
+}
+
+/// The weighted norm of the path's velocity that [`along`] is the inner product of.
+fn speed_norm(p: &PathPoint) -> f64 {
+    along(p, p).sqrt()
+}
+
+/// The least value of `f` on [a, b] and where, by golden-section search to 2⁻⁴⁰ of
+/// the interval or a few ulps of s (f unimodal there: a speed's dip).
+fn golden_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let tol = ((b - a) * 2f64.powi(-40)).max(4.0 * f64::EPSILON * a.abs().max(b.abs()));
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut fc, mut fd) = (f(c), f(d));
+    // 2⁻⁴⁰ takes 58 steps; the bound only guards against rounding that stalls.
+    for _ in 0..100 {
+        if b - a <= tol {
+            break;
+        }
+        if fc <= fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - g * (b - a);
+            fc = f(c);
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = a + g * (b - a);
+            fd = f(d);
+        }
+    }
+    if fc <= fd { (fc, c) } else { (fd, d) }
+}
+
 /// Nodes closer to a fold than this fraction of the grid step give way to it: the
 /// phase plane passes a fold between nodes about a step away (a node 10⁻⁷ of a step
 /// from it left T 0.12 % too long), and the joint path's check weighs a fold's bracket
@@ -138,7 +204,17 @@ pub(crate) fn still(points: &[PathPoint]) -> bool {
 /// `path_check`: across so short an interval it can only turn back by vanishing.
 /// A joint reversal's or a curvature break's bracket keeps its direction.)
 fn is_fold_bracket(points: &[PathPoint], i: usize) -> bool {
-    along(&points[i + 1], &points[i]) < 0.0
+    along(&points[i + 1], &points[i]) < 0.0 || rest_bracket(points, i)
+}
+
+/// Whether the path comes to rest across the bracket (i, i + 1): the speed at both
+/// its nodes a thousandth of its neighbours' at most (at a corner where two legs
+/// each eased to a stop meet, P″ jumping: their speeds are the bracket's width
+/// times P″; a curvature break where the path moves keeps its speed across).
+fn rest_bracket(points: &[PathPoint], i: usize) -> bool {
+    let (Some(l), Some(r)) = (i.checked_sub(1).map(|k| &points[k]), points.get(i + 2)) else { return false };
+    let least = speed(l).min(speed(r));
+    speed(&points[i]).max(speed(&points[i + 1])) <= 1e-3 * least
 }
 
 /// Sets the velocity to exactly zero at every fold node and at both ends of every
@@ -200,6 +276,47 @@ mod tests {
         // Nor is one where only one component vanishes (it turns back in x, goes on in y).
         let skew = planar(|s| [0.3 - s, 0.2]);
         assert!(folds_of(&skew, 7).is_empty());
+    }
+
+    #[test]
+    fn a_velocity_that_vanishes_without_turning_is_at_rest_and_a_fold_or_corner_is_not() {
+        let found = |path: &dyn ObjectPath, n: usize| {
+            let s: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
+            let points: Vec<PathPoint> = s.iter().map(|&x| path.eval(x).unwrap()).collect();
+            at_rest(path, &s, &points)
+        };
+        // Along x at speed (s − 0.3)²: between nodes (n = 7) and on one (n = 10).
+        let eased = planar(|s| [(s - 0.3) * (s - 0.3), 0.0]);
+        for n in [7, 10] {
+            let at = found(&eased, n).unwrap_or_else(|| panic!("n = {n}: not found"));
+            assert!((at - 0.3).abs() < 1e-6, "n = {n}: {at}");
+        }
+        // Turning back (a fold), turning a right angle as it stops (a corner: the
+        // object must stop there), slowing to half speed: none.
+        let fold = planar(|s| [0.3 - s, 0.0]);
+        let corner = planar(|s| [(0.3 - s).max(0.0), (s - 0.3).max(0.0)]);
+        let slowing = planar(|s| [1.0 - 0.5 * (std::f64::consts::PI * s).sin(), 0.0]);
+        for (name, path) in [("fold", &fold as &dyn ObjectPath), ("corner", &corner), ("slowing", &slowing)] {
+            assert_eq!(found(path, 7), None, "{name}");
+            assert_eq!(found(path, 10), None, "{name}");
+        }
+    }
+
+    #[test]
+    fn the_least_speed_is_searched_to_rounding_between_nodes_an_ulp_apart() {
+        // 2⁻⁴⁰ of an interval a few ulps wide is below the ulp of s: the search must
+        // stop at rounding (it once never did).
+        let calls = std::cell::Cell::new(0);
+        let (least, at) = golden_min(
+            |x| {
+                calls.set(calls.get() + 1);
+                (x - 0.5).abs()
+            },
+            0.5 - 4e-16,
+            0.5 + 4e-16,
+        );
+        assert!(least <= 4e-16 && (at - 0.5).abs() <= 4e-16, "{least} at {at}");
+        assert!(calls.get() < 20, "{} evaluations", calls.get());
     }
 
     #[test]

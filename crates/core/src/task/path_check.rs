@@ -280,9 +280,17 @@ fn locate_curvature_break(
             a = m;
         }
     }
-    // Smooth P'' shrinks to nothing over the bracket; a break keeps its jump.
-    let r = residuals(&a.1, &b.1, b.0 - a.0, scales);
-    Ok((worst(&r).1.bad <= 1.0 && curvature_jump(&a.1, &b.1) > 0.5 * jump).then_some((a.0, b.0)))
+    // Smooth P'' shrinks to nothing over the bracket; a break keeps its jump. Value and
+    // tangent are continuous across it if their residuals are within the tolerance or
+    // within what the jump itself leaves there (h·ΔP″ in the tangent, h²·ΔP″ in the
+    // value): where the path comes to rest at the break (P′ = 0, two legs of a path
+    // each eased to a stop) that is all of the tangent's change, far above a
+    // tolerance relative to P′.
+    let h = b.0 - a.0;
+    let r = residuals(&a.1, &b.1, h, scales);
+    let jumps = [(b.1.ddpos - a.1.ddpos).norm(), (b.1.domega - a.1.domega).norm()];
+    let continuous = r.iter().zip(jumps).all(|(res, j)| res.bad <= 1.0 || (res.e1 <= h * j && res.e0 <= h * h * j));
+    Ok((continuous && curvature_jump(&a.1, &b.1) > 0.5 * jump).then_some((a.0, b.0)))
 }
 
 /// Consecutive halvings with the signature of [`first_order`] after which the jets

@@ -1,0 +1,133 @@
+//! Points inside a path where its velocity per unit s vanishes and it does not turn
+//! back (a turn back is a fold: phase_plane.rs). Where two legs, each eased from rest
+//! to rest, meet at a corner, the object must stop there: the plan is the legs'
+//! plans joined, checked against each leg planned alone as a straight line in s.
+//! Where the path goes straight on (s eased in the middle, or two legs in line), the
+//! object need not stop but ṡ would have to be unbounded: refused by name.
+
+mod common;
+
+use common::audit::audit;
+use cotopp::math::{Vec3, rot_z};
+use cotopp::plan::{LoadSharing, PlanError, PlanOptions, plan};
+use cotopp::task::path::{FnPath, PaperPath, PathPoint};
+use cotopp::task::reference::paper1989;
+use cotopp::task::{Task, TaskError};
+use cotopp::topp::Solver;
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// A waypoint of the object: its centre and its turn about z.
+type Waypoint = (Vec3, f64);
+
+/// The reference task on a path through the waypoints `a`, `m`, `b`: the first leg
+/// for s < `c`, the second after, each eased by smoothstep from rest to rest (so the
+/// path's velocity vanishes at `c`, where its second derivative jumps).
+fn legs(a: Waypoint, m: Waypoint, b: Waypoint, c: f64) -> Task {
+    let mut task = paper1989();
+    task.name = format!("legs meeting at s = {c}");
+    task.path = Arc::new(FnPath(move |s: f64| {
+        let (from, to, s0, len) = if s < c { (a, m, 0.0, c) } else { (m, b, c, 1.0 - c) };
+        let u = (s - s0) / len;
+        let (w, dw, ddw) = (u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u) / len, (6.0 - 12.0 * u) / (len * len));
+        line(from, to, (w, dw, ddw))
+    }));
+    task
+}
+
+/// The point `w` of the way from `from` to `to` (with w′, w″ per unit s).
+fn line(from: Waypoint, to: Waypoint, (w, dw, ddw): (f64, f64, f64)) -> PathPoint {
+    let (dp, dt) = (to.0 - from.0, to.1 - from.1);
+    PathPoint {
+        pos: from.0 + dp * w,
+        dpos: dp * dw,
+        ddpos: dp * ddw,
+        rot: rot_z(from.1 + dt * w),
+        omega: Vec3::new(0.0, 0.0, dt * dw),
+        domega: Vec3::new(0.0, 0.0, dt * ddw),
+    }
+}
+
+/// One leg alone, the straight line in s from rest to rest: the independent answer.
+fn leg(from: Waypoint, to: Waypoint) -> Task {
+    let mut task = paper1989();
+    task.path = Arc::new(FnPath(move |s: f64| line(from, to, (s, 1.0, 0.0))));
+    task
+}
+
+fn planned(task: &Task, opt: &PlanOptions) -> f64 {
+    let p = plan(task, opt).unwrap_or_else(|e| panic!("{}: {e}", task.name));
+    assert!(p.fallback.is_none(), "{}: {:?}", task.name, p.fallback);
+    p.duration()
+}
+
+/// Two legs along the reference path's chords, eased to rest where they meet (at a
+/// node of N = 1000, s = ½, and between two, s = 0.5003), turning with the path: the
+/// plan equals the two legs planned alone to 1e-7, with friction and with optimal
+/// sharing too, and passes the audit. (Such paths were refused: "the path jumps at
+/// s = 0.5 … by 5.55e-17 m", one ulp of the position, or "a corner … its derivative
+/// jumps from 7.9e-12 to 5.7e-11", the curvature break's own step; then the IK
+/// prediction across its bracket ran the joints off to 10⁵ rad.)
+#[test]
+fn legs_eased_to_rest_at_a_corner_plan_as_the_legs_alone() {
+    let p = |s: f64| PaperPath.point(s).pos;
+    let (a, m, b) = ((p(0.0), 0.0), (p(0.5), PI / 12.0), (p(1.0), PI / 6.0));
+    for (friction, load_sharing) in
+        [(false, LoadSharing::MinNorm), (true, LoadSharing::MinNorm), (false, LoadSharing::Optimal)]
+    {
+        let opt = PlanOptions { load_sharing, ..Default::default() };
+        let with = |mut t: Task| {
+            t.friction = friction;
+            t
+        };
+        let alone = planned(&with(leg(a, m)), &opt) + planned(&with(leg(m, b)), &opt);
+        for c in [0.5, 0.5003] {
+            let task = with(legs(a, m, b, c));
+            let t = planned(&task, &opt);
+            eprintln!("{} (friction {friction}, {load_sharing:?}): T = {t:.10} s, legs alone {alone:.10} s", task.name);
+            assert!(((t - alone) / alone).abs() < 1e-7, "{}: {t} vs the legs' {alone}", task.name);
+            let au = audit(&plan(&task, &opt).unwrap(), 2000);
+            assert!(au.worst < 1.0 + 1e-4 && au.newton < 1e-6, "{}: re-evaluated {au:?}", task.name);
+        }
+    }
+}
+
+/// The reference path run by σ(s) = s* + 4(s − s*)³ (σ′ = σ″ = 0 at s*, on a node of
+/// N = 1000 and between two), and two legs eased to rest that meet in line: the
+/// object need not stop there, yet ṡ would have to be unbounded. Refused by name,
+/// by either solver. (A fold's split stopped the object there: T = 0.3773 s, 40 %
+/// above the 0.2693 s of the same geometric path, with exit status 0.)
+#[test]
+fn a_parameter_at_rest_where_the_path_goes_straight_on_is_refused_by_name() {
+    let eased = |at: f64| {
+        let mut task = paper1989();
+        task.path = Arc::new(FnPath(move |s: f64| {
+            let d = s - at;
+            let (w, dw, ddw) = (at + 4.0 * d * d * d, 12.0 * d * d, 24.0 * d);
+            let p = PaperPath.point(w);
+            PathPoint {
+                pos: p.pos,
+                dpos: p.dpos * dw,
+                ddpos: p.ddpos * dw * dw + p.dpos * ddw,
+                rot: p.rot,
+                omega: p.omega * dw,
+                domega: p.domega * dw * dw + p.omega * ddw,
+            }
+        }));
+        (task, at)
+    };
+    let p = |s: f64| PaperPath.point(s).pos;
+    let in_line = (legs((p(0.0), 0.0), ((p(0.0) + p(1.0)) * 0.5, PI / 12.0), (p(1.0), PI / 6.0), 0.5003), 0.5003);
+    for (task, at) in [eased(0.5), eased(0.50037), in_line] {
+        for algorithm in [Solver::PhasePlane, Solver::Reachability] {
+            match plan(&task, &PlanOptions { algorithm, ..Default::default() }) {
+                Err(PlanError::Task(e @ TaskError::ParameterAtRest { s })) => {
+                    assert!((s - at).abs() < 1e-6, "{}: at s = {s}, not {at}", task.name);
+                    assert!(e.to_string().contains("parameterise the path by s itself"), "{e}");
+                }
+                Err(e) => panic!("{} ({algorithm:?}): {e}", task.name),
+                Ok(p) => panic!("{} ({algorithm:?}): planned, T = {}", task.name, p.duration()),
+            }
+        }
+    }
+}
