@@ -131,3 +131,31 @@ fn a_parameter_at_rest_where_the_path_goes_straight_on_is_refused_by_name() {
         }
     }
 }
+
+/// Rigid grasps, friction and optimal sharing on one leg eased to rest at its end
+/// (smoothstep): there the joints are at rest whatever ṡ is (it ends at ṡ = 6.5),
+/// their friction static. The final instant was written with q̇ of 1e-19 rad/s (the
+/// quintic evaluated at its end), taken for moving, and the final audit refused the
+/// plan at N = 1000 and 2000 ("arm 1 joint 1 needs 124.8 N m … beyond its limit of
+/// 97.6"). Now the end of an interval is its node's values: T equals the same leg
+/// run linearly in s, whose end is an ordinary rest, to 1e-7.
+#[test]
+fn a_leg_eased_to_its_end_with_friction_and_rigid_grasps_passes_its_audit() {
+    use cotopp::task::reference::paper1989_6dof;
+    let p = |s: f64| PaperPath.point(s).pos;
+    let (m, b) = ((p(0.5), PI / 12.0), (p(1.0), PI / 6.0));
+    let leg_as = |eased: bool| {
+        let mut task = paper1989_6dof();
+        task.friction = true;
+        task.path = Arc::new(FnPath(move |s: f64| {
+            let w = if eased { (s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s), 6.0 - 12.0 * s) } else { (s, 1.0, 0.0) };
+            line(m, b, w)
+        }));
+        task
+    };
+    for grid in [1000, 2000] {
+        let opt = PlanOptions { grid, load_sharing: LoadSharing::Optimal, ..Default::default() };
+        let (t, want) = (planned(&leg_as(true), &opt), planned(&leg_as(false), &opt));
+        assert!(((t - want) / want).abs() < 1e-7, "N = {grid}: eased {t}, linear {want}");
+    }
+}

@@ -288,10 +288,16 @@ fn eval(seg: &Segment, tau: f64) -> Sample {
 }
 
 /// Quintic Hermite through value, slope and curvature at both ends of [0, h]:
-/// value, first and second derivative at τ.
+/// value, first and second derivative at τ; at τ = h the end conditions themselves
+/// (the polynomial there is off by rounding: a joint at rest at the end of a path
+/// eased to a stop, q′ = 0, was written moving at 1e-19 rad/s, and its friction
+/// taken for kinetic).
 #[inline]
 #[allow(clippy::too_many_arguments, reason = "the six end conditions of a quintic, named as in its formula")]
 pub fn hermite5(h: f64, y0: f64, d0: f64, dd0: f64, y1: f64, d1: f64, dd1: f64, tau: f64) -> (f64, f64, f64) {
+    if tau == h {
+        return (y1, d1, dd1);
+    }
     eval_quintic(&quintic(h, y0, d0, dd0, y1, d1, dd1), tau)
 }
 
