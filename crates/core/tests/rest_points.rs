@@ -159,3 +159,44 @@ fn a_leg_eased_to_its_end_with_friction_and_rigid_grasps_passes_its_audit() {
         assert!(((t - want) / want).abs() < 1e-7, "N = {grid}: eased {t}, linear {want}");
     }
 }
+
+/// A limit on the object's acceleration where the path stops (legs eased to rest at
+/// a corner, and at the ends): its rows live in the plane of the path's tangent and
+/// normal, and there the tangent is the limit of P′/|P′| on each side, not a fixed
+/// axis (which made the rows jump at the node: the phase plane stalled, "ṡ falls to
+/// zero at s = 0.500300", and the stand-in planned 0.03 % slow, an error with
+/// friction; at a fold likewise). T equals the legs planned alone as straight lines
+/// in s, and up and down a line 4·√(L/a), to 1e-7.
+#[test]
+fn an_object_acceleration_limit_holds_where_the_path_stops() {
+    use cotopp::task::ObjectLimits;
+    let p = |s: f64| PaperPath.point(s).pos;
+    let (a, m, b) = ((p(0.0), 0.0), (p(0.5), PI / 12.0), (p(1.0), PI / 6.0));
+    let limited = |mut t: Task| {
+        t.object_limits = ObjectLimits { acceleration: Some(2.0), ..Default::default() };
+        t
+    };
+    let opt = PlanOptions::default();
+    let alone = planned(&limited(leg(a, m)), &opt) + planned(&limited(leg(m, b)), &opt);
+    for c in [0.5, 0.5003] {
+        let task = limited(legs(a, m, b, c));
+        let t = planned(&task, &opt);
+        assert!(((t - alone) / alone).abs() < 1e-7, "{}: {t} vs the legs' {alone}", task.name);
+        let au = audit(&plan(&task, &opt).unwrap(), 2000);
+        assert!(au.object < 1.0 + 1e-4 && au.worst < 1.0 + 1e-4, "{}: re-evaluated {au:?}", task.name);
+    }
+    // Straight up 0.1 m and back down (a fold at s = ½), the acceleration limit the
+    // only one that binds: bang-bang along a line, T = 4·√(L/a) exactly.
+    let mut fold = limited(paper1989());
+    fold.object_limits.acceleration = Some(1.5);
+    fold.path = Arc::new(FnPath(|s: f64| PathPoint {
+        pos: Vec3::new(0.3, 0.4, 0.22 + 0.4 * s * (1.0 - s)),
+        dpos: Vec3::new(0.0, 0.0, 0.4 * (1.0 - 2.0 * s)),
+        ddpos: Vec3::new(0.0, 0.0, -0.8),
+        rot: rot_z(0.0),
+        omega: Vec3::zeros(),
+        domega: Vec3::zeros(),
+    }));
+    let (t, exact) = (planned(&fold, &opt), 4.0 * (0.1f64 / 1.5).sqrt());
+    assert!(((t - exact) / exact).abs() < 1e-7, "up and down: {t} vs 4√(L/a) = {exact}");
+}

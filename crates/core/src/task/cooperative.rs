@@ -1130,7 +1130,7 @@ impl Task {
                 row = JointRateRows::write(&arm.robot, &jp.dq[i], &jp.ddq[i], &mut rows, row);
             }
             if self.object_limits.any() {
-                ObjectRows::write(&self.object_limits, &p, &mut rows, row);
+                ObjectRows::write(&self.object_limits, &points, i, &mut rows, row);
             }
         }
         // A joint that does not move (q′ ≡ 0 but for rounding, as the base joint on a

@@ -228,6 +228,23 @@ impl JointRateRows {
     }
 }
 
+/// The path's unit tangent at node i of `points`: P′/|P′|; where the path stops
+/// (P′ = 0: a fold's bracket, an end or a corner eased to rest, where ṡ need not be
+/// 0) its limit on the side the node belongs to, the side whose neighbour moves:
+/// ±P″/|P″| signed as that neighbour's P′ (a fixed direction there broke the
+/// acceleration rows' continuity with the side's, and the phase plane stalled).
+fn tangent(points: &[super::PathPoint], i: usize) -> Vec3 {
+    let p = &points[i];
+    let speed = p.dpos.norm();
+    if speed > 0.0 {
+        return p.dpos / speed;
+    }
+    let moving = |j: Option<usize>| j.and_then(|j| points.get(j)).filter(|q| q.dpos.norm() > 0.0);
+    let Some(side) = moving(i.checked_sub(1)).or_else(|| moving(Some(i + 1))) else { return Vec3::x() };
+    let curve = p.ddpos.norm();
+    if curve > 0.0 { p.ddpos * (p.ddpos.dot(&side.dpos).signum() / curve) } else { side.dpos / side.dpos.norm() }
+}
+
 /// The object's speed |ṗ| = |P′|·ṡ (a row |P′|²·x within v²), angular speed
 /// |ω| = |Ω|·ṡ (|Ω|²·x within w²) and acceleration (the polygon of
 /// [`super::object::ACCELERATION_SIDES`] rows on (a_t, a_n)), at the path point `p`.
@@ -247,12 +264,19 @@ impl ObjectRows {
         speed.into_iter().chain(angular).chain(accel)
     }
 
-    /// Writes the rows from `first` on; returns the next free row.
-    pub fn write(limits: &super::ObjectLimits, p: &super::PathPoint, rows: &mut NodeRows, first: usize) -> usize {
+    /// Writes node i's rows (the path's nodes `points`) from `first` on; returns the
+    /// next free row.
+    pub fn write(
+        limits: &super::ObjectLimits,
+        points: &[super::PathPoint],
+        i: usize,
+        rows: &mut NodeRows,
+        first: usize,
+    ) -> usize {
         let mut row = first;
+        let p = &points[i];
         let speed = p.dpos.norm();
-        // The tangent (where the path stops, at a fold, any: P′ = 0 and ṡ = 0 there).
-        let t = if speed > 0.0 { p.dpos / speed } else { Vec3::x() };
+        let t = tangent(points, i);
         let along = p.ddpos.dot(&t);
         let normal = (p.ddpos - t * along).norm();
         let sides = super::object::ACCELERATION_SIDES;
