@@ -200,3 +200,29 @@ fn an_object_acceleration_limit_holds_where_the_path_stops() {
     let (t, exact) = (planned(&fold, &opt), 4.0 * (0.1f64 / 1.5).sqrt());
     assert!(((t - exact) / exact).abs() < 1e-7, "up and down: {t} vs 4√(L/a) = {exact}");
 }
+
+/// A boundary speed at an end where the path stops (a leg eased to rest there):
+/// the object is at rest whatever ṡ is, so ṡ = 2 at the start or 3 at the end is the
+/// same state as ṡ = 0, and the plan is the same (the phase plane stalled on it, "ṡ
+/// falls to zero at s = 0", the stand-in 0.26 % slow; with friction an error, "the
+/// timing law overflows … s̈ = inf"). T equals the leg run linearly in s, rest to
+/// rest, to 1e-7, with friction too.
+#[test]
+fn a_boundary_speed_where_the_path_stops_is_rest() {
+    let p = |s: f64| PaperPath.point(s).pos;
+    let (a, m) = ((p(0.0), 0.0), (p(0.5), PI / 12.0));
+    for friction in [false, true] {
+        let mut linear = leg(a, m);
+        linear.friction = friction;
+        let want = planned(&linear, &PlanOptions::default());
+        for (sd_start, sd_end) in [(2.0, 0.0), (0.0, 3.0), (2.0, 2.0)] {
+            let mut eased = linear.clone();
+            eased.path = Arc::new(FnPath(move |s: f64| {
+                line(a, m, (s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s), 6.0 - 12.0 * s))
+            }));
+            (eased.sd_start, eased.sd_end) = (sd_start, sd_end);
+            let t = planned(&eased, &PlanOptions::default());
+            assert!(((t - want) / want).abs() < 1e-7, "ṡ = {sd_start}, {sd_end} (friction {friction}): {t} vs {want}");
+        }
+    }
+}

@@ -177,19 +177,18 @@ pub fn solve(c: &Constraints, x_start: f64, x_end: f64, opt: &Options) -> Result
     super::accelerates(c, &sv.mvc, x_start, x_end)?;
     // A rest end where every row's a and b vanish (the path's P′ and P″ per unit s do:
     // an eased s) bounds no ṡ there: ṡ is unbounded next to it, and no curve starts.
-    for (i, x) in [(0, x_start), (n, x_end)] {
-        if x == 0.0 && sv.is_fold(i) && !sv.mvc[i].is_finite() {
+    for i in [0, n] {
+        if sv.is_fold(i) && !sv.mvc[i].is_finite() {
             return Err(ToppError::ParameterAtRest { s: c.s[i] });
         }
     }
-    // A rest end at a fold (every inertia zero there, so every velocity q′·ṡ is zero
-    // whatever ṡ is) is reached at no cost from any ṡ up to the MVC there: s̈ is
-    // unbounded next to it, so ṡ can fall to zero in no time at all. The profile
-    // ends at the MVC, along the fold's singular arc.
+    // An end at a fold (every inertia zero there, so every velocity q′·ṡ is zero
+    // whatever ṡ is) is at rest at any ṡ up to the MVC there, the boundary speed
+    // given or 0 alike: s̈ is unbounded next to it, so ṡ can change in no time at all.
+    // The profile ends at the MVC, along the fold's singular arc.
     let mut arcs = Vec::new();
     let mut boundary = |sv: &mut Solver, i: usize, x: f64| -> (f64, f64) {
-        if x == 0.0
-            && sv.is_fold(i)
+        if sv.is_fold(i)
             && let Some(br) = sv.singular_bridge(c.s[i], sv.mvc[i])
         {
             let inner = if i == 0 { br.s.len() - 1 } else { 0 };
