@@ -342,3 +342,34 @@ fn errors_inside_script_functions_name_their_own_line() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Two UR5e arms (rigid grasps, acceleration limits) through three waypoints, each
+/// leg eased to rest by smoothstep and written with `if`, the legs meeting at a
+/// corner: the plan equals the two legs planned alone as straight lines, to 1e-7.
+/// (The IK start after the corner's bracket came from a parabola through q″ on both
+/// sides of it, radians off: "arm 2 at s = 0.541000: no inverse-kinematics solution".)
+#[test]
+fn two_ur5e_through_waypoints_stopping_at_each_plan_as_the_legs_alone() {
+    let shipped = std::fs::read_to_string(script("two-ur5e.rhai")).unwrap();
+    let line = "t.path = line([0.45, 0.45, 0.30], [0.60, 0.45, 0.50]);";
+    assert!(shipped.contains(line));
+    let with = |path: &str| load_str(&shipped.replace(line, path), "waypoints.rhai", None).unwrap();
+    let legs = with(
+        "let a = [0.45, 0.45, 0.30]; let m = [0.55, 0.45, 0.38]; let b = [0.60, 0.40, 0.50];
+         t.path = |s| { let p = [0.0, 0.0, 0.0];
+             if s < 0.4 { let u = s / 0.4; let w = u * u * (3.0 - 2.0 * u);
+                 p = [a[0] + (m[0] - a[0]) * w, a[1] + (m[1] - a[1]) * w, a[2] + (m[2] - a[2]) * w]; }
+             else { let u = (s - 0.4) / 0.6; let w = u * u * (3.0 - 2.0 * u);
+                 p = [m[0] + (b[0] - m[0]) * w, m[1] + (b[1] - m[1]) * w, m[2] + (b[2] - m[2]) * w]; }
+             #{ position: p, rotation: identity() } };",
+    );
+    let first = with("t.path = line([0.45, 0.45, 0.30], [0.55, 0.45, 0.38]);");
+    let second = with("t.path = line([0.55, 0.45, 0.38], [0.60, 0.40, 0.50]);");
+    let t = |task: &cotopp::task::Task| {
+        let p = plan(task, &PlanOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert!(p.fallback.is_none(), "{:?}", p.fallback);
+        p.duration()
+    };
+    let (whole, alone) = (t(&legs), t(&first) + t(&second));
+    assert!(((whole - alone) / alone).abs() < 1e-7, "{whole} vs the legs' {alone}");
+}

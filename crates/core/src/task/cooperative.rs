@@ -729,11 +729,15 @@ const FOLLOW_STEPS: usize = 16;
 
 /// The IK start at node i: the Taylor series of q from node i − 1, with q''' and
 /// q'''' from the parabola through the last three nodes' q''. Its error is O(h⁵),
-/// mostly within the IK tolerance, so most nodes need no Newton step.
+/// mostly within the IK tolerance, so most nodes need no Newton step. Not through a
+/// bracket (two nodes a millionth of a step apart, across which q″ may jump: the
+/// parabola's q‴ would be the jump over the bracket's width, and the step on from
+/// it radians off): there the series stops at q″.
 fn predict(jp: &JointPath, s: &[f64], i: usize) -> JVec {
     let h = s[i] - s[i - 1];
     let mut q = jp.q[i - 1] + jp.dq[i - 1] * h + jp.ddq[i - 1] * (0.5 * h * h);
-    if i >= 3 {
+    let spaced = |k: usize| s[k] - s[k - 1] >= 0.25 * h;
+    if i >= 3 && spaced(i - 1) && spaced(i - 2) {
         // q''(s_{i-1} + t) ≈ q''_{i-1} + B·t + C·t² through nodes i − 2 and i − 3.
         let (t1, t2) = (s[i - 2] - s[i - 1], s[i - 3] - s[i - 1]);
         let d1 = (jp.ddq[i - 2] - jp.ddq[i - 1]) * (1.0 / t1);
