@@ -88,6 +88,13 @@ fn legs_eased_to_rest_at_a_corner_plan_as_the_legs_alone() {
             assert!(((t - alone) / alone).abs() < 1e-7, "{}: {t} vs the legs' {alone}", task.name);
             let au = audit(&plan(&task, &opt).unwrap(), 2000);
             assert!(au.worst < 1.0 + 1e-4 && au.newton < 1e-6, "{}: re-evaluated {au:?}", task.name);
+            // Coarse grids too (N = 4 to 12 were refused as a singular configuration:
+            // the joint check halved the intervals beside the corner's bracket, whose
+            // nodes are at rest by the snap, off by the bracket's width times q″).
+            for grid in [4, 10] {
+                let coarse = planned(&task, &PlanOptions { grid, ..opt.clone() });
+                assert!(((coarse - alone) / alone).abs() < 1e-5, "{} (N = {grid}): {coarse} vs {alone}", task.name);
+            }
         }
     }
 }

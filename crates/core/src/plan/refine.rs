@@ -37,8 +37,17 @@ fn unresolved(d: &PathDynamics, limit: f64) -> Vec<(usize, usize, f64)> {
     let mut out = Vec::new();
     for (a, jp) in d.joints.iter().enumerate() {
         // A break's bracket is not followed by the joint path (at a fold both its
-        // nodes are at rest, a millionth of a step apart) and is never halved.
-        for i in (0..d.s.len() - 1).filter(|&i| !d.constraints.is_break(i)) {
+        // nodes are at rest, a millionth of a step apart) and is never halved. Nor is
+        // an interval beside a bracket where the path stops: its node's q′ is zero by
+        // the snap (off by the bracket's width times q″), and halving the interval
+        // only makes that its larger share (at N = 10 legs eased to rest at a corner
+        // were refused as a singular configuration). Next to rest |q′| is small: no
+        // singularity hides there.
+        let c = &d.constraints;
+        let at_rest_bracket =
+            |k: usize| jp.dq[k].iter().all(|&v| v == 0.0) && (c.is_break(k) || (k > 0 && c.is_break(k - 1)));
+        let followed = |i: usize| !c.is_break(i) && !at_rest_bracket(i) && !at_rest_bracket(i + 1);
+        for i in (0..d.s.len() - 1).filter(|&i| followed(i)) {
             let node = |k: usize| (&jp.q[k], &jp.dq[k], &jp.ddq[k]);
             let bad = joint_badness(d.s[i + 1] - d.s[i], node(i), node(i + 1));
             if bad > limit {
