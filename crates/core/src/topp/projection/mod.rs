@@ -162,7 +162,7 @@ pub fn free_interval(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64]) -> (f64, f6
 /// The λ a plan writes: the least |λ| within [`free_interval`] (least squeezing of the
 /// object); where the interval is empty (rounding between nodes), the λ whose worst
 /// excess of any row, relative to the row's half-range, is least
-/// ([`least_excess`]): the midpoint of the interval's ends would be a wild λ
+/// (`least_excess`): the midpoint of the interval's ends would be a wild λ
 /// next to where a row's e changes sign (its end there is (hi − τ)/e, e → 0).
 pub fn least_free(tau: &[f64], e: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
     let (bot, top) = free_interval(tau, e, lo, hi);
