@@ -233,3 +233,38 @@ fn a_boundary_speed_where_the_path_stops_is_rest() {
         }
     }
 }
+
+/// The reference path run by σ(s) = ½ + 4(s − ½)³ + 10⁻⁴·s: its parameter nearly
+/// comes to rest at s = ½ (σ′ = 10⁻⁴ there), and no grid the check's rounds reach
+/// resolves it: the phase plane's profile breaks a limit there by 2 %, and the
+/// stand-in, valid (audited) but 38 % slower, is what is planned. Its note says how
+/// much slower than the refused profile, so a user is not left to think it optimal.
+/// (Open in issue 14: such a path wants planning by path length.)
+#[test]
+fn a_path_nearly_at_rest_is_planned_slowly_and_says_how_slowly() {
+    let mut task = paper1989();
+    task.path = Arc::new(FnPath(|s: f64| {
+        let d = s - 0.5;
+        let (w, dw, ddw) = (0.5 + 4.0 * d * d * d + 1e-4 * s, 12.0 * d * d + 1e-4, 24.0 * d);
+        let p = PaperPath.point(w);
+        PathPoint {
+            pos: p.pos,
+            dpos: p.dpos * dw,
+            ddpos: p.ddpos * dw * dw + p.dpos * ddw,
+            rot: p.rot,
+            omega: p.omega * dw,
+            domega: p.domega * dw * dw + p.omega * ddw,
+        }
+    }));
+    let p = plan(&task, &PlanOptions::default()).unwrap();
+    let note = p.fallback.as_deref().unwrap_or_default();
+    let said: f64 = note
+        .split("whose plan takes ")
+        .nth(1)
+        .and_then(|rest| rest.split(" % longer").next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("T = {}: {note:?}", p.duration()));
+    assert!(said > 30.0, "{note}");
+    let au = audit(&p, 1000);
+    assert!(au.worst < 1.0 + 1e-4, "re-evaluated {au:?}");
+}

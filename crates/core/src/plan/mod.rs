@@ -211,6 +211,10 @@ pub const VERIFY_TOLERANCE: f64 = 1e-4;
 /// stand-in (or an error); as many again for a search that finds no switching point.
 const CHECK_ROUNDS: usize = 8;
 
+/// How much longer than a refused phase-plane plan the stand-in's may take before its
+/// note says so (the first-order solver is 1e-4 to 1e-3 longer at N = 1000).
+const STAND_IN_GAP: f64 = 0.01;
+
 /// Where a phase-plane plan's own torques break a limit between its knots.
 struct Violation {
     /// The worst row…
@@ -395,6 +399,8 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
     // halvings must not leave the check no room.
     let (mut first_checked, mut first_searched) = (None, None);
     let (mut round, mut search_round) = (0, 0);
+    // T of a phase-plane plan the check or the audit refused, for the stand-in's note.
+    let mut attempt = None;
     let mut projected = None;
     let (why, refused) = loop {
         match solve_on(task, opt, opt.algorithm, &mut dynamics, &mut timing, &mut projected) {
@@ -446,6 +452,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                     }
                 };
                 // The samples (refined) and the time spent go on to the stand-in.
+                attempt = Some(p.duration());
                 (dynamics, timing) = (p.dynamics, p.timing);
                 break verdict;
             }
@@ -477,8 +484,15 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
         return Err(refused);
     }
     let (profile, trajectory) = solve_on(task, opt, Solver::Reachability, &mut dynamics, &mut timing, &mut projected)?;
-    let fallback = Some(format!("{why}; planned with the reachability solver instead"));
-    let mut p = Plan::new(task, dynamics, profile, trajectory, timing, fallback);
+    let mut p = Plan::new(task, dynamics, profile, trajectory, timing, None);
+    let mut note = format!("{why}; planned with the reachability solver instead");
+    // What the stand-in gives away against the refused profile (a hair beyond a
+    // limit, so a hair fast): where that is much, it is said (a path whose parameter
+    // nearly comes to rest: 38 %).
+    if let Some(t) = attempt.filter(|&t| p.duration() > t * (1.0 + STAND_IN_GAP)) {
+        note += &format!(", whose plan takes {:.1} % longer than the refused one", 100.0 * (p.duration() / t - 1.0));
+    }
+    p.fallback = Some(note);
     p.audited()?;
     Ok(p)
 }
