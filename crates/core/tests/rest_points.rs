@@ -12,7 +12,7 @@ use cotopp::math::{Vec3, rot_z};
 use cotopp::plan::{LoadSharing, PlanError, PlanOptions, plan};
 use cotopp::task::path::{FnPath, PaperPath, PathPoint};
 use cotopp::task::reference::paper1989;
-use cotopp::task::{Task, TaskError};
+use cotopp::task::{ObjectPath, Task, TaskError};
 use cotopp::topp::Solver;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -53,6 +53,22 @@ fn leg(from: Waypoint, to: Waypoint) -> Task {
     let mut task = paper1989();
     task.path = Arc::new(FnPath(move |s: f64| line(from, to, (s, 1.0, 0.0))));
     task
+}
+
+/// The paper's path run by σ(s) (`sigma` gives σ, σ′, σ″): the same geometric path.
+fn paper_path_run_by(sigma: impl Fn(f64) -> (f64, f64, f64) + Send + Sync + 'static) -> Arc<dyn ObjectPath> {
+    Arc::new(FnPath(move |s: f64| {
+        let (w, dw, ddw) = sigma(s);
+        let p = PaperPath.point(w);
+        PathPoint {
+            pos: p.pos,
+            dpos: p.dpos * dw,
+            ddpos: p.ddpos * dw * dw + p.dpos * ddw,
+            rot: p.rot,
+            omega: p.omega * dw,
+            domega: p.domega * dw * dw + p.omega * ddw,
+        }
+    }))
 }
 
 fn planned(task: &Task, opt: &PlanOptions) -> f64 {
@@ -108,19 +124,10 @@ fn legs_eased_to_rest_at_a_corner_plan_as_the_legs_alone() {
 fn a_parameter_at_rest_where_the_path_goes_straight_on_is_refused_by_name() {
     let eased = |at: f64| {
         let mut task = paper1989();
-        task.path = Arc::new(FnPath(move |s: f64| {
+        task.path = paper_path_run_by(move |s| {
             let d = s - at;
-            let (w, dw, ddw) = (at + 4.0 * d * d * d, 12.0 * d * d, 24.0 * d);
-            let p = PaperPath.point(w);
-            PathPoint {
-                pos: p.pos,
-                dpos: p.dpos * dw,
-                ddpos: p.ddpos * dw * dw + p.dpos * ddw,
-                rot: p.rot,
-                omega: p.omega * dw,
-                domega: p.domega * dw * dw + p.omega * ddw,
-            }
-        }));
+            (at + 4.0 * d * d * d, 12.0 * d * d, 24.0 * d)
+        });
         (task, at)
     };
     let p = |s: f64| PaperPath.point(s).pos;
@@ -243,19 +250,10 @@ fn a_boundary_speed_where_the_path_stops_is_rest() {
 #[test]
 fn a_path_nearly_at_rest_is_planned_slowly_and_says_how_slowly() {
     let mut task = paper1989();
-    task.path = Arc::new(FnPath(|s: f64| {
+    task.path = paper_path_run_by(|s| {
         let d = s - 0.5;
-        let (w, dw, ddw) = (0.5 + 4.0 * d * d * d + 1e-4 * s, 12.0 * d * d + 1e-4, 24.0 * d);
-        let p = PaperPath.point(w);
-        PathPoint {
-            pos: p.pos,
-            dpos: p.dpos * dw,
-            ddpos: p.ddpos * dw * dw + p.dpos * ddw,
-            rot: p.rot,
-            omega: p.omega * dw,
-            domega: p.domega * dw * dw + p.omega * ddw,
-        }
-    }));
+        (0.5 + 4.0 * d * d * d + 1e-4 * s, 12.0 * d * d + 1e-4, 24.0 * d)
+    });
     let p = plan(&task, &PlanOptions::default()).unwrap();
     let note = p.fallback.as_deref().unwrap_or_default();
     let said: f64 = note
