@@ -1356,12 +1356,8 @@ impl Task {
                 let mut folds =
                     if folds_found { Vec::new() } else { super::fold::locate(&*self.path, &s, &points, &brackets) };
                 if !folds_found {
-                    // A fold on a node is bracketed too: the node goes. Not a bracket's
-                    // end (a break on a node, two legs eased to rest meeting there): its
-                    // bracket is at rest already, the fold's (super::fold::snap).
-                    let bracket_end = |x: f64| brackets.iter().any(|&(l, r)| x == l || x == r);
-                    let mut on_nodes = super::fold::inner_nodes(&points);
-                    on_nodes.retain(|&i| !bracket_end(s[i]));
+                    // A fold on a node is bracketed too: the node goes.
+                    let on_nodes = super::fold::inner_nodes(&s, &points, &brackets);
                     folds.extend(on_nodes.iter().map(|&i| s[i]));
                     s = s.iter().enumerate().filter(|(i, _)| !on_nodes.contains(i)).map(|(_, &x)| x).collect();
                 }

@@ -87,9 +87,9 @@ const STRAIGHT_ON: f64 = 1e-3;
 /// neighbour's; their least speed (golden section between the neighbours) must vanish
 /// as a located fold's does, and the velocity on either side must point the same way.
 pub(crate) fn at_rest(path: &dyn ObjectPath, s: &[f64], points: &[PathPoint]) -> Option<f64> {
-    let n = points.len();
-    for i in 1..n.saturating_sub(1) {
-        let (l, v, r) = (speed(&points[i - 1]), speed(&points[i]), speed(&points[i + 1]));
+    let speeds: Vec<f64> = points.iter().map(speed).collect();
+    for i in 1..points.len().saturating_sub(1) {
+        let (l, v, r) = (speeds[i - 1], speeds[i], speeds[i + 1]);
         if !(v <= l && v <= r && v <= 0.5 * l.max(r)) {
             continue;
         }
@@ -157,14 +157,20 @@ pub(crate) fn clear_near(s: &mut Vec<f64>, folds: &[f64], brackets: &[(f64, f64)
             (r, NEAR * (s[i] - s[i - 1]))
         })
         .collect();
-    let bracket_end = |x: f64| brackets.iter().any(|&(l, r)| x == l || x == r);
     let (first, end) = (s[0], s[last]);
-    s.retain(|&x| x == first || x == end || bracket_end(x) || near.iter().all(|&(r, d)| (x - r).abs() >= d));
+    s.retain(|&x| x == first || x == end || bracket_end(brackets, x) || near.iter().all(|&(r, d)| (x - r).abs() >= d));
 }
 
-/// The fold nodes of `points` but the first and the last.
-pub(crate) fn inner_nodes(points: &[PathPoint]) -> Vec<usize> {
-    (1..points.len().saturating_sub(1)).filter(|&i| is_fold(points, i)).collect()
+/// The fold nodes of `points` (at the nodes `s`) but the first and the last, and but
+/// the ends of the `brackets`: a break on a node (two legs eased to rest meeting
+/// there) is at rest across its bracket already, the fold's ([`snap`]).
+pub(crate) fn inner_nodes(s: &[f64], points: &[PathPoint], brackets: &[(f64, f64)]) -> Vec<usize> {
+    (1..points.len().saturating_sub(1)).filter(|&i| is_fold(points, i) && !bracket_end(brackets, s[i])).collect()
+}
+
+/// Whether `x` is an end of one of the `brackets`.
+fn bracket_end(brackets: &[(f64, f64)], x: f64) -> bool {
+    brackets.iter().any(|&(l, r)| x == l || x == r)
 }
 
 /// The bracket of the fold at `r`, strictly inside the sorted grid `s`: [`BRACKET`] of
