@@ -215,6 +215,61 @@ fn ik_reaches_targets_and_reports_why_it_cannot() {
     assert!(matches!(lim, Err(ik::IkError::JointLimit { joint: 3, .. })), "{lim:?}");
 }
 
+#[test]
+fn ik_from_a_seed_that_fails_finds_the_solution_within_the_limits_nearest_it() {
+    // The PUMA 560's three joints at a point in reach: Newton from the zero pose lands
+    // on a branch with joint 2 outside [-45°, 225°] (the error a script without a seed
+    // got at s = 0). Joints 1 and 3 widened to ±350°: two branches within the limits,
+    // in several turns each, to choose from.
+    let mut robot = puma560_3dof();
+    for j in [0, 2] {
+        (robot.links[j].q_min, robot.links[j].q_max) = ((-350f64).to_radians(), 350f64.to_radians());
+    }
+    let chain = Chain::new(&robot);
+    let target = Target::Point(Vec3::new(0.22, 0.16, 0.22));
+    let (opt, zero) = (IkOptions::default(), JVec::zeros());
+    let plain = ik::solve(&robot, &target, &zero, &opt);
+    assert!(matches!(plain, Err(ik::IkError::JointLimit { joint: 2, .. })), "{plain:?}");
+    let q = ik::solve_near(&chain, &target, &zero, &opt, &mut ik::IkData::default()).unwrap();
+    assert!((forward(&robot, &q).tool_pos - Vec3::new(0.22, 0.16, 0.22)).norm() < 1e-12);
+    ik::check_limits(&chain, &q).unwrap();
+    // Every solution within the limits, found apart from it (Newton from every 30°
+    // of the joint box, each turned by whole turns wherever that stays within the
+    // limits), is at least as far from the seed.
+    let turns = |v: f64, lo: f64, hi: f64| {
+        (-2..=2).map(move |k| v + f64::from(k) * std::f64::consts::TAU).filter(move |w| (lo..=hi).contains(w))
+    };
+    let mut nearest = f64::INFINITY;
+    let steps: Vec<f64> = (0..12).map(|k| (-180.0 + 30.0 * f64::from(k)).to_radians()).collect();
+    for &a in &steps {
+        for &b in &steps {
+            for &c in &steps {
+                let Ok(p) = ik::solve(&robot, &target, &q6([a, b, c, 0.0, 0.0, 0.0]), &opt) else { continue };
+                let per_joint: Vec<f64> = (0..3)
+                    .map(|j| {
+                        let (lo, hi) = chain.limits[j];
+                        turns(p[j], lo, hi).map(|w| w * w).fold(f64::INFINITY, f64::min)
+                    })
+                    .collect();
+                nearest = nearest.min(per_joint.iter().sum());
+            }
+        }
+    }
+    assert!(nearest.is_finite(), "no solution within the limits from the grid");
+    let d = q.norm_squared();
+    assert!(d <= nearest * (1.0 + 1e-9), "|q − seed|² = {d}, a solution at {nearest}");
+    // A seed that converges keeps its own branch (the paper's seed: as ik::solve).
+    let seed = q6([69f64.to_radians(), -9f64.to_radians(), -196f64.to_radians(), 0.0, 0.0, 0.0]);
+    let near = ik::solve_near(&chain, &target, &seed, &opt, &mut ik::IkData::default()).unwrap();
+    assert_eq!(near, ik::solve(&robot, &target, &seed, &opt).unwrap());
+    // Out of reach from anywhere: the seed's error, and how many other starts failed.
+    let far = ik::solve_near(&chain, &Target::Point(Vec3::new(3.0, 0.0, 0.5)), &zero, &opt, &mut Default::default());
+    match far {
+        Err(ik::IkError::NoneNear { starts, .. }) => assert_eq!(starts, ik::RESTARTS),
+        other => panic!("{other:?}"),
+    }
+}
+
 /// Robots whose locked joints sit at the start, in the middle and at the end of the
 /// chain, with tool offsets and a turned base, for the moving-joint form's tests.
 fn locked_variants() -> Vec<Robot> {

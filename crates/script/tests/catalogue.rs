@@ -237,6 +237,17 @@ fn cases() -> BTreeMap<&'static str, String> {
             &[("../outside.rhai", "let x = 1;")],
         ),
     );
+    add(
+        "no-seed",
+        run(
+            "no-seed",
+            &task_with(PAPER_PATH)
+                .replace("seed: deg([69, -9, -196]), ", "")
+                .replace("seed: deg([-60, -19, -114]), ", ""),
+            d(),
+            &[],
+        ),
+    );
     add("unreachable", run("unreachable", &task_with("t.path = |s| #{ position: [2.0 + s, 0.3, 0.2] };\n"), d(), &[]));
     add(
         "joint-limit",

@@ -132,6 +132,64 @@ fn every_example_script_checks_and_plans() {
     assert!(n >= 4, "found only {n} scripts");
 }
 
+/// `src` with every arm's `seed: …,` entry taken out (an arm's seed is then its zero
+/// pose).
+fn without_seeds(src: &str) -> String {
+    let mut out = String::new();
+    let mut rest = src;
+    while let Some(at) = rest.find("seed: ") {
+        out.push_str(&rest[..at]);
+        // To the entry's comma, outside brackets and parentheses.
+        let tail = &rest[at..];
+        let mut depth = 0i32;
+        let end = tail
+            .char_indices()
+            .find(|&(_, ch)| {
+                depth += match ch {
+                    '(' | '[' => 1,
+                    ')' | ']' => -1,
+                    _ => 0,
+                };
+                ch == ',' && depth == 0
+            })
+            .map(|(k, _)| k)
+            .expect("a seed without a comma after it");
+        rest = tail[end + 1..].trim_start_matches(' ');
+    }
+    out.push_str(rest);
+    out
+}
+
+#[test]
+fn arms_without_seeds_start_within_their_limits() {
+    // Every arm of the example scripts without its seed: from the zero pose, Newton's
+    // iteration ends outside a joint's limits (PUMA 560 joint 2 at −117.6°) or
+    // nowhere (the Pandas); the configuration nearest the zero pose within the limits
+    // is the start. For the paper's arms it is the one the paper's seeds give.
+    for (file, same) in
+        [("paper1989.rhai", true), ("paper1989-6dof.rhai", true), ("three-arms.rhai", false), ("two-pandas.rhai", true)]
+    {
+        let src = std::fs::read_to_string(script(file)).unwrap();
+        let bare = without_seeds(&src);
+        assert!(!bare.contains("seed:") && bare.len() < src.len(), "{file}: seeds left");
+        let opt = PlanOptions { grid: 400, ..Default::default() };
+        let seeded = plan(&load(&script(file)).unwrap(), &opt).unwrap();
+        let task = load_str(&bare, file, Some(&script(""))).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let p = plan(&task, &opt).unwrap_or_else(|e| panic!("{file} without seeds: {e}"));
+        for (a, arm) in p.task.arms.iter().enumerate() {
+            let q = p.joint_path(p.task.s_start)[a].0;
+            for (k, j) in arm.robot.active_joints().into_iter().enumerate() {
+                let l = &arm.robot.links[j];
+                assert!(q[j] >= l.q_min && q[j] <= l.q_max, "{file}: arm {} joint {} at {}", a + 1, k + 1, q[j]);
+            }
+        }
+        if same {
+            let (x, y) = (p.duration(), seeded.duration());
+            assert!((x - y).abs() < 1e-9 * y, "{file}: T = {x} without seeds, {y} with");
+        }
+    }
+}
+
 fn script_err(src: &str) -> ScriptError {
     match load_str(src, "bad.rhai", None) {
         Ok(t) => panic!("script loaded as task '{}'", t.name),

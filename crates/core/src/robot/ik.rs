@@ -82,6 +82,14 @@ pub enum IkError {
         /// Its upper limit \[m].
         max: f64,
     },
+    #[error("{from_seed}; nor any within the joint limits from {starts} other starts across the joint ranges")]
+    /// [`solve_near`] found no solution from the seed nor from any other start.
+    NoneNear {
+        /// Why the seed's failed.
+        from_seed: Box<IkError>,
+        /// The other starts tried.
+        starts: usize,
+    },
     #[error("the arm has {active} moving joints but the grasp constrains {task} task coordinates; they must be equal")]
     /// Moving joints and task coordinates differ in number.
     Dimension {
@@ -292,6 +300,22 @@ pub fn solve_in(
     opt: &IkOptions,
     data: &mut IkData,
 ) -> Result<JVec, IkError> {
+    let (q, conditioned) = converge(chain, target, start, opt, data)?;
+    check_limits(chain, &q)?;
+    // The solution itself must be well-conditioned.
+    conditioned.map(|()| q)
+}
+
+/// Newton's iteration from `start` to the target, without the joint limits: the
+/// configuration and whether its task Jacobian is well-conditioned (`data` factored
+/// there).
+fn converge(
+    chain: &Chain,
+    target: &Target,
+    start: &JVec,
+    opt: &IkOptions,
+    data: &mut IkData,
+) -> Result<(JVec, Result<(), IkError>), IkError> {
     let m = target.dim();
     let act = chain.joints;
     let extra = &chain.extra;
@@ -308,9 +332,7 @@ pub fn solve_in(
         chain.jacobian(&data.frames, &mut data.jacobian);
         let ts = data.solve.factor_with(&act, &data.jacobian, m, extra);
         if residual < opt.tolerance {
-            check_limits(chain, &q)?;
-            // The solution itself must be well-conditioned.
-            return ts.map(|()| q);
+            return Ok((q, ts));
         }
         let dq = match ts {
             Ok(()) => data.solve.solve_with(&e, &off),
@@ -324,6 +346,95 @@ pub fn solve_in(
         }
     }
     Err(IkError::NoConvergence { residual, iterations: opt.max_iterations })
+}
+
+/// Starts [`solve_near`] tries besides the seed.
+pub const RESTARTS: usize = 128;
+
+/// The configuration reaching `target` within the joint limits nearest `seed` that
+/// Newton's iteration finds: from the seed itself when that converges to one (a
+/// seed near the solution wanted keeps its branch); else from [`RESTARTS`] starts
+/// spread over the joint ranges (a Halton sequence: the same every run), each
+/// solution's revolute joints turned by whole turns to the equivalent nearest the
+/// seed within the limits, the nearest of them in joint space. A seed at a
+/// singular configuration, on a branch outside the limits or far from any solution
+/// thus still finds one where the arm can reach; none found is the seed's error.
+pub fn solve_near(
+    chain: &Chain,
+    target: &Target,
+    seed: &JVec,
+    opt: &IkOptions,
+    data: &mut IkData,
+) -> Result<JVec, IkError> {
+    let from_seed = match solve_in(chain, target, seed, opt, data) {
+        Ok(q) => return Ok(q),
+        Err(e @ IkError::Dimension { .. }) => return Err(e),
+        Err(e) => e,
+    };
+    let ranges: Vec<(f64, f64)> = (0..chain.joints.len())
+        .map(|k| {
+            let (lo, hi) = chain.limits[k];
+            let at = seed[chain.joints[k]];
+            // Unbounded ranges: a turn (or a metre) about the seed.
+            let half = if chain.slides(k) { 1.0 } else { std::f64::consts::PI };
+            if lo.is_finite() && hi.is_finite() && hi - lo <= 2.0 * half { (lo, hi) } else { (at - half, at + half) }
+        })
+        .collect();
+    let mut best: Option<(f64, JVec)> = None;
+    // The seed's own solution first: turned into the limits, it may be the one.
+    for r in 0..=RESTARTS {
+        let mut start = *seed;
+        for (k, &(lo, hi)) in ranges.iter().enumerate().filter(|_| r > 0) {
+            start[chain.joints[k]] = lo + (hi - lo) * halton(r, PRIMES[k]);
+        }
+        let Ok((q, Ok(()))) = converge(chain, target, &start, opt, data) else { continue };
+        let Some(q) = nearest_turn(chain, &q, seed) else { continue };
+        let d = chain.joints.iter().map(|&j| (q[j] - seed[j]).powi(2)).sum::<f64>();
+        if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+            best = Some((d, q));
+        }
+    }
+    // Factored there (and checked) as a solution from the seed would be.
+    let Some((_, q)) = best else { return Err(IkError::NoneNear { from_seed: Box::new(from_seed), starts: RESTARTS }) };
+    solve_in(chain, target, &q, opt, data)
+}
+
+/// The first primes: one Halton base per joint.
+const PRIMES: [usize; MAX_JOINTS] = [2, 3, 5, 7, 11, 13, 17];
+
+/// The r-th element of the van der Corput sequence in `base`, in [0, 1).
+fn halton(mut r: usize, base: usize) -> f64 {
+    let (mut f, mut out) = (1.0, 0.0);
+    while r > 0 {
+        f /= base as f64;
+        out += f * (r % base) as f64;
+        r /= base;
+    }
+    out
+}
+
+/// `q` with each revolute joint turned by whole turns to the equivalent within its
+/// limits nearest `seed`'s; None where a joint has none.
+fn nearest_turn(chain: &Chain, q: &JVec, seed: &JVec) -> Option<JVec> {
+    let turn = 2.0 * std::f64::consts::PI;
+    let mut out = *q;
+    for (k, &j) in chain.joints.iter().enumerate() {
+        let (lo, hi) = chain.limits[k];
+        if !chain.slides(k) {
+            // The equivalent nearest the seed, then moved by turns into the limits.
+            let mut v = q[j] - turn * ((q[j] - seed[j]) / turn).round();
+            if v > hi {
+                v -= turn * ((v - hi) / turn).ceil();
+            } else if v < lo {
+                v += turn * ((lo - v) / turn).ceil();
+            }
+            out[j] = v;
+        }
+        if !(out[j] >= lo && out[j] <= hi) {
+            return None;
+        }
+    }
+    Some(out)
 }
 
 /// Damped least squares: Δq = Jᵀ(JJᵀ + λ²I)⁻¹e, for steps near singularities (J the

@@ -1221,8 +1221,8 @@ impl Task {
         ]
     }
 
-    /// Arm `a`'s configuration at node i reaching `target`: from its seed at the
-    /// first node, else from the joint path's prediction; if that lands on another IK
+    /// Arm `a`'s configuration at node i reaching `target`: the one nearest its seed
+    /// at the first node ([`ik::solve_near`]), else from the joint path's prediction; if that lands on another IK
     /// branch or fails (a coarse step), by continuation from the previous node.
     /// Leaves `ik_data` factored at the solution.
     #[allow(
@@ -1240,10 +1240,12 @@ impl Task {
         ik_data: &mut IkData,
     ) -> Result<JVec, TaskError> {
         let si = s[i];
-        let start = if i == 0 { self.arms[a].seed } else { predict(jp, s, i) };
         let ik_err = |source| TaskError::Ik { arm: a + 1, s: si, source };
+        if i == 0 {
+            return ik::solve_near(chain, target, &self.arms[a].seed, &IkOptions::default(), ik_data).map_err(ik_err);
+        }
+        let start = predict(jp, s, i);
         match ik::solve_in(chain, target, &start, &IkOptions::default(), ik_data) {
-            Ok(q) if i == 0 => Ok(q),
             Ok(q) => {
                 let jump = (q - start).amax();
                 let step = (q - jp.q[i - 1]).amax();
@@ -1258,7 +1260,6 @@ impl Task {
                     Ok(q)
                 }
             }
-            Err(e) if i == 0 => Err(ik_err(e)),
             // A coarse grid step may be too long for the prediction: walk there.
             Err(e) => self.follow_ik(a, chain, jp, s[i - 1], si, target, ik_data).ok_or_else(|| ik_err(e)),
         }
