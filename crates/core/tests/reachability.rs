@@ -179,7 +179,7 @@ fn bad_input_is_an_error() {
         50,
     );
     match reachability::solve(&c, 0.0, 0.0) {
-        Err(ToppError::InfeasibleAtRest { s, constraint: 1 }) => assert!(s > 0.5, "{s}"),
+        Err(ToppError::InfeasibleAtRest { s, constraint: 1, with: None }) => assert!(s > 0.5, "{s}"),
         other => panic!("{other:?}"),
     }
     // Too fast at the end.

@@ -128,12 +128,34 @@ fn gravity_beyond_the_torque_limits_is_infeasible_at_rest() {
         plan(&task, &PlanOptions { grid: 200, torque_scale: 0.05, ..Default::default() }).err().unwrap().to_string();
     assert!(e.contains("even at rest") && e.contains("arm") && e.contains("joint") && e.contains("s = "), "{e}");
     // A limit scaled to almost nothing is written as a person writes it, not as 300
-    // decimals: joint 1's limit times 1e-300.
+    // decimals: joint 2's limit times 1e-300.
     let tiny = plan(&task, &PlanOptions { grid: 200, torque_scale: 1e-300, ..Default::default() }).err().unwrap();
     let e = tiny.to_string();
-    let limit = task.arms[0].robot.links[0].torque_limit * 1e-300;
-    assert!(e.contains("arm 1 joint 1") && e.contains(&format!("limit of {} N m", cotopp::math::human(limit))), "{e}");
-    assert!(e.len() < 200 && e.contains("e-299"), "{e}");
+    let limit = task.arms[0].robot.links[1].torque_limit * 1e-300;
+    assert!(e.contains("arm 1 joint 2") && e.contains(&format!("its limit {} N m", cotopp::math::human(limit))), "{e}");
+    assert!(e.len() < 400 && e.contains("e-298") && e.contains("e-299"), "{e}");
+}
+
+#[test]
+fn infeasible_at_rest_names_the_joints_that_conflict_and_their_static_torques() {
+    // Gravity 10⁴ times the earth's: each joint alone could be kept within its limit
+    // by some path acceleration s̈ (the object accelerating along its path takes load
+    // off it), but not all by one s̈. Joint 1 turns about the vertical and carries no
+    // static torque: it must not be the one blamed for gravity (it was, as the first
+    // pair that failed, "arm 1 joint 1 … the static torque exceeds its limit").
+    let mut task = paper1989();
+    task.gravity *= 1e4;
+    let e = plan(&task, &PlanOptions { grid: 200, ..Default::default() }).err().unwrap().to_string();
+    // The static torques, evaluated apart from the solver at the start's configuration.
+    let s0 = task.s_start;
+    let p = plan(&paper1989(), &PlanOptions { grid: 200, ..Default::default() }).unwrap();
+    let q: Vec<_> = p.joint_path(s0).iter().map(|j| j.0).collect();
+    let st = task.evaluate(s0, 0.0, 0.0, &q, &[]).unwrap();
+    let (joint2, joint1) = (st[0].tau[1], st[0].tau[0]);
+    assert!(joint1.abs() < 1e-9 * joint2.abs(), "joint 1 {joint1}, joint 2 {joint2}");
+    assert!(e.contains("even at rest at s = 0.000000") && !e.contains("joint 1"), "{e}");
+    let named = format!("arm 1 joint 2: static torque {} N m, its limit 186.4 N m", cotopp::math::human(joint2));
+    assert!(e.contains(&named), "{e}\nwants {named}");
 }
 
 #[test]

@@ -259,6 +259,10 @@ fn cases() -> BTreeMap<&'static str, String> {
     );
     add("too-weak", run("too-weak", &task_with(PAPER_PATH), PlanOptions { torque_scale: 0.05, ..d() }, &[]));
     add(
+        "heavy-gravity",
+        run("heavy-gravity", &task_with(&format!("{PAPER_PATH}t.gravity = [0.0, 0.0, -1e5];\n")), d(), &[]),
+    );
+    add(
         "short-range",
         run("short-range", &task_with("t.path = line([0.3, 0.3, 0.22], [0.3, 0.3, 0.22000000001]);\n"), d(), &[]),
     );

@@ -577,7 +577,7 @@ fn solve_on(
         };
         let profile = solved.map_err(|e| {
             timed(&mut timing.solve, clock);
-            PlanError::Topp(explain(&e, &dynamics.labels), e)
+            PlanError::Topp(explain(&e, dynamics), e)
         })?;
         // Refine where the coefficients curve too fast for the grid (a few rounds,
         // at most 8× the nodes), then plan again on the finer grid.
@@ -596,22 +596,47 @@ fn solve_on(
         timed(&mut timing.coefficients, clock);
     };
     let clock = std::time::Instant::now();
-    let trajectory =
-        Trajectory::from_profile(&profile).map_err(|e| PlanError::Topp(explain(&e, &dynamics.labels), e))?;
+    let trajectory = Trajectory::from_profile(&profile).map_err(|e| PlanError::Topp(explain(&e, dynamics), e))?;
     timed(&mut timing.solve, clock);
     Ok((profile, trajectory))
 }
 
 /// A solver error in the task's own words (arm and joint instead of row numbers).
-fn explain(e: &ToppError, labels: &[ConstraintLabel]) -> String {
+fn explain(e: &ToppError, dynamics: &PathDynamics) -> String {
+    let labels = &dynamics.labels;
     match e {
-        ToppError::InfeasibleAtRest { s, constraint } => {
+        ToppError::InfeasibleAtRest { s, constraint, with: None } => {
             let label = &labels[*constraint];
             let load = if label.kind == RowKind::GraspForce { "force" } else { "torque" };
             format!(
                 "{label} cannot hold the motion even at rest at s = {s:.6}: the static {load} (gravity) exceeds its limit of {} {}",
                 crate::math::human(label.physical_limit()),
                 label.unit()
+            )
+        }
+        // Each could be met by some s̈ (the path accelerating to take load off it), not
+        // both by one.
+        ToppError::InfeasibleAtRest { s, constraint, with: Some(q) } => {
+            let c = &dynamics.constraints;
+            // The rows' static terms, where they are the loads (no free variables).
+            let node = c.s.iter().position(|x| x == s).filter(|_| c.m == 0);
+            let row = |j: usize| {
+                let l = &labels[j];
+                let limit = format!("its limit {} {}", crate::math::human(l.physical_limit()), l.unit());
+                match node.map(|i| c.c[c.index(i, j)]) {
+                    Some(load) if load != 0.0 => {
+                        let what = if l.kind == RowKind::GraspForce { "force" } else { "torque" };
+                        format!("{l}: static {what} {} {}, {limit}", crate::math::human(load), l.unit())
+                    }
+                    _ => format!("{l}: {limit}"),
+                }
+            };
+            format!(
+                "{} and {} cannot both hold the motion even at rest at s = {s:.6}: with their static loads (gravity), no path acceleration s̈ keeps both within their limits ({}; {})",
+                labels[*constraint],
+                labels[*q],
+                row(*constraint),
+                row(*q)
             )
         }
         ToppError::InfeasibleTogether { s, constraints } => format!(

@@ -95,16 +95,27 @@ pub fn single_bound(v: &View, x: f64, j: usize, upper: bool) -> f64 {
     if (a > 0.0) == upper { p } else { q }
 }
 
+/// Constraints that no s̈ meets together at ṡ = 0: one without inertia (a = 0) whose
+/// static term lies outside its bounds, or a pair whose bounds ask for s̈ on opposite
+/// sides of a gap (each alone could be met by some s̈).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AtRest {
+    /// A constraint that fails.
+    pub row: usize,
+    /// The one it fails together with, if any.
+    pub with: Option<usize>,
+}
+
 /// The maximum velocity curve at one s, as x_max = ṡ²_max: the first x > 0 where
 /// some pair of bounds crosses (upper < lower) or a zero-inertia constraint breaks.
-/// `Err(j)` when even x = 0 is infeasible, naming a constraint j that fails.
+/// `Err` when even x = 0 is infeasible, naming the constraints that fail ([`AtRest`]).
 ///
 /// Every constraint k gives one upper side `a_k u + (b_k x + d_k y + c_k − hi_k) ≤ 0` and
 /// one lower side `−a_k u − (b_k x + d_k y + c_k − lo_k) ≤ 0`. For an upper side p
 /// (A_p > 0) and a lower side q (A_q < 0) feasibility is, without dividing by a (so
 /// zero-inertia points are exact), `A_p·R_q − A_q·R_p ≤ 0` with R = B x + D y + C:
 /// a quadratic in y = ṡ, or linear in x when neither has a viscous term.
-pub fn max_velocity(v: &View) -> Result<f64, usize> {
+pub fn max_velocity(v: &View) -> Result<f64, AtRest> {
     max_velocity_near(v, &mut None)
 }
 
@@ -112,10 +123,39 @@ pub fn max_velocity(v: &View) -> Result<f64, usize> {
 /// known: `hint` (updated to this s's pair where the walk of [`first_crossing`] ran)
 /// is where that walk starts, most often its answer at once. The answer is the one
 /// [`max_velocity`] gives.
-pub fn max_velocity_near(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize> {
-    if v.d.iter().all(|&d| d == 0.0) {
-        return max_velocity_linear(v, hint);
+pub fn max_velocity_near(v: &View, hint: &mut Option<Pair>) -> Result<f64, AtRest> {
+    let x = if v.d.iter().all(|&d| d == 0.0) { max_velocity_linear(v, hint) } else { max_velocity_viscous(v) };
+    // The first failure found names whichever pair came first: name the worst.
+    x.map_err(|first| worst_at_rest(v).unwrap_or(first))
+}
+
+/// The constraints that fail worst at ṡ = 0: a row without inertia whose static term
+/// lies outside its bounds, else the pair of rows whose bounds on s̈ leave the widest
+/// gap (the lowest upper bound and the highest lower one); None if none fails.
+fn worst_at_rest(v: &View) -> Option<AtRest> {
+    let (mut up, mut down) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
+    for p in 0..v.a.len() {
+        let (a, c) = (v.a[p], v.c[p]);
+        if a == 0.0 {
+            if c > v.hi[p] || c < v.lo[p] {
+                return Some(AtRest { row: p, with: None });
+            }
+            continue;
+        }
+        let (l, h) = ((v.lo[p] - c) / a, (v.hi[p] - c) / a);
+        let (lo, hi) = if a > 0.0 { (l, h) } else { (h, l) };
+        if hi < up.0 {
+            up = (hi, p);
+        }
+        if lo > down.0 {
+            down = (lo, p);
+        }
     }
+    (down.0 > up.0 && up.1 != down.1).then_some(AtRest { row: up.1, with: Some(down.1) })
+}
+
+/// [`max_velocity_near`] with viscous terms.
+fn max_velocity_viscous(v: &View) -> Result<f64, AtRest> {
     let k = v.a.len();
     if k > VISCOUS_PAIRWISE_UP_TO
         && let Some(x) = screened_crossing(v)
@@ -124,7 +164,7 @@ pub fn max_velocity_near(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize
     }
     let mut x_max = f64::INFINITY;
     // Condition q2·x + q1·y + q0 ≤ 0 (y = √x) must hold on [0, x_max].
-    let mut check = |q2: f64, q1: f64, q0: f64, mag: f64, who: usize| -> Result<(), usize> {
+    let mut check = |q2: f64, q1: f64, q0: f64, mag: f64, who: AtRest| -> Result<(), AtRest> {
         // "Feasible at rest" allows for the rounding of the terms in q0, nothing more.
         if q0 > 1e-12 * mag {
             return Err(who);
@@ -140,8 +180,9 @@ pub fn max_velocity_near(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize
         if ap == 0.0 {
             // Zero inertia: the constraint bounds x directly, from both sides.
             let mag = v.c[p].abs() + v.lo[p].abs().max(v.hi[p].abs());
-            check(v.b[p], v.d[p], v.c[p] - v.hi[p], mag, p)?;
-            check(-v.b[p], -v.d[p], v.lo[p] - v.c[p], mag, p)?;
+            let alone = AtRest { row: p, with: None };
+            check(v.b[p], v.d[p], v.c[p] - v.hi[p], mag, alone)?;
+            check(-v.b[p], -v.d[p], v.lo[p] - v.c[p], mag, alone)?;
             continue;
         }
         for q in 0..k {
@@ -149,7 +190,7 @@ pub fn max_velocity_near(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize
                 continue; // a bound and its own mirror never cross (lo ≤ hi)
             }
             let (q2, q1, q0, mag) = pair(v, p, q);
-            check(q2, q1, q0, mag, p)?;
+            check(q2, q1, q0, mag, AtRest { row: p, with: Some(q) })?;
         }
     }
     Ok(x_max)
@@ -158,7 +199,7 @@ pub fn max_velocity_near(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize
 /// [`max_velocity`] without viscous terms: each pair condition is linear in x. With
 /// every side divided by |a| (exact at a = 0 in the limit; a = 0 itself is handled
 /// apart), pair (p up, q down) reads (B⁺_p + B⁻_q)·x + (C⁺_p + C⁻_q) ≤ 0.
-fn max_velocity_linear(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize> {
+fn max_velocity_linear(v: &View, hint: &mut Option<Pair>) -> Result<f64, AtRest> {
     let k = v.a.len();
     // Sides divided by |a|: (B, C) of the upper side with A > 0 and of the lower with A < 0.
     let mut sides: smallvec::SmallVec<[(f64, f64, f64, f64); 64]> = smallvec::smallvec![(0.0, 0.0, 0.0, 0.0); k];
@@ -170,7 +211,7 @@ fn max_velocity_linear(v: &View, hint: &mut Option<Pair>) -> Result<f64, usize> 
             let mag = c.abs() + v.lo[p].abs().max(v.hi[p].abs());
             for (q2, q0) in [(b, c - v.hi[p]), (-b, v.lo[p] - c)] {
                 if q0 > 1e-12 * mag {
-                    return Err(p);
+                    return Err(AtRest { row: p, with: None });
                 }
                 if q2 > 0.0 {
                     x_max = x_max.min(-q0.min(0.0) / q2);
@@ -226,8 +267,8 @@ type Sides = [(f64, f64, f64, f64)];
 
 /// The smallest crossing −q0/q2 over the pairs of sides (up side of p, down side of
 /// q), as a fraction (num, den) compared by cross-multiplication: one division at
-/// the end, not one per pair. `Err(p)` names a side infeasible at rest.
-fn pairwise_crossing(v: &View, sides: &Sides) -> Result<(f64, f64), usize> {
+/// the end, not one per pair. `Err` names a pair infeasible at rest.
+fn pairwise_crossing(v: &View, sides: &Sides) -> Result<(f64, f64), AtRest> {
     let k = v.a.len();
     let (mut num, mut den) = (1.0, 0.0);
     for p in 0..k {
@@ -242,7 +283,7 @@ fn pairwise_crossing(v: &View, sides: &Sides) -> Result<(f64, f64), usize> {
             let (_, _, bq, cq) = sides[q];
             let (q2, q0) = (bp + bq, cp + cq);
             if q0 > 1e-12 * (cp.abs() + cq.abs()) {
-                return Err(p);
+                return Err(AtRest { row: p, with: Some(q) });
             }
             let n = -q0.min(0.0);
             if q2 > 0.0 && n * den < num * q2 {
@@ -657,5 +698,30 @@ mod tests {
         assert!((x - 4.0).abs() < 1e-12);
         let (beta, alpha) = accel_bounds(&v, 1.0);
         assert_eq!((beta, alpha), (-2.0, 0.0));
+    }
+
+    #[test]
+    fn rest_infeasible_names_the_pair_with_the_widest_gap_in_acceleration() {
+        // At rest each row bounds s̈ = u: row 0 to [−1, 1], row 1 to [−4, −2], row 2
+        // (a < 0) to [−11, −9]. Rows 0 and 1 already conflict (the first pair any
+        // loop meets), but the widest gap is row 2's upper bound −9 below row 0's
+        // lower −1; the same with viscous terms, and with as many rows again (the
+        // pairwise loops' other branches).
+        for (viscous, copies) in [(false, 1), (true, 1), (false, 12), (true, 4)] {
+            let base = [(1.0, 0.0), (1.0, 3.0), (-1.0, -10.0)];
+            let rows: Vec<(f64, f64)> = (0..copies).flat_map(|_| base).collect();
+            let k = rows.len();
+            let a: Vec<f64> = rows.iter().map(|r| r.0).collect();
+            let c: Vec<f64> = rows.iter().map(|r| r.1).collect();
+            let (b, d) = (vec![0.5; k], vec![if viscous { 0.1 } else { 0.0 }; k]);
+            let (lo, hi) = (vec![-1.0; k], vec![1.0; k]);
+            let v = View { a: &a, b: &b, c: &c, d: &d, lo: &lo, hi: &hi };
+            let e = max_velocity(&v).unwrap_err();
+            assert_eq!((e.row % 3, e.with.map(|q| q % 3)), (2, Some(0)), "viscous {viscous}, {k} rows: {e:?}");
+        }
+        // A row without inertia outside its bounds fails alone, whatever else fails.
+        let (a, b, c, d) = ([1.0, 1.0, 0.0], [0.0; 3], [0.0, 5.0, 2.0], [0.0; 3]);
+        let v = View { a: &a, b: &b, c: &c, d: &d, lo: &[-1.0; 3], hi: &[1.0; 3] };
+        assert_eq!(max_velocity(&v), Err(AtRest { row: 2, with: None }));
     }
 }

@@ -11,7 +11,7 @@ pub mod reachability;
 mod split;
 mod trajectory;
 
-pub use bounds::{accel_bounds, max_velocity};
+pub use bounds::{AtRest, accel_bounds, max_velocity};
 pub use constraints::{Constraints, Point, View, lagrange_weights};
 pub use phase_plane::{Curve, CurveKind, Options, solve};
 pub use profile::{Knot, Method, Profile, SwitchKind, SwitchPoint};
@@ -150,13 +150,19 @@ pub enum ToppError {
         /// Which constraint.
         constraint: usize,
     },
-    /// Some constraint cannot be met even at rest.
-    #[error("infeasible even at rest at s = {s}: constraint {constraint} cannot be met with ṡ = 0")]
+    /// Some constraint cannot be met even at rest: alone (without inertia there), or
+    /// with another that asks for s̈ on the other side of a gap.
+    #[error(
+        "infeasible even at rest at s = {s}: constraint {constraint}{} cannot be met with ṡ = 0",
+        with.map(|q| format!(" together with constraint {q}")).unwrap_or_default()
+    )]
     InfeasibleAtRest {
         /// Where.
         s: f64,
         /// Which constraint.
         constraint: usize,
+        /// The constraint it fails together with (none: alone).
+        with: Option<usize>,
     },
     /// Several constraints with free variables that no choice of them meets all at
     /// once at rest (each alone could be).

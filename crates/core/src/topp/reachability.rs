@@ -150,7 +150,7 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
 /// that fail alone.
 fn infeasible_at(c: &Constraints, i: usize) -> ToppError {
     match max_velocity(&c.node(i)) {
-        Err(constraint) if c.m == 0 => ToppError::InfeasibleAtRest { s: c.s[i], constraint },
+        Err(j) if c.m == 0 => ToppError::InfeasibleAtRest { s: c.s[i], constraint: j.row, with: j.with },
         _ if c.m == 0 => ToppError::Stalled { s: c.s[i] },
         _ => ToppError::InfeasibleTogether {
             s: c.s[i],

@@ -359,7 +359,7 @@ impl<'a> Solver<'a> {
             let mut hint = None;
             r.map(|i| match max_velocity_near(&c.node(i), &mut hint) {
                 Ok(x) => Ok((x, hint)),
-                Err(j) => Err(ToppError::InfeasibleAtRest { s: c.s[i], constraint: j }),
+                Err(j) => Err(ToppError::InfeasibleAtRest { s: c.s[i], constraint: j.row, with: j.with }),
             })
             .collect::<Result<Vec<_>, _>>()
         });

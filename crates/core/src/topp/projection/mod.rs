@@ -52,10 +52,19 @@ impl Projected {
     /// that is linear in ṡ.
     pub fn named(&self, e: ToppError) -> ToppError {
         match e {
-            ToppError::InfeasibleAtRest { s, constraint } => match self.rows[constraint].as_slice() {
-                &[only] => ToppError::InfeasibleAtRest { s, constraint: only },
-                rows => ToppError::InfeasibleTogether { s, constraints: rows.to_vec() },
-            },
+            ToppError::InfeasibleAtRest { s, constraint, with } => {
+                let other = with.map_or(&[][..], |q| self.rows[q].as_slice());
+                match (self.rows[constraint].as_slice(), other) {
+                    (&[only], []) => ToppError::InfeasibleAtRest { s, constraint: only, with: None },
+                    (&[only], &[q]) if q != only => ToppError::InfeasibleAtRest { s, constraint: only, with: Some(q) },
+                    (rows, other) => {
+                        let mut all: Vec<usize> = rows.iter().chain(other).copied().collect();
+                        all.sort_unstable();
+                        all.dedup();
+                        ToppError::InfeasibleTogether { s, constraints: all }
+                    }
+                }
+            }
             ToppError::LinearInSpeed { s, constraint } => {
                 ToppError::LinearInSpeed { s, constraint: self.rows[constraint][0] }
             }
