@@ -156,6 +156,12 @@ fn infeasible_at_rest_names_the_joints_that_conflict_and_their_static_torques() 
     assert!(e.contains("even at rest at s = 0.000000") && !e.contains("joint 1"), "{e}");
     let named = format!("arm 1 joint 2: static torque {} N m, its limit 186.4 N m", cotopp::math::human(joint2));
     assert!(e.contains(&named), "{e}\nwants {named}");
+    // A link of 10³⁰⁰ kg: the pair is arm 1 joint 2 and a joint 1 whose limit bounds
+    // s̈, its static torque rounding (10⁻¹⁶ N m), not shown as a load.
+    let mut task = paper1989();
+    task.arms[0].robot.links[1].mass = 1e300;
+    let e = plan(&task, &PlanOptions { grid: 200, ..Default::default() }).err().unwrap().to_string();
+    assert!(e.contains("arm 1 joint 2: static torque") && e.contains("joint 1: its limit 97.6 N m)"), "{e}");
 }
 
 #[test]

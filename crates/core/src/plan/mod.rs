@@ -624,7 +624,8 @@ fn explain(e: &ToppError, dynamics: &PathDynamics) -> String {
                 let l = &labels[j];
                 let limit = format!("its limit {} {}", crate::math::human(l.physical_limit()), l.unit());
                 match node.map(|i| c.c[c.index(i, j)]) {
-                    Some(load) if load != 0.0 => {
+                    // (A load of rounding, as a joint about the vertical has, is none.)
+                    Some(load) if load.abs() > 1e-9 * l.physical_limit() => {
                         let what = if l.kind == RowKind::GraspForce { "force" } else { "torque" };
                         format!("{l}: static {what} {} {}, {limit}", crate::math::human(load), l.unit())
                     }
