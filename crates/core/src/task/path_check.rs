@@ -215,7 +215,11 @@ fn follow(
         if !fails && (cv == 0 || looked) {
             continue;
         }
-        let fo = if fails && parent.is_some_and(|(p, _)| first_order(&r, &p)) { fo + 1 } else { 0 };
+        // The rotation vector of R_b·R_aᵀ wraps at a half turn: over an interval the
+        // object turns by a radian or more in, the orientation's residual is aliasing,
+        // no signature of its jets (the halving goes on until it turns less).
+        let turns = h * a.1.omega.norm().max(b.1.omega.norm()) >= 1.0;
+        let fo = if fails && !turns && parent.is_some_and(|(p, _)| first_order(&r, &p)) { fo + 1 } else { 0 };
         if fo >= STREAK {
             return Err(jets_error(a, b, worst(&r).0));
         }
@@ -390,6 +394,22 @@ mod tests {
             run(&PaperPath, n).unwrap();
             run(&FnPath(twisted), n).unwrap();
         }
+    }
+
+    #[test]
+    fn a_spin_the_grid_does_not_resolve_is_not_refused_for_its_jets() {
+        // The object spun about z at ω rad per unit s, honest jets: over an interval
+        // where it turns past a half turn the rotation vector wraps, which halving
+        // resolves; it was refused as jets disagreeing with the values ("changes at
+        // 195752 rad per unit s, but its jets say 1000000").
+        let spin = |omega: f64| {
+            FnPath(move |s| PathPoint { rot: rot_z(omega * s), omega: Vec3::z() * omega, ..PaperPath.point(s) })
+        };
+        for (omega, n) in [(1e3, 2), (1e4, 10), (3e4, 30), (1e5, 10)] {
+            run(&spin(omega), n).unwrap_or_else(|e| panic!("ω = {omega}, N = {n}: {e}"));
+        }
+        // Beyond what the check's budget resolves: said so.
+        assert!(matches!(run(&spin(1e6), 10), Err(TaskError::PathUnresolved { .. })));
     }
 
     #[test]
