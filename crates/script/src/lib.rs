@@ -253,13 +253,11 @@ fn load_inner(
     ast.set_source(file);
     budget.begin_run();
     let out: rhai::Dynamic = engine.eval_ast(&ast).map_err(|e| located(file, &e, &budget))?;
-    let ty = out.type_name().to_string();
+    let ty = values::kind(&out);
     let Some(b) = out.try_cast::<TaskBuilder>() else {
         return Err(ScriptError::File {
             file: file.into(),
-            msg: format!(
-                "the script must end with the task it builds (e.g. `let t = task(\"name\"); …; t`), not a {ty}"
-            ),
+            msg: format!("the script must end with the task it builds (e.g. `let t = task(\"name\"); …; t`), not {ty}"),
         });
     };
     let bad = |msg: String| ScriptError::File { file: file.into(), msg };

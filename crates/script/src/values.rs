@@ -34,7 +34,26 @@ pub(crate) fn num(d: &Dynamic, what: &str) -> Res<f64> {
 }
 
 fn describe_value(d: &Dynamic) -> String {
-    if d.is_float() || d.is_int() { d.to_string() } else { format!("a {}", d.type_name()) }
+    if d.is_float() || d.is_int() { d.to_string() } else { kind(d) }
+}
+
+/// What a value is, in the script's words and with its article: "an array", "a
+/// Robot", "a number that depends on s" (not the Rust type behind it).
+pub(crate) fn kind(d: &Dynamic) -> String {
+    if d.is::<Jet>() {
+        return "a number that depends on s (only a constant is taken here)".into();
+    }
+    if d.is::<cotopp::task::jet::JetRot>() {
+        return "a rotation that depends on s (only a constant is taken here)".into();
+    }
+    let name = match d.type_name() {
+        "f64" | "i64" => "number",
+        "()" => "unit value ()",
+        "rhai::FnPtr" | "Fn" => "function",
+        other => other.rsplit("::").next().unwrap_or(other),
+    };
+    let vowel = name.starts_with(['a', 'e', 'i', 'o', 'u', 'A', 'E', 'I', 'O', 'U']);
+    format!("{} {name}", if vowel { "an" } else { "a" })
 }
 
 pub(crate) fn numbers(d: &Dynamic, what: &str) -> Res<Vec<f64>> {

@@ -239,6 +239,35 @@ fn errors_name_file_line_and_what_is_wrong() {
 }
 
 #[test]
+fn a_value_of_the_wrong_kind_is_named_in_the_scripts_words() {
+    // Never the Rust type behind it ("got a cotopp::task::jet::Jet"), and "an array",
+    // not "a array".
+    let path_err = |path: &str| {
+        let task = load_str(&format!("let t = task(\"x\"); {ARM} t.path = |s| {path}; t"), "x.rhai", None).unwrap();
+        plan(&task, &PlanOptions { grid: 10, ..Default::default() }).err().unwrap().to_string()
+    };
+    for (e, kind) in [
+        (
+            path_err(
+                "#{ position: [s, 0.2, 0.3], rotation: matrix([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0 + 0.0 * s]]) }",
+            ),
+            "got a number that depends on s",
+        ),
+        (path_err("#{ position: [s, 0.2, 0.3], rotation: [1.0, 0.0, 0.0, 0.0] }"), "rotation is an array"),
+        (path_err("#{ position: [s, \"a\", 0.3] }"), "component 2 is a string"),
+        (
+            script_err("let t = task(\"x\");\nt.path = compose([line([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]), #{ a: 1 }]);")
+                .to_string(),
+            "item 2 is a map",
+        ),
+        (script_err("let t = task(\"x\");\nt.path = puma560();").to_string(), "got a Robot"),
+        (script_err("sphere(1.0, 0.1)").to_string(), "not an Object"),
+    ] {
+        assert!(e.contains(kind) && !e.contains("::"), "{e}\nwants {kind}");
+    }
+}
+
+#[test]
 fn a_path_that_fails_at_some_s_names_it() {
     let task = load_str(&format!("let t = task(\"x\"); {ARM} t.path = |s| if s > 0.5 {{ throw \"too far\" }} else {{ [0.3, 0.2 + 0.1 * s, 0.3] }}; t"), "x.rhai", None).unwrap();
     let e = plan(&task, &PlanOptions { grid: 10, ..Default::default() }).err().unwrap().to_string();

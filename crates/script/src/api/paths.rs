@@ -25,9 +25,9 @@ pub(super) fn register(e: &mut Engine) {
     e.register_fn("compose", |parts: Array| -> Res<NativePath> {
         let mut segs = Vec::new();
         for (k, p) in parts.into_iter().enumerate() {
-            let t = p.type_name();
+            let t = crate::values::kind(&p);
             segs.push(p.try_cast::<Segment>().map_or_else(
-                || err(format!("compose: item {} is a {t}, not a segment (line, arc or spline)", k + 1)),
+                || err(format!("compose: item {} is {t}, not a segment (line, arc or spline)", k + 1)),
                 Ok,
             )?);
         }

@@ -90,7 +90,7 @@ pub(super) fn register(e: &mut Engine) {
     });
     e.register_set("object", |t: &mut TaskBuilder, o: Object| t.object = Some(o));
     e.register_set("path", |t: &mut TaskBuilder, p: Dynamic| -> Res<()> {
-        let ty = p.type_name();
+        let ty = crate::values::kind(&p);
         t.path = Some(if let Some(f) = p.clone().try_cast::<FnPtr>() {
             PathSpec::Script(f)
         } else if let Some(n) = p.clone().try_cast::<NativePath>() {
@@ -99,7 +99,7 @@ pub(super) fn register(e: &mut Engine) {
             PathSpec::Native(Box::new(NativePath::compose(vec![s])?))
         } else {
             return err(format!(
-                "task.path must be a function |s| {{ .. }} or a path (line, arc, spline, compose); got a {ty}"
+                "task.path must be a function |s| {{ .. }} or a path (line, arc, spline, compose); got {ty}"
             ));
         });
         Ok(())

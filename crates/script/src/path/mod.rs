@@ -99,7 +99,8 @@ pub(crate) fn to_point(v: Dynamic) -> Result<PathPoint, String> {
     }
     let mut p = [Jet::default(); 3];
     for (k, e) in arr.iter().enumerate() {
-        p[k] = as_jet(e).ok_or_else(|| format!("position component {} is a {}, not a number", k + 1, e.type_name()))?;
+        p[k] = as_jet(e)
+            .ok_or_else(|| format!("position component {} is {}, not a number", k + 1, crate::values::kind(e)))?;
     }
     let r = match rot {
         None => JetRot::constant(&cotopp::math::Mat3::identity()),
@@ -109,7 +110,7 @@ pub(crate) fn to_point(v: Dynamic) -> Result<PathPoint, String> {
             } else if let Some(c) = r.clone().try_cast::<crate::values::Rotation>() {
                 JetRot::constant(&c.0)
             } else {
-                return Err(format!("the path's rotation is a {}, not a rotation", r.type_name()));
+                return Err(format!("the path's rotation is {}, not a rotation", crate::values::kind(&r)));
             }
         }
     };
