@@ -339,7 +339,9 @@ fn any_s_range_the_solvers_resolve_plans_alike_and_a_shorter_one_is_refused() {
     // Below 1e-6 of 1 + |s|: plans there come out wrong (an empty profile at 1e-14).
     for (s0, len) in [(0.0, 1e-7), (0.0, 1e-14), (1e4, 1e-3)] {
         match plan(&rescaled(s0, len), &opt) {
-            Err(PlanError::Task(e)) => assert!(e.to_string().contains("is shorter than 1e-6 of its scale"), "{e}"),
+            Err(PlanError::Task(e)) => {
+                assert!(e.to_string().contains("long, shorter than 1e-6·(1 + its largest |s|)"), "{e}")
+            }
             other => panic!("[{s0}, {s0} + {len}]: {:?}", other.map(|p| p.duration())),
         }
     }

@@ -217,9 +217,8 @@ pub enum TaskError {
         end: f64,
     },
     #[error(
-        "the s range [{}, {}] is shorter than {} of its scale: the solvers resolve s to about 1e-12, so a plan on it would not be exact; parametrise the path over a longer range of s (a native path: the object moves less than a micrometre)",
-        crate::math::human(*start),
-        crate::math::human(*end),
+        "the s range from {start} to {end} is {} long, shorter than {}·(1 + its largest |s|): the solvers resolve s to about 1e-12 (absolutely, not relative to the range), so a plan on it would not be exact; parametrise the path over a longer range of s (a native path: the object moves less than a micrometre)",
+        crate::math::human(*end - *start),
         crate::math::human(MIN_RANGE)
     )]
     /// s_end − s_start below [`MIN_RANGE`]·(1 + |s|).
