@@ -188,6 +188,18 @@ fn arms_without_seeds_start_within_their_limits() {
             assert!((x - y).abs() < 1e-9 * y, "{file}: T = {x} without seeds, {y} with");
         }
     }
+    // Pandas holding points, without seeds or postures: every configuration on their
+    // redundancy rule about the zero pose leaves a joint's range (a whole turn, which
+    // the rule does not allow, was taken to bring one back and failed again).
+    let src = std::fs::read_to_string(script("two-pandas.rhai")).unwrap();
+    let bare = without_seeds(&src)
+        .replace("posture: ready, ", "")
+        .replace("rigid_grasp([0.0, -0.15, 0.05], rot_x(PI()))", "point_grasp([0.0, -0.15, 0.0])")
+        .replace("rigid_grasp([0.0, 0.15, 0.05], rot_x(PI()))", "point_grasp([0.0, 0.15, 0.0])");
+    assert!(!bare.contains("posture:") && !bare.contains("rigid_grasp"), "{bare}");
+    let task = load_str(&bare, "points.rhai", Some(&script(""))).unwrap();
+    let e = plan(&task, &PlanOptions { grid: 400, ..Default::default() }).err().unwrap().to_string();
+    assert!(e.contains("arm 1 at s = 0.000000") && e.contains("redundancy rule about its posture"), "{e}");
 }
 
 fn script_err(src: &str) -> ScriptError {

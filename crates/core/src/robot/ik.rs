@@ -82,13 +82,18 @@ pub enum IkError {
         /// Its upper limit \[m].
         max: f64,
     },
-    #[error("{from_seed}; nor any within the joint limits from {starts} other starts across the joint ranges")]
+    #[error(
+        "{from_seed}; nor any within the joint limits from {starts} other starts across the joint ranges{}",
+        if *redundant { " (on the arm's redundancy rule about its posture: another posture has other configurations)" } else { "" }
+    )]
     /// [`solve_near`] found no solution from the seed nor from any other start.
     NoneNear {
         /// Why the seed's failed.
         from_seed: Box<IkError>,
         /// The other starts tried.
         starts: usize,
+        /// Whether the arm is redundant (its configurations are its rule's).
+        redundant: bool,
     },
     #[error("the arm has {active} moving joints but the grasp constrains {task} task coordinates; they must be equal")]
     /// Moving joints and task coordinates differ in number.
@@ -356,7 +361,8 @@ pub const RESTARTS: usize = 128;
 /// seed near the solution wanted keeps its branch); else from [`RESTARTS`] starts
 /// spread over the joint ranges (a Halton sequence: the same every run), each
 /// solution's revolute joints turned by whole turns to the equivalent nearest the
-/// seed within the limits, the nearest of them in joint space. A seed at a
+/// seed within the limits (but a redundant arm's, whose rule a turn would break),
+/// the nearest of them in joint space. A seed at a
 /// singular configuration, on a branch outside the limits or far from any solution
 /// thus still finds one where the arm can reach; none found is the seed's error.
 pub fn solve_near(
@@ -380,7 +386,7 @@ pub fn solve_near(
             if lo.is_finite() && hi.is_finite() && hi - lo <= 2.0 * half { (lo, hi) } else { (at - half, at + half) }
         })
         .collect();
-    let mut best: Option<(f64, JVec)> = None;
+    let mut found: Vec<(f64, JVec)> = Vec::new();
     // The seed's own solution first: turned into the limits, it may be the one.
     for r in 0..=RESTARTS {
         let mut start = *seed;
@@ -389,14 +395,16 @@ pub fn solve_near(
         }
         let Ok((q, Ok(()))) = converge(chain, target, &start, opt, data) else { continue };
         let Some(q) = nearest_turn(chain, &q, seed) else { continue };
-        let d = chain.joints.iter().map(|&j| (q[j] - seed[j]).powi(2)).sum::<f64>();
-        if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
-            best = Some((d, q));
-        }
+        found.push((chain.joints.iter().map(|&j| (q[j] - seed[j]).powi(2)).sum::<f64>(), q));
     }
-    // Factored there (and checked) as a solution from the seed would be.
-    let Some((_, q)) = best else { return Err(IkError::NoneNear { from_seed: Box::new(from_seed), starts: RESTARTS }) };
-    solve_in(chain, target, &q, opt, data)
+    // Nearest first, each factored there (and checked) as a solution from the seed
+    // would be.
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    found.iter().find_map(|(_, q)| solve_in(chain, target, q, opt, data).ok()).ok_or(IkError::NoneNear {
+        from_seed: Box::new(from_seed),
+        starts: RESTARTS,
+        redundant: chain.extra.n > 0,
+    })
 }
 
 /// The first primes: one Halton base per joint.
@@ -414,13 +422,14 @@ fn halton(mut r: usize, base: usize) -> f64 {
 }
 
 /// `q` with each revolute joint turned by whole turns to the equivalent within its
-/// limits nearest `seed`'s; None where a joint has none.
+/// limits nearest `seed`'s; None where a joint has none. (Not for a redundant arm: a
+/// turn would leave its redundancy rule, linear in q.)
 fn nearest_turn(chain: &Chain, q: &JVec, seed: &JVec) -> Option<JVec> {
     let turn = 2.0 * std::f64::consts::PI;
     let mut out = *q;
     for (k, &j) in chain.joints.iter().enumerate() {
         let (lo, hi) = chain.limits[k];
-        if !chain.slides(k) {
+        if !chain.slides(k) && chain.extra.n == 0 {
             // The equivalent nearest the seed, then moved by turns into the limits.
             let mut v = q[j] - turn * ((q[j] - seed[j]) / turn).round();
             if v > hi {
