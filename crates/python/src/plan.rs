@@ -107,7 +107,11 @@ fn plan_one(task: &cotopp::Task, opt: &PlanOptions) -> Result<cotopp::Plan, Stri
         .unwrap_or_else(|_| Err("internal error while planning (a panic); please report it".into()))
 }
 
-/// Plans `task` (the GIL released meanwhile), with the options of [`parse_options`].
+/// Plans `task` (the GIL released meanwhile). Options, as the CLI's flags: `grid`
+/// (1000 intervals), `solver` ("phase-plane" or "reachability"), `load_sharing`
+/// ("min-norm" or "optimal"), `torque_scale`, `velocity_scale`,
+/// `acceleration_scale` (1.0) and `friction` (None: as the task says). Raises
+/// `PlanError` where the task cannot be planned or the plan fails its audit.
 #[pyfunction]
 #[pyo3(signature = (task, **options))]
 pub fn plan(py: Python<'_>, task: Py<Task>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Plan> {
@@ -117,7 +121,7 @@ pub fn plan(py: Python<'_>, task: Py<Task>, options: Option<&Bound<'_, PyDict>>)
     Plan::new(py, p, task, options)
 }
 
-/// What an unpickled [`Plan`] calls: [`plan`] with the options as a dict.
+/// What an unpickled `Plan` calls: `plan` with the options as a dict.
 #[pyfunction]
 #[pyo3(name = "_plan_again")]
 pub fn plan_again(py: Python<'_>, task: Py<Task>, options: Bound<'_, PyDict>) -> PyResult<Plan> {
@@ -125,7 +129,7 @@ pub fn plan_again(py: Python<'_>, task: Py<Task>, options: Bound<'_, PyDict>) ->
 }
 
 /// Plans every task in parallel on `threads` threads (None: every core), each with
-/// the same options as [`plan`]. A task that fails raises its error (naming its
+/// the same options as `plan`. A task that fails raises its error (naming its
 /// place in the list), or with `return_exceptions=True` stands in the list as its
 /// `PlanError`.
 #[pyfunction]
@@ -211,7 +215,7 @@ impl Plan {
 
 #[pymethods]
 impl Plan {
-    /// T, the motion's duration \[s].
+    /// T, the motion's duration, in seconds.
     #[getter]
     fn duration(&self) -> f64 {
         self.inner.duration()
@@ -268,13 +272,13 @@ impl Plan {
         Ok(out)
     }
 
-    /// The largest force any arm applies to the object \[N], at the profile's knots.
+    /// The largest force any arm applies to the object, in newtons, at the profile's knots.
     #[getter]
     fn peak_grasp_force(&self) -> f64 {
         self.inner.peak_grasp_force()
     }
 
-    /// Where planning spent its time: coefficients, solve and total \[s].
+    /// Where planning spent its time, in seconds: coefficients, solve and total.
     #[getter]
     fn timing<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let t = self.inner.timing;

@@ -51,7 +51,7 @@ pub fn sweep_points<'py>(py: Python<'py>, axes: &Bound<'py, PyDict>, cap: usize)
 /// Plans `script` at every point: the combinations of `axes` (as `sweep_points`),
 /// or the parameter dicts `points` (a batch of a larger sweep). One dict per point,
 /// in order: its parameters, then `T` (None if it failed), `error` (None if it
-/// planned), `saturated` (limit names), `peak_grasp_force`, `plan_time` \[s] and
+/// planned), `saturated` (limit names), `peak_grasp_force`, `plan_time` (seconds) and
 /// `note`. A point that fails is a row, never an exception. `csv`: also write the
 /// table as `cotopp sweep --csv` does (atomically).
 #[pyfunction]

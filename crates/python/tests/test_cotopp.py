@@ -384,3 +384,20 @@ def test_sweep_refuses_bad_axes():
     assert on == cotopp.plan(cotopp.load(SCRIPTS / "paper1989.rhai"), grid=200, friction=True).duration > off
     rows = cotopp.sweep(SCRIPTS / "paper1989.rhai", axes={"mas": [1.0]}, grid=100)
     assert "parameter 'mas' set but the script does not read it" in rows[0]["error"]
+
+
+def test_docstrings_are_written_for_python():
+    # help(cotopp.plan) lists the options; no docstring carries rustdoc's markup (an
+    # escaped "\[s]", a link "[`parse_options`]" to a function Python has not got).
+    names = ("load", "plan", "plan_many", "reference", "sweep", "sweep_points")
+    docs = {n: getattr(cotopp, n).__doc__ or "" for n in names}
+    for cls in (cotopp.Plan, cotopp.Task):
+        docs[cls.__name__] = cls.__doc__ or ""
+        for m in dir(cls):
+            if not m.startswith("_"):
+                docs[f"{cls.__name__}.{m}"] = getattr(cls, m).__doc__ or ""
+    for name, doc in docs.items():
+        assert doc.strip(), f"{name} has no docstring"
+        assert "\\[" not in doc and "[`" not in doc, f"{name}: {doc!r}"
+    for option in ("grid", "solver", "load_sharing", "torque_scale", "velocity_scale", "acceleration_scale", "friction"):
+        assert option in docs["plan"], option
