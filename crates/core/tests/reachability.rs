@@ -215,3 +215,34 @@ fn nothing_bounding_the_speed_is_an_error_not_the_solvers_box() {
     let p = reachability::solve(&c, 0.0, 0.0).unwrap();
     assert!(p.knots[1..50].iter().all(|k| (k.x - 1.0).abs() < 1e-9), "{:?}", &p.knots[..3]);
 }
+
+#[test]
+fn torque_limits_of_any_size_plan_as_the_scaling_law_says() {
+    // Without gravity, limits k times as large allow the same motion √k times as
+    // fast (time scaled by 1/√k scales every torque and grasp force by k): T(k)·√k =
+    // T(1), to rounding. The solver's box (ṡ² ≤ 10⁹) bounded the speed instead of the
+    // limits from k ≈ 10⁸ on: T 2.4 times too long at 10⁸, 2.4·10⁴ times at 10¹⁶, and
+    // with optimal sharing of rigid grasps 3.2 times at 10⁸, with no error; at 10⁻¹²
+    // its absolute tolerances left T 1.3e-7 off. It now works in a unit of ṡ² of the
+    // task's own speeds.
+    use cotopp::plan::{LoadSharing, PlanOptions, plan};
+    use cotopp::task::reference::{paper1989, paper1989_6dof};
+    for (name, mut task) in [("three-joint", paper1989()), ("six-joint", paper1989_6dof())] {
+        task.gravity = cotopp::math::Vec3::zeros();
+        for load_sharing in [LoadSharing::MinNorm, LoadSharing::Optimal] {
+            let opt = |torque_scale| PlanOptions {
+                grid: 300,
+                algorithm: cotopp::Solver::Reachability,
+                load_sharing,
+                torque_scale,
+                ..Default::default()
+            };
+            let base = plan(&task, &opt(1.0)).unwrap().duration();
+            for k in [1e-12, 1e8, 1e16] {
+                let t = plan(&task, &opt(k)).unwrap_or_else(|e| panic!("{name} {load_sharing:?} k = {k}: {e}"));
+                let ratio = t.duration() * k.sqrt() / base;
+                assert!((ratio - 1.0).abs() < 1e-12, "{name} {load_sharing:?} k = {k}: T·√k / T(1) = {ratio}");
+            }
+        }
+    }
+}

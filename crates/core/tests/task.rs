@@ -330,12 +330,23 @@ fn rescaled(s0: f64, len: f64) -> Task {
 #[test]
 fn any_s_range_the_solvers_resolve_plans_alike_and_a_shorter_one_is_refused() {
     use cotopp::{PlanError, PlanOptions, plan};
-    let opt = PlanOptions { grid: 4000, ..Default::default() };
-    let reference = plan(&paper1989(), &opt).unwrap().duration();
-    for (s0, len) in [(0.0, 1e-5), (0.0, 1e-3), (0.0, 1e3), (0.0, 1e9), (-2.0, 0.5), (1e3, 1.0)] {
-        let t = plan(&rescaled(s0, len), &opt).unwrap().duration();
-        assert!((t - reference).abs() < 1e-9 * reference, "[{s0}, {s0} + {len}]: T = {t} against {reference}");
+    // Both solvers (the reachability solver's box of ṡ² ≤ 10⁹ bounded the long
+    // ranges, where ṡ ~ 10⁹ / T: T 10⁵ times too long, no error).
+    for algorithm in [cotopp::Solver::PhasePlane, cotopp::Solver::Reachability] {
+        let opt = PlanOptions { grid: 4000, algorithm, ..Default::default() };
+        let reference = plan(&paper1989(), &opt).unwrap().duration();
+        for (s0, len) in [(0.0, 1e-5), (0.0, 1e-3), (0.0, 1e3), (0.0, 1e9), (-2.0, 0.5), (1e3, 1.0)] {
+            let t = plan(&rescaled(s0, len), &opt).unwrap().duration();
+            // The reachability solver takes ṡ² in a unit of its own, not s̈: over 10⁹
+            // of s, s̈ is 10⁻⁹ of ṡ² there, near its LPs' tolerances (1.5e-8 measured).
+            let tol = if algorithm == cotopp::Solver::Reachability && len >= 1e9 { 1e-7 } else { 1e-9 };
+            assert!(
+                (t - reference).abs() < tol * reference,
+                "{algorithm:?} [{s0}, {s0} + {len}]: T = {t} against {reference}"
+            );
+        }
     }
+    let opt = PlanOptions { grid: 4000, ..Default::default() };
     // Below 1e-6 of 1 + |s|: plans there come out wrong (an empty profile at 1e-14).
     for (s0, len) in [(0.0, 1e-7), (0.0, 1e-14), (1e4, 1e-3)] {
         match plan(&rescaled(s0, len), &opt) {

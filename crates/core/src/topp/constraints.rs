@@ -192,6 +192,18 @@ impl Constraints {
         self.a[self.range(i, 0..self.k)].iter().all(|&a| a == 0.0)
     }
 
+    /// The same constraints in a unit of ṡ² `unit` times s's (a power of 4, so the
+    /// scaling is exact): s̈, ṡ² and the free variables are `unit` times their values
+    /// in it, ṡ its root (the free variables scaled alike keep every row's
+    /// coefficients in the proportions they had).
+    pub fn with_speed_unit(&self, unit: f64) -> Constraints {
+        let mut out = self.clone();
+        let root = unit.sqrt();
+        out.a.iter_mut().chain(out.b.iter_mut()).chain(out.e.iter_mut()).for_each(|v| *v *= unit);
+        out.d.iter_mut().for_each(|v| *v *= root);
+        out
+    }
+
     /// The constraints on the nodes `first..=last` alone (breaks and kinks inside
     /// kept, renumbered).
     pub fn slice(&self, first: usize, last: usize) -> Constraints {

@@ -50,6 +50,13 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
     }
     // Before any LP: without a finite bound every answer would be the box's.
     super::limited(c)?;
+    // The LPs work in units of ṡ² where the path's speeds are about 1 (so the box is
+    // far beyond them whatever the task's scale); the profile is returned in s's own.
+    let unit = speed_unit(c);
+    let scaled = (unit != 1.0).then(|| c.with_speed_unit(unit));
+    let (c, outer) = (scaled.as_ref().unwrap_or(c), c);
+    let (x_start_asked, x_end_asked) = (x_start, x_end);
+    let (x_start, x_end) = (x_start / unit, x_end / unit);
     let sets = NodeSets::new(c, !general_lp);
     let n = c.nodes() - 1;
     let mut stage = Stage::new(c, &sets);
@@ -58,17 +65,17 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
     let mut mvc = Vec::with_capacity(n + 1);
     for i in 0..=n {
         match stage.node_max_x(i) {
-            Some(x) => mvc.push(if x >= BOX[1] * 0.999 { f64::INFINITY } else { x }),
-            None => return Err(infeasible_at(c, i)),
+            Some(x) => mvc.push(if x >= BOX[1] * 0.999 { f64::INFINITY } else { x * unit }),
+            None => return Err(infeasible_at(outer, i)),
         }
     }
-    super::crawls(c, &mvc)?;
-    for (i, x) in [(0, x_start), (n, x_end)] {
+    super::crawls(outer, &mvc)?;
+    for (i, x) in [(0, x_start_asked), (n, x_end_asked)] {
         if x > mvc[i] * (1.0 + 1e-7) {
             return Err(ToppError::BoundaryVelocity { s: c.s[i], sd: x.sqrt(), sd_max: mvc[i].sqrt() });
         }
     }
-    super::accelerates(c, &mvc, x_start, x_end)?;
+    super::accelerates(outer, &mvc, x_start_asked, x_end_asked)?;
 
     // 1. Backward pass.
     let mut k_set = vec![[0.0; 2]; n + 1];
@@ -78,7 +85,7 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
             Some((lo, hi)) => (lo.max(0.0), hi),
             None => {
                 return Err(if i == n - 1 {
-                    ToppError::FinalVelocity { s: c.s[n], sd: x_end.sqrt() }
+                    ToppError::FinalVelocity { s: c.s[n], sd: x_end_asked.sqrt() }
                 } else {
                     ToppError::Stalled { s: c.s[i] }
                 });
@@ -92,9 +99,9 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
     let k0 = k_set[0];
     if x_start > k0[1] * (1.0 + SLACK) + 1e-12 || x_start < k0[0] * (1.0 - SLACK) - 1e-12 {
         return Err(if x_start > k0[1] {
-            ToppError::BoundaryVelocity { s: c.s[0], sd: x_start.sqrt(), sd_max: k0[1].sqrt() }
+            ToppError::BoundaryVelocity { s: c.s[0], sd: x_start_asked.sqrt(), sd_max: (k0[1] * unit).sqrt() }
         } else {
-            ToppError::FinalVelocity { s: c.s[n], sd: x_end.sqrt() }
+            ToppError::FinalVelocity { s: c.s[n], sd: x_end_asked.sqrt() }
         });
     }
 
@@ -130,6 +137,11 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
         return Err(ToppError::Unbounded { s: c.s[i] });
     }
     let internal = if c.m > 0 { stage.internal_forces(&x, &u)? } else { Vec::new() };
+    // Back to s's units (a power of 4: exact).
+    let mut internal = internal;
+    for v in x.iter_mut().chain(&mut u).chain(k_set.iter_mut().flatten()).chain(&mut internal) {
+        *v *= unit;
+    }
     let knots: Vec<Knot> = (0..=n)
         .map(|i| Knot { s: c.s[i], x: x[i], u_left: u[i.saturating_sub(1).min(n - 1)], u_right: u[i.min(n - 1)] })
         .collect();
@@ -143,6 +155,38 @@ pub fn solve_with(c: &Constraints, x_start: f64, x_end: f64, general_lp: bool) -
         }
     }
     Ok(Profile { knots, switches, mvc, method: Method::Reachability { controllable: k_set, internal } })
+}
+
+/// Speeds (ṡ²) outside this factor of 1 either way are solved in a unit of their own.
+const SPEED_RANGE: f64 = 1e4;
+
+/// The unit of ṡ² the LPs work in: 1, or a power of 4 (exact to scale by, its root a
+/// power of 2) near the path's largest ṡ² where that is beyond [`SPEED_RANGE`] of
+/// 1 — where, at 10⁹ and up, the LPs' box would bound the speed instead of the limits
+/// (strong arms, a long s range) and absolute tolerances would swamp tiny ones. The
+/// speed is estimated from the rows without their free variables (the maximum
+/// velocity curve where they bound ṡ, else the accelerations from rest over the path).
+fn speed_unit(c: &Constraints) -> f64 {
+    let (mut x_top, mut u_top) = (0.0f64, 0.0f64);
+    for i in 0..c.nodes() {
+        let v = c.node(i);
+        match max_velocity(&v) {
+            Ok(x) if x.is_finite() => x_top = x_top.max(x),
+            Ok(_) => {
+                let (lo, hi) = super::bounds::accel_bounds(&v, 0.0);
+                u_top = [hi, -lo].into_iter().filter(|u| u.is_finite()).fold(u_top, f64::max);
+            }
+            Err(_) => {}
+        }
+    }
+    let span = c.s[c.nodes() - 1] - c.s[0];
+    let x = if x_top > 0.0 { x_top } else { u_top * span };
+    if !(x.is_finite() && x > 0.0) || (1.0 / SPEED_RANGE..=SPEED_RANGE).contains(&x) {
+        return 1.0;
+    }
+    // Within 4^±160 (10^±96): the coefficients, scaled by it, stay far from the ends of
+    // the floating-point range (a speed below 10⁻²⁰⁰ is refused as a crawl anyway).
+    4f64.powi(((x.log2() / 2.0).round() as i32).clamp(-160, 160))
 }
 
 /// "Infeasible at rest" naming a constraint when one fails alone at ṡ = 0; with free
