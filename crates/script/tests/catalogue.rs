@@ -248,6 +248,7 @@ fn cases() -> BTreeMap<&'static str, String> {
             &[],
         ),
     );
+    add("branch-ends", run("branch-ends", &shipped("two-ur5e.rhai").replace("seed: home, ", ""), d(), &[]));
     add("unreachable", run("unreachable", &task_with("t.path = |s| #{ position: [2.0 + s, 0.3, 0.2] };\n"), d(), &[]));
     add(
         "joint-limit",

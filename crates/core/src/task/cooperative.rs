@@ -113,6 +113,19 @@ pub enum TaskError {
         source: IkError,
     },
     #[error(
+        "arm {arm} at s = {s:.6}: the configuration it started in cannot follow the path here, though another holds the grasp (its inverse kinematics, continued from s = {from:.6}, finds none nearby: its branch runs out of reach); start the arm on another branch, with a seed near a configuration that holds the whole path"
+    )]
+    /// An arm's joint path cannot be continued where a configuration on another
+    /// branch holds the grasp.
+    BranchEnds {
+        /// Arm number (1-based).
+        arm: usize,
+        /// Where.
+        s: f64,
+        /// The last s it reached.
+        from: f64,
+    },
+    #[error(
         "arm {arm} at s = {s:.6}: the joint path jumps by {jump:.3} rad between grid points (a singularity or a change of IK branch)"
     )]
     /// An arm's joint path jumps between grid points.
@@ -1259,8 +1272,13 @@ impl Task {
                     Ok(q)
                 }
             }
-            // A coarse grid step may be too long for the prediction: walk there.
-            Err(e) => self.follow_ik(a, chain, jp, s[i - 1], si, target, ik_data).ok_or_else(|| ik_err(e)),
+            // A coarse grid step may be too long for the prediction: walk there. Where
+            // that fails too but another branch holds the grasp, say so.
+            Err(e) => self.follow_ik(a, chain, jp, s[i - 1], si, target, ik_data).ok_or_else(|| {
+                let elsewhere = matches!(e, IkError::NoConvergence { .. })
+                    && ik::solve_near(chain, target, &self.arms[a].seed, &IkOptions::default(), ik_data).is_ok();
+                if elsewhere { TaskError::BranchEnds { arm: a + 1, s: si, from: s[i - 1] } } else { ik_err(e) }
+            }),
         }
     }
 
