@@ -284,8 +284,10 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let out = output.unwrap_or_else(|| default_fmu_path(dir));
             let p = cotopp_fmi::package::package(task.as_deref(), &lib, &out)?;
             println!("wrote {} ({}, GUID {})", p.path.display(), p.layout.model_name, p.layout.guid);
-            if let Some(t) = p.duration {
-                println!("default task: T = {} s", seconds(t));
+            match &p.duration {
+                Ok(t) => println!("with its default parameters and options: T = {} s", seconds(*t)),
+                // Written all the same: an instance may set parameters that plan.
+                Err(e) => eprintln!("warning: with its default parameters and options the task does not plan: {e}"),
             }
             Ok(())
         }

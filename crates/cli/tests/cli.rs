@@ -178,3 +178,36 @@ fn a_script_cannot_exhaust_memory_or_flood_the_output() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.len() < 300_000 && err.contains("further output dropped"), "{} bytes", err.len());
 }
+
+#[test]
+fn fmu_says_whether_its_task_plans_with_the_defaults() {
+    // Packaged either way (an instance may set other parameters), but a task that
+    // does not plan with its defaults is said to, with why: the FMU of it used to be
+    // written with nothing said (the travel time just missing).
+    let dir = std::env::temp_dir().join(format!("cotopp-cli-fmu-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let arms = "let t = task(\"f\");\nt.object = sphere(1.0, 0.15);\nt.add_arm(#{ robot: puma560_3dof(), seed: deg([69, -9, -196]), grasp: point_grasp([0.0, -0.06, 0.0]) });\nt.add_arm(#{ robot: puma560_3dof(), base: [0.0, 1.0, 0.0], seed: deg([-60, -19, -114]), grasp: point_grasp([0.0, 0.09, 0.0]) });\n";
+    let mass = "let m = param(\"mass\", 1.0);\nt.object = sphere(m, 0.15);\n";
+    let path = "t.path = |s| [0.11 * s + 0.22, 0.33 * sin(PI() * s / 3.0) + 0.22, 0.22];\nt\n";
+    for (name, extra, plans) in [("light.rhai", "", true), ("heavy.rhai", "t.object = sphere(500.0, 0.15);\n", false)] {
+        let s = script(name, &format!("{arms}{mass}{extra}{path}"));
+        let fmu = dir.join(name.replace("rhai", "fmu"));
+        let out = cotopp(&["fmu", s.to_str().unwrap(), "-o", fmu.to_str().unwrap()]);
+        let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success() && fmu.exists(), "{name}: {stderr}");
+        if plans {
+            assert!(stdout.contains("with its default parameters and options: T = "), "{stdout}");
+        } else {
+            assert!(
+                stderr.contains("warning: with its default parameters and options the task does not plan: ")
+                    && stderr.contains("even at rest"),
+                "{stderr}"
+            );
+        }
+    }
+}

@@ -20,7 +20,7 @@ const UNITS: [(&str, &[(&str, &str)]); 9] = [
     ("1/s2", &[("s", "-2")]),
 ];
 
-/// `stop_time`: the DefaultExperiment's stop time (the default task's T, rounded up).
+/// `stop_time`: the DefaultExperiment's stop time (T with the default parameters and options, rounded up).
 pub fn model_description(layout: &Layout, stop_time: Option<f64>) -> String {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     let mut put = |e: Event| w.write_event(e).expect("writing to memory cannot fail");

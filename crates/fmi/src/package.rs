@@ -42,8 +42,10 @@ pub struct Packaged {
     pub path: PathBuf,
     /// Its variables.
     pub layout: Layout,
-    /// T of the default task, if it planned.
-    pub duration: Option<f64>,
+    /// T of the task with its parameters' defaults and the default options, or why it
+    /// does not plan so (the FMU is written either way: an instance may set other
+    /// parameters).
+    pub duration: Result<f64, String>,
 }
 
 /// The platform folder of the FMI 2.0 standard for this build.
@@ -169,8 +171,8 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
     let task = &loaded.task;
     cotopp::output::distinct(&[("the FMU", out.to_path_buf())], &inputs).map_err(PackageError::Overwrite)?;
     let layout = layout_for(&loaded, &default_task);
-    let duration = plan(task, &PlanOptions::default()).ok().map(|p| p.duration());
-    let xml = model_description(&layout, duration);
+    let duration = plan(task, &PlanOptions::default()).map(|p| p.duration()).map_err(|e| e.to_string());
+    let xml = model_description(&layout, duration.as_ref().ok().copied());
     let lib_bytes = std::fs::read(lib).map_err(|e| PackageError::Read(lib.to_path_buf(), e))?;
 
     if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -190,7 +192,7 @@ pub fn package(script: Option<&Path>, lib: &Path, out: &Path) -> Result<Packaged
         add(&format!("resources/{}", rel.to_string_lossy().replace('\\', "/")), bytes)?;
     }
     add(&format!("resources/{LAYOUT_FILE}"), layout_json(&layout).as_bytes())?;
-    add("documentation/index.html", documentation(&layout, duration).as_bytes())?;
+    add("documentation/index.html", documentation(&layout, duration.as_ref().ok().copied()).as_bytes())?;
     let bytes = zip.finish().map_err(|e| werr(&e))?.into_inner();
     cotopp::output::write_bytes(out, &bytes).map_err(|e| werr(&e.source))?;
     Ok(Packaged { path: out.to_path_buf(), layout, duration })
@@ -215,8 +217,9 @@ fn documentation(layout: &Layout, duration: Option<f64>) -> String {
             )
         })
         .collect();
-    let t =
-        duration.map(|d| format!("<p>Planned travel time of the default task: T = {d:.6} s.</p>")).unwrap_or_default();
+    let t = duration
+        .map(|d| format!("<p>Planned travel time with the default parameters and options: T = {d:.6} s.</p>"))
+        .unwrap_or_default();
     format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{name}</title></head><body>\n<h1>{name}</h1>\n\
 <p>A cotopp planner as an FMI 2.0 co-simulation FMU. It plans the time-optimal motion of the task script \
