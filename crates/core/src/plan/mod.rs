@@ -551,7 +551,7 @@ fn solve_on(
         }
         let clock = std::time::Instant::now();
         let c = &dynamics.constraints;
-        let solved = match (c.m >= 2).then(|| topp::projection::project_many_from(c, projected.as_ref())) {
+        let solved = match (c.m >= 2).then(|| topp::projection::project_many_from(c, projected.take())) {
             Some(Ok(p)) => {
                 // A node at every kink of a projected row (two rounds: the first
                 // leaves each kink within O(h²) of its node), before solving.

@@ -31,7 +31,7 @@
 
 use super::envelope::bounding;
 use super::null_vectors::{MAX_MOVING, NullVectors, rank};
-use super::second_pass::{NodeRows, Rows, fill_all};
+use super::second_pass::{NodeRows, Rows, fill_all, insert_nodes, with_room};
 use super::{Projected, ToppError};
 use crate::topp::constraints::Constraints;
 
@@ -62,13 +62,15 @@ pub fn project_many(c: &Constraints) -> Result<Projected, ToppError> {
 }
 
 /// [`project_many`] on a refinement of the grid `known` was projected on: its rows
-/// are kept and only the new nodes are searched for more (the costly part).
-pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<Projected, ToppError> {
+/// are kept and only the new nodes are searched for more (the costly part); where
+/// they are all it needs, its own nodes' rows are kept too, in its own arrays, and
+/// only the new nodes' are filled in ([`insert_nodes`]).
+pub fn project_many_from(c: &Constraints, known: Option<Projected>) -> Result<Projected, ToppError> {
     let (k, m, n) = (c.k, c.m, c.nodes());
     let moving: Vec<usize> = (0..k).filter(|&j| (0..n).any(|i| c.free(i, j).iter().any(|&e| e != 0.0))).collect();
     // Nodes `known` was projected on keep their rank (and their rows, below): only the
     // new ones are checked and searched.
-    let known_s: &[f64] = known.map_or(&[], |p| &p.constraints.s);
+    let known_s: &[f64] = known.as_ref().map_or(&[], |p| &p.constraints.s);
     let fresh: Vec<usize> = (0..n).filter(|&i| known_s.binary_search_by(|v| v.total_cmp(&c.s[i])).is_err()).collect();
     let rank_at = |i: usize| rank(c, i, &moving);
     let rho = if moving.is_empty() { 0 } else { rank_at(0) };
@@ -104,29 +106,31 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     for i in sparse_search(c, &fresh, &search, SEARCH_GRID) {
         keep[i] = true;
     }
-    if let Some(p) = known {
+    if let Some(p) = &known {
         for (q, sub) in subsets.iter().enumerate() {
             let orig: Vec<usize> = sub.iter().map(|&p| moving[p]).collect();
             keep[q] |= p.rows.contains(&orig);
         }
     }
     // Second pass: the kept rows at every node, in parts on threads (`second_pass`);
-    // at the nodes of `known`, when it kept the same rows, copied from it, and the new
-    // nodes between them filled in one pass.
+    // where `known` kept the same rows, its nodes' rows stay in its arrays and only
+    // the new nodes between them are filled.
     let kept: Vec<Vec<usize>> = (0..keep.len()).filter(|&q| keep[q]).map(|q| subsets[q].clone()).collect();
     let mut behind: Vec<Vec<usize>> = fixed.iter().map(|&j| vec![j]).collect();
     behind.extend(kept.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
-    let reuse = known.filter(|p| p.rows == behind && !p.normals.is_empty());
-    let kp = kf + kept.len();
-    let mut out = Constraints::new(c.s.clone(), vec![-1.0; kp], vec![1.0; kp]);
-    (out.breaks, out.kinks, out.rough) = (c.breaks.clone(), c.kinks.clone(), true);
     let spec = Rows { fixed: &fixed, moving: &moving, subsets: &kept, size: rho + 1 };
-    let (normals, found) = fill_all(c, &spec, reuse, &mut out);
+    let reused = known.filter(|p| p.rows == behind).and_then(|p| insert_nodes(c, &spec, p.constraints, &p.found));
+    let (mut out, found) = reused.unwrap_or_else(|| {
+        let kp = kf + kept.len();
+        let mut out = with_room(c, &vec![-1.0; kp], &vec![1.0; kp]);
+        let found = fill_all(c, &spec, &mut out);
+        (out, found)
+    });
     // A kink next to a node (within KINK_GAP of the mean step) makes that node a
     // stencil boundary; one farther inside an interval wants a node of its own.
     let gap = KINK_GAP * (c.s[n - 1] - c.s[0]) / (n - 1) as f64;
     let mut kinks = Vec::new();
-    for (prev, x) in found {
+    for &(prev, x) in &found {
         if x - c.s[prev] < gap {
             out.kinks.push(prev);
         } else if c.s[prev + 1] - x < gap {
@@ -140,7 +144,7 @@ pub fn project_many_from(c: &Constraints, known: Option<&Projected>) -> Result<P
     out.kinks.dedup();
     kinks.sort_by(f64::total_cmp);
     kinks.dedup_by(|a, b| *a - *b < gap);
-    Ok(Projected { constraints: out, rows: behind, kinks, normals })
+    Ok(Projected { constraints: out, rows: behind, kinks, found })
 }
 
 /// The subsets that bound at any of `fresh`: where they are more than 2·`grid`,

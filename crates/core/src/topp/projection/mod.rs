@@ -40,10 +40,10 @@ pub struct Projected {
     /// off (several free variables; empty for one): a node there, a stencil boundary
     /// ([`Constraints::kinks`]) once the kink is next to it, makes the set exact.
     pub kinks: Vec<f64>,
-    /// Each projected circuit row's null vector at every node (node-major; empty for
-    /// one free variable), signed and scaled as the row: what a projection of a refined
-    /// grid copies at the nodes they share.
-    pub normals: Vec<f64>,
+    /// Where a circuit row's null vector changes sign between two nodes side by side,
+    /// as (the node before, s): what a projection of a refined grid keeps for the
+    /// intervals it does not split (empty for one free variable).
+    pub found: Vec<(usize, f64)>,
 }
 
 impl Projected {
@@ -148,7 +148,7 @@ pub fn project_one(c: &Constraints) -> Option<Projected> {
             out.d[at] = comb(v.d);
         }
     }
-    Some(Projected { constraints: out, rows: behind, kinks: Vec::new(), normals: Vec::new() })
+    Some(Projected { constraints: out, rows: behind, kinks: Vec::new(), found: Vec::new() })
 }
 
 /// The interval of λ that keeps every row `τ_j + e_j·λ` within [lo_j, hi_j] (rows

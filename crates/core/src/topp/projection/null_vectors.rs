@@ -108,21 +108,32 @@ impl<'a> NullVectors<'a> {
     /// Subset q's row at node i, (a, b, c, d) scaled to bounds [−1, 1]; all zero where
     /// its null vector vanishes (the subset holds a smaller circuit, which others hold).
     pub fn row(&mut self, c: &Constraints, i: usize, q: usize) -> [f64; 4] {
+        let mut y = [0.0f64; 32];
+        let Some(out) = self.signed_row(c, i, q, &mut y[..self.size]) else {
+            return [0.0; 4];
+        };
+        self.accept(c, i, q, &y[..self.size]);
+        out
+    }
+
+    /// [`NullVectors::row`] without taking its null vector as the last (`y`, signed and
+    /// scaled as the row): None where it vanishes. Signed as the last one was, or as it
+    /// comes before the first.
+    pub fn signed_row(&mut self, c: &Constraints, i: usize, q: usize, y: &mut [f64]) -> Option<[f64; 4]> {
         self.at_node(c, i);
         // Two arms' rigid grasps (six forces: subsets of seven) with their loops'
         // length a constant; any other size as it comes (the same sums either way).
         match self.size {
-            7 => self.row_n::<7>(c, i, q),
-            _ => self.row_n::<0>(c, i, q),
+            7 => self.row_n::<7>(q, y),
+            _ => self.row_n::<0>(q, y),
         }
     }
 
-    /// [`NullVectors::row`] at this node for subsets of SIZE rows, or any with SIZE = 0.
-    fn row_n<const SIZE: usize>(&mut self, c: &Constraints, i: usize, q: usize) -> [f64; 4] {
+    /// [`NullVectors::signed_row`] at this node for subsets of SIZE rows, or any with
+    /// SIZE = 0.
+    fn row_n<const SIZE: usize>(&self, q: usize, y: &mut [f64]) -> Option<[f64; 4]> {
         let size = if SIZE == 0 { self.size } else { SIZE };
         let (entries, sub) = (&self.entries[q * size..(q + 1) * size], &self.subsets[q][..size]);
-        let mut y_all = [0.0f64; 32];
-        let y = &mut y_all[..size];
         let (mut w, mut centre, mut out, mut dot) = (0.0, 0.0, [0.0; 4], 0.0);
         let last = &self.last[q * size..(q + 1) * size];
         // Zipped, so that only the look-ups into the minors and the rows are checked.
@@ -142,16 +153,15 @@ impl<'a> NullVectors<'a> {
         // Zero: the subset holds a smaller circuit here (others hold it); or every row
         // of it pinned (lo = hi), no width to scale by.
         if !(w > 0.0 && w.is_finite()) {
-            return [0.0; 4];
+            return None;
         }
         // The sign that keeps the row the same from node to node, and its scale.
         let f = if dot < 0.0 { -1.0 / w } else { 1.0 / w };
         for v in y.iter_mut() {
             *v *= f;
         }
-        self.accept(c, i, q, y);
         out[2] -= centre;
-        out.map(|x| x * f)
+        Some(out.map(|x| x * f))
     }
 
     /// Subset q's null vector at node i, `yhat` (signed and scaled as its row is), as
