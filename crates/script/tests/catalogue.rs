@@ -513,6 +513,17 @@ fn cases() -> BTreeMap<&'static str, String> {
         ),
     );
     add("huge-grid", run("huge-grid", &task_with(PAPER_PATH), PlanOptions { grid: usize::MAX, ..d() }, &[]));
+    // Within the budget as sampled, not with the 112 rows per node that its six
+    // internal forces project into (it took 3.4 GB and 11 s before they were counted).
+    add(
+        "huge-grid-optimal",
+        run(
+            "huge-grid-optimal",
+            &shipped("paper1989-6dof.rhai"),
+            PlanOptions { load_sharing: LoadSharing::Optimal, grid: 300_000, ..d() },
+            &[("lib/paper.rhai", &shipped("lib/paper.rhai"))],
+        ),
+    );
     // Scripts that would crash, hang or flood the host.
     add("import-self", run("import-self", "import \"import-self\" as me;\n1\n", d(), &[]));
     add(

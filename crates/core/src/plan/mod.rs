@@ -12,6 +12,7 @@ pub use layout::{Column, Layout};
 
 use crate::math::{JVec, Vec6};
 use crate::task::{ConstraintLabel, GridPoint, PathDynamics, RowKind, Task, TaskError};
+use crate::topp::projection::Projected;
 use crate::topp::{self, Profile, Solver, SwitchPoint, ToppError, Trajectory};
 
 /// How the object's wrench is split between the arms.
@@ -417,7 +418,12 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                                 && hint == AuditHint::Grid
                                 && s.is_finite()
                                 && p.dynamics.s.len()
-                                    < check_cap(cap, first_checked.get_or_insert(p.dynamics.s.len()), task) =>
+                                    < check_cap(
+                                        cap,
+                                        first_checked.get_or_insert(p.dynamics.s.len()),
+                                        task,
+                                        projected.as_ref(),
+                                    ) =>
                         {
                             let c = &p.dynamics.constraints;
                             let i = c.interval(s);
@@ -437,7 +443,12 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                     Some(v)
                         if round < CHECK_ROUNDS
                             && p.dynamics.s.len()
-                                < check_cap(cap, first_checked.get_or_insert(p.dynamics.s.len()), task) =>
+                                < check_cap(
+                                    cap,
+                                    first_checked.get_or_insert(p.dynamics.s.len()),
+                                    task,
+                                    projected.as_ref(),
+                                ) =>
                     {
                         timing = p.timing;
                         dynamics = halved_timed(task, &p.dynamics, &v.intervals, opt, &mut timing)?;
@@ -460,7 +471,8 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             // dip between them): halve the stretch searched and plan again.
             Err(PlanError::Topp(_, ToppError::NoSwitchPoint { from, to }))
                 if search_round < CHECK_ROUNDS
-                    && dynamics.s.len() < check_cap(cap, first_searched.get_or_insert(dynamics.s.len()), task) =>
+                    && dynamics.s.len()
+                        < check_cap(cap, first_searched.get_or_insert(dynamics.s.len()), task, projected.as_ref()) =>
             {
                 let c = &dynamics.constraints;
                 let stretch: Vec<usize> =
@@ -515,8 +527,15 @@ fn halved_timed(
 /// or twice the nodes of the first plan they saw where refining the coefficients (or
 /// the search's rounds) already went past it (a round adds nodes only in the
 /// intervals it flags), within the memory budget.
-fn check_cap(cap: usize, first_nodes: &usize, task: &Task) -> usize {
-    cap.max(2 * first_nodes).min(MEMORY_BUDGET / task.bytes_per_node())
+fn check_cap(cap: usize, first_nodes: &usize, task: &Task, projected: Option<&Projected>) -> usize {
+    cap.max(2 * first_nodes).min(MEMORY_BUDGET / node_bytes(task, projected))
+}
+
+/// Bytes a grid node takes: the task's sampling and the solvers' data
+/// ([`Task::bytes_per_node`]), and the rows several internal forces were projected
+/// into, once known.
+fn node_bytes(task: &Task, projected: Option<&Projected>) -> usize {
+    task.bytes_per_node() + projected.map_or(0, |p| p.constraints.k * topp::projection::ROW_BYTES)
 }
 
 /// The most nodes refinement may reach: 8× those asked for (256 for coarse grids),
@@ -537,12 +556,12 @@ fn solve_on(
     algorithm: Solver,
     dynamics: &mut PathDynamics,
     timing: &mut Timing,
-    projected: &mut Option<topp::projection::Projected>,
+    projected: &mut Option<Projected>,
 ) -> Result<(Profile, Trajectory), PlanError> {
     let timed = |t: &mut f64, clock: std::time::Instant| *t += clock.elapsed().as_secs_f64();
     let (x0, x1) = (task.sd_start * task.sd_start, task.sd_end * task.sd_end);
     let mut round = 0;
-    let cap = refinement_cap(task, opt);
+    let mut cap = refinement_cap(task, opt);
     let solver = algorithm.with(&opt.solver);
     let mut kink_rounds = 0;
     let profile = loop {
@@ -551,8 +570,12 @@ fn solve_on(
         }
         let clock = std::time::Instant::now();
         let c = &dynamics.constraints;
-        let solved = match (c.m >= 2).then(|| topp::projection::project_many_from(c, projected.take())) {
+        // What the memory budget leaves for the projected rows (an error before they
+        // are filled where it cannot hold them).
+        let budget = MEMORY_BUDGET.saturating_sub(c.nodes().saturating_mul(task.bytes_per_node()));
+        let solved = match (c.m >= 2).then(|| topp::projection::project_many_from(c, projected.take(), budget)) {
             Some(Ok(p)) => {
+                cap = cap.min(MEMORY_BUDGET / node_bytes(task, Some(&p)));
                 // A node at every kink of a projected row (two rounds: the first
                 // leaves each kink within O(h²) of its node), before solving.
                 if kink_rounds < refine::KINK_ROUNDS
@@ -571,6 +594,8 @@ fn solve_on(
                 *projected = Some(p);
                 solved
             }
+            // Rows the memory budget cannot hold (the solver would project them anew).
+            Some(Err(e @ ToppError::TooLarge { .. })) => Err(e),
             // Where they cannot be projected the solver says why (or, reachability,
             // solves its general LP).
             _ => solver.solve(c, x0, x1),

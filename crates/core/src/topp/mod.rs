@@ -256,6 +256,19 @@ pub enum ToppError {
         "the free variables (internal forces) cannot be projected out of the constraints: {0}; the reachability solver takes them as one general LP per stage"
     )]
     CannotProject(String),
+    /// The rows the internal forces project into take more memory than is left for
+    /// them on this grid.
+    #[error(
+        "the internal forces projected out of the constraints leave {rows} rows per node: on {nodes} nodes they take more memory than the plan's budget leaves; plan on a grid of at most about {most} intervals, or with min-norm load sharing"
+    )]
+    TooLarge {
+        /// Rows per node.
+        rows: usize,
+        /// Nodes of the grid.
+        nodes: usize,
+        /// The most nodes that fit.
+        most: usize,
+    },
     /// A broken invariant of the solver itself, not of its input: a bug to report.
     #[error("internal error of the time-optimal solver ({0}); please report it with the task")]
     Internal(&'static str),

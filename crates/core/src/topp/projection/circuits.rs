@@ -58,14 +58,21 @@ pub const MAX_SUBSETS: usize = 20_000;
 /// Projects m ≥ 2 free variables out of `c`; an error where it cannot (the rank of
 /// the free variables' coefficients changes along s, or too many subsets).
 pub fn project_many(c: &Constraints) -> Result<Projected, ToppError> {
-    project_many_from(c, None)
+    project_many_from(c, None, usize::MAX)
 }
+
+/// Bytes one projected row takes per node: its six coefficients and bounds with the
+/// room a refinement grows into (an eighth, [`with_room`]), and again in the phase
+/// plane's copy at the intervals' midpoints.
+pub const ROW_BYTES: usize = 6 * 8 * 9 / 8 + 6 * 8;
 
 /// [`project_many`] on a refinement of the grid `known` was projected on: its rows
 /// are kept and only the new nodes are searched for more (the costly part); where
 /// they are all it needs, its own nodes' rows are kept too, in its own arrays, and
-/// only the new nodes' are filled in ([`insert_nodes`]).
-pub fn project_many_from(c: &Constraints, known: Option<Projected>) -> Result<Projected, ToppError> {
+/// only the new nodes' are filled in ([`insert_nodes`]). Where the rows kept would take
+/// more than `budget` bytes ([`ROW_BYTES`] each per node), an error before they are
+/// filled.
+pub fn project_many_from(c: &Constraints, known: Option<Projected>, budget: usize) -> Result<Projected, ToppError> {
     let (k, m, n) = (c.k, c.m, c.nodes());
     let moving: Vec<usize> = (0..k).filter(|&j| (0..n).any(|i| c.free(i, j).iter().any(|&e| e != 0.0))).collect();
     // Nodes `known` was projected on keep their rank (and their rows, below): only the
@@ -118,6 +125,10 @@ pub fn project_many_from(c: &Constraints, known: Option<Projected>) -> Result<Pr
     let kept: Vec<Vec<usize>> = (0..keep.len()).filter(|&q| keep[q]).map(|q| subsets[q].clone()).collect();
     let mut behind: Vec<Vec<usize>> = fixed.iter().map(|&j| vec![j]).collect();
     behind.extend(kept.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
+    let per_node = (kf + kept.len()) * ROW_BYTES;
+    if n.saturating_mul(per_node) > budget {
+        return Err(ToppError::TooLarge { rows: kf + kept.len(), nodes: n, most: budget / per_node });
+    }
     let spec = Rows { fixed: &fixed, moving: &moving, subsets: &kept, size: rho + 1 };
     let reused = known.filter(|p| p.rows == behind).and_then(|p| insert_nodes(c, &spec, p.constraints, &p.found));
     let (mut out, found) = reused.unwrap_or_else(|| {
@@ -334,6 +345,21 @@ mod tests {
         }
         let Err(ToppError::CannotProject(msg)) = project_many(&c) else { panic!("a change of rank is refused") };
         assert!(msg.contains("rank 2") && msg.contains(&format!("but 1 at s = {:.6}", c.s[1000])), "{msg}");
+    }
+
+    #[test]
+    fn rows_beyond_the_budget_are_refused_before_they_are_filled() {
+        let mut rnd = rng(0x27bb2ee687b0b0fd);
+        let c = random(&mut rnd, 7, 2);
+        let p = project_many(&c).unwrap();
+        let need = c.nodes() * p.constraints.k * ROW_BYTES;
+        assert_eq!(project_many_from(&c, None, need).unwrap().rows, p.rows);
+        match project_many_from(&c, None, need - 1) {
+            Err(ToppError::TooLarge { rows, nodes, most }) => {
+                assert_eq!((rows, nodes, most), (p.constraints.k, c.nodes(), c.nodes() - 1));
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]
