@@ -514,7 +514,7 @@ fn cases() -> BTreeMap<&'static str, String> {
     );
     add("huge-grid", run("huge-grid", &task_with(PAPER_PATH), PlanOptions { grid: usize::MAX, ..d() }, &[]));
     // Within the budget as sampled, not with the 112 rows per node that its six
-    // internal forces project into (it took 3.4 GB and 11 s before they were counted).
+    // internal forces project into (it took 4.0 GB and 11 s before they were counted).
     add(
         "huge-grid-optimal",
         run(

@@ -179,6 +179,16 @@ impl<'a> NullVectors<'a> {
         self.last_node[q] = Some(i);
     }
 
+    /// Forgets every subset's last null vector (and the kinks found), as before the
+    /// first node: for a pass that starts anew elsewhere, the basis kept.
+    pub fn restart(&mut self) {
+        self.last.fill(0.0);
+        self.last_node.fill(None);
+        if let Some(k) = self.kinks.as_mut() {
+            k.clear();
+        }
+    }
+
     /// Every subset's last null vector, as [`NullVectors::accept`] keeps them.
     pub fn normals(&self) -> &[f64] {
         &self.last

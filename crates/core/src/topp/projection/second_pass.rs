@@ -252,11 +252,11 @@ pub(super) fn insert_nodes(
     // The runs of new nodes, each between two known ones (the grids share their ends).
     let runs: Vec<Range<usize>> = at.windows(2).filter(|w| w[1] > w[0] + 1).map(|w| w[0] + 1..w[1]).collect();
     let filled = crate::par::map_ranges(runs.len(), RUNS_PART, |part| {
-        let mut node = NodeRows::new(kp);
+        let (mut node, mut nv) = (NodeRows::new(kp), rows.null_vectors());
         runs[part]
             .iter()
             .map(|run| {
-                let mut nv = rows.null_vectors();
+                nv.restart();
                 take_known(c, rows, &out, run.start - 1, &mut nv);
                 let mut fresh = Vec::with_capacity(6 * run.len() * kp);
                 for i in run.clone() {
@@ -267,7 +267,7 @@ pub(super) fn insert_nodes(
                     }
                 }
                 take_known(c, rows, &out, run.end, &mut nv);
-                (fresh, nv.kinks.take().unwrap_or_default())
+                (fresh, nv.kinks.as_mut().map(std::mem::take).unwrap_or_default())
             })
             .collect::<Vec<_>>()
     });
