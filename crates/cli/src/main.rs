@@ -235,6 +235,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 .collect();
             cotopp::output::distinct(&outputs, &inputs)?;
             task.friction |= args.planner.friction;
+            if task.friction && !task.has_friction() {
+                eprintln!(
+                    "warning: friction is on, but no joint of this task has any (no viscous or Coulomb coefficient): the plan is the one without friction"
+                );
+            }
             let opt = args.planner.options();
             let mut p = plan(&task, &opt)?;
             for _ in 1..args.repeat {
@@ -391,12 +396,13 @@ fn report(p: &Plan, opt: &PlanOptions, saturations: &[cotopp::plan::Saturation])
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "task: {} ({} arms, grid N = {}, {} solver, {} load sharing)",
+        "task: {} ({} arms, grid N = {}, {} solver, {} load sharing{})",
         p.task.name,
         p.task.arms.len(),
         opt.grid,
         opt.algorithm,
-        opt.load_sharing
+        opt.load_sharing,
+        if p.task.friction && p.task.has_friction() { ", joint friction" } else { "" }
     );
     if let Some(why) = &p.fallback {
         let _ = writeln!(out, "note: {why}");

@@ -211,3 +211,20 @@ fn fmu_says_whether_its_task_plans_with_the_defaults() {
         }
     }
 }
+
+#[test]
+fn friction_asked_of_a_task_without_any_is_said_to_change_nothing() {
+    // The URDF PUMA has no motor friction (URDF has none; a script adds it): --friction
+    // planned it without a word, as if friction had been taken into account.
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/");
+    let none = cotopp(&["plan", &format!("{root}paper1989-urdf.rhai"), "--friction"]);
+    let (stdout, stderr) = (String::from_utf8_lossy(&none.stdout), String::from_utf8_lossy(&none.stderr));
+    assert!(none.status.success(), "{stderr}");
+    assert!(stderr.contains("warning: friction is on, but no joint of this task has any"), "{stderr}");
+    assert!(stdout.contains("min-norm load sharing)"), "{stdout}");
+    // The PUMA presets have friction: on, said so, and no warning.
+    let some = cotopp(&["plan", "--friction"]);
+    let (stdout, stderr) = (String::from_utf8_lossy(&some.stdout), String::from_utf8_lossy(&some.stderr));
+    assert!(some.status.success() && !stderr.contains("warning"), "{stderr}");
+    assert!(stdout.contains("min-norm load sharing, joint friction)"), "{stdout}");
+}

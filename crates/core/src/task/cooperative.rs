@@ -906,6 +906,13 @@ impl Task {
         t
     }
 
+    /// Whether some joint of some arm has friction (viscous or Coulomb): what
+    /// [`Task::friction`] turns on; without any it changes nothing.
+    pub fn has_friction(&self) -> bool {
+        let moves = |l: &crate::robot::Link| l.viscous != 0.0 || l.coulomb_pos != 0.0 || l.coulomb_neg != 0.0;
+        self.arms.iter().flat_map(|a| &a.robot.links).any(moves)
+    }
+
     /// Number m of internal forces of the grasps (the null space of the grasp map): 0
     /// for one arm, 1 for two point grasps, 6 for two rigid ones.
     pub fn internal_dim(&self) -> usize {
