@@ -236,9 +236,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             cotopp::output::distinct(&outputs, &inputs)?;
             task.friction |= args.planner.friction;
             if task.friction && !task.has_friction() {
-                eprintln!(
-                    "warning: friction is on, but no joint of this task has any (no viscous or Coulomb coefficient): the plan is the one without friction"
-                );
+                eprintln!("warning: {}", cotopp::task::FRICTION_WITHOUT_ANY);
             }
             let opt = args.planner.options();
             let mut p = plan(&task, &opt)?;

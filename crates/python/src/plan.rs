@@ -100,6 +100,12 @@ fn message(e: &cotopp::PlanError) -> String {
     format!("{e}{hint}")
 }
 
+/// A `UserWarning` (an error where the caller made warnings errors).
+fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
+    let message = std::ffi::CString::new(message).unwrap_or_default();
+    PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 1)
+}
+
 /// Plans one task; a panic is an error, never the interpreter's end.
 fn plan_one(task: &cotopp::Task, opt: &PlanOptions) -> Result<cotopp::Plan, String> {
     // Unwind safe: the task is only read, and a failed plan is dropped whole.
@@ -110,13 +116,17 @@ fn plan_one(task: &cotopp::Task, opt: &PlanOptions) -> Result<cotopp::Plan, Stri
 /// Plans `task` (the GIL released meanwhile). Options, as the CLI's flags: `grid`
 /// (1000 intervals), `solver` ("phase-plane" or "reachability"), `load_sharing`
 /// ("min-norm" or "optimal"), `torque_scale`, `velocity_scale`,
-/// `acceleration_scale` (1.0) and `friction` (None: as the task says). Raises
-/// `PlanError` where the task cannot be planned or the plan fails its audit.
+/// `acceleration_scale` (1.0) and `friction` (None: as the task says; a `UserWarning`
+/// where it is on and no joint of the task has any). Raises `PlanError` where the
+/// task cannot be planned or the plan fails its audit.
 #[pyfunction]
 #[pyo3(signature = (task, **options))]
 pub fn plan(py: Python<'_>, task: Py<Task>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Plan> {
     let o = parse_options(options)?;
     let t = with_friction(&task.get().inner, o.friction);
+    if t.friction && !t.has_friction() {
+        warn(py, cotopp::task::FRICTION_WITHOUT_ANY)?;
+    }
     let p = py.detach(|| plan_one(&t, &o.plan)).map_err(PlanError::new_err)?;
     Plan::new(py, p, task, options)
 }
@@ -143,6 +153,11 @@ pub fn plan_many<'py>(
 ) -> PyResult<Bound<'py, PyList>> {
     let Options { plan: opt, friction } = parse_options(options)?;
     let inner: Vec<Arc<cotopp::Task>> = tasks.iter().map(|t| with_friction(&t.get().inner, friction)).collect();
+    let bare: Vec<String> =
+        inner.iter().enumerate().filter(|(_, t)| t.friction && !t.has_friction()).map(|(k, _)| k.to_string()).collect();
+    if !bare.is_empty() {
+        warn(py, &format!("tasks {}: {}", bare.join(", "), cotopp::task::FRICTION_WITHOUT_ANY))?;
+    }
     if threads.is_some_and(|n| n > cotopp_sweep::MAX_THREADS) {
         return Err(PyValueError::new_err(format!(
             "threads = {} is more than plan_many may use ({})",

@@ -401,3 +401,19 @@ def test_docstrings_are_written_for_python():
         assert "\\[" not in doc and "[`" not in doc, f"{name}: {doc!r}"
     for option in ("grid", "solver", "load_sharing", "torque_scale", "velocity_scale", "acceleration_scale", "friction"):
         assert option in docs["plan"], option
+
+
+def test_friction_asked_of_a_task_without_any_warns_that_it_changes_nothing():
+    # The URDF PUMA has no motor friction (URDF has none): friction=True planned it
+    # without a word, as if friction had been taken into account.
+    import warnings
+
+    bare = cotopp.load(SCRIPTS / "paper1989-urdf.rhai")
+    with pytest.warns(UserWarning, match="no joint of this task has any"):
+        p = cotopp.plan(bare, grid=200, friction=True)
+    assert p.duration == cotopp.plan(bare, grid=200).duration
+    with pytest.warns(UserWarning, match="tasks 1: friction is on"):
+        cotopp.plan_many([cotopp.reference(), bare], grid=200, friction=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cotopp.plan(cotopp.load(SCRIPTS / "paper1989.rhai"), grid=200, friction=True)

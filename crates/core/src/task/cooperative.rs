@@ -768,6 +768,9 @@ fn wrench(lin: Vec3, ang: Vec3) -> Vec6 {
     w
 }
 
+/// What the CLI and Python say where friction is on but [`Task::has_friction`] is not.
+pub const FRICTION_WITHOUT_ANY: &str = "friction is on, but no joint of this task has any (no viscous or Coulomb coefficient): the plan is the one without friction";
+
 impl Task {
     /// Checks the description before any planning.
     pub fn validate(&self) -> Result<(), TaskError> {
@@ -907,7 +910,8 @@ impl Task {
     }
 
     /// Whether some joint of some arm has friction (viscous or Coulomb): what
-    /// [`Task::friction`] turns on; without any it changes nothing.
+    /// [`Task::friction`] turns on; without any it changes nothing
+    /// ([`FRICTION_WITHOUT_ANY`] says so).
     pub fn has_friction(&self) -> bool {
         let moves = |l: &crate::robot::Link| l.viscous != 0.0 || l.coulomb_pos != 0.0 || l.coulomb_neg != 0.0;
         self.arms.iter().flat_map(|a| &a.robot.links).any(moves)

@@ -15,7 +15,8 @@ mod rows;
 pub mod segments;
 
 pub use cooperative::{
-    Arm, ArmState, ConstraintLabel, Evaluator, GridPoint, JointPath, MIN_RANGE, PathDynamics, RowKind, Task, TaskError,
+    Arm, ArmState, ConstraintLabel, Evaluator, FRICTION_WITHOUT_ANY, GridPoint, JointPath, MIN_RANGE, PathDynamics,
+    RowKind, Task, TaskError,
 };
 pub use grasp::{Grasp, GraspMap};
 pub use object::{ACCELERATION_SIDES, Object, ObjectLimits};
