@@ -417,13 +417,13 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                             if round < CHECK_ROUNDS
                                 && hint == AuditHint::Grid
                                 && s.is_finite()
-                                && p.dynamics.s.len()
-                                    < check_cap(
-                                        cap,
-                                        first_checked.get_or_insert(p.dynamics.s.len()),
-                                        task,
-                                        projected.as_ref(),
-                                    ) =>
+                                && may_refine(
+                                    p.dynamics.s.len(),
+                                    &mut first_checked,
+                                    cap,
+                                    task,
+                                    projected.as_ref(),
+                                ) =>
                         {
                             let c = &p.dynamics.constraints;
                             let i = c.interval(s);
@@ -442,13 +442,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
                     // there and plan again.
                     Some(v)
                         if round < CHECK_ROUNDS
-                            && p.dynamics.s.len()
-                                < check_cap(
-                                    cap,
-                                    first_checked.get_or_insert(p.dynamics.s.len()),
-                                    task,
-                                    projected.as_ref(),
-                                ) =>
+                            && may_refine(p.dynamics.s.len(), &mut first_checked, cap, task, projected.as_ref()) =>
                     {
                         timing = p.timing;
                         dynamics = halved_timed(task, &p.dynamics, &v.intervals, opt, &mut timing)?;
@@ -471,8 +465,7 @@ fn plan_untimed(task: &Task, opt: &PlanOptions) -> Result<Plan, PlanError> {
             // dip between them): halve the stretch searched and plan again.
             Err(PlanError::Topp(_, ToppError::NoSwitchPoint { from, to }))
                 if search_round < CHECK_ROUNDS
-                    && dynamics.s.len()
-                        < check_cap(cap, first_searched.get_or_insert(dynamics.s.len()), task, projected.as_ref()) =>
+                    && may_refine(dynamics.s.len(), &mut first_searched, cap, task, projected.as_ref()) =>
             {
                 let c = &dynamics.constraints;
                 let stretch: Vec<usize> =
@@ -523,12 +516,14 @@ fn halved_timed(
     out
 }
 
-/// The most nodes the check's (or the search's) rounds may reach: the refinement cap,
-/// or twice the nodes of the first plan they saw where refining the coefficients (or
-/// the search's rounds) already went past it (a round adds nodes only in the
-/// intervals it flags), within the memory budget.
-fn check_cap(cap: usize, first_nodes: &usize, task: &Task, projected: Option<&Projected>) -> usize {
-    cap.max(2 * first_nodes).min(MEMORY_BUDGET / node_bytes(task, projected))
+/// Whether the check's (or the search's) rounds may refine a grid of `nodes` further:
+/// up to the refinement cap, or twice the nodes of the first plan they saw (`first`,
+/// set by the first call) where refining the coefficients (or the search's rounds)
+/// already went past it (a round adds nodes only in the intervals it flags), within
+/// the memory budget.
+fn may_refine(nodes: usize, first: &mut Option<usize>, cap: usize, task: &Task, projected: Option<&Projected>) -> bool {
+    let first = *first.get_or_insert(nodes);
+    nodes < cap.max(2 * first).min(MEMORY_BUDGET / node_bytes(task, projected))
 }
 
 /// Bytes a grid node takes: the task's sampling and the solvers' data
