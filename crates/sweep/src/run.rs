@@ -26,7 +26,8 @@ pub struct Summary {
     pub saturated: Vec<String>,
     /// [`cotopp::plan::Plan::peak_grasp_force`] \[N].
     pub peak_grasp_force: f64,
-    /// Why the plan was made otherwise than asked (the stand-in solver), if it was.
+    /// Why the plan was made otherwise than asked (the stand-in solver; friction asked
+    /// of a task without any), if it was.
     pub note: Option<String>,
 }
 
@@ -74,6 +75,12 @@ fn summary(script: &Path, params: &Params, opt: &Options, got: &mut Params) -> R
         task.friction = f;
     }
     let p = plan(&task, &opt.plan).map_err(|e| e.to_string())?;
+    // Friction asked of a task without any is said in the row (as the CLI warns).
+    let bare = (task.friction && !task.has_friction()).then_some(cotopp::task::FRICTION_WITHOUT_ANY);
+    let note = match (bare, &p.fallback) {
+        (Some(b), Some(f)) => Some(format!("{b}; {f}")),
+        (b, f) => b.map(String::from).or_else(|| f.clone()),
+    };
     let mut saturated: Vec<String> = Vec::new();
     for s in p.saturations() {
         let name = s.to_string();
@@ -81,7 +88,7 @@ fn summary(script: &Path, params: &Params, opt: &Options, got: &mut Params) -> R
             saturated.push(name);
         }
     }
-    Ok(Summary { duration: p.duration(), saturated, peak_grasp_force: p.peak_grasp_force(), note: p.fallback.clone() })
+    Ok(Summary { duration: p.duration(), saturated, peak_grasp_force: p.peak_grasp_force(), note })
 }
 
 /// Plans every point on `threads` threads (0: the machine's cores), results in the

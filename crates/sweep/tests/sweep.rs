@@ -98,3 +98,27 @@ fn the_table_has_every_row_and_no_temporary_is_left() {
     let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left, [std::ffi::OsString::from("table.csv")]);
 }
+
+#[test]
+fn friction_asked_of_a_script_without_any_is_said_in_its_rows() {
+    // The URDF PUMA has no motor friction: with friction forced on, each row says it
+    // changed nothing (it said nothing); the reference script's presets have some.
+    let scripts = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scripts");
+    let dir = std::env::temp_dir().join(format!("cotopp-sweep-friction-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("robots")).unwrap();
+    std::fs::copy(scripts.join("robots/puma560.urdf"), dir.join("robots/puma560.urdf")).unwrap();
+    let text = std::fs::read_to_string(scripts.join("paper1989-urdf.rhai")).unwrap();
+    let bare = dir.join("bare.rhai");
+    std::fs::write(&bare, text.replace("sphere(1.0, 0.15)", "sphere(param(\"mass\", 1.0), 0.15)")).unwrap();
+    let on = Options { friction: Some(true), ..options() };
+    let pts = points(&axes(&["mass=1,1.5"]), 100).unwrap();
+    let stop = AtomicBool::new(false);
+    for row in run(&bare, &pts, &on, 1, &stop, |_| {}).unwrap() {
+        let note = row.result.unwrap().note.unwrap_or_default();
+        assert!(note.contains("no joint of this task has any"), "{note:?}");
+    }
+    for row in run(&reference_script(), &pts, &on, 1, &stop, |_| {}).unwrap() {
+        assert_eq!(row.result.unwrap().note, None);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
