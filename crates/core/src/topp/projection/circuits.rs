@@ -62,14 +62,14 @@ pub fn project_many(c: &Constraints) -> Result<Projected, ToppError> {
 }
 
 /// Bytes one projected row takes per node: its six coefficients and bounds with the
-/// room a refinement grows into (an eighth, [`with_room`]), and again in the phase
+/// room a refinement grows into (an eighth, `second_pass::with_room`), and again in the phase
 /// plane's copy at the intervals' midpoints.
 pub const ROW_BYTES: usize = 6 * 8 * 9 / 8 + 6 * 8;
 
 /// [`project_many`] on a refinement of the grid `known` was projected on: its rows
 /// are kept and only the new nodes are searched for more (the costly part); where
 /// they are all it needs, its own nodes' rows are kept too, in its own arrays, and
-/// only the new nodes' are filled in ([`insert_nodes`]). Where the rows kept would take
+/// only the new nodes' are filled in (`second_pass::insert_nodes`). Where the rows kept would take
 /// more than `budget` bytes ([`ROW_BYTES`] each per node), an error before they are
 /// filled.
 pub fn project_many_from(c: &Constraints, known: Option<Projected>, budget: usize) -> Result<Projected, ToppError> {
