@@ -34,9 +34,15 @@ impl Solver<'_> {
             }
             // The two curves cross inside (a, b).
             let diff = |s: f64| curves[l].value(s) - curves[r].value(s);
+            // Bisected to the last bit of s: next to rest (x = 0) a curve may be as
+            // steep as 2·s̈, and 60 halvings of the window left x off there by 1e-7 of
+            // the curve it meets at s̈ = 1e15.
             let (mut lo, mut hi) = (a, b);
-            for _ in 0..60 {
+            for _ in 0..1100 {
                 let m = 0.5 * (lo + hi);
+                if m <= lo || m >= hi {
+                    break;
+                }
                 if diff(m) <= 0.0 {
                     lo = m;
                 } else {
@@ -45,10 +51,15 @@ impl Solver<'_> {
             }
             let m = 0.5 * (lo + hi);
             let eps = 1e-12 * (1.0 + b.abs());
-            if m - a > eps {
+            // A piece shorter than eps is dropped, except at the path's ends: there it
+            // holds the boundary speed (limits that take the motion from rest within
+            // 1e-13 of s, s̈ of 1e18 and more, left the plan starting on the MVC).
+            let (first, last) = (a == br[0], b == br[br.len() - 1]);
+            if m - a > eps || (first && m > a) {
                 pieces.push((a, m, l));
             }
-            pieces.push((if b - m > eps { m } else { a }, b, if b - m > eps { r } else { l }));
+            let right = b - m > eps || (last && b > m);
+            pieces.push((if right { m } else { a }, b, if right { r } else { l }));
         }
         // Merge runs of the same curve; record where the profile changes curve.
         let mut merged: Vec<(f64, f64, usize)> = Vec::new();
