@@ -282,22 +282,27 @@ fn limits_at_the_end_of_double_precision_are_refused_by_both_solvers() {
 }
 
 #[test]
-fn a_ramp_from_rest_shorter_than_the_envelopes_tolerance_keeps_the_rest_at_the_start() {
-    // |s̈| ≤ A with a speed limit ṡ ≤ V on [0, 1]: T = 1/V + V/A. With A = 1e15 the
-    // ramp from rest is V²/(2A) = 5e-16 long, under the 1e-12 below which the envelope
-    // drops a piece: the profile started on the speed limit (ṡ = 1 at t = 0, a plan
-    // that fails its audit at the start). The end's ramp is 2 ulps of s = 1.
-    let (v, a) = (1.0, 1e15);
-    let co = |_s: f64| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]];
-    let c = constraints(&co, &[-a, f64::NEG_INFINITY], &[a, v * v], 0.0, 1.0, 100);
-    let p = topp::solve(&c, 0.0, 0.0, &Default::default()).unwrap();
-    let (first, last) = (p.knots[0], *p.knots.last().unwrap());
-    assert_eq!((first.s, first.x, last.s, last.x), (0.0, 0.0, 1.0, 0.0), "{:?}", &p.knots[..3]);
-    let t = Trajectory::from_profile(&p).unwrap();
-    assert!(rel(t.duration, 1.0 / v + v / a) < 1e-12, "{}", t.duration);
-    for at in [0.0, t.duration] {
-        assert_eq!(t.sample(at).sd, 0.0, "t = {at}");
+fn ramps_from_and_to_rest_shorter_than_s_resolves_keep_the_rest_at_both_ends() {
+    // |s̈| ≤ A with a speed limit ṡ ≤ V on [0, 1]: T = 1/V + V/A. The ramps are V²/(2A)
+    // long: at A = 1e15, 5e-16, under the 1e-12 below which the envelope drops a piece
+    // (the profile started on the speed limit: ṡ = 1 at t = 0, a plan that fails its
+    // audit); at 1e18 and beyond, under one ulp of s = 1 too (it ended on the speed
+    // limit). A ramp at an end is kept, one ulp long at least, its s̈ the mean that
+    // stops it there (within A).
+    let v = 1.0;
+    for a in [1e15, 1e18, 1e30] {
+        let co = |_s: f64| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]];
+        let c = constraints(&co, &[-a, f64::NEG_INFINITY], &[a, v * v], 0.0, 1.0, 100);
+        let p = topp::solve(&c, 0.0, 0.0, &Default::default()).unwrap();
+        let (first, last) = (p.knots[0], *p.knots.last().unwrap());
+        assert_eq!((first.s, first.x, last.s, last.x), (0.0, 0.0, 1.0, 0.0), "A = {a}: {:?}", &p.knots[..3]);
+        let t = Trajectory::from_profile(&p).unwrap();
+        assert!(rel(t.duration, 1.0 / v + v / a) < 1e-12, "A = {a}: {}", t.duration);
+        for at in [0.0, t.duration] {
+            let end = t.sample(at);
+            assert!(end.sd == 0.0 && end.sdd.abs() <= a * (1.0 + 1e-12), "A = {a}, t = {at}: {end:?}");
+        }
+        let mid = t.sample(0.5 * t.duration);
+        assert!((mid.sd - v).abs() < 1e-12 && (mid.s - 0.5).abs() < 1e-12, "A = {a}: {mid:?}");
     }
-    let mid = t.sample(0.5 * t.duration);
-    assert!((mid.sd - v).abs() < 1e-12 && (mid.s - 0.5).abs() < 1e-12, "{mid:?}");
 }

@@ -472,3 +472,22 @@ fn two_ur5e_through_waypoints_stopping_at_each_plan_as_the_legs_alone() {
     let (whole, alone) = (t(&legs), t(&first) + t(&second));
     assert!(((whole - alone) / alone).abs() < 1e-7, "{whole} vs the legs' {alone}");
 }
+
+#[test]
+fn limits_that_stop_within_less_than_s_resolves_plan_by_the_phase_plane() {
+    // Two UR5e with torque and acceleration limits 1e12 to 1e30 times their own: the
+    // speed limits bind everywhere, and from 1e18 on the ramps to and from rest are
+    // shorter than one ulp of s. The end's ramp left the plan ending at speed (its
+    // audit failed, the stand-in planned it 0.08 % slower).
+    let task = load(&script("two-ur5e.rhai")).unwrap();
+    let duration = |k: f64| {
+        let opt = PlanOptions { torque_scale: k, acceleration_scale: k, ..Default::default() };
+        let p = plan(&task, &opt).unwrap();
+        assert!(p.fallback.is_none(), "scale {k}: {:?}", p.fallback);
+        p.duration()
+    };
+    let speed_bound = duration(1e12);
+    for k in [1e18, 1e30] {
+        assert!((duration(k) - speed_bound).abs() < 1e-12 * speed_bound, "scale {k}");
+    }
+}

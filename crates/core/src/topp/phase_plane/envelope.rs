@@ -49,12 +49,17 @@ impl Solver<'_> {
                     hi = m;
                 }
             }
-            let m = 0.5 * (lo + hi);
             let eps = 1e-12 * (1.0 + b.abs());
             // A piece shorter than eps is dropped, except at the path's ends: there it
             // holds the boundary speed (limits that take the motion from rest within
-            // 1e-13 of s, s̈ of 1e18 and more, left the plan starting on the MVC).
+            // 1e-13 of s, s̈ of 1e18 and more, left the plan starting on the MVC), at
+            // least one ulp of s long where the ramp is shorter still.
             let (first, last) = (a == br[0], b == br[br.len() - 1]);
+            let m = match 0.5 * (lo + hi) {
+                m if first && m <= a => hi,
+                m if last && m >= b => lo,
+                m => m,
+            };
             if m - a > eps || (first && m > a) {
                 pieces.push((a, m, l));
             }
@@ -117,17 +122,27 @@ impl Solver<'_> {
         // the change of x across the bracket (the integrator's trapezoid test), the
         // profile's s̈ there is its mean: a timing law through the nodes' own would bend
         // s̈ far outside both to cover the bracket.
+        // So across a ramp at an end of the path shorter than s resolves, where the
+        // curve's own s̈ would overshoot rest within its one ulp.
         let c = self.c;
+        let mut brackets = Vec::new();
         for &b in &c.breaks {
             let k = knots.partition_point(|k| k.s < c.s[b]);
             if k + 1 < knots.len() && knots[k].s == c.s[b] && knots[k + 1].s == c.s[b + 1] {
-                let (l, r) = (&knots[k], &knots[k + 1]);
-                let (dx, trap) = (r.x - l.x, (r.s - l.s) * (l.u_right + r.u_left));
-                if (dx - trap).abs() > 0.25 * (dx.abs() + trap.abs()) {
-                    let mean = 0.5 * dx / (r.s - l.s);
-                    knots[k].u_right = mean;
-                    knots[k + 1].u_left = mean;
-                }
+                brackets.push(k);
+            }
+        }
+        let n = knots.len();
+        if n >= 2 {
+            brackets.extend([0, n - 2].into_iter().filter(|&k| knots[k + 1].s <= knots[k].s.next_up()));
+        }
+        for k in brackets {
+            let (l, r) = (&knots[k], &knots[k + 1]);
+            let (dx, trap) = (r.x - l.x, (r.s - l.s) * (l.u_right + r.u_left));
+            if (dx - trap).abs() > 0.25 * (dx.abs() + trap.abs()) {
+                let mean = 0.5 * dx / (r.s - l.s);
+                knots[k].u_right = mean;
+                knots[k + 1].u_left = mean;
             }
         }
         // Honesty check: the envelope never rises above the MVC beyond the tolerance.
