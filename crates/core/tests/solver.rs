@@ -283,26 +283,33 @@ fn limits_at_the_end_of_double_precision_are_refused_by_both_solvers() {
 
 #[test]
 fn ramps_from_and_to_rest_shorter_than_s_resolves_keep_the_rest_at_both_ends() {
-    // |s̈| ≤ A with a speed limit ṡ ≤ V on [0, 1]: T = 1/V + V/A. The ramps are V²/(2A)
-    // long: at A = 1e15, 5e-16, under the 1e-12 below which the envelope drops a piece
-    // (the profile started on the speed limit: ṡ = 1 at t = 0, a plan that fails its
-    // audit); at 1e18 and beyond, under one ulp of s = 1 too (it ended on the speed
-    // limit). A ramp at an end is kept, one ulp long at least, its s̈ the mean that
-    // stops it there (within A).
+    // |s̈| ≤ A with a speed limit ṡ ≤ V on [s0, s0 + 1]: T = 1/V + V/A. The ramps are
+    // V²/(2A) long: at A = 1e15, 5e-16, under the 1e-12 below which the envelope drops
+    // a piece (the profile started on the speed limit: ṡ = 1 at t = 0, a plan that
+    // fails its audit); at 1e18 and beyond, under one ulp of s = 1 too (it ended on
+    // the speed limit), and of s = 5 or 1e6 at the start, where a ramp one ulp long
+    // overshot the limit 42-fold. A ramp at an end is kept, one ulp long at least, its
+    // s̈ the mean that stops it there (within A), its speed within V.
     let v = 1.0;
-    for a in [1e15, 1e18, 1e30] {
+    for (s0, a) in [(0.0, 1e15), (0.0, 1e18), (0.0, 1e30), (5.0, 1e18), (-7.0, 1e20), (1e6, 1e12)] {
         let co = |_s: f64| vec![[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]];
-        let c = constraints(&co, &[-a, f64::NEG_INFINITY], &[a, v * v], 0.0, 1.0, 100);
+        let c = constraints(&co, &[-a, f64::NEG_INFINITY], &[a, v * v], s0, s0 + 1.0, 100);
         let p = topp::solve(&c, 0.0, 0.0, &Default::default()).unwrap();
         let (first, last) = (p.knots[0], *p.knots.last().unwrap());
-        assert_eq!((first.s, first.x, last.s, last.x), (0.0, 0.0, 1.0, 0.0), "A = {a}: {:?}", &p.knots[..3]);
+        let case = format!("s0 = {s0}, A = {a}");
+        assert_eq!((first.s, first.x, last.s, last.x), (s0, 0.0, s0 + 1.0, 0.0), "{case}: {:?}", &p.knots[..3]);
         let t = Trajectory::from_profile(&p).unwrap();
-        assert!(rel(t.duration, 1.0 / v + v / a) < 1e-12, "A = {a}: {}", t.duration);
+        // Each ramp takes at most two ulps of s at ṡ ≤ V more than its own.
+        let ulp = (s0.abs() + 1.0) * f64::EPSILON;
+        let exact = 1.0 / v + v / a;
+        assert!(t.duration >= exact * (1.0 - 1e-15) && t.duration <= exact + 4.0 * ulp / v, "{case}: {}", t.duration);
         for at in [0.0, t.duration] {
             let end = t.sample(at);
-            assert!(end.sd == 0.0 && end.sdd.abs() <= a * (1.0 + 1e-12), "A = {a}, t = {at}: {end:?}");
+            assert!(end.sd == 0.0 && end.sdd.abs() <= a * (1.0 + 1e-12), "{case}, t = {at}: {end:?}");
         }
+        let fastest = (0..=20_000).map(|k| t.sample(t.duration * k as f64 / 2e4).sd).fold(0.0, f64::max);
+        assert!(fastest <= v * (1.0 + 1e-12), "{case}: ṡ up to {fastest}");
         let mid = t.sample(0.5 * t.duration);
-        assert!((mid.sd - v).abs() < 1e-12 && (mid.s - 0.5).abs() < 1e-12, "A = {a}: {mid:?}");
+        assert!((mid.sd - v).abs() < 1e-12 && (mid.s - s0 - 0.5).abs() < 1e-9, "{case}: {mid:?}");
     }
 }

@@ -22,6 +22,9 @@ impl Solver<'_> {
         };
         // Pieces: (s_start, s_end, curve index).
         let mut pieces: Vec<(f64, f64, usize)> = Vec::new();
+        // Whether the ramp from the start's speed is one ulp long, its end past the
+        // crossing (see below).
+        let mut ulp_start = false;
         let mut switches = Vec::new();
         for w in br.windows(2) {
             let (a, b) = (w[0], w[1]);
@@ -56,7 +59,12 @@ impl Solver<'_> {
             // least one ulp of s long where the ramp is shorter still.
             let (first, last) = (a == br[0], b == br[br.len() - 1]);
             let m = match 0.5 * (lo + hi) {
-                m if first && m <= a => hi,
+                // Past the crossing, where the start's curve is above the other: the
+                // joint takes the other's value (`ulp_start`).
+                m if first && m <= a => {
+                    ulp_start = true;
+                    hi
+                }
                 m if last && m >= b => lo,
                 m => m,
             };
@@ -84,9 +92,14 @@ impl Solver<'_> {
                 let x = cv.value(s).max(0.0);
                 let u = self.curve_rate(cv, s, x);
                 if j == 0 && idx > 0 {
-                    // Joint with the previous piece: keep its left-hand acceleration.
+                    // Joint with the previous piece: keep its left-hand acceleration
+                    // (and, after a start ramp one ulp long, the lower curve's value:
+                    // the ramp's own, a ulp past their crossing, is above it).
                     let k: &mut Knot = knots.last_mut().unwrap();
                     k.u_right = u;
+                    if idx == 1 && ulp_start {
+                        k.x = k.x.min(x);
+                    }
                     let prev = &curves[merged[idx - 1].2];
                     // A singular arc is one switching point, at its middle.
                     if prev.kind == CurveKind::Slide && prev.origin == Some(SwitchKind::Singular) {
