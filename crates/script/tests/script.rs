@@ -491,3 +491,26 @@ fn limits_that_stop_within_less_than_s_resolves_plan_by_the_phase_plane() {
         assert!((duration(k) - speed_bound).abs() < 1e-12 * speed_bound, "scale {k}");
     }
 }
+
+#[test]
+fn a_lift_straight_up_and_down_at_its_speed_limits_plans_by_the_phase_plane() {
+    // Two UR5e lift a box straight up and back down (a fold at s = 0.5) with 10⁴ times
+    // their torque and acceleration limits: the speed limits bind beside the fold, where
+    // their MVC rises as 1/(s − 0.5)². The check's break moved one interval outward per
+    // round and its eight rounds ran out: the stand-in, 0.38 % slower.
+    let shipped = std::fs::read_to_string(script("two-ur5e.rhai")).unwrap();
+    let src = shipped.replace(
+        "t.path = line([0.45, 0.45, 0.30], [0.60, 0.45, 0.50]);",
+        "t.path = |s| [0.5, 0.45, 0.30 + 0.4 * s * (1.0 - s)];",
+    );
+    assert_ne!(src, shipped);
+    let task = load_str(&src, "fold.rhai", None).unwrap();
+    let duration = |grid: usize| {
+        let opt = PlanOptions { grid, torque_scale: 1e4, acceleration_scale: 1e4, ..Default::default() };
+        let p = plan(&task, &opt).unwrap();
+        assert!(p.fallback.is_none(), "N = {grid}: {:?}", p.fallback);
+        p.duration()
+    };
+    let (coarse, fine) = (duration(1000), duration(4000));
+    assert!((coarse - fine).abs() < 1e-7 * fine, "{coarse} vs {fine}");
+}

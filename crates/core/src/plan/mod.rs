@@ -210,7 +210,10 @@ pub const VERIFY_TOLERANCE: f64 = 1e-4;
 /// Rounds in which a phase-plane plan that breaks a limit between its knots (or fails
 /// the audit at some s) has the grid halved there and is planned again, before the
 /// stand-in (or an error); as many again for a search that finds no switching point.
-const CHECK_ROUNDS: usize = 8;
+/// Beside a fold where speed limits bind (their MVC rises as 1/(s − s_fold)²) the
+/// break moves one interval on per round: 14 rounds at N = 1 000 for a lift straight
+/// up and down by two UR5e with 10⁴ times their torque and acceleration limits.
+const CHECK_ROUNDS: usize = 16;
 
 /// How much longer than a refused phase-plane plan the stand-in's may take before its
 /// note says so (the first-order solver is 1e-4 to 1e-3 longer at N = 1000).
