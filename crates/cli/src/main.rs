@@ -235,8 +235,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 .collect();
             cotopp::output::distinct(&outputs, &inputs)?;
             task.friction |= args.planner.friction;
-            if task.friction && !task.has_friction() {
-                eprintln!("warning: {}", cotopp::task::FRICTION_WITHOUT_ANY);
+            if let Some(note) = task.friction_note() {
+                eprintln!("warning: {note}");
             }
             let opt = args.planner.options();
             let mut p = plan(&task, &opt)?;

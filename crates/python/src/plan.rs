@@ -124,8 +124,8 @@ fn plan_one(task: &cotopp::Task, opt: &PlanOptions) -> Result<cotopp::Plan, Stri
 pub fn plan(py: Python<'_>, task: Py<Task>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Plan> {
     let o = parse_options(options)?;
     let t = with_friction(&task.get().inner, o.friction);
-    if t.friction && !t.has_friction() {
-        warn(py, cotopp::task::FRICTION_WITHOUT_ANY)?;
+    if let Some(note) = t.friction_note() {
+        warn(py, note)?;
     }
     let p = py.detach(|| plan_one(&t, &o.plan)).map_err(PlanError::new_err)?;
     Plan::new(py, p, task, options)
@@ -154,7 +154,7 @@ pub fn plan_many<'py>(
     let Options { plan: opt, friction } = parse_options(options)?;
     let inner: Vec<Arc<cotopp::Task>> = tasks.iter().map(|t| with_friction(&t.get().inner, friction)).collect();
     let bare: Vec<String> =
-        inner.iter().enumerate().filter(|(_, t)| t.friction && !t.has_friction()).map(|(k, _)| k.to_string()).collect();
+        inner.iter().enumerate().filter(|(_, t)| t.friction_note().is_some()).map(|(k, _)| k.to_string()).collect();
     if !bare.is_empty() {
         warn(py, &format!("tasks {}: {}", bare.join(", "), cotopp::task::FRICTION_WITHOUT_ANY))?;
     }

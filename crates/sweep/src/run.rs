@@ -76,8 +76,7 @@ fn summary(script: &Path, params: &Params, opt: &Options, got: &mut Params) -> R
     }
     let p = plan(&task, &opt.plan).map_err(|e| e.to_string())?;
     // Friction asked of a task without any is said in the row (as the CLI warns).
-    let bare = (task.friction && !task.has_friction()).then_some(cotopp::task::FRICTION_WITHOUT_ANY);
-    let note = match (bare, &p.fallback) {
+    let note = match (task.friction_note(), &p.fallback) {
         (Some(b), Some(f)) => Some(format!("{b}; {f}")),
         (b, f) => b.map(String::from).or_else(|| f.clone()),
     };

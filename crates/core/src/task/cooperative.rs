@@ -917,6 +917,11 @@ impl Task {
         self.arms.iter().flat_map(|a| &a.robot.links).any(moves)
     }
 
+    /// [`FRICTION_WITHOUT_ANY`] where friction is on and no joint has any.
+    pub fn friction_note(&self) -> Option<&'static str> {
+        (self.friction && !self.has_friction()).then_some(FRICTION_WITHOUT_ANY)
+    }
+
     /// Number m of internal forces of the grasps (the null space of the grasp map): 0
     /// for one arm, 1 for two point grasps, 6 for two rigid ones.
     pub fn internal_dim(&self) -> usize {
