@@ -22,9 +22,6 @@ impl Solver<'_> {
         };
         // Pieces: (s_start, s_end, curve index).
         let mut pieces: Vec<(f64, f64, usize)> = Vec::new();
-        // Whether the ramp from the start's speed is one ulp long, its end past the
-        // crossing (see below).
-        let mut ulp_start = false;
         let mut switches = Vec::new();
         for w in br.windows(2) {
             let (a, b) = (w[0], w[1]);
@@ -60,11 +57,8 @@ impl Solver<'_> {
             let (first, last) = (a == br[0], b == br[br.len() - 1]);
             let m = match 0.5 * (lo + hi) {
                 // Past the crossing, where the start's curve is above the other: the
-                // joint takes the other's value (`ulp_start`).
-                m if first && m <= a => {
-                    ulp_start = true;
-                    hi
-                }
+                // joint takes the lower value (below).
+                m if first && m <= a => hi,
                 m if last && m >= b => lo,
                 m => m,
             };
@@ -97,7 +91,7 @@ impl Solver<'_> {
                     // the ramp's own, a ulp past their crossing, is above it).
                     let k: &mut Knot = knots.last_mut().unwrap();
                     k.u_right = u;
-                    if idx == 1 && ulp_start {
+                    if idx == 1 && s <= merged[0].0.next_up() {
                         k.x = k.x.min(x);
                     }
                     let prev = &curves[merged[idx - 1].2];

@@ -31,7 +31,7 @@
 
 use super::envelope::bounding;
 use super::null_vectors::{MAX_MOVING, NullVectors, rank};
-use super::second_pass::{NodeRows, Rows, fill_all, insert_nodes, with_room};
+use super::second_pass::{NodeRows, ROOM, Rows, fill_all, insert_nodes, with_room};
 use super::{Projected, ToppError};
 use crate::topp::constraints::Constraints;
 
@@ -62,9 +62,9 @@ pub fn project_many(c: &Constraints) -> Result<Projected, ToppError> {
 }
 
 /// Bytes one projected row takes per node: its six coefficients and bounds with the
-/// room a refinement grows into (an eighth, `second_pass::with_room`), and again in the phase
-/// plane's copy at the intervals' midpoints.
-pub const ROW_BYTES: usize = 6 * 8 * 9 / 8 + 6 * 8;
+/// room a refinement grows into (`second_pass::ROOM`), and again in the phase plane's
+/// copy at the intervals' midpoints.
+pub const ROW_BYTES: usize = 6 * 8 * (ROOM + 1) / ROOM + 6 * 8;
 
 /// [`project_many`] on a refinement of the grid `known` was projected on: its rows
 /// are kept and only the new nodes are searched for more (the costly part); where

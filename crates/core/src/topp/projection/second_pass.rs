@@ -271,16 +271,12 @@ pub(super) fn insert_nodes(
             })
             .collect::<Vec<_>>()
     });
+    let Constraints { a, b, c: cc, d, lo, hi, .. } = &mut out;
+    let mut whole = Piece { a, b, c: cc, d, lo, hi };
     for (run, (fresh, mut found)) in runs.iter().zip(filled.into_iter().flatten()) {
         for (l, i) in run.clone().enumerate() {
-            let at = |t: usize| (6 * l + t) * kp..(6 * l + t + 1) * kp;
-            let r = i * kp..(i + 1) * kp;
-            out.a[r.clone()].copy_from_slice(&fresh[at(0)]);
-            out.b[r.clone()].copy_from_slice(&fresh[at(1)]);
-            out.c[r.clone()].copy_from_slice(&fresh[at(2)]);
-            out.d[r.clone()].copy_from_slice(&fresh[at(3)]);
-            out.lo[r.clone()].copy_from_slice(&fresh[at(4)]);
-            out.hi[r].copy_from_slice(&fresh[at(5)]);
+            let row = |t: usize| &fresh[(6 * l + t) * kp..(6 * l + t + 1) * kp];
+            whole.set(i, kp, &View { a: row(0), b: row(1), c: row(2), d: row(3), lo: row(4), hi: row(5) });
         }
         kinks.append(&mut found);
     }
@@ -304,12 +300,16 @@ fn take_known(c: &Constraints, rows: &Rows, out: &Constraints, i: usize, nv: &mu
     }
 }
 
-/// A projection's output for c's nodes, with room for a refinement's new nodes (an
-/// eighth more, and 256) that costs nothing until they are written: memory not yet
-/// touched is only reserved.
+/// The room [`with_room`] leaves for a refinement's new nodes: 1/`ROOM` of the nodes
+/// (and 256).
+pub(super) const ROOM: usize = 8;
+
+/// A projection's output for c's nodes, with room for a refinement's new nodes
+/// ([`ROOM`]) that costs nothing until they are written: memory not yet touched is
+/// only reserved.
 pub(super) fn with_room(c: &Constraints, lo: &[f64], hi: &[f64]) -> Constraints {
     let (n, kp) = (c.nodes(), lo.len());
-    let room = (n + n / 8 + 256) * kp;
+    let room = (n + n / ROOM + 256) * kp;
     let filled = |value: Option<&[f64]>| {
         let mut v = Vec::with_capacity(room);
         match value {
