@@ -568,9 +568,9 @@ fn solve_on(
         }
         let clock = std::time::Instant::now();
         let c = &dynamics.constraints;
-        // What the memory budget leaves for the projected rows (an error before they
-        // are filled where it cannot hold them).
-        let budget = MEMORY_BUDGET.saturating_sub(c.nodes().saturating_mul(task.bytes_per_node()));
+        // The memory budget, for the projected rows besides each node's own data (an
+        // error before they are filled where it cannot hold them).
+        let budget = topp::projection::Budget { total: MEMORY_BUDGET, per_node: task.bytes_per_node() };
         let solved = match (c.m >= 2).then(|| topp::projection::project_many_from(c, projected.take(), budget)) {
             Some(Ok(p)) => {
                 cap = cap.min(MEMORY_BUDGET / node_bytes(task, Some(&p)));

@@ -58,7 +58,17 @@ pub const MAX_SUBSETS: usize = 20_000;
 /// Projects m ≥ 2 free variables out of `c`; an error where it cannot (the rank of
 /// the free variables' coefficients changes along s, or too many subsets).
 pub fn project_many(c: &Constraints) -> Result<Projected, ToppError> {
-    project_many_from(c, None, usize::MAX)
+    project_many_from(c, None, Budget { total: usize::MAX, per_node: 0 })
+}
+
+/// The memory the projected rows may take: `total` bytes for the whole grid, of which
+/// each node already takes `per_node` (the task's sampling and the solver's data).
+#[derive(Clone, Copy, Debug)]
+pub struct Budget {
+    /// Bytes in all.
+    pub total: usize,
+    /// Bytes each node takes already.
+    pub per_node: usize,
 }
 
 /// Bytes one projected row takes per node: its six coefficients and bounds with the
@@ -69,10 +79,10 @@ pub const ROW_BYTES: usize = 6 * 8 * (ROOM + 1) / ROOM + 6 * 8;
 /// [`project_many`] on a refinement of the grid `known` was projected on: its rows
 /// are kept and only the new nodes are searched for more (the costly part); where
 /// they are all it needs, its own nodes' rows are kept too, in its own arrays, and
-/// only the new nodes' are filled in (`second_pass::insert_nodes`). Where the rows kept would take
-/// more than `budget` bytes ([`ROW_BYTES`] each per node), an error before they are
-/// filled.
-pub fn project_many_from(c: &Constraints, known: Option<Projected>, budget: usize) -> Result<Projected, ToppError> {
+/// only the new nodes' are filled in (`second_pass::insert_nodes`). Where the rows kept
+/// ([`ROW_BYTES`] each per node) would leave the `budget`, an error, with the most
+/// nodes it holds, before they are filled.
+pub fn project_many_from(c: &Constraints, known: Option<Projected>, budget: Budget) -> Result<Projected, ToppError> {
     let (k, m, n) = (c.k, c.m, c.nodes());
     let moving: Vec<usize> = (0..k).filter(|&j| (0..n).any(|i| c.free(i, j).iter().any(|&e| e != 0.0))).collect();
     // Nodes `known` was projected on keep their rank (and their rows, below): only the
@@ -125,9 +135,9 @@ pub fn project_many_from(c: &Constraints, known: Option<Projected>, budget: usiz
     let kept: Vec<Vec<usize>> = (0..keep.len()).filter(|&q| keep[q]).map(|q| subsets[q].clone()).collect();
     let mut behind: Vec<Vec<usize>> = fixed.iter().map(|&j| vec![j]).collect();
     behind.extend(kept.iter().map(|s| s.iter().map(|&p| moving[p]).collect()));
-    let per_node = (kf + kept.len()) * ROW_BYTES;
-    if n.saturating_mul(per_node) > budget {
-        return Err(ToppError::TooLarge { rows: kf + kept.len(), nodes: n, most: budget / per_node });
+    let per_node = budget.per_node.saturating_add((kf + kept.len()) * ROW_BYTES);
+    if n.saturating_mul(per_node) > budget.total {
+        return Err(ToppError::TooLarge { rows: kf + kept.len(), nodes: n, most: budget.total / per_node });
     }
     let spec = Rows { fixed: &fixed, moving: &moving, subsets: &kept, size: rho + 1 };
     let reused = known.filter(|p| p.rows == behind).and_then(|p| insert_nodes(c, &spec, p.constraints, &p.found));
@@ -352,9 +362,12 @@ mod tests {
         let mut rnd = rng(0x27bb2ee687b0b0fd);
         let c = random(&mut rnd, 7, 2);
         let p = project_many(&c).unwrap();
-        let need = c.nodes() * p.constraints.k * ROW_BYTES;
-        assert_eq!(project_many_from(&c, None, need).unwrap().rows, p.rows);
-        match project_many_from(&c, None, need - 1) {
+        // Each node taking 1 000 bytes besides: the most nodes counts them too.
+        let per_node = 1000 + p.constraints.k * ROW_BYTES;
+        let need = c.nodes() * per_node;
+        let budget = |total| Budget { total, per_node: 1000 };
+        assert_eq!(project_many_from(&c, None, budget(need)).unwrap().rows, p.rows);
+        match project_many_from(&c, None, budget(need - 1)) {
             Err(ToppError::TooLarge { rows, nodes, most }) => {
                 assert_eq!((rows, nodes, most), (p.constraints.k, c.nodes(), c.nodes() - 1));
             }

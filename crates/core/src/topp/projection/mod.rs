@@ -22,7 +22,7 @@ pub mod least_norm;
 mod null_vectors;
 mod second_pass;
 
-pub use circuits::{ROW_BYTES, project_many, project_many_from};
+pub use circuits::{Budget, ROW_BYTES, project_many, project_many_from};
 pub use least_norm::{WarmStart, least_norm, least_norm_from, least_norm_widened};
 
 use super::ToppError;
